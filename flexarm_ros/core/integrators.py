@@ -1,0 +1,236 @@
+"""Time integration: a fixed-step implicit stepper for real time, and a reference.
+
+Why implicit: the axial and shear modes are stiff (thin links ≈ 5e3 rad/s,
+thick ≈ 1.5e5 rad/s) while the motion of interest is slow; explicit RK4 at a
+control-rate step would be unstable. The fixed-step path is the
+generalised-α method (Chung & Hulbert 1993, in the form of Arnold & Brüls
+2007 for M(q)q̈ = f): second-order accurate, unconditionally stable for the
+linear part, with high-frequency dissipation set by ρ∞ (1 → trapezoidal rule,
+no dissipation; 0.8 default damps the unresolved axial/shear modes by 0.8 per
+step while leaving the resolved ones alone). Each step solves the residual
+with a simplified Newton method whose iteration matrix is
+S = M(q) + c_v C + c_q K (the elastic stiffness is exact, constant; the
+slowly varying inertia coupling is left out), so the cost per step is
+bounded by `max_iterations` model evaluations.
+
+The reference path integrates the same equations with scipy's adaptive
+Radau solver at tight tolerances; tests and benchmarks measure the
+fixed-step error against it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .chain import ChainModel
+
+
+class SimulationFault(RuntimeError):
+    """The state diverged or became non-finite; the stepper keeps the last valid state."""
+
+    def __init__(self, kind: str, t: float, detail: str):
+        super().__init__(f"{kind} at t = {t:.6g} s: {detail}")
+        self.kind = kind
+        self.t = t
+
+
+#: a prescribed joint motion: t → (θ, θ̇, θ̈), each (N,)
+Motion = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@dataclass
+class StepState:
+    """Mutable state of the stepper: t (s), Q, Q̇, Q̈ (n_dof,) and the α-method's pseudo-acceleration."""
+
+    t: float
+    Q: np.ndarray
+    Qd: np.ndarray
+    Qdd: np.ndarray
+    a: np.ndarray
+    tau: np.ndarray  #: joint torques of the last step (applied or, prescribed, required), N m
+
+    def copy(self) -> "StepState":
+        return StepState(self.t, self.Q.copy(), self.Qd.copy(), self.Qdd.copy(), self.a.copy(), self.tau.copy())
+
+
+def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float, limit: float) -> None:
+    """Raise SimulationFault if the state is non-finite or a tip deflects more than limit·L."""
+    if not (np.all(np.isfinite(Q)) and np.all(np.isfinite(Qd))):
+        raise SimulationFault("non-finite state", t, "NaN or Inf in the generalised coordinates")
+    for i, lk in enumerate(model.links):
+        e = Q[model.layout.link(i)]
+        tip = abs(lk.Phi_v[-1] @ e[lk.sl_v])
+        if tip > limit * lk.params.length:
+            raise SimulationFault("divergence", t, f"link {i + 1} tip deflection {tip:.3g} m exceeds "
+                                  f"{limit:g} × its length (the un-stiffened model above its first "
+                                  "bending frequency diverges)")
+
+
+class GeneralizedAlpha:
+    """Fixed-step generalised-α stepper for a ChainModel.
+
+    Parameters
+    ----------
+    model : ChainModel
+    dt : float
+        Step size, s (> 0).
+    rho_inf : float
+        Spectral radius at infinite frequency, 0 ≤ ρ∞ ≤ 1.
+    max_iterations : int
+        Newton iterations per step (bounds the cost per step).
+    divergence_limit : float
+        A tip deflection above this fraction of the link length is a divergence.
+    """
+
+    def __init__(self, model: ChainModel, dt: float, rho_inf: float = 0.8, max_iterations: int = 4,
+                 tol: float = 1e-9, divergence_limit: float = 0.5):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt: must be > 0 s, got {dt!r}")
+        if not 0.0 <= rho_inf <= 1.0:
+            raise ValueError(f"rho_inf: must be in [0, 1], got {rho_inf!r}")
+        if max_iterations < 1:
+            raise ValueError(f"max_iterations: must be >= 1, got {max_iterations!r}")
+        self.model = model
+        self.dt = float(dt)
+        self.tol = tol
+        self.max_iterations = int(max_iterations)
+        self.divergence_limit = divergence_limit
+        self.rho_inf = rho_inf
+        am = (2 * rho_inf - 1) / (rho_inf + 1)
+        af = rho_inf / (rho_inf + 1)
+        self.gamma = 0.5 + af - am
+        self.beta = 0.25 * (self.gamma + 0.5) ** 2
+        self.alpha_m, self.alpha_f = am, af
+        h = self.dt
+        # Q_{n+1} and Q̇_{n+1} are affine in x = Q̈_{n+1} with these slopes
+        self.c_q = h * h * self.beta * (1 - af) / (1 - am)
+        self.c_v = h * self.gamma * (1 - af) / (1 - am)
+        self.S_const = self.c_v * model.C + self.c_q * model.K
+        self.unconverged_steps = 0
+        self.last_iterations = 0
+
+    # ------------------------------------------------------------------
+    def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
+                      tau0: np.ndarray | None = None, motion: Motion | None = None) -> StepState:
+        """A consistent starting state (Q̈ from the equations of motion)."""
+        m = self.model
+        N = m.layout.n_joints
+        Q0 = np.array(Q0, dtype=float)
+        Qd0 = np.zeros(m.n_dof) if Qd0 is None else np.array(Qd0, dtype=float)
+        if motion is not None:
+            th, thd, thdd = motion(t0)
+            Q0[:N], Qd0[:N] = th, thd
+            e_dd, tau = m.inverse(Q0, Qd0, thdd)
+            Qdd = np.concatenate([thdd, e_dd])
+        else:
+            tau = np.zeros(N) if tau0 is None else np.asarray(tau0, dtype=float)
+            Qdd = m.forward(Q0, Qd0, tau)
+        return StepState(t0, Q0, Qd0, Qdd, Qdd.copy(), np.array(tau, dtype=float))
+
+    def step(self, st: StepState, tau: np.ndarray | None = None, motion: Motion | None = None) -> StepState:
+        """Advance st by dt in place, torque-driven (tau, N m) or prescribed (motion).
+
+        Raises SimulationFault (st unchanged) on divergence or non-finite values.
+        """
+        m = self.model
+        N, nd = m.layout.n_joints, m.n_dof
+        h = self.dt
+        am, af, beta, gamma = self.alpha_m, self.alpha_f, self.beta, self.gamma
+        t1 = st.t + h
+        free = slice(N, nd) if motion is not None else slice(0, nd)
+        Q1 = st.Q + h * st.Qd + h * h * (0.5 - beta) * st.a
+        Qd1 = st.Qd + h * (1 - gamma) * st.a
+        base_a = (af * st.Qdd - am * st.a) / (1 - am)
+        # predictor: x = Q̈_n
+        x = st.Qdd.copy()
+        if motion is not None:
+            th, thd, thdd = motion(t1)
+            x[:N] = thdd
+            Bt = np.zeros(nd)
+        else:
+            Bt = m.B @ tau
+        a1 = base_a + (1 - af) / (1 - am) * x
+        Qp, Qdp = Q1 + h * h * beta * a1, Qd1 + h * gamma * a1
+        if motion is not None:
+            Qp[:N], Qdp[:N] = th, thd
+        S_const = self.S_const[free, free]
+        converged = False
+        for it in range(self.max_iterations):
+            M, hv = m.dynamics(Qp, Qdp)
+            r = M[free] @ x + hv[free] - Bt[free]
+            dx = np.linalg.solve(M[free, free] + S_const, -r)
+            x[free] += dx
+            Qp[free] += self.c_q * dx
+            Qdp[free] += self.c_v * dx
+            if not np.all(np.isfinite(dx)):
+                break
+            if np.max(np.abs(self.c_q * dx)) <= self.tol * (1.0 + np.max(np.abs(Qp[free]))):
+                converged = True
+                break
+        self.last_iterations = it + 1
+        if not converged:
+            self.unconverged_steps += 1
+        divergence_check(m, Qp, Qdp, t1, self.divergence_limit)
+        if motion is not None:
+            tau_out = M[:N] @ x + hv[:N]
+        else:
+            tau_out = np.asarray(tau, dtype=float)
+        st.t = t1
+        st.Q, st.Qd = Qp, Qdp
+        st.a = base_a + (1 - af) / (1 - am) * x
+        st.Qdd = x
+        st.tau = np.array(tau_out, dtype=float)
+        return st
+
+
+# --------------------------------------------------------------------------
+# Reference path
+# --------------------------------------------------------------------------
+def reference_torque(model: ChainModel, t_eval: np.ndarray, Q0: np.ndarray, Qd0: np.ndarray,
+                     torque: Callable[[float], np.ndarray], rtol: float = 1e-9, atol: float = 1e-11,
+                     method: str = "Radau"):
+    """Torque-driven reference: (t, Q, Qd) sampled at t_eval; Q, Qd shape (len(t), n_dof)."""
+    nd = model.n_dof
+
+    def rhs(t, y):
+        Q, Qd = y[:nd], y[nd:]
+        return np.concatenate([Qd, model.forward(Q, Qd, torque(t))])
+
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), np.concatenate([Q0, Qd0]), method=method,
+                    t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise SimulationFault("reference failed", float(sol.t[-1]), sol.message)
+    return sol.t, sol.y[:nd].T, sol.y[nd:].T
+
+
+def reference_prescribed(model: ChainModel, t_eval: np.ndarray, motion: Motion, e0: np.ndarray | None = None,
+                         rtol: float = 1e-9, atol: float = 1e-11, method: str = "Radau"):
+    """Prescribed-motion reference: (t, Q, Qd, tau) at t_eval; the elastic part integrated."""
+    N, nd = model.layout.n_joints, model.n_dof
+    ne = nd - N
+
+    def full(t, y):
+        th, thd, thdd = motion(t)
+        Q = np.concatenate([th, y[:ne]])
+        Qd = np.concatenate([thd, y[ne:]])
+        return Q, Qd, thdd
+
+    def rhs(t, y):
+        Q, Qd, thdd = full(t, y)
+        e_dd, _ = model.inverse(Q, Qd, thdd)
+        return np.concatenate([y[ne:], e_dd])
+
+    y0 = np.zeros(2 * ne) if e0 is None else np.concatenate([e0, np.zeros(ne)])
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise SimulationFault("reference failed", float(sol.t[-1]), sol.message)
+    Qs, Qds, taus = [], [], []
+    for t, y in zip(sol.t, sol.y.T):
+        Q, Qd, thdd = full(t, y)
+        taus.append(model.inverse(Q, Qd, thdd)[1])
+        Qs.append(Q)
+        Qds.append(Qd)
+    return sol.t, np.array(Qs), np.array(Qds), np.array(taus)
