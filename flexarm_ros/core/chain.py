@@ -68,6 +68,7 @@ class Outputs:
     tip_u: np.ndarray         #: (N,) m, axial tip displacement u(L)
     tip_v: np.ndarray         #: (N,) m, transverse tip deflection v(L)
     tip_slope: np.ndarray     #: (N,) rad, ζ
+    root_axial: np.ndarray    #: (N,) N, axial force at the root (EA s'(0))
     root_moment: np.ndarray   #: (N,) N m, bending moment at the root (EI v'' or EI ψ')
     root_shear: np.ndarray    #: (N,) N, shear force at the root
     tip_position: np.ndarray  #: (2,) m, end effector in the world frame
@@ -131,66 +132,90 @@ class ChainModel:
         self.tip_angle_row = tip_row
         self.M_rot += params.payload_inertia * np.outer(tip_row, tip_row)
 
+        # v_i(L) = tip_deflection_rows[i]·Q
+        self.tip_deflection_rows = np.zeros((N, nd))
+        for i, lk in enumerate(self.links):
+            o = self.layout.link_offsets[i]
+            self.tip_deflection_rows[i, o + lk.sl_v.start:o + lk.sl_v.stop] = lk.Phi_v[-1]
+        self.link_lengths = np.array([lk.params.length for lk in self.links])
+
         self.B = np.zeros((nd, N))
         self.B[:N, :N] = np.eye(N)
 
     # ------------------------------------------------------------------
-    def _sweep(self, Q: np.ndarray, Qd: np.ndarray, collect: bool = False):
-        """Assemble M and h; optionally collect per-link kinematics for outputs."""
+    def _sweep(self, Q: np.ndarray, Qd: np.ndarray, collect: bool = False, assemble: bool = True):
+        """Assemble M and h over all mass points (assemble=False: only the tip rows, for outputs).
+
+        Per link, in its body frame, with p = (X, v) = (x + u, v) and E the 90° turn:
+        J_k = J_O + E p_k a_iᵀ + ∂ṗ_k/∂ė_i,   a_k,vp = a_O,vp − ω² p_k + 2ω E ṗ_k + (−ḣ_vp, 0).
+        Rows [0:P] are x components, [P:2P] y components.
+        """
         nd = self.n_dof
-        M = self.M_rot.copy()
-        h = self.K @ Q + self.C @ Qd
+        M = self.M_rot.copy() if assemble else None
+        h = self.K @ Q + self.C @ Qd if assemble else None
         JOx = np.zeros(nd)
         JOy = np.zeros(nd)
         aOx = aOy = 0.0
         g = self.gravity
         stiff = self.stiffening
         per_link = []
+        QQ = np.empty((nd, 2))
+        QQ[:, 0] = Q
+        QQ[:, 1] = Qd
         for i, lk in enumerate(self.links):
             o = self.layout.link_offsets[i]
-            ss = slice(o + lk.sl_s.start, o + lk.sl_s.stop)
+            pts = lk.all_rows if assemble else lk.tip_rows
+            P = pts.P
             sv = slice(o + lk.sl_v.start, o + lk.sl_v.stop)
-            qs, qv, qsd, qvd = Q[ss], Q[sv], Qd[ss], Qd[sv]
+            esv = slice(o, o + lk.n_s + lk.n_v)
             a_i = self.alpha_rows[i]
             alpha = a_i @ Q
             omega = a_i @ Qd
-            v = lk.Phi_v @ qv
-            vd = lk.Phi_v @ qvd
-            X = lk.x + lk.Phi_s @ qs
-            Xd = lk.Phi_s @ qsd
+            # [X − x; v] and their rates in one product: G (2P, n_s + n_v) @ [e, ė]
+            E2 = QQ[esv]
+            pv = pts.G @ E2
             if stiff:
-                Hq = lk.H @ qv                    # (P, n_v): ∂h/∂q_v
-                X -= 0.5 * (Hq @ qv)
-                Xd -= Hq @ qvd
-                hdd = (lk.H @ qvd) @ qvd          # velocity-product part of ḧ
-            Jx = np.outer(-v, a_i)
-            Jx += JOx
-            Jx[:, ss] += lk.Phi_s
-            Jy = np.outer(X, a_i)
-            Jy += JOy
-            Jy[:, sv] += lk.Phi_v
-            # body-frame acceleration: a_O − ω²p + 2ω E ṗ + p̈_vp, minus gravity
-            ax = aOx - omega**2 * X - 2.0 * omega * vd
-            ay = aOy - omega**2 * v + 2.0 * omega * Xd
+                V2 = E2[lk.n_s:]
+                HV = pts.H @ V2                      # (P, n_v, 2): H q_v, H q̇_v
+                VHV = V2.T @ HV                      # (P, 2, 2): q_vᵀHq_v, q_vᵀHq̇_v, q̇_vᵀHq̇_v
+                pv[:P, 0] -= 0.5 * VHV[:, 0, 0]
+                pv[:P, 1] -= VHV[:, 0, 1]
+            pv[:P, 0] += pts.x
+            # J = J_O + (−v, X) a_iᵀ + shape part
+            pE = np.empty(2 * P)
+            np.negative(pv[P:, 0], out=pE[:P])
+            pE[P:] = pv[:P, 0]
+            J = pE[:, None] * a_i
+            J[:P] += JOx
+            J[P:] += JOy
+            J[:, esv] += pts.G
+            # acceleration (velocity-product part): a_O − ω²(X, v) + 2ω(−v̇, Ẋ)
+            acc = pv[:, 0] * (-omega * omega)
+            acc[:P] += aOx - 2.0 * omega * pv[P:, 1]
+            acc[P:] += aOy + 2.0 * omega * pv[:P, 1]
             if stiff:
-                Jx[:, sv] -= Hq
-                ax -= hdd
-            m = lk.m
-            Jxm = Jx * m[:, None]
-            Jym = Jy * m[:, None]
-            M += Jxm.T @ Jx + Jym.T @ Jy
-            if g:  # generalised gravity force Σ m Jᵀ g_body, g_body = Rᵀ(α)[0, −g]
-                h += Jxm.T @ (ax + g * np.sin(alpha)) + Jym.T @ (ay + g * np.cos(alpha))
-            else:
-                h += Jxm.T @ ax + Jym.T @ ay
+                J[:P, sv] -= HV[:, :, 0]
+                acc[:P] -= VHV[:, 1, 1]
+            if assemble:
+                Jm = J * pts.m2[:, None]
+                M += Jm.T @ J
+                if g:  # generalised gravity force Σ m Jᵀ g_body, g_body = Rᵀ(α)[0, −g]
+                    acc_g = acc.copy()
+                    acc_g[:P] += g * np.sin(alpha)
+                    acc_g[P:] += g * np.cos(alpha)
+                    h += Jm.T @ acc_g
+                else:
+                    h += Jm.T @ acc
             if collect:
-                per_link.append(dict(alpha=alpha, X=X, v=v, JLx=Jx[-1].copy(), JLy=Jy[-1].copy(),
-                                     aLx=ax[-1], aLy=ay[-1]))
+                per_link.append(dict(alpha=alpha, X=pv[:P, 0], v=pv[P:, 0], JLx=J[P - 1].copy(),
+                                     JLy=J[2 * P - 1].copy(), aLx=acc[P - 1], aLy=acc[2 * P - 1]))
             if i + 1 < len(self.links):
                 lam = Q[i + 1] + lk.slope @ Q[o:o + lk.n_e]
                 c, s = np.cos(lam), np.sin(lam)
-                JOx, JOy = c * Jx[-1] + s * Jy[-1], c * Jy[-1] - s * Jx[-1]
-                aOx, aOy = c * ax[-1] + s * ay[-1], c * ay[-1] - s * ax[-1]
+                JLx, JLy = J[P - 1], J[2 * P - 1]
+                JOx, JOy = c * JLx + s * JLy, c * JLy - s * JLx
+                aLx, aLy = acc[P - 1], acc[2 * P - 1]
+                aOx, aOy = c * aLx + s * aLy, c * aLy - s * aLx
         return M, h, per_link
 
     def dynamics(self, Q: np.ndarray, Qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +242,7 @@ class ChainModel:
     # ------------------------------------------------------------------
     def energy(self, Q: np.ndarray, Qd: np.ndarray) -> float:
         """T + U (+ gravity potential), J."""
-        return self.outputs(0.0, Q, Qd).energy
+        return self.outputs(0.0, Q, Qd, energy=True).energy
 
     def base_angular_momentum(self, Q: np.ndarray, Qd: np.ndarray) -> float:
         """∂T/∂θ̇_1 = angular momentum about the base joint axis, kg m²/s.
@@ -228,10 +253,12 @@ class ChainModel:
         """
         return float(self.mass_matrix(Q)[0] @ Qd)
 
-    def outputs(self, t: float, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray | None = None) -> Outputs:
-        M, h, per = self._sweep(Q, Qd, collect=True)
+    def outputs(self, t: float, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray | None = None,
+                energy: bool = False) -> Outputs:
+        """Sensor values at (Q, Q̇) (and Q̈ for the tip acceleration); energy (costs one assembly) on request."""
+        M, h, per = self._sweep(Q, Qd, collect=True, assemble=energy)
         N = self.layout.n_joints
-        tip_u, tip_v, slope, mom, shear = (np.empty(N) for _ in range(5))
+        tip_u, tip_v, slope, axial, mom, shear = (np.empty(N) for _ in range(6))
         O = np.zeros(2)
         pot = 0.0
         for i, (lk, d) in enumerate(zip(self.links, per)):
@@ -239,6 +266,7 @@ class ChainModel:
             tip_u[i] = d["X"][-1] - lk.params.length
             tip_v[i] = d["v"][-1]
             slope[i] = lk.slope @ e
+            axial[i] = lk.root_axial @ e
             mom[i] = lk.root_moment @ e
             shear[i] = lk.root_shear @ e
             ca, sa = np.cos(d["alpha"]), np.sin(d["alpha"])
@@ -252,10 +280,10 @@ class ChainModel:
             ab = np.array([last["JLx"] @ Qdd + last["aLx"], last["JLy"] @ Qdd + last["aLy"]])
             ca, sa = np.cos(last["alpha"]), np.sin(last["alpha"])
             acc = np.array([ca * ab[0] - sa * ab[1], sa * ab[0] + ca * ab[1]])
-        energy = 0.5 * Qd @ M @ Qd + 0.5 * Q @ self.K @ Q + pot
+        E = 0.5 * Qd @ M @ Qd + 0.5 * Q @ self.K @ Q + pot if energy else float("nan")
         return Outputs(t=t, theta=Q[:N].copy(), theta_dot=Qd[:N].copy(), tip_u=tip_u, tip_v=tip_v,
-                       tip_slope=slope, root_moment=mom, root_shear=shear, tip_position=O,
-                       tip_angle=float(self.tip_angle_row @ Q), tip_acceleration=acc, energy=float(energy))
+                       tip_slope=slope, root_axial=axial, root_moment=mom, root_shear=shear, tip_position=O,
+                       tip_angle=float(self.tip_angle_row @ Q), tip_acceleration=acc, energy=float(E))
 
     def centerline(self, Q: np.ndarray, points_per_link: int = 11) -> np.ndarray:
         """Deformed centre line in the world frame, shape (N·points_per_link, 2), m."""

@@ -19,11 +19,13 @@ fixed-step error against it.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.linalg import cho_factor, cho_solve
 
 from .chain import ChainModel
 
@@ -58,15 +60,13 @@ class StepState:
 
 def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float, limit: float) -> None:
     """Raise SimulationFault if the state is non-finite or a tip deflects more than limit·L."""
-    if not (np.all(np.isfinite(Q)) and np.all(np.isfinite(Qd))):
+    if not (math.isfinite(float(Q.sum())) and math.isfinite(float(Qd.sum()))):
         raise SimulationFault("non-finite state", t, "NaN or Inf in the generalised coordinates")
-    for i, lk in enumerate(model.links):
-        e = Q[model.layout.link(i)]
-        tip = abs(lk.Phi_v[-1] @ e[lk.sl_v])
-        if tip > limit * lk.params.length:
-            raise SimulationFault("divergence", t, f"link {i + 1} tip deflection {tip:.3g} m exceeds "
-                                  f"{limit:g} × its length (the un-stiffened model above its first "
-                                  "bending frequency diverges)")
+    ratio = np.abs(model.tip_deflection_rows @ Q) / model.link_lengths
+    if ratio.max() > limit:
+        i = int(ratio.argmax())
+        raise SimulationFault("divergence", t, f"link {i + 1} tip deflection {ratio[i]:.3g} × its length exceeds "
+                              f"{limit:g} (the un-stiffened model above its first bending frequency diverges)")
 
 
 class GeneralizedAlpha:
@@ -161,13 +161,18 @@ class GeneralizedAlpha:
         for it in range(self.max_iterations):
             M, hv = m.dynamics(Qp, Qdp)
             r = M[free] @ x + hv[free] - Bt[free]
-            dx = np.linalg.solve(M[free, free] + S_const, -r)
+            # S is symmetric positive definite (M SPD, C and K PSD): Cholesky
+            try:
+                dx = cho_solve(cho_factor(M[free, free] + S_const, check_finite=False), -r, check_finite=False)
+            except np.linalg.LinAlgError:
+                break
             x[free] += dx
             Qp[free] += self.c_q * dx
             Qdp[free] += self.c_v * dx
-            if not np.all(np.isfinite(dx)):
+            step_norm = self.c_q * float(np.abs(dx).max())
+            if not math.isfinite(step_norm):
                 break
-            if np.max(np.abs(self.c_q * dx)) <= self.tol * (1.0 + np.max(np.abs(Qp[free]))):
+            if step_norm <= self.tol * (1.0 + float(np.abs(Qp[free]).max())):
                 converged = True
                 break
         self.last_iterations = it + 1

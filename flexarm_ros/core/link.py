@@ -33,6 +33,25 @@ def gauss_legendre(n: int, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (b - a) * (x + 1.0) + a, 0.5 * (b - a) * w
 
 
+class PointRows:
+    """Stacked per-point data of a subset of a link's sample points, for the chain sweep.
+
+    G (2P, n_s + n_v) maps [q_s, q_v] to [u_s; v] (rows x then y), H (P, n_v, n_v),
+    x (P,), m2 (2P,) the point masses repeated for both components.
+    """
+
+    def __init__(self, link: "LinkModel", rows: slice):
+        Ps, Pv = link.Phi_s[rows], link.Phi_v[rows]
+        P = Ps.shape[0]
+        self.P = P
+        self.G = np.zeros((2 * P, link.n_s + link.n_v))
+        self.G[:P, : link.n_s] = Ps
+        self.G[P:, link.n_s:] = Pv
+        self.H = np.ascontiguousarray(link.H[rows])
+        self.x = link.x[rows].copy()
+        self.m2 = np.concatenate([link.m[rows], link.m[rows]])
+
+
 class LinkModel:
     """Sampled shapes and constant matrices of one link.
 
@@ -120,6 +139,8 @@ class LinkModel:
         self.C = (MV * (2.0 * p.damping_ratio * self.clamped_frequencies)) @ MV.T
 
         # root strain-gauge rows: bending moment M(0) and shear force V(0) over e
+        self.root_axial = np.zeros(self.n_e)
+        self.root_axial[self.sl_s] = self.EA * modes.stretch_shapes(np.array([0.0]), L, n, 1)[0]
         self.root_moment = np.zeros(self.n_e)
         self.root_shear = np.zeros(self.n_e)
         x0 = np.array([0.0])
@@ -130,6 +151,9 @@ class LinkModel:
         else:
             self.root_moment[self.sl_v] = EI * self.bending(x0, 2)[0][0]
             self.root_shear[self.sl_v] = -EI * self.bending(x0, 3)[0][0]
+
+        self.all_rows = PointRows(self, slice(None))
+        self.tip_rows = PointRows(self, slice(-1, None))
 
     # ------------------------------------------------------------------
     def bending(self, x: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:

@@ -122,3 +122,25 @@ class JointTrajectory:
             z = np.zeros_like(pos)
             return pos, z, z.copy()
         return (pos, np.array([pp(tc) for pp in self._d1]), np.array([pp(tc) for pp in self._d2]))
+
+
+def from_waypoints(t_start: float, theta0, theta_dot0, times_rel, positions, velocities=None,
+                   accelerations=None) -> JointTrajectory:
+    """A trajectory starting at t_start from the current state (θ0, θ̇0, θ̈ = 0) through waypoints.
+
+    times_rel (K,) s after t_start, strictly increasing and > 0; positions (K, N) rad; optional
+    velocities / accelerations (K, N). This is joint_trajectory_controller's rule: the
+    current state is the first point of every new trajectory.
+    """
+    tr = np.asarray(times_rel, dtype=float)
+    if tr.ndim != 1 or tr.size < 1:
+        raise TrajectoryError("points: the trajectory is empty")
+    if tr[0] <= 0:
+        raise TrajectoryError("points[0].time_from_start: must be > 0 (the current state is the start)")
+    P = np.vstack([np.asarray(theta0, dtype=float), np.atleast_2d(positions)])
+    V = A = None
+    if velocities is not None:
+        V = np.vstack([np.asarray(theta_dot0, dtype=float), np.atleast_2d(velocities)])
+    if accelerations is not None:
+        A = np.vstack([np.zeros(P.shape[1]), np.atleast_2d(accelerations)])
+    return JointTrajectory(np.concatenate([[t_start], t_start + tr]), P, V, A)

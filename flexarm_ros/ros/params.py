@@ -1,0 +1,149 @@
+"""Every ROS parameter of the `sim` node, declared once: type, default, range, description.
+
+The table :data:`SIM_PARAMETERS` is the single source: the node declares from
+it, `python -m flexarm_ros.ros.params` prints the README's parameter table
+from it. Link parameters are declared per link name listed in ``links``
+(``link1.length`` …), defaulting to the paper's thin arm.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping
+from ..core.simulator import SimSettings
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    read_only: bool = True
+    choices: tuple[str, ...] = ()
+    per_joint: bool = False  #: array with one value per joint; default repeated
+
+
+#: The paper's thin arm (Zohoor & Kakavand 2013, after Liu & Hong 2003).
+THIN_LINKS = (
+    LinkParams(length=8.0, area=3.84e-4, inertia=1.5e-7),
+    LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9),
+)
+
+LINK_SPECS = {
+    "length": Spec("length", 8.0, "link length L, m", 1e-4, 1e3),
+    "density": Spec("density", 2766.7, "material density ρ, kg/m³", 1.0, 1e5),
+    "area": Spec("area", 3.84e-4, "cross-section area A, m²", 1e-12, 10.0),
+    "inertia": Spec("inertia", 1.5e-7, "second moment of area I, m⁴", 1e-24, 10.0),
+    "youngs_modulus": Spec("youngs_modulus", 68.952e9, "Young's modulus E, Pa", 1e3, 1e13),
+    "poisson_ratio": Spec("poisson_ratio", 0.33, "Poisson's ratio ν (G = E/(2(1+ν)))", -0.999, 0.5),
+    "shear_factor": Spec("shear_factor", 5.0 / 6.0, "Timoshenko shear factor μ", 1e-3, 1.0),
+    "theory": Spec("theory", "euler_bernoulli", "beam theory", choices=("euler_bernoulli", "timoshenko")),
+    "modes": Spec("modes", 3, "Galerkin shapes per field (s, v, ψ)", 1, 12),
+    "basis": Spec("basis", "eigen", "bending basis: eigenfunctions, or + static tip-force/moment shapes",
+                  choices=("eigen", "eigen+static")),
+    "rotary_inertia": Spec("rotary_inertia", "complete", "Timoshenko rotary inertia ρI(ω+ψ̇)² or the paper's ρIψ̇²",
+                           choices=("complete", "paper")),
+    "damping_ratio": Spec("damping_ratio", 0.0, "modal damping ratio of every clamped-link mode", 0.0, 1.0),
+    "hub_mass": Spec("hub_mass", 0.0, "motor mass at the link root, kg", 0.0, 1e4),
+    "hub_inertia": Spec("hub_inertia", 0.0, "rotor inertia at the joint, kg m²", 0.0, 1e4),
+    "joint_friction": Spec("joint_friction", 0.0, "viscous joint friction, N m s/rad", 0.0, 1e6),
+}
+assert set(LINK_SPECS) == set(LINK_FIELDS)
+
+SIM_PARAMETERS = (
+    Spec("links", ["link1", "link2"], "names of the links, base to tip; each has its own <name>.* parameters"),
+    Spec("stiffening", True, "stretch/foreshortening (geometric stiffening) model; false: conventional u = s"),
+    Spec("gravity", 0.0, "gravity along −Y of the world frame, m/s² (0: horizontal plane)", 0.0, 100.0),
+    Spec("payload_mass", 0.0, "point mass at the tip of the last link, kg", 0.0, 1e4),
+    Spec("payload_inertia", 0.0, "rotary inertia of the payload, kg m²", 0.0, 1e4),
+    Spec("joint_names", ["joint1", "joint2"], "joint names, one per link, base to tip"),
+    Spec("initial_positions", 0.0, "joint angles at start and after reset, rad", per_joint=True),
+    Spec("dt", 0.001, "integration step, s", 1e-6, 0.1),
+    Spec("rho_inf", 0.8, "generalised-α spectral radius at infinite frequency (1: no numerical damping)", 0.0, 1.0),
+    Spec("max_iterations", 4, "Newton iterations per step (bounds the cost of a step)", 1, 50),
+    Spec("publish_rate", 1000.0, "rate of /joint_states and the sensor topics, Hz of simulation time", 1.0, 1e5),
+    Spec("marker_rate", 30.0, "rate of the RViz markers, Hz of simulation time (0: off)", 0.0, 1000.0),
+    Spec("diagnostics_rate", 1.0, "rate of /diagnostics, Hz of wall time", 0.1, 100.0),
+    Spec("real_time_factor", 1.0, "simulated s per wall s; 0: as fast as possible", 0.0, 1000.0),
+    Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
+    Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
+    Spec("command_timeout", 0.5, "watchdog: s of simulation time without a torque command (0: off)", 0.0, 1e6,
+         read_only=False),
+    Spec("timeout_action", "zero", "watchdog action: zero torque or hold position", choices=("zero", "hold"),
+         read_only=False),
+    Spec("trajectory_mode", "exact", "follow trajectories exactly (prescribed motion) or through the servo",
+         choices=("exact", "servo"), read_only=False),
+    Spec("servo_kp", 2000.0, "servo proportional gains, N m/rad", 0.0, 1e9, read_only=False, per_joint=True),
+    Spec("servo_kd", 400.0, "servo derivative gains, N m s/rad", 0.0, 1e9, read_only=False, per_joint=True),
+    Spec("servo_feedforward", True, "add the rigid-body inverse-dynamics torque to the servo", read_only=False),
+    Spec("effort_limit", 0.0, "|τ| limit per joint, N m (0: none)", 0.0, 1e9, read_only=False),
+    Spec("frame_id", "world", "frame of the pose, acceleration and markers"),
+    Spec("divergence_limit", 0.5, "a tip deflection above this fraction of the link length is a fault", 1e-3, 10.0),
+)
+SPEC = {s.name: s for s in SIM_PARAMETERS}
+
+
+def default_link(index: int) -> LinkParams:
+    return THIN_LINKS[min(index, len(THIN_LINKS) - 1)]
+
+
+def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSettings, dict[str, Any]]:
+    """(ChainParams, SimSettings, node-level settings) from flat parameter values; ConfigError names the field."""
+    links = list(values["links"])
+    data: dict[str, Any] = {"links": links}
+    for k in ("stiffening", "gravity", "payload_mass", "payload_inertia"):
+        data[k] = values[k]
+    for name in links:
+        data[name] = {f: values[f"{name}.{f}"] for f in LINK_FIELDS}
+    chain = chain_from_mapping(data)
+    N = len(links)
+    names = list(values["joint_names"])
+    if len(names) != N:
+        raise ConfigError(f"joint_names: need {N} names (one per link), got {len(names)}")
+    if len(set(names)) != N or not all(names):
+        raise ConfigError(f"joint_names: names must be unique and non-empty, got {names}")
+    for s in SIM_PARAMETERS:
+        if s.per_joint and len(values[s.name]) != N:
+            raise ConfigError(f"{s.name}: need {N} values (one per joint), got {len(values[s.name])}")
+        if s.per_joint and not all(math.isfinite(v) for v in values[s.name]):
+            raise ConfigError(f"{s.name}: values must be finite, got {values[s.name]}")
+    dt = values["dt"]
+    steps_per_pub = round(1.0 / (values["publish_rate"] * dt))
+    if steps_per_pub < 1 or abs(steps_per_pub * dt * values["publish_rate"] - 1.0) > 1e-6:
+        raise ConfigError(f"publish_rate: 1/publish_rate = {1 / values['publish_rate']:g} s must be a whole "
+                          f"multiple of dt = {dt:g} s")
+    settings = SimSettings(dt=dt, rho_inf=values["rho_inf"], max_iterations=values["max_iterations"],
+                           initial_positions=tuple(values["initial_positions"]),
+                           command_timeout=values["command_timeout"], timeout_action=values["timeout_action"],
+                           trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
+                           kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
+                           effort_limit=values["effort_limit"], divergence_limit=values["divergence_limit"])
+    node = {"joint_names": names, "steps_per_publish": steps_per_pub,
+            **{k: values[k] for k in ("publish_rate", "marker_rate", "diagnostics_rate", "real_time_factor",
+                                      "publish_clock", "start_paused", "frame_id")}}
+    return chain, settings, node
+
+
+def markdown_table() -> str:
+    rows = ["| parameter | type | default | range / choices | read-only | description |",
+            "|---|---|---|---|---|---|"]
+
+    def row(name, s):
+        rng = " / ".join(s.choices) if s.choices else (f"[{s.low:g}, {s.high:g}]" if s.low is not None else "")
+        default = s.default if not s.per_joint else f"{s.default} per joint"
+        rows.append(f"| `{name}` | {type(s.default).__name__}{'[]' if s.per_joint or isinstance(s.default, list) else ''} "
+                    f"| `{default}` | {rng} | {'yes' if s.read_only else 'no'} | {s.description} |")
+
+    for s in SIM_PARAMETERS:
+        row(s.name, s)
+    for f, s in LINK_SPECS.items():
+        row(f"<link>.{f}", s)
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":
+    print(markdown_table())

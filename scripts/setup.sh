@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Create .venv with the pinned dependencies (idempotent) and export the loopback DDS
+# environment. Source it (`. scripts/setup.sh`) or let run_sim.sh / run_tests.sh do it.
+set -e
+_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+_py="${PYTHON:-python3}"
+if [ ! -x "$_root/.venv/bin/python" ]; then
+  "$_py" -m venv "$_root/.venv"
+fi
+_stamp="$_root/.venv/.flexarm_requirements"
+if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/constraints.txt"); then
+  "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" -c "$_root/constraints.txt"
+  cat "$_root/requirements.txt" "$_root/constraints.txt" > "$_stamp"
+fi
+# DDS stays on loopback (hard rule of these machines), each shell its own domain unless set
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export FASTRTPS_DEFAULT_PROFILES_FILE="$_root/config/fastdds_loopback.xml"
+export FASTDDS_DEFAULT_PROFILES_FILE="$_root/config/fastdds_loopback.xml"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 100) + 1 ))}"
+export PYTHONPATH="$_root${PYTHONPATH:+:$PYTHONPATH}"
+export PATH="$_root/.venv/bin:$PATH"
+unset _root _py _stamp

@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "flexarm_ros"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "bench"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="flexarm_ros developers",
+    maintainer_email="flexarm@example.com",
+    description="Real-time flexible-link manipulator simulator for ROS 2",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "sim = flexarm_ros.sim:main",
+            "pd_controller = flexarm_ros.pd_controller:main",
+            "offline = flexarm_ros.offline:main",
+            "figures = flexarm_ros.figures:main",
+        ],
+    },
+)
