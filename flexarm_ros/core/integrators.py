@@ -194,6 +194,35 @@ class GeneralizedAlpha:
 # --------------------------------------------------------------------------
 # Reference path
 # --------------------------------------------------------------------------
+def _stiff_jacobian(model: ChainModel, free: slice):
+    """Jacobian of the first-order system keeping its stiff part, [[0, I], [−M⁻¹K, −M⁻¹C]].
+
+    The elastic stiffness K and damping C are what make the system stiff; the
+    inertia coupling they leave out only slows Newton's convergence a little,
+    while finite differences would cost 2·n_dof model evaluations per Jacobian.
+    """
+    N = model.layout.n_joints
+    K = model.K[free, free]
+    C = model.C[free, free]
+    n = K.shape[0]
+
+    def jac(t, y, motion=None):
+        Q = np.zeros(model.n_dof)
+        if motion is not None:
+            Q[:N] = motion(t)[0]
+            Q[free] = y[:n]
+        else:
+            Q[:] = y[:n]
+        M = model.mass_matrix(Q)[free, free]
+        J = np.zeros((2 * n, 2 * n))
+        J[:n, n:] = np.eye(n)
+        J[n:, :n] = -np.linalg.solve(M, K)
+        J[n:, n:] = -np.linalg.solve(M, C)
+        return J
+
+    return jac
+
+
 def reference_torque(model: ChainModel, t_eval: np.ndarray, Q0: np.ndarray, Qd0: np.ndarray,
                      torque: Callable[[float], np.ndarray], rtol: float = 1e-9, atol: float = 1e-11,
                      method: str = "Radau"):
@@ -204,8 +233,9 @@ def reference_torque(model: ChainModel, t_eval: np.ndarray, Q0: np.ndarray, Qd0:
         Q, Qd = y[:nd], y[nd:]
         return np.concatenate([Qd, model.forward(Q, Qd, torque(t))])
 
+    kw = {"jac": _stiff_jacobian(model, slice(0, nd))} if method in ("Radau", "BDF") else {}
     sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), np.concatenate([Q0, Qd0]), method=method,
-                    t_eval=t_eval, rtol=rtol, atol=atol)
+                    t_eval=t_eval, rtol=rtol, atol=atol, **kw)
     if not sol.success:
         raise SimulationFault("reference failed", float(sol.t[-1]), sol.message)
     return sol.t, sol.y[:nd].T, sol.y[nd:].T
@@ -229,7 +259,11 @@ def reference_prescribed(model: ChainModel, t_eval: np.ndarray, motion: Motion, 
         return np.concatenate([y[ne:], e_dd])
 
     y0 = np.zeros(2 * ne) if e0 is None else np.concatenate([e0, np.zeros(ne)])
-    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    kw = {}
+    if method in ("Radau", "BDF"):
+        jac = _stiff_jacobian(model, slice(N, nd))
+        kw["jac"] = lambda t, y: jac(t, np.concatenate([y[:ne], y[ne:]]), motion=motion)
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
     if not sol.success:
         raise SimulationFault("reference failed", float(sol.t[-1]), sol.message)
     Qs, Qds, taus = [], [], []

@@ -1,0 +1,238 @@
+"""Equations of motion: structure, first integrals, inverse/forward consistency, rigid limit."""
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, LinkParams
+from flexarm_ros.core.integrators import GeneralizedAlpha, reference_prescribed, reference_torque
+from flexarm_ros.core.trajectories import paper_maneuver
+
+from conftest import thick_links, thin_links
+
+VARIANTS = [(th, st) for th in ("euler_bernoulli", "timoshenko") for st in (True, False)]
+
+
+def random_state(m, rng, scale=1e-2, bending_only=False):
+    """Random joint angles and rates, random elastic coordinates of size `scale` (m).
+
+    bending_only: axial coordinates and rates zero and q_ψ = q_v (the exact Timoshenko modes),
+    so that the stiff axial and shear modes start quiet and an adaptive reference stays cheap.
+    """
+    Q = np.zeros(m.n_dof)
+    N = m.layout.n_joints
+    Q[:N] = rng.uniform(-np.pi, np.pi, N)
+    Qd = rng.normal(0, 0.3, m.n_dof)
+    if not bending_only:
+        Q[m.layout.elastic] = rng.normal(0, scale, m.n_dof - N)
+        return Q, Qd
+    Qd[N:] = 0.0
+    for i, lk in enumerate(m.links):
+        o = m.layout.link_offsets[i]
+        qv = rng.normal(0, scale, lk.n_v)
+        Q[o + lk.sl_v.start:o + lk.sl_v.stop] = qv
+        if lk.timoshenko:
+            Q[o + lk.sl_psi.start:o + lk.sl_psi.stop] = qv
+    return Q, Qd
+
+
+def world_points(m, Q):
+    """World positions of every mass point, built from link.deflection (independent of the sweep)."""
+    out, O = [], np.zeros(2)
+    for i, lk in enumerate(m.links):
+        u, v = lk.deflection(Q[m.layout.link(i)], lk.x, m.stiffening)
+        a = m.alpha_rows[i] @ Q
+        X = lk.x + u
+        pts = O + np.column_stack([np.cos(a) * X - np.sin(a) * v, np.sin(a) * X + np.cos(a) * v])
+        out.append(pts)
+        O = pts[-1]
+    return out
+
+
+@pytest.mark.parametrize("theory,stiff", VARIANTS)
+def test_mass_matrix_symmetric_positive_definite(theory, stiff):
+    rng = np.random.default_rng(1)
+    m = ChainModel(ChainParams(links=thin_links(theory=theory), stiffening=stiff, payload_mass=2.0,
+                               payload_inertia=0.1))
+    for _ in range(5):
+        Q, _ = random_state(m, rng)
+        M = m.mass_matrix(Q)
+        assert np.abs(M - M.T).max() <= 1e-12 * np.abs(M).max()
+        assert np.linalg.eigvalsh(M).min() > 0
+
+
+@pytest.mark.parametrize("stiff", [True, False])
+def test_kinetic_energy_and_angular_momentum_match_finite_differences_of_positions(stiff):
+    rng = np.random.default_rng(2)
+    m = ChainModel(ChainParams(links=thin_links(), stiffening=stiff, payload_mass=1.5))
+    Q, Qd = random_state(m, rng, 0.05)
+    eps = 1e-6
+    rp, rm = world_points(m, Q + eps * Qd), world_points(m, Q - eps * Qd)
+    r0 = world_points(m, Q)
+    T = H = 0.0
+    for lk, a, b, c in zip(m.links, rp, rm, r0):
+        vel = (a - b) / (2 * eps)
+        T += 0.5 * lk.m @ np.sum(vel**2, axis=1)
+        H += lk.m @ (c[:, 0] * vel[:, 1] - c[:, 1] * vel[:, 0])
+    M = m.mass_matrix(Q)
+    assert 0.5 * Qd @ M @ Qd == pytest.approx(T, rel=1e-7)
+    assert m.base_angular_momentum(Q, Qd) == pytest.approx(H, rel=1e-7)
+
+
+@pytest.mark.parametrize("theory,stiff", VARIANTS)
+def test_power_balance_holds_at_random_states(theory, stiff):
+    """dE/dt = Q̇ᵀBτ − Q̇ᵀCQ̇ and dH_base/dt = τ_1 along the equations of motion.
+
+    Differentiating E and H along (Q̇, Q̈ = forward(Q, Q̇, τ)) by central differences is a
+    check, at any state, that M and h come from one Lagrangian: an inconsistent
+    Coriolis or stiffening term breaks it at first order.
+    """
+    links = tuple(LinkParams(**{**lk.__dict__, "damping_ratio": 0.02, "joint_friction": 3.0, "hub_mass": 2.0,
+                                "hub_inertia": 0.3}) for lk in thin_links(theory=theory))
+    m = ChainModel(ChainParams(links=links, stiffening=stiff, gravity=9.81, payload_mass=1.0, payload_inertia=0.1))
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        # axial coordinates at rest: their ~5e3 rad/s oscillation would swamp the difference quotient
+        Q, Qd = random_state(m, rng, 1e-2, bending_only=True)
+        Qd[2:] = rng.normal(0, 1e-2, m.n_dof - 2)
+        tau = rng.normal(0, 20, 2)
+        Qdd = m.forward(Q, Qd, tau)
+        eps = 1e-7
+        dE = (m.energy(Q + eps * Qd, Qd + eps * Qdd) - m.energy(Q - eps * Qd, Qd - eps * Qdd)) / (2 * eps)
+        power = Qd[:2] @ tau - Qd @ m.C @ Qd
+        scale = np.abs(Qd[:2] * tau).sum() + abs(Qd @ m.C @ Qd) + 1.0
+        assert abs(dE - power) < 1e-6 * scale
+    # no gravity: H_base changes only by the torque at joint 1 (and its friction)
+    m = ChainModel(ChainParams(links=links, stiffening=stiff))
+    for _ in range(3):
+        Q, Qd = random_state(m, rng, 1e-2)
+        tau = rng.normal(0, 20, 2)
+        Qdd = m.forward(Q, Qd, tau)
+        eps = 1e-6
+        dH = (m.base_angular_momentum(Q + eps * Qd, Qd + eps * Qdd)
+              - m.base_angular_momentum(Q - eps * Qd, Qd - eps * Qdd)) / (2 * eps)
+        assert dH == pytest.approx(tau[0] - m.C[0, 0] * Qd[0], rel=1e-6, abs=1e-6)
+
+
+@pytest.mark.parametrize("stiff", [True, False])
+def test_free_chain_conserves_energy_and_base_angular_momentum(stiff):
+    """Integrated with the adaptive reference: E and H_base stay constant to the solver's tolerance."""
+    m = ChainModel(ChainParams(links=thin_links(modes=2), stiffening=stiff))
+    rng = np.random.default_rng(3)
+    Q0, Qd0 = random_state(m, rng, 2e-2, bending_only=True)
+    t = np.linspace(0, 1.0, 11)
+    # DOP853: the slender links' stiffest modes (~3e3 rad/s with 2 modes) are cheap for an explicit method
+    _, Q, Qd = reference_torque(m, t, Q0, Qd0, lambda t: np.array([0.0, 5.0 * np.sin(3 * t)]),
+                                rtol=1e-9, atol=1e-11, method="DOP853")
+    H = np.array([m.base_angular_momentum(q, qd) for q, qd in zip(Q, Qd)])
+    assert np.abs(H - H[0]).max() < 1e-7 * abs(H[0])  # joint 2's torque is internal
+    _, Q, Qd = reference_torque(m, t, Q0, Qd0, lambda t: np.zeros(2), rtol=1e-9, atol=1e-11, method="DOP853")
+    E = np.array([m.energy(q, qd) for q, qd in zip(Q, Qd)])
+    assert np.abs(E - E[0]).max() < 1e-7 * abs(E[0])
+    assert np.ptp(Q[:, 2:]) > 1e-3  # the links really vibrated
+
+
+def test_fixed_step_energy_error_converges_at_second_order():
+    m = ChainModel(ChainParams(links=thin_links()))
+    rng = np.random.default_rng(3)
+    Q0, Qd0 = random_state(m, rng, 2e-2, bending_only=True)
+    drift = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        ga = GeneralizedAlpha(m, dt, rho_inf=1.0, tol=1e-12, max_iterations=20)
+        st = ga.initial_state(Q0, Qd0)
+        E0 = m.energy(st.Q, st.Qd)
+        worst = 0.0
+        for _ in range(int(round(0.5 / dt))):
+            ga.step(st, tau=np.zeros(2))
+            worst = max(worst, abs(m.energy(st.Q, st.Qd) - E0))
+        drift.append(worst / E0)
+    # halving dt cuts the error ~4× (second order); measured 3.8× and 7×
+    assert drift[0] / drift[1] > 3.0 and drift[1] / drift[2] > 3.0
+    assert drift[2] < 1e-3
+
+
+def test_energy_conserved_with_gravity_payload_and_hubs():
+    links = tuple(LinkParams(**{**lk.__dict__, "hub_mass": 3.0, "hub_inertia": 0.2}) for lk in thin_links(modes=2))
+    m = ChainModel(ChainParams(links=links, gravity=9.81, payload_mass=1.0, payload_inertia=0.05))
+    Q0 = np.zeros(m.n_dof)
+    Q0[:2] = [0.3, -0.5]
+    t = np.linspace(0, 1.0, 11)
+    _, Q, Qd = reference_torque(m, t, Q0, np.zeros(m.n_dof), lambda t: np.zeros(2), rtol=1e-9, atol=1e-11,
+                                method="DOP853")
+    E = np.array([m.energy(q, qd) for q, qd in zip(Q, Qd)])
+    assert np.ptp(Q[:, 0]) > 0.1  # it really fell
+    assert np.abs(E - E[0]).max() < 1e-7 * np.abs(E).max()
+
+
+def rigid_two_link(L1, L2, m1, m2, th, thd, thdd):
+    """Closed-form inverse dynamics of two uniform rods (horizontal plane)."""
+    c2, s2 = np.cos(th[1]), np.sin(th[1])
+    M = np.array([[m1 * L1**2 / 3 + m2 * (L1**2 + L2**2 / 3 + L1 * L2 * c2), m2 * (L2**2 / 3 + L1 * L2 * c2 / 2)],
+                  [m2 * (L2**2 / 3 + L1 * L2 * c2 / 2), m2 * L2**2 / 3]])
+    h = np.array([-m2 * L1 * L2 * s2 * (thd[0] * thd[1] + thd[1] ** 2 / 2), m2 * L1 * L2 * s2 * thd[0] ** 2 / 2])
+    return M @ thdd + h
+
+
+def test_undeformed_chain_has_rigid_two_link_dynamics():
+    m = ChainModel(ChainParams(links=thin_links()))
+    rng = np.random.default_rng(4)
+    L1, L2 = (lk.params.length for lk in m.links)
+    m1, m2 = (lk.params.mass for lk in m.links)
+    for _ in range(5):
+        Q = np.zeros(m.n_dof)
+        Qd = np.zeros(m.n_dof)
+        Q[:2], Qd[:2] = rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2)
+        thdd = rng.uniform(-1, 1, 2)
+        M, h = m.dynamics(Q, Qd)
+        np.testing.assert_allclose(M[:2, :2] @ thdd + h[:2], rigid_two_link(L1, L2, m1, m2, Q[:2], Qd[:2], thdd),
+                                   rtol=1e-10, atol=1e-10)
+
+
+def test_torques_approach_rigid_inverse_dynamics_as_links_stiffen():
+    motion = paper_maneuver(2, Ts=15.0, omega_s=1.0)
+    errs = []
+    for factor in (1.0, 100.0, 1e4):
+        links = thin_links(youngs_modulus=68.952e9 * factor)
+        m = ChainModel(ChainParams(links=links))
+        ga = GeneralizedAlpha(m, 0.01)
+        st = ga.initial_state(np.zeros(m.n_dof), motion=motion)
+        err, peak = 0.0, 0.0
+        L1, L2 = (lk.params.length for lk in m.links)
+        m1, m2 = (lk.params.mass for lk in m.links)
+        for _ in range(1500):  # through the peak torques (T_s = 15 s)
+            ga.step(st, motion=motion)
+            rigid = rigid_two_link(L1, L2, m1, m2, *motion(st.t))
+            err = max(err, np.abs(st.tau - rigid).max())
+            peak = max(peak, np.abs(rigid).max())
+        errs.append(err / peak)
+    # The (1 − cos) profile starts with a jump in jerk, so the residual vibration in the
+    # torques falls like 1/ω ∝ E^(-1/2): ×100 stiffer links, ~10× closer to rigid.
+    assert errs[0] > errs[1] * 5 > errs[2] * 25
+    assert errs[2] < 1e-3
+
+
+def test_prescribed_motion_torques_fed_back_reproduce_the_motion():
+    m = ChainModel(ChainParams(links=thin_links()))
+    motion = paper_maneuver(2, Ts=15.0, omega_s=1.0)
+    t = np.linspace(0.0, 4.0, 801)
+    _, Qp, Qdp, tau = reference_prescribed(m, t, motion, rtol=1e-10, atol=1e-12)
+    spline = CubicSpline(t, tau)
+    Q0, Qd0 = Qp[0], Qdp[0]
+    _, Qt, _ = reference_torque(m, t[::40], Q0, Qd0, spline, rtol=1e-10, atol=1e-12)
+    theta_ref = np.array([motion(tk)[0] for tk in t[::40]])
+    assert np.abs(Qt[:, :2] - theta_ref).max() < 1e-5  # rad, over a 1.2 rad deployment
+    # and the elastic response matches too (tip deflection of the order of centimetres)
+    np.testing.assert_allclose(Qt[:, 2:], Qp[::40, 2:], atol=1e-6)
+
+
+def test_timoshenko_and_euler_bernoulli_agree_for_slender_links_differ_for_thick():
+    """Shear and rotary inertia matter only for thick links (the paper's central comparison)."""
+    res = {}
+    for name, links in (("thin", thin_links), ("thick", thick_links)):
+        for th in ("euler_bernoulli", "timoshenko"):
+            lk = ChainModel(ChainParams(links=links(theory=th))).links[0]
+            res[name, th] = lk.clamped_frequencies
+    thin = res["thin", "timoshenko"][0] / res["thin", "euler_bernoulli"][0]
+    thick = res["thick", "timoshenko"][0] / res["thick", "euler_bernoulli"][0]
+    assert 1 - thin < 1e-4
+    assert 1 - thick > 5e-3
