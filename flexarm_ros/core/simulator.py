@@ -5,8 +5,9 @@ state, and arbitrates the commands in force:
 
 * ``torque``      – joint torques held until replaced (forward_command_controller);
 * ``trajectory``  – a JointTrajectory followed either exactly, as prescribed
-  motion (the paper's inverse dynamics; the torques it needs are reported), or
-  through a joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇);
+  motion (the paper's inverse dynamics; the torques it needs are reported; after
+  the last point the joints stay prescribed at rest there), or through a joint
+  servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇);
 * ``position``    – position set-points through the same servo (a
   JointState command with positions).
 
@@ -218,12 +219,6 @@ class Simulator:
             self.status.fault = str(exc)
             self.status.events.append(f"fault: {exc}")
             return None
-        if traj is not None and s.trajectory_mode == "exact" and st.t >= traj.t1:
-            # trajectory finished: keep the arm where it ended through the servo
-            self.setpoint = traj.final.copy()
-            self.tau_cmd = np.zeros(self.N)
-            self.trajectory = None
-            self.status.mode = "position"
         self.status.steps += 1
         self.outputs = self.model.outputs(st.t, st.Q, st.Qd, st.Qdd)
         return self.outputs

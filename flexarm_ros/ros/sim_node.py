@@ -88,6 +88,7 @@ class SimNode(Node):
         self.N = len(self.joint_names)
         self.lock = threading.Lock()
         self.rejected = 0
+        self._warned: dict = {}
         self.last_rejection = ""
         self.overruns = 0
         self.slips = 0
@@ -192,9 +193,14 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ commands
     def _reject(self, topic: str, exc: Exception) -> None:
+        """Count, remember and log a rejection; the same fault (topic + field) at most once a second."""
         self.rejected += 1
         self.last_rejection = f"{topic}: {exc}"
-        self.get_logger().warning(f"rejected command on {topic}: {exc}", throttle_duration_sec=1.0)
+        key = (topic, str(exc).split(":", 1)[0])
+        now = time.monotonic()
+        if now - self._warned.get(key, -1e9) >= 1.0:
+            self._warned[key] = now
+            self.get_logger().warning(f"rejected command on {topic}: {exc}")
 
     def _on_effort(self, msg) -> None:
         try:
@@ -295,6 +301,7 @@ class SimNode(Node):
         perf = time.perf_counter
         diag_period = 1.0 / self.cfg["diagnostics_rate"]
         next_diag = perf()
+        next_idle_pub = perf()
         win_wall, win_sim = perf(), self.sim.t
         anchor_wall, anchor_sim = perf(), self.sim.t
         with self.lock:
@@ -317,7 +324,11 @@ class SimNode(Node):
                 win_wall, win_sim = now, t_sim
                 next_diag = now + diag_period
                 self._publish_diagnostics()
-            if out is None:  # paused or fault
+            if out is None:  # paused or fault: keep the last state visible to late joiners
+                if now >= next_idle_pub and self.sim.status.state == "paused":
+                    with self.lock:
+                        self._publish(self.sim.outputs, force=True)
+                    next_idle_pub = now + 0.1
                 self._stop.wait(0.002)
                 anchor_wall, anchor_sim = perf(), self.sim.t
                 continue

@@ -1,0 +1,118 @@
+"""`pd_controller`: an example joint-space PD controller in the loop with `sim`.
+
+Subscribes ``joint_states`` (and each link's ``tip_deflection`` when tip feedback
+is on), publishes torques to the simulator's ``effort_commands`` at every
+joint-state sample (so it runs at the simulator's rate, in sim time):
+
+    τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) − K_tip · v̇_tip / L
+
+``mode: target`` holds ``target`` (rad); ``mode: paper`` tracks the paper's
+manoeuvre (joint 1 deploys θ0 → 0, joint 2 spins up to ω_s over T_s) as a
+reference trajectory, starting at the first joint state received. The tip
+term (off by default) damps link vibration with the rate of the measured
+tip deflection.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from ..core.trajectories import paper_maneuver
+from .dds import ensure_loopback
+
+import rclpy  # noqa: E402
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+
+class PDController(Node):
+    def __init__(self, **kwargs):
+        super().__init__("pd_controller", **kwargs)
+
+        def p(name, default, desc):
+            return self.declare_parameter(name, default, ParameterDescriptor(description=desc)).value
+
+        self.joint_names = list(p("joint_names", ["joint1", "joint2"], "joints, in the simulator's order"))
+        N = len(self.joint_names)
+        self.mode = p("mode", "target", "target (hold `target`) or paper (track the paper's manoeuvre)")
+        if self.mode not in ("target", "paper"):
+            raise ValueError(f"mode: must be target or paper, got {self.mode!r}")
+        self.target = np.array(p("target", [0.0] * N, "joint targets, rad"), dtype=float)
+        self.kp = np.array(p("kp", [2000.0, 200.0][:N] + [200.0] * max(0, N - 2), "N m/rad"), dtype=float)
+        self.kd = np.array(p("kd", [400.0, 40.0][:N] + [40.0] * max(0, N - 2), "N m s/rad"), dtype=float)
+        self.k_tip = np.array(p("k_tip", [0.0] * N, "tip-deflection-rate gains, N m s"), dtype=float)
+        self.link_names = list(p("link_names", [f"link{i + 1}" for i in range(N)], "links (tip topics)"))
+        self.link_lengths = np.array(p("link_lengths", [8.0] * N, "link lengths, m (tip term)"), dtype=float)
+        self.Ts = p("Ts", 15.0, "paper manoeuvre time, s")
+        self.omega_s = p("omega_s", 1.0, "paper manoeuvre spin rate, rad/s")
+        sim = p("sim_node", "/flexarm_sim", "the simulator node whose topics to use")
+        for name in ("target", "kp", "kd", "k_tip"):
+            if len(getattr(self, name)) != N:
+                raise ValueError(f"{name}: need {N} values (one per joint)")
+        self.pub = self.create_publisher(Float64MultiArray, f"{sim}/effort_commands", 10)
+        self.create_subscription(JointState, "joint_states", self._on_state, 10)
+        self.tip = np.zeros(N)
+        self.tip_rate = np.zeros(N)
+        self._tip_t = [None] * N
+        for i, ln in enumerate(self.link_names):
+            self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection",
+                                     lambda m, i=i: self._on_tip(i, m), 10)
+        self.t0 = None
+        self.motion = None
+        self.theta0 = None
+
+    def _on_tip(self, i: int, msg) -> None:
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if self._tip_t[i] is not None and t > self._tip_t[i]:
+            self.tip_rate[i] = (msg.point.y - self.tip[i]) / (t - self._tip_t[i])
+        self.tip[i], self._tip_t[i] = msg.point.y, t
+
+    def _on_state(self, msg) -> None:
+        try:
+            idx = [list(msg.name).index(n) for n in self.joint_names]
+        except ValueError:
+            self.get_logger().warning("joint_states without the configured joints", throttle_duration_sec=2.0)
+            return
+        th = np.array(msg.position)[idx]
+        thd = np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx))
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if self.t0 is None:
+            self.t0 = t
+            if self.mode == "paper":
+                self.motion = paper_maneuver(len(idx), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
+                self.theta0 = th.copy()
+        if self.mode == "paper":
+            th_d, thd_d, _ = self.motion(t - self.t0)
+            th_d = th_d + np.r_[0.0, self.theta0[1:]]
+        else:
+            th_d, thd_d = self.target, np.zeros_like(self.target)
+        tau = self.kp * (th_d - th) + self.kd * (thd_d - thd) - self.k_tip * self.tip_rate / self.link_lengths
+        self.pub.publish(Float64MultiArray(data=tau.tolist()))
+
+
+def main(args=None) -> int:
+    ensure_loopback()
+    rclpy.init(args=args)
+    try:
+        node = PDController()
+    except ValueError as exc:
+        print(f"pd_controller: configuration error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

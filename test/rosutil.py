@@ -1,0 +1,109 @@
+"""Helpers for the ROS tests: start the real `sim` executable, talk to it from an rclpy node."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+class SimProcess:
+    """`python -m flexarm_ros.sim` as a subprocess (its stdout/stderr kept for the assertions)."""
+
+    def __init__(self, params_file: str | None = None, params: dict | None = None, module="flexarm_ros.sim",
+                 executable: list[str] | None = None, env: dict | None = None):
+        cmd = executable or [sys.executable, "-m", module]
+        cmd += ["--ros-args"]
+        if params_file:
+            cmd += ["--params-file", str(params_file)]
+        for k, v in (params or {}).items():
+            if isinstance(v, bool):
+                v = str(v).lower()
+            elif isinstance(v, (list, tuple)):
+                v = "[" + ",".join(str(float(x)) if not isinstance(x, str) else x for x in v) + "]"
+            cmd += ["-p", f"{k}:={v}"]
+        self.log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"flexarm_sim_{os.getpid()}_{time.time_ns()}.log",
+                        "w+")
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
+                                     env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}, cwd=str(ROOT))
+
+    def output(self) -> str:
+        self.log.flush()
+        self.log.seek(0)
+        return self.log.read()
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self) -> int:
+        if self.alive():
+            self.proc.send_signal(2)  # SIGINT, like Ctrl-C
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        return self.proc.returncode
+
+
+class Probe(Node):
+    """Records joint states and diagnostics; calls services."""
+
+    def __init__(self, name="flexarm_probe", sim="/flexarm_sim"):
+        super().__init__(name)
+        self.sim = sim
+        self.states: list = []
+        self.diags: list = []
+        self.create_subscription(JointState, "/joint_states", self.states.append, 10000)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diags.append, 100)
+
+    def spin_until(self, predicate, timeout: float = 20.0, what: str = "condition") -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=0.02)
+            if predicate():
+                return
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=0.01)
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        cli = self.create_client(srv_type, f"{self.sim}/{name}")
+        if not cli.wait_for_service(timeout_sec=timeout):
+            raise AssertionError(f"service {self.sim}/{name} not available")
+        fut = cli.call_async(request)
+        self.spin_until(fut.done, timeout, f"reply of {name}")
+        self.destroy_client(cli)
+        return fut.result()
+
+    def last_diag(self) -> dict:
+        if not self.diags:
+            return {}
+        st = self.diags[-1].status[0]
+        level = st.level if isinstance(st.level, int) else ord(st.level)
+        return {"level": level, "message": st.message, **{kv.key: kv.value for kv in st.values}}
+
+    def wait_for_sim(self, proc: SimProcess, timeout: float = 30.0) -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=0.05)
+            if self.states:
+                return
+            if not proc.alive():
+                raise AssertionError(f"sim exited with {proc.proc.returncode}:\n{proc.output()}")
+        raise AssertionError(f"no joint_states from the sim within {timeout} s:\n{proc.output()}")

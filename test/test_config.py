@@ -1,0 +1,57 @@
+"""Configuration failures: each raises ConfigError naming the field."""
+import pytest
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, ConfigError, LinkParams, chain_from_mapping, load_yaml
+
+
+@pytest.mark.parametrize("field,value,needle", [
+    ("length", -1.0, "links[0].length"),
+    ("length", float("nan"), "links[0].length"),
+    ("modes", 0, "links[0].modes"),
+    ("modes", 2.5, "links[0].modes"),
+    ("theory", "bernoulli", "links[0].theory"),
+    ("basis", "fourier", "links[0].basis"),
+    ("poisson_ratio", 0.7, "links[0].poisson_ratio"),
+    ("damping_ratio", -0.1, "links[0].damping_ratio"),
+    ("density", "heavy", "links[0].density"),
+])
+def test_bad_link_value_names_the_field(field, value, needle):
+    with pytest.raises(ConfigError, match=needle.replace("[", r"\[").replace("]", r"\]")):
+        ChainModel(ChainParams(links=(LinkParams(**{field: value}),)))
+
+
+def test_bad_chain_values_name_the_field():
+    with pytest.raises(ConfigError, match="gravity"):
+        ChainParams(gravity=-9.81).validated()
+    with pytest.raises(ConfigError, match="payload_mass"):
+        ChainParams(payload_mass=float("inf")).validated()
+    with pytest.raises(ConfigError, match="stiffening"):
+        ChainParams(stiffening="yes").validated()
+    with pytest.raises(ConfigError, match="links"):
+        ChainParams(links=()).validated()
+
+
+def test_mapping_errors_name_the_link_and_key():
+    with pytest.raises(ConfigError, match=r"link2\.lenght: unknown link parameter"):
+        chain_from_mapping({"links": ["link1", "link2"], "link2": {"lenght": 1.0}})
+    with pytest.raises(ConfigError, match=r"elbow\.length"):
+        chain_from_mapping({"links": ["elbow"], "elbow": {"length": 0.0}})
+    with pytest.raises(ConfigError, match="links: must be a non-empty list"):
+        chain_from_mapping({"links": []})
+
+
+def test_yaml_files_load_and_bad_files_are_named(tmp_path, root):
+    for name in ("thin_arm", "thick_arm", "spinup_beam"):
+        chain = load_yaml(str(root / "config" / f"{name}.yaml"))
+        assert chain.links[0].density == 2766.7
+    assert load_yaml(str(root / "config" / "thick_arm.yaml")).links[1].length == 0.25
+    with pytest.raises(ConfigError, match="no such file"):
+        load_yaml(str(tmp_path / "missing.yaml"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("a: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_yaml(str(bad))
+    bad.write_text("/**:\n  ros__parameters:\n    links: [l1]\n    l1: {modes: 0}\n")
+    with pytest.raises(ConfigError, match=r"l1\.modes"):
+        load_yaml(str(bad))
