@@ -23,7 +23,9 @@ def peak_errors(links, stiff, omega_s, dt, t_end):
         t.append(st.t)
         tip.append(m.tip_deflection_rows @ st.Q)
         tau.append(st.tau.copy())
-    _, Qr, _, taur = reference_prescribed(m, np.array(t), motion, rtol=1e-8, atol=1e-11)
+    # rtol 1e-6 agrees with rtol 1e-8 to 2e-8 of the peak here, and costs seconds instead of minutes
+    atol = 1e-9 * (links[0].length / 8.0) ** 2
+    _, Qr, _, taur = reference_prescribed(m, np.array(t), motion, rtol=1e-6, atol=atol)
     tipr = Qr @ m.tip_deflection_rows.T
     tip, tau = np.array(tip), np.array(tau)
     e_tip = np.abs(tip - tipr).max(0) / np.abs(tipr).max(0)
