@@ -265,3 +265,17 @@ def test_bad_parameter_file_exits_1_naming_the_field(tmp_path, override, needle)
     assert res.returncode == 1, res.stdout + res.stderr
     assert needle in res.stderr, res.stderr
     assert "configuration error" in res.stderr
+
+
+def test_joint_state_commands_drive_the_servo_like_joint_state_topic_hardware_interface(probe):
+    proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0}, THICK)
+    try:
+        pub = probe.create_publisher(JointState, "/flexarm_sim/joint_commands", 10)
+        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "joint command subscriber")
+        pub.publish(JointState(name=["joint2", "joint1"], position=[0.2, 1.2]))
+        probe.spin_for(0.3)
+        assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
+        collect_until(probe, 2.0)
+    finally:
+        proc.stop()
+    np.testing.assert_allclose(probe.states[-1].position, [1.2, 0.2], atol=0.01)

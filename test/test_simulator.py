@@ -1,0 +1,97 @@
+"""The simulator's update step (no ROS): command arbitration, watchdog, faults, reset."""
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, LinkParams
+from flexarm_ros.core.simulator import SimSettings, Simulator
+
+from conftest import thick_links
+
+
+def make(**kw):
+    settings = SimSettings(**{"kp": (20.0, 2.0), "kd": (0.4, 0.04), **kw})
+    return Simulator(ChainModel(ChainParams(links=thick_links())), settings)
+
+
+def test_watchdog_zero_torque_after_timeout_reported_once():
+    sim = make(command_timeout=0.05)
+    sim.command_torque(np.array([0.05, 0.0]))
+    for _ in range(40):
+        sim.update()
+    assert not sim.status.watchdog_tripped and sim.state.tau[0] == 0.05
+    for _ in range(20):
+        sim.update()
+    assert sim.status.watchdog_tripped and sim.state.tau[0] == 0.0
+    assert sum("no command" in e for e in sim.status.events) == 1
+    sim.command_torque(np.array([0.01, 0.0]))
+    sim.update()
+    assert not sim.status.watchdog_tripped and sim.state.tau[0] == 0.01
+
+
+def test_watchdog_hold_keeps_the_position_at_the_timeout():
+    sim = make(command_timeout=0.05, timeout_action="hold")
+    sim.command_torque(np.array([0.05, 0.01]))
+    for _ in range(51):
+        sim.update()
+    held = sim.state.Q[:2].copy()
+    for _ in range(1500):
+        sim.update()
+    np.testing.assert_allclose(sim.state.Q[:2], held, atol=2e-3)  # the servo pulls it back and holds
+    assert np.abs(sim.state.Qd[:2]).max() < 1e-2
+
+
+def test_exact_trajectory_is_followed_exactly_and_servo_closely():
+    for mode, tol in (("exact", 1e-12), ("servo", 0.02)):
+        sim = make(trajectory_mode=mode)
+        sim.command_trajectory(0.0, [0.5], [[0.3, -0.2]], [[0.0, 0.0]])
+        for _ in range(800):
+            sim.update()
+        np.testing.assert_allclose(sim.state.Q[:2], [0.3, -0.2], atol=tol)
+
+
+def test_future_trajectory_replaces_the_running_one_at_its_start_time():
+    sim = make()
+    sim.command_trajectory(0.0, [1.0], [[1.0, 0.0]])
+    sim.command_trajectory(0.2, [0.3], [[-0.5, 0.5]])   # starts at t = 0.2 s
+    for _ in range(100):
+        sim.update()
+    assert sim.state.Q[0] == pytest.approx(0.1, abs=1e-9)  # the first one, linear, at t = 0.1
+    for _ in range(500):
+        sim.update()
+    np.testing.assert_allclose(sim.state.Q[:2], [-0.5, 0.5], atol=1e-12)
+
+
+def test_divergence_is_a_fault_state_kept_finite_and_reset_recovers():
+    beam = LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9)
+    sim = Simulator(ChainModel(ChainParams(links=(beam,), stiffening=False)),
+                    SimSettings(dt=0.01, kp=(200.0,), kd=(40.0,), command_timeout=0.0))
+    sim.command_trajectory(0.0, [10.0, 30.0], [[60.0], [300.0]], [[12.0], [12.0]])
+    for _ in range(3000):
+        if sim.update() is None:
+            break
+    assert sim.status.state == "fault" and "divergence" in sim.status.fault
+    assert np.all(np.isfinite(sim.state.Q)) and sim.update() is None and sim.single_step() is None
+    sim.reset()
+    assert sim.status.state == "running" and sim.t == 0.0 and np.all(sim.state.Q == 0.0)
+
+
+def test_pause_and_single_step():
+    sim = make(initial_positions=(math.pi / 2, 0.0))
+    sim.pause(True)
+    assert sim.update() is None and sim.t == 0.0
+    assert sim.single_step() is not None and sim.t == pytest.approx(0.001)
+    sim.pause(False)
+    sim.update()
+    assert sim.t == pytest.approx(0.002)
+
+
+def test_bad_settings_name_the_field():
+    with pytest.raises(ValueError, match="kp"):
+        make(kp=(1.0,))
+    with pytest.raises(ValueError, match="initial_positions"):
+        make(initial_positions=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="timeout_action"):
+        make(timeout_action="brake")
