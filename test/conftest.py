@@ -35,3 +35,13 @@ def thick_links(**kw):
 @pytest.fixture
 def root():
     return ROOT
+
+
+@pytest.fixture(scope="module")
+def ros_context():
+    """rclpy initialised for the module's test nodes (on loopback, see above)."""
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.shutdown()

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PointStamped
 
 from rosutil import ROOT, Probe, SimProcess, stamp_s
@@ -15,11 +14,7 @@ from rosutil import ROOT, Probe, SimProcess, stamp_s
 THICK = ROOT / "config" / "thick_arm.yaml"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
+pytestmark = pytest.mark.usefixtures("ros_context")
 
 
 def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():

@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import AccelStamped, PointStamped, PoseStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
@@ -26,11 +25,7 @@ THIN = ROOT / "config" / "thin_arm.yaml"
 THICK = ROOT / "config" / "thick_arm.yaml"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
+pytestmark = pytest.mark.usefixtures("ros_context")
 
 
 @pytest.fixture
@@ -167,7 +162,9 @@ def test_reset_pause_and_single_step(probe):
         probe.spin_for(0.5)
         assert stamp_s(probe.states[-1]) == t_paused  # nothing advances while paused
         assert abs(probe.states[-1].position[0] - math.pi / 2) > 1e-3
-        assert not probe.call(Trigger, "step", Trigger.Request()).success is False
+        assert probe.call(Trigger, "step", Trigger.Request()).success     # lockstep again
+        probe.spin_until(lambda: stamp_s(probe.states[-1]) > t_paused, 5, "one more step")
+        assert stamp_s(probe.states[-1]) == pytest.approx(t_paused + 0.001, abs=1e-9)
         assert probe.call(Trigger, "reset", Trigger.Request()).success
         probe.spin_until(lambda: stamp_s(probe.states[-1]) == 0.0, 5, "reset state")
         np.testing.assert_allclose(probe.states[-1].position, [math.pi / 2, 0.0], atol=1e-12)
