@@ -236,3 +236,27 @@ def test_timoshenko_and_euler_bernoulli_agree_for_slender_links_differ_for_thick
     thick = res["thick", "timoshenko"][0] / res["thick", "euler_bernoulli"][0]
     assert 1 - thin < 1e-4
     assert 1 - thick > 5e-3
+
+
+@pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
+def test_centerline_and_tip_outputs_agree_with_independent_kinematics(theory):
+    m = ChainModel(ChainParams(links=thin_links(theory=theory)))
+    rng = np.random.default_rng(7)
+    Q, Qd = random_state(m, rng, 0.05)
+    line = m.centerline(Q, 11)
+    tip = world_points(m, Q)[-1][-1]          # the last link's tip sample point
+    np.testing.assert_allclose(line[-1], tip, atol=1e-12)
+    np.testing.assert_allclose(m.outputs(0.0, Q, Qd).tip_position, tip, atol=1e-12)
+    o = m.outputs(0.0, Q, Qd)
+    for i, lk in enumerate(m.links):
+        u, v = lk.deflection(Q[m.layout.link(i)], np.array([lk.params.length]), m.stiffening)
+        assert o.tip_u[i] == pytest.approx(u[0], abs=1e-12) and o.tip_v[i] == pytest.approx(v[0], abs=1e-12)
+    # tip acceleration: finite difference of the tip velocity along (Q̇, Q̈)
+    Qdd = m.forward(Q, Qd, np.array([3.0, -1.0]))
+    eps = 1e-6
+
+    def tip_vel(Q_, Qd_):
+        return (m.outputs(0, Q_ + 1e-7 * Qd_, Qd_).tip_position - m.outputs(0, Q_ - 1e-7 * Qd_, Qd_).tip_position) / 2e-7
+
+    acc_fd = (tip_vel(Q + eps * Qd, Qd + eps * Qdd) - tip_vel(Q - eps * Qd, Qd - eps * Qdd)) / (2 * eps)
+    np.testing.assert_allclose(m.outputs(0.0, Q, Qd, Qdd).tip_acceleration, acc_fd, rtol=1e-4, atol=1e-4)

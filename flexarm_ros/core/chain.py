@@ -139,6 +139,7 @@ class ChainModel:
             self.tip_deflection_rows[i, o + lk.sl_v.start:o + lk.sl_v.stop] = lk.Phi_v[-1]
         self.link_lengths = np.array([lk.params.length for lk in self.links])
 
+        self._centerline_cache: dict = {}
         self.B = np.zeros((nd, N))
         self.B[:N, :N] = np.eye(N)
 
@@ -286,13 +287,26 @@ class ChainModel:
                        tip_angle=float(self.tip_angle_row @ Q), tip_acceleration=acc, energy=float(E))
 
     def centerline(self, Q: np.ndarray, points_per_link: int = 11) -> np.ndarray:
-        """Deformed centre line in the world frame, shape (N·points_per_link, 2), m."""
+        """Deformed centre line in the world frame, shape (N·points_per_link, 2), m.
+
+        The shapes at the sample points are computed once per points_per_link and cached
+        (the node draws markers at tens of Hz).
+        """
+        if points_per_link not in self._centerline_cache:
+            rows = []
+            for lk in self.links:
+                x = np.linspace(0.0, lk.params.length, points_per_link)
+                rows.append((x, modes_stretch(x, lk), lk.bending(x, 0)[0], lk.foreshortening_kernel(x)))
+            self._centerline_cache[points_per_link] = rows
         out = []
         O = np.zeros(2)
-        for i, lk in enumerate(self.links):
+        for i, (lk, (x, Ps, Pv, H)) in enumerate(zip(self.links, self._centerline_cache[points_per_link])):
             e = Q[self.layout.link(i)]
-            x = np.linspace(0.0, lk.params.length, points_per_link)
-            u, v = lk.deflection(e, x, self.stiffening)
+            qv = e[lk.sl_v]
+            u = Ps @ e[lk.sl_s]
+            if self.stiffening:
+                u = u - 0.5 * (H @ qv) @ qv
+            v = Pv @ qv
             alpha = self.alpha_rows[i] @ Q
             ca, sa = np.cos(alpha), np.sin(alpha)
             X = x + u
@@ -300,3 +314,9 @@ class ChainModel:
             out.append(pts)
             O = pts[-1]
         return np.vstack(out)
+
+
+def modes_stretch(x: np.ndarray, lk: LinkModel) -> np.ndarray:
+    from .modes import stretch_shapes
+
+    return stretch_shapes(x, lk.params.length, lk.n_s)
