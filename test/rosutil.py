@@ -72,15 +72,21 @@ class Probe(Node):
     def spin_until(self, predicate, timeout: float = 20.0, what: str = "condition") -> None:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            rclpy.spin_once(self, timeout_sec=0.02)
+            self.drain()
             if predicate():
                 return
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
+    def drain(self, max_callbacks: int = 500) -> None:
+        """Wait up to 20 ms for work, then take every callback already queued (1 kHz topics pile up)."""
+        rclpy.spin_once(self, timeout_sec=0.02)
+        for _ in range(max_callbacks):
+            rclpy.spin_once(self, timeout_sec=0.0)
+
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            rclpy.spin_once(self, timeout_sec=0.01)
+            self.drain()
 
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         cli = self.create_client(srv_type, f"{self.sim}/{name}")

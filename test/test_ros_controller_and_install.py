@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
+from std_srvs.srv import SetBool
 
 from rosutil import ROOT, Probe, SimProcess, stamp_s
 
@@ -21,13 +22,21 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     probe = Probe()
     tips = []
     probe.create_subscription(PointStamped, "/flexarm_sim/link2/tip_deflection", tips.append, 10000)
+    # 250 Hz sensors: the Python controller and probe keep up even on a loaded machine
     sim = SimProcess(params_file=THICK, params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01,
-                                                 "command_timeout": 0.0})
+                                                 "command_timeout": 0.0, "publish_rate": 250.0,
+                                                 "start_paused": True})
     ctl = SimProcess(module="flexarm_ros.pd_controller",
                      params={"target": [0.6, -0.8], "kp": [20.0, 2.0], "kd": [0.4, 0.04]})
     try:
         probe.wait_for_sim(sim)
-        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) > 4.0, 60, "4 s of simulation")
+        # start the clock only once the controller listens and the probe hears the tip
+        probe.spin_until(lambda: probe.count_subscribers("/joint_states") >= 2 and tips, 30, "controller and tip topic")
+        assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
+        try:
+            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) > 4.0, 60, "4 s of simulation")
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\nsim:\n{sim.output()}\ncontroller:\n{ctl.output()}") from None
         assert ctl.alive(), ctl.output()
     finally:
         ctl.stop()
@@ -36,6 +45,7 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     last = probe.states[-1]
     np.testing.assert_allclose(last.position, [0.6, -0.8], atol=5e-3)
     assert np.abs(last.velocity).max() < 1e-2
+    assert tips, "no tip deflection samples"
     t = np.array([stamp_s(m) for m in tips])
     v = np.array([m.point.y for m in tips])
     early = np.abs(v[(t > 0.3) & (t < 1.0)]).max()
