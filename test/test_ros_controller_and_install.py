@@ -22,19 +22,21 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     probe = Probe()
     tips = []
     probe.create_subscription(PointStamped, "/flexarm_sim/link2/tip_deflection", tips.append, 10000)
-    # 250 Hz sensors: the Python controller and probe keep up even on a loaded machine
+    # A controller in another process acts on samples a few ms old. At a quarter of real time
+    # with 250 Hz sensors that delay stays a small fraction of the loop's 0.2 s time constant
+    # even on a loaded machine (at full speed under load, the delayed loop can go unstable).
     sim = SimProcess(params_file=THICK, params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01,
                                                  "command_timeout": 0.0, "publish_rate": 250.0,
-                                                 "start_paused": True})
+                                                 "start_paused": True, "real_time_factor": 0.25})
     ctl = SimProcess(module="flexarm_ros.pd_controller",
-                     params={"target": [0.6, -0.8], "kp": [20.0, 2.0], "kd": [0.4, 0.04]})
+                     params={"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]})
     try:
         probe.wait_for_sim(sim)
         # start the clock only once the controller listens and the probe hears the tip
         probe.spin_until(lambda: probe.count_subscribers("/joint_states") >= 2 and tips, 30, "controller and tip topic")
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         try:
-            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) > 4.0, 60, "4 s of simulation")
+            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) > 3.0, 60, "3 s of simulation")
         except AssertionError as exc:
             raise AssertionError(f"{exc}\nsim:\n{sim.output()}\ncontroller:\n{ctl.output()}") from None
         assert ctl.alive(), ctl.output()
