@@ -66,7 +66,8 @@ def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float,
     if ratio.max() > limit:
         i = int(ratio.argmax())
         raise SimulationFault("divergence", t, f"link {i + 1} tip deflection {ratio[i]:.3g} × its length exceeds "
-                              f"{limit:g} (typical causes: the un-stiffened model spun above its first bending frequency, or an unstable control loop)")
+                              f"{limit:g} (typical causes: the un-stiffened model spun above its first "
+                              "bending frequency, or an unstable control loop)")
 
 
 class GeneralizedAlpha:
