@@ -31,6 +31,7 @@ import numpy as np
 
 from .config import ChainParams
 from .link import LinkModel
+from .modes import stretch_shapes
 
 
 @dataclass(frozen=True)
@@ -296,7 +297,8 @@ class ChainModel:
             rows = []
             for lk in self.links:
                 x = np.linspace(0.0, lk.params.length, points_per_link)
-                rows.append((x, modes_stretch(x, lk), lk.bending(x, 0)[0], lk.foreshortening_kernel(x)))
+                rows.append((x, stretch_shapes(x, lk.params.length, lk.n_s), lk.bending(x, 0)[0],
+                             lk.foreshortening_kernel(x)))
             self._centerline_cache[points_per_link] = rows
         out = []
         O = np.zeros(2)
@@ -314,9 +316,3 @@ class ChainModel:
             out.append(pts)
             O = pts[-1]
         return np.vstack(out)
-
-
-def modes_stretch(x: np.ndarray, lk: LinkModel) -> np.ndarray:
-    from .modes import stretch_shapes
-
-    return stretch_shapes(x, lk.params.length, lk.n_s)

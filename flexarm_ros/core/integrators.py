@@ -54,9 +54,6 @@ class StepState:
     a: np.ndarray
     tau: np.ndarray  #: joint torques of the last step (applied or, prescribed, required), N m
 
-    def copy(self) -> "StepState":
-        return StepState(self.t, self.Q.copy(), self.Qd.copy(), self.Qdd.copy(), self.a.copy(), self.tau.copy())
-
 
 def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float, limit: float) -> None:
     """Raise SimulationFault if the state is non-finite or a tip deflects more than limit·L."""

@@ -76,7 +76,6 @@ class Simulator:
                                         divergence_limit=settings.divergence_limit)
         self.kp = np.asarray(settings.kp, dtype=float)
         self.kd = np.asarray(settings.kd, dtype=float)
-        # rigid-body feed-forward uses the same model with the links frozen
         self.reset()
 
     # ------------------------------------------------------------------
