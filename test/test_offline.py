@@ -1,0 +1,50 @@
+"""The offline command and the figures command, as a user runs them."""
+import csv
+import subprocess
+import sys
+
+import numpy as np
+
+from flexarm_ros import figures, offline
+
+
+def test_offline_writes_the_documented_columns(tmp_path, root):
+    out = tmp_path / "run.csv"
+    rc = offline.main(["--config", str(root / "config" / "thin_arm.yaml"), "--maneuver", "paper", "--t-end", "1.0",
+                       "--theory", "timoshenko", "--stiffening", "off", "--modes", "2", "--out", str(out), "--quiet"])
+    assert rc == 0
+    rows = list(csv.reader(out.open()))
+    header = rows[0]
+    for col in ("t", "theta1", "theta2", "tau1", "tau2", "tip_u1", "tip_u2", "tip_v1", "tip_v2"):
+        assert col in header
+    data = np.array(rows[1:], dtype=float)
+    assert data.shape == (101, len(header))                      # 10 ms steps, t = 0 … 1 s
+    np.testing.assert_allclose(data[-1, 0], 1.0)
+    assert data[0, header.index("theta1")] == np.float64(f"{np.pi / 2:.10g}")   # the deployment starts at 90°
+
+
+def test_offline_spinup_reference_and_module_entry(tmp_path, root):
+    out = tmp_path / "spin.csv"
+    res = subprocess.run([sys.executable, "-m", "flexarm_ros.offline", "--config", str(root / "config" / "spinup_beam.yaml"),
+                          "--maneuver", "spinup", "--t-end", "0.5", "--reference", "--out", str(out), "--quiet"],
+                         capture_output=True, text=True, cwd=str(root), timeout=120)
+    assert res.returncode == 0, res.stderr
+    rows = list(csv.reader(out.open()))
+    assert rows[0][:3] == ["t", "theta1", "theta_dot1"]
+
+
+def test_offline_bad_config_exits_1_naming_the_field(tmp_path, root):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    links: [l1]\n    l1: {length: -2.0}\n")
+    res = subprocess.run([sys.executable, "-m", "flexarm_ros.offline", "--config", str(bad), "--out",
+                          str(tmp_path / "x.csv"), "--quiet"], capture_output=True, text=True, timeout=60,
+                         cwd=str(root))
+    assert res.returncode == 1 and "l1.length" in res.stderr
+
+
+def test_figures_writes_the_eight_paper_figures(tmp_path):
+    assert figures.main(["--out", str(tmp_path), "--t-end", "0.5", "--quiet"]) == 0
+    for k in range(3, 11):
+        png = tmp_path / f"fig{k}.png"
+        assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "summary.json").exists()
