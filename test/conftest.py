@@ -42,6 +42,9 @@ def ros_context():
     """rclpy initialised for the module's test nodes (on loopback, see above)."""
     import rclpy
 
+    from rosutil import SimProcess
+
     rclpy.init()
     yield
+    SimProcess.stop_all()  # whatever a failing test left running
     rclpy.shutdown()

@@ -20,7 +20,13 @@ def stamp_s(msg) -> float:
 
 
 class SimProcess:
-    """`python -m flexarm_ros.sim` as a subprocess (its stdout/stderr kept for the assertions)."""
+    """`python -m flexarm_ros.sim` as a subprocess (its stdout/stderr kept for the assertions).
+
+    Every instance is registered so that the test session stops whatever a failing test left
+    running (stop_all), and no stale node answers the next test's service calls.
+    """
+
+    running: list["SimProcess"] = []
 
     def __init__(self, params_file: str | None = None, params: dict | None = None, module="flexarm_ros.sim",
                  executable: list[str] | None = None, env: dict | None = None):
@@ -38,6 +44,12 @@ class SimProcess:
                         "w+")
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
                                      env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}, cwd=str(ROOT))
+        SimProcess.running.append(self)
+
+    @classmethod
+    def stop_all(cls) -> None:
+        while cls.running:
+            cls.running.pop().stop()
 
     def output(self) -> str:
         self.log.flush()
@@ -48,6 +60,8 @@ class SimProcess:
         return self.proc.poll() is None
 
     def stop(self) -> int:
+        if self in SimProcess.running:
+            SimProcess.running.remove(self)
         if self.alive():
             self.proc.send_signal(2)  # SIGINT, like Ctrl-C
             try:

@@ -37,7 +37,11 @@ def probe():
 
 def start(probe, params=None, params_file=THIN):
     proc = SimProcess(params_file=params_file, params=params)
-    probe.wait_for_sim(proc)
+    try:
+        probe.wait_for_sim(proc)
+    except BaseException:
+        proc.stop()
+        raise
     return proc
 
 
