@@ -67,6 +67,22 @@ def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float,
                               "bending frequency, or an unstable control loop)")
 
 
+@dataclass
+class Servo:
+    """Joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇), clamped to ±limit (0: none); arrays (N,)."""
+
+    theta_d: np.ndarray
+    theta_d_dot: np.ndarray
+    tau_ff: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    limit: float = 0.0
+
+    def torque(self, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        tau = self.tau_ff + self.kp * (self.theta_d - theta) + self.kd * (self.theta_d_dot - theta_dot)
+        return np.clip(tau, -self.limit, self.limit) if self.limit > 0 else tau
+
+
 class GeneralizedAlpha:
     """Fixed-step generalised-α stepper for a ChainModel.
 
@@ -128,9 +144,13 @@ class GeneralizedAlpha:
             Qdd = m.forward(Q0, Qd0, tau)
         return StepState(t0, Q0, Qd0, Qdd, Qdd.copy(), np.array(tau, dtype=float))
 
-    def step(self, st: StepState, tau: np.ndarray | None = None, motion: Motion | None = None) -> StepState:
-        """Advance st by dt in place, torque-driven (tau, N m) or prescribed (motion).
+    def step(self, st: StepState, tau: np.ndarray | None = None, motion: Motion | None = None,
+             servo: "Servo | None" = None) -> StepState:
+        """Advance st by dt in place: torque-driven (tau, N m), prescribed (motion), or through a joint servo.
 
+        servo: τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇) evaluated at the end of the step, inside the
+        implicit solve, like an analogue drive: the servo's stiffness and damping are integrated by
+        the same unconditionally stable scheme as the links, whatever the gains and dt.
         Raises SimulationFault (st unchanged) on divergence or non-finite values.
         """
         m = self.model
@@ -148,16 +168,23 @@ class GeneralizedAlpha:
             th, thd, thdd = motion(t1)
             x[:N] = thdd
             Bt = np.zeros(nd)
-        else:
+        elif servo is None:
             Bt = m.B @ tau
+        else:
+            Bt = np.zeros(nd)
         a1 = base_a + (1 - af) / (1 - am) * x
         Qp, Qdp = Q1 + h * h * beta * a1, Qd1 + h * gamma * a1
         if motion is not None:
             Qp[:N], Qdp[:N] = th, thd
         S_const = self.S_const[free, free]
+        if servo is not None:
+            S_const = S_const.copy()
+            S_const[range(N), range(N)] += self.c_q * servo.kp + self.c_v * servo.kd
         converged = False
         for it in range(self.max_iterations):
             M, hv = m.dynamics(Qp, Qdp)
+            if servo is not None:
+                Bt[:N] = servo.torque(Qp[:N], Qdp[:N])
             r = M[free] @ x + hv[free] - Bt[free]
             # S is symmetric positive definite (M SPD, C and K PSD): Cholesky
             try:
@@ -179,6 +206,8 @@ class GeneralizedAlpha:
         divergence_check(m, Qp, Qdp, t1, self.divergence_limit)
         if motion is not None:
             tau_out = M[:N] @ x + hv[:N]
+        elif servo is not None:
+            tau_out = servo.torque(Qp[:N], Qdp[:N])
         else:
             tau_out = np.asarray(tau, dtype=float)
         st.t = t1

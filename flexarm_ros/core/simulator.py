@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .chain import ChainModel, Outputs
-from .integrators import GeneralizedAlpha, SimulationFault, StepState
+from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState
 from .trajectories import JointTrajectory, from_waypoints
 
 
@@ -146,13 +146,13 @@ class Simulator:
         self.hold_position = None
 
     # ------------------------------------------------------------------
-    def _servo(self, theta_d, theta_d_dot, theta_d_ddot) -> np.ndarray:
-        st = self.state
-        th, thd = st.Q[: self.N], st.Qd[: self.N]
-        tau = self.kp * (theta_d - th) + self.kd * (theta_d_dot - thd)
+    def _servo(self, theta_d, theta_d_dot, theta_d_ddot, tau_extra=None) -> Servo:
+        """The servo toward (θ_d, θ̇_d), with rigid feed-forward for θ̈_d; solved implicitly by the stepper."""
+        ff = np.zeros(self.N) if tau_extra is None else np.asarray(tau_extra, dtype=float)
         if self.settings.feedforward and theta_d_ddot is not None:
-            tau = tau + self.rigid_feedforward(theta_d, theta_d_dot, theta_d_ddot)
-        return tau
+            ff = ff + self.rigid_feedforward(theta_d, theta_d_dot, theta_d_ddot)
+        return Servo(np.asarray(theta_d, dtype=float), np.asarray(theta_d_dot, dtype=float), ff, self.kp, self.kd,
+                     self.settings.effort_limit)
 
     def rigid_feedforward(self, th, thd, thdd) -> np.ndarray:
         """Joint torques of the undeformed chain for (θ, θ̇, θ̈): the M_θθ block at e = 0."""
@@ -187,13 +187,14 @@ class Simulator:
         t1 = st.t + s.dt
         motion = None
         tau = None
+        servo = None
         traj = self.trajectory
         if traj is not None and s.trajectory_mode == "exact":
             motion = traj
         elif traj is not None:
-            tau = self._servo(*traj(t1))
+            servo = self._servo(*traj(t1))
         elif self.setpoint is not None:
-            tau = self.tau_cmd + self._servo(self.setpoint, np.zeros(self.N), None)
+            servo = self._servo(self.setpoint, np.zeros(self.N), None, self.tau_cmd)
         else:
             timeout = s.command_timeout
             if (timeout > 0 and self.status.mode == "torque" and not self.status.watchdog_tripped
@@ -204,15 +205,16 @@ class Simulator:
                     + ("zero torque" if s.timeout_action == "zero" else "holding position"))
                 if s.timeout_action == "hold":
                     self.hold_position = st.Q[: self.N].copy()
-            if self.status.watchdog_tripped:
-                tau = (self._servo(self.hold_position, np.zeros(self.N), None)
-                       if self.hold_position is not None else np.zeros(self.N))
+            if self.status.watchdog_tripped and self.hold_position is not None:
+                servo = self._servo(self.hold_position, np.zeros(self.N), None)
+            elif self.status.watchdog_tripped:
+                tau = np.zeros(self.N)
             else:
                 tau = self.tau_cmd
         if tau is not None:
             tau = self._clamp(tau)
         try:  # on a fault the stepper leaves st at the last valid state
-            self.stepper.step(st, tau=tau, motion=motion)
+            self.stepper.step(st, tau=tau, motion=motion, servo=servo)
         except SimulationFault as exc:
             self.status.state = "fault"
             self.status.fault = str(exc)
