@@ -65,8 +65,7 @@ def main() -> None:
         diag = probe.last_diag()
 
         # latency: a new torque value each time, until a joint state carries it
-        pub = probe.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "effort subscriber")
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         lat = []
         for k in range(a.commands):
             value = 0.001 * (k + 1)

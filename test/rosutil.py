@@ -102,6 +102,12 @@ class Probe(Node):
         while time.monotonic() < end:
             self.drain()
 
+    def publisher(self, msg_type, topic: str, timeout: float = 10.0):
+        """A publisher on topic, returned once the simulator's subscription has matched it."""
+        pub = self.create_publisher(msg_type, topic, 10)
+        self.spin_until(lambda: pub.get_subscription_count() > 0, timeout, f"a subscriber on {topic}")
+        return pub
+
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         cli = self.create_client(srv_type, f"{self.sim}/{name}")
         if not cli.wait_for_service(timeout_sec=timeout):

@@ -80,8 +80,7 @@ def collect_until(probe, t_end, timeout=60):
 def test_torque_command_reproduces_the_offline_core_run(probe):
     proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0})
     try:
-        pub = probe.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "effort subscriber")
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         for _ in range(10):
             pub.publish(Float64MultiArray(data=[60.0, -4.0]))
             probe.spin_for(0.05)
@@ -126,8 +125,7 @@ def trajectory(names, times, positions, velocities=None, stamp_sec=0):
 def test_trajectory_is_tracked(probe, mode):
     proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "trajectory_mode": mode}, THICK)
     try:
-        pub = probe.create_publisher(JointTrajectory, "/flexarm_sim/joint_trajectory", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "trajectory subscriber")
+        pub = probe.publisher(JointTrajectory, "/flexarm_sim/joint_trajectory")
         # joints named in the reverse order: the node must map them by name
         pub.publish(trajectory(["joint2", "joint1"], [0.5, 1.0], [[0.2, 1.2], [0.4, 1.0]], [[0.4, -0.4], [0.0, 0.0]]))
         probe.spin_for(0.3)
@@ -154,8 +152,7 @@ def test_reset_pause_and_single_step(probe):
             assert r.success, r.message
         probe.spin_until(lambda: stamp_s(probe.states[-1]) >= 0.003 - 1e-9, 5, "three steps")
         assert stamp_s(probe.states[-1]) == pytest.approx(0.003, abs=1e-9)
-        pub = probe.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "effort subscriber")
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         pub.publish(Float64MultiArray(data=[0.05, 0.0]))
         probe.spin_for(0.2)
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
@@ -180,11 +177,9 @@ def test_reset_pause_and_single_step(probe):
 def test_bad_commands_are_rejected_and_the_last_valid_one_stays(probe):
     proc = start(probe, {"real_time_factor": 1.0, "command_timeout": 0.0, "diagnostics_rate": 5.0}, THICK)
     try:
-        eff = probe.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
-        traj = probe.create_publisher(JointTrajectory, "/flexarm_sim/joint_trajectory", 10)
-        js = probe.create_publisher(JointState, "/flexarm_sim/joint_commands", 10)
-        probe.spin_until(lambda: eff.get_subscription_count() and traj.get_subscription_count()
-                         and js.get_subscription_count(), 10, "command subscribers")
+        eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        traj = probe.publisher(JointTrajectory, "/flexarm_sim/joint_trajectory")
+        js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
         eff.publish(Float64MultiArray(data=[0.02, 0.0]))
         probe.spin_for(0.3)
         bad = [
@@ -220,8 +215,7 @@ def test_bad_commands_are_rejected_and_the_last_valid_one_stays(probe):
 def test_watchdog_zeroes_torque_and_says_so_once(probe):
     proc = start(probe, {"real_time_factor": 0.0, "command_timeout": 0.2, "diagnostics_rate": 5.0}, THICK)
     try:
-        eff = probe.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
-        probe.spin_until(lambda: eff.get_subscription_count() > 0, 10, "effort subscriber")
+        eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "True", 10, "watchdog")
         assert probe.states[-1].effort[0] == 0.0
         assert proc.output().count("no command for 0.2 s") == 1
@@ -235,8 +229,7 @@ def test_divergence_is_a_fault_nothing_non_finite_is_published_and_reset_recover
     proc = start(probe, {"stiffening": False, "real_time_factor": 0.0, "command_timeout": 0.0,
                          "trajectory_mode": "exact", "diagnostics_rate": 5.0}, ROOT / "config" / "spinup_beam.yaml")
     try:
-        pub = probe.create_publisher(JointTrajectory, "/flexarm_sim/joint_trajectory", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "trajectory subscriber")
+        pub = probe.publisher(JointTrajectory, "/flexarm_sim/joint_trajectory")
         # spin to 60 rad in 10 s with a final rate of 12 rad/s
         pub.publish(trajectory(["joint1"], [10.0, 20.0], [[60.0], [180.0]], [[12.0], [12.0]]))
         probe.spin_until(lambda: probe.last_diag().get("state") == "fault", 60, "fault")
@@ -271,8 +264,7 @@ def test_bad_parameter_file_exits_1_naming_the_field(tmp_path, override, needle)
 def test_joint_state_commands_drive_the_servo_like_joint_state_topic_hardware_interface(probe):
     proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0}, THICK)
     try:
-        pub = probe.create_publisher(JointState, "/flexarm_sim/joint_commands", 10)
-        probe.spin_until(lambda: pub.get_subscription_count() > 0, 10, "joint command subscriber")
+        pub = probe.publisher(JointState, "/flexarm_sim/joint_commands")
         pub.publish(JointState(name=["joint2", "joint1"], position=[0.2, 1.2]))
         probe.spin_for(0.3)
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success

@@ -67,6 +67,11 @@ def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float,
                               "bending frequency, or an unstable control loop)")
 
 
+def clamp_torque(tau: np.ndarray, limit: float) -> np.ndarray:
+    """τ clipped to ±limit per joint, N m; limit 0 means no limit."""
+    return np.clip(tau, -limit, limit) if limit > 0 else tau
+
+
 @dataclass
 class Servo:
     """Joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇), clamped to ±limit (0: none); arrays (N,)."""
@@ -80,7 +85,7 @@ class Servo:
 
     def torque(self, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
         tau = self.tau_ff + self.kp * (self.theta_d - theta) + self.kd * (self.theta_d_dot - theta_dot)
-        return np.clip(tau, -self.limit, self.limit) if self.limit > 0 else tau
+        return clamp_torque(tau, self.limit)
 
 
 class GeneralizedAlpha:
@@ -289,7 +294,7 @@ def reference_prescribed(model: ChainModel, t_eval: np.ndarray, motion: Motion, 
     kw = {}
     if method in ("Radau", "BDF"):
         jac = _stiff_jacobian(model, slice(N, nd))
-        kw["jac"] = lambda t, y: jac(t, np.concatenate([y[:ne], y[ne:]]), motion=motion)
+        kw["jac"] = lambda t, y: jac(t, y, motion=motion)
     sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
     if not sol.success:
         raise SimulationFault("reference failed", float(sol.t[-1]), sol.message)

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .chain import ChainModel, Outputs
-from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState
+from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState, clamp_torque
 from .trajectories import JointTrajectory, from_waypoints
 
 
@@ -49,7 +49,7 @@ class SimSettings:
 class Status:
     state: str = "running"            #: running | paused | fault
     fault: str = ""
-    mode: str = "torque"              #: torque | trajectory | position | hold
+    mode: str = "torque"              #: torque | trajectory | position
     watchdog_tripped: bool = False
     steps: int = 0
     events: list = field(default_factory=list)  #: messages to report once, drained by the node
@@ -163,10 +163,6 @@ class Simulator:
         M, h = m.dynamics(Q, Qd)
         return M[: self.N, : self.N] @ thdd + h[: self.N]
 
-    def _clamp(self, tau: np.ndarray) -> np.ndarray:
-        lim = self.settings.effort_limit
-        return np.clip(tau, -lim, lim) if lim > 0 else tau
-
     def update(self) -> Outputs | None:
         """Advance one step dt unless paused or faulted; returns the new outputs (None if not stepped)."""
         if self.status.state != "running":
@@ -212,7 +208,7 @@ class Simulator:
             else:
                 tau = self.tau_cmd
         if tau is not None:
-            tau = self._clamp(tau)
+            tau = clamp_torque(tau, s.effort_limit)
         try:  # on a fault the stepper leaves st at the last valid state
             self.stepper.step(st, tau=tau, motion=motion, servo=servo)
         except SimulationFault as exc:
