@@ -25,10 +25,12 @@ kinematics, so energy and base angular momentum are first integrals.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel
 from .config import ChainParams
 from .link import LinkModel
 from .modes import stretch_shapes
@@ -84,9 +86,13 @@ class ChainModel:
     Build once (mode shapes, modal integrals and constant matrices are
     precomputed), then call :meth:`dynamics` per step; the model holds no
     time-varying state.
+
+    compiled: use the numba kernel (kernel.py) for dynamics and outputs when
+    it is available (None: when available; False: this module's numpy
+    code, the reference the kernel is tested against).
     """
 
-    def __init__(self, params: ChainParams):
+    def __init__(self, params: ChainParams, compiled: bool | None = None):
         self.params = params.validated()
         N = len(params.links)
         self.links = [LinkModel(lp, is_last=(i == N - 1), payload_mass=params.payload_mass)
@@ -143,6 +149,15 @@ class ChainModel:
         self._centerline_cache: dict = {}
         self.B = np.zeros((nd, N))
         self.B[:N, :N] = np.eye(N)
+        if compiled and not kernel.AVAILABLE:
+            raise ValueError("compiled: numba is not installed (or FLEXARM_KERNEL=0)")
+        self.compiled = kernel.AVAILABLE if compiled is None else bool(compiled)
+        self.packed = kernel.PackedModel(self) if self.compiled else None
+        if self.packed is not None:
+            lay = self.packed.layout
+            self._out_slices = tuple(lay[k] for k in ("tip_u", "tip_v", "tip_slope", "root_axial", "root_moment",
+                                                      "root_shear", "tip_position")) + (
+                lay["tip_angle"].start, lay["tip_acceleration"])
 
     # ------------------------------------------------------------------
     def _sweep(self, Q: np.ndarray, Qd: np.ndarray, collect: bool = False, assemble: bool = True):
@@ -222,6 +237,12 @@ class ChainModel:
 
     def dynamics(self, Q: np.ndarray, Qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M, h) with M(Q) Q̈ + h(Q, Q̇) = B τ.  M (n_dof, n_dof) SPD, h (n_dof,)."""
+        if self.packed is not None:
+            M = np.empty((self.n_dof, self.n_dof))
+            h = np.empty(self.n_dof)
+            kernel.dynamics(self.packed.f, self.packed.i, np.asarray(Q, dtype=float),
+                            np.asarray(Qd, dtype=float), M, h)
+            return M, h
         M, h, _ = self._sweep(Q, Qd)
         return M, h
 
@@ -258,6 +279,12 @@ class ChainModel:
     def outputs(self, t: float, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray | None = None,
                 energy: bool = False) -> Outputs:
         """Sensor values at (Q, Q̇) (and Q̈ for the tip acceleration); energy (costs one assembly) on request."""
+        if self.packed is not None and not energy:
+            buf = np.empty(self.packed.layout["size"])
+            have = Qdd is not None
+            kernel.outputs(self.packed.f, self.packed.i, np.asarray(Q, dtype=float), np.asarray(Qd, dtype=float),
+                           np.asarray(Qdd if have else Qd, dtype=float), have, buf)
+            return self.outputs_from_buffer(t, Q, Qd, buf)
         M, h, per = self._sweep(Q, Qd, collect=True, assemble=energy)
         N = self.layout.n_joints
         tip_u, tip_v, slope, axial, mom, shear = (np.empty(N) for _ in range(6))
@@ -272,7 +299,7 @@ class ChainModel:
             mom[i] = lk.root_moment @ e
             shear[i] = lk.root_shear @ e
             ca, sa = np.cos(d["alpha"]), np.sin(d["alpha"])
-            if self.gravity:
+            if self.gravity and energy:  # all points are in d only when assembled
                 y_world = O[1] + sa * d["X"] + ca * d["v"]
                 pot += self.gravity * float(lk.m @ y_world)
             O = O + np.array([ca * d["X"][-1] - sa * d["v"][-1], sa * d["X"][-1] + ca * d["v"][-1]])
@@ -286,6 +313,13 @@ class ChainModel:
         return Outputs(t=t, theta=Q[:N].copy(), theta_dot=Qd[:N].copy(), tip_u=tip_u, tip_v=tip_v,
                        tip_slope=slope, root_axial=axial, root_moment=mom, root_shear=shear, tip_position=O,
                        tip_angle=float(self.tip_angle_row @ Q), tip_acceleration=acc, energy=float(E))
+
+    def outputs_from_buffer(self, t: float, Q: np.ndarray, Qd: np.ndarray, buf: np.ndarray) -> Outputs:
+        """Outputs over a kernel output vector (kernel.output_layout); the arrays are views of buf."""
+        N = self.layout.n_joints
+        s = self._out_slices
+        return Outputs(t, Q[:N].copy(), Qd[:N].copy(), buf[s[0]], buf[s[1]], buf[s[2]], buf[s[3]], buf[s[4]],
+                       buf[s[5]], buf[s[6]], float(buf[s[7]]), buf[s[8]], math.nan)
 
     def centerline(self, Q: np.ndarray, points_per_link: int = 11) -> np.ndarray:
         """Deformed centre line in the world frame, shape (N·points_per_link, 2), m.

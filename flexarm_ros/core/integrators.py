@@ -27,6 +27,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.linalg import cho_factor, cho_solve
 
+from . import kernel
 from .chain import ChainModel
 
 
@@ -62,9 +63,12 @@ def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float,
     ratio = np.abs(model.tip_deflection_rows @ Q) / model.link_lengths
     if ratio.max() > limit:
         i = int(ratio.argmax())
-        raise SimulationFault("divergence", t, f"link {i + 1} tip deflection {ratio[i]:.3g} × its length exceeds "
-                              f"{limit:g} (typical causes: the un-stiffened model spun above its first "
-                              "bending frequency, or an unstable control loop)")
+        raise SimulationFault("divergence", t, _divergence_detail(i, float(ratio[i]), limit))
+
+
+def _divergence_detail(i: int, ratio: float, limit: float) -> str:
+    return (f"link {i + 1} tip deflection {ratio:.3g} × its length exceeds {limit:g} (typical causes: the "
+            "un-stiffened model spun above its first bending frequency, or an unstable control loop)")
 
 
 def clamp_torque(tau: np.ndarray, limit: float) -> np.ndarray:
@@ -84,8 +88,14 @@ class Servo:
     limit: float = 0.0
 
     def torque(self, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        return self.torque_and_saturation(theta, theta_dot)[0]
+
+    def torque_and_saturation(self, theta: np.ndarray, theta_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(τ, clamped) per joint: clamped joints deliver ±limit whatever θ and θ̇ do."""
         tau = self.tau_ff + self.kp * (self.theta_d - theta) + self.kd * (self.theta_d_dot - theta_dot)
-        return clamp_torque(tau, self.limit)
+        if self.limit > 0:
+            return np.clip(tau, -self.limit, self.limit), np.abs(tau) > self.limit
+        return tau, np.zeros(tau.shape, dtype=bool)
 
 
 class GeneralizedAlpha:
@@ -130,6 +140,10 @@ class GeneralizedAlpha:
         self.S_const = self.c_v * model.C + self.c_q * model.K
         self.unconverged_steps = 0
         self.last_iterations = 0
+        #: the compiled step (kernel.step) when the model is compiled; outputs of its last step
+        self.packed = kernel.PackedModel(model, self) if model.compiled else None
+        self.last_outputs: np.ndarray | None = None
+        self._cmd = np.zeros((9, model.layout.n_joints))
 
     # ------------------------------------------------------------------
     def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
@@ -147,7 +161,8 @@ class GeneralizedAlpha:
         else:
             tau = np.zeros(N) if tau0 is None else np.asarray(tau0, dtype=float)
             Qdd = m.forward(Q0, Qd0, tau)
-        return StepState(t0, Q0, Qd0, Qdd, Qdd.copy(), np.array(tau, dtype=float))
+        return StepState(t0, Q0, Qd0, np.array(Qdd, dtype=float), np.array(Qdd, dtype=float),
+                         np.array(tau, dtype=float))
 
     def step(self, st: StepState, tau: np.ndarray | None = None, motion: Motion | None = None,
              servo: "Servo | None" = None) -> StepState:
@@ -156,8 +171,12 @@ class GeneralizedAlpha:
         servo: τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇) evaluated at the end of the step, inside the
         implicit solve, like an analogue drive: the servo's stiffness and damping are integrated by
         the same unconditionally stable scheme as the links, whatever the gains and dt.
+        A servo whose torque is clamped at ±limit delivers a constant torque, so its gains leave
+        the iteration matrix for that joint (otherwise the simplified Newton iteration cannot converge).
         Raises SimulationFault (st unchanged) on divergence or non-finite values.
         """
+        if self.packed is not None:
+            return self._step_compiled(st, tau, motion, servo)
         m = self.model
         N, nd = m.layout.n_joints, m.n_dof
         h = self.dt
@@ -182,18 +201,17 @@ class GeneralizedAlpha:
         if motion is not None:
             Qp[:N], Qdp[:N] = th, thd
         S_const = self.S_const[free, free]
-        if servo is not None:
-            S_const = S_const.copy()
-            S_const[range(N), range(N)] += self.c_q * servo.kp + self.c_v * servo.kd
         converged = False
         for it in range(self.max_iterations):
             M, hv = m.dynamics(Qp, Qdp)
+            S = M[free, free] + S_const
             if servo is not None:
-                Bt[:N] = servo.torque(Qp[:N], Qdp[:N])
+                Bt[:N], clamped = servo.torque_and_saturation(Qp[:N], Qdp[:N])
+                S[range(N), range(N)] += np.where(clamped, 0.0, self.c_q * servo.kp + self.c_v * servo.kd)
             r = M[free] @ x + hv[free] - Bt[free]
             # S is symmetric positive definite (M SPD, C and K PSD): Cholesky
             try:
-                dx = cho_solve(cho_factor(M[free, free] + S_const, check_finite=False), -r, check_finite=False)
+                dx = cho_solve(cho_factor(S, check_finite=False), -r, check_finite=False)
             except np.linalg.LinAlgError:
                 break
             x[free] += dx
@@ -220,6 +238,41 @@ class GeneralizedAlpha:
         st.a = base_a + (1 - af) / (1 - am) * x
         st.Qdd = x
         st.tau = np.array(tau_out, dtype=float)
+        return st
+
+    def _step_compiled(self, st: StepState, tau, motion, servo) -> StepState:
+        """The same step through kernel.step (one call, GIL released); outputs kept in last_outputs."""
+        m = self.model
+        N = m.layout.n_joints
+        cmd = self._cmd
+        t1 = st.t + self.dt
+        limit = 0.0
+        if motion is not None:
+            mode = kernel.PRESCRIBED
+            cmd[1], cmd[2], cmd[3] = motion(t1)
+        elif servo is not None:
+            mode = kernel.SERVO
+            cmd[4], cmd[5], cmd[6], cmd[7], cmd[8] = (servo.theta_d, servo.theta_d_dot, servo.tau_ff, servo.kp,
+                                                      servo.kd)
+            limit = float(servo.limit)
+        else:
+            mode = kernel.TORQUE
+            cmd[0] = tau
+        out = np.empty(self.packed.layout["size"])
+        # in place: the stepper owns the state arrays (initial_state copies), and the kernel leaves them
+        # unchanged on a fault
+        code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, limit, out)
+        self.last_iterations = int(out[-1])
+        if code == kernel.NONFINITE:
+            raise SimulationFault("non-finite state", t1, "NaN or Inf in the generalised coordinates")
+        if code == kernel.DIVERGED:
+            i, ratio = int(out[-3]), float(out[-2])
+            raise SimulationFault("divergence", t1, _divergence_detail(i, ratio, self.divergence_limit))
+        if code == kernel.UNCONVERGED:
+            self.unconverged_steps += 1
+        st.t = t1
+        st.tau = out[:N].copy()
+        self.last_outputs = out
         return st
 
 

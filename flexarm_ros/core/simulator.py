@@ -217,7 +217,10 @@ class Simulator:
             self.status.events.append(f"fault: {exc}")
             return None
         self.status.steps += 1
-        self.outputs = self.model.outputs(st.t, st.Q, st.Qd, st.Qdd)
+        if self.stepper.last_outputs is not None:  # the compiled step computed them already
+            self.outputs = self.model.outputs_from_buffer(st.t, st.Q, st.Qd, self.stepper.last_outputs)
+        else:
+            self.outputs = self.model.outputs(st.t, st.Q, st.Qd, st.Qdd)
         return self.outputs
 
     def pause(self, paused: bool) -> None:

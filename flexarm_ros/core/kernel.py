@@ -1,0 +1,627 @@
+"""The compiled twin of chain.py's per-step path (numba): M(Q), h(Q, Q̇), one α-step, the outputs.
+
+chain.py stays the readable statement of the physics; this module spells the
+same equations so that one fixed step of the two-link arm costs a few µs
+instead of ~300 µs of numpy calls. test/test_kernel.py checks it against
+chain.py / integrators.py on random states for every model variant.
+
+Why it is fast, besides being compiled: the partial velocities of every
+mass point k of link i are
+
+    J_x,k = JO_x − v_k a_i + E L_x,k,     J_y,k = JO_y + X_k a_i + E L_y,k,
+    L_x,k = [φ_s(x_k), −H_k q_v],         L_y,k = [0, φ_v(x_k)],
+
+i.e. a point-dependent combination c_k = (1, 0, −v_k) / (0, 1, X_k) of the
+three link-wide rows W = [JO_x; JO_y; a_i] plus a link-local part L_k (E puts
+it in the link's columns). So Σ m_k J_kᵀJ_k = Wᵀ A W + Wᵀ B Eᵀ + E Bᵀ W + E D Eᵀ
+with A (3×3), B (3×n_l), D (n_l×n_l) point sums; the nd×nd work is done once
+per link instead of once per point. The constant parts of D (Σ m φφᵀ) are
+precomputed.
+
+Everything constant is packed once into one float array and one int array
+(:class:`PackedModel`), so a call crosses the Python/numba boundary with a
+handful of arguments. The step releases the GIL (nogil), so the ROS executor
+runs while the simulator steps. Compiled code is cached on disk (numba's
+cache: beside this file, or a per-user directory when the install prefix is
+read-only; NUMBA_CACHE_DIR overrides).
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+try:  # the kernel is optional: without numba, chain.py's numpy path runs
+    if os.environ.get("FLEXARM_KERNEL", "1") == "0":
+        raise ImportError("disabled by FLEXARM_KERNEL=0")
+    import numba
+    from numba import njit
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    numba = None
+    AVAILABLE = False
+
+    def njit(*a, **k):
+        return (lambda f: f) if not (a and callable(a[0])) else a[0]
+
+# strict IEEE arithmetic (no fastmath): measured no faster here, and the fault checks rely on NaN/Inf
+_JIT = dict(cache=True, nogil=True, fastmath=False, boundscheck=False, error_model="numpy")
+
+# step modes
+TORQUE, PRESCRIBED, SERVO = 0, 1, 2
+# step status codes
+OK, UNCONVERGED, NONFINITE, DIVERGED = 0, 1, 2, 3
+
+# ---------------------------------------------------------------- packing layout
+# int header: counts and the start of every float block
+I_N, I_ND, I_PMAX, I_NSMAX, I_NVMAX, I_NEMAX, I_STIFF, I_MAXIT, I_LINKS = range(9)
+# per link (after the header): P, n_s, n_v, n_e, offset; then the float blocks' start offsets
+LINK_INTS = 5
+# float blocks, in this order
+(F_SCAL, F_X, F_M, F_PHS, F_PHV, F_H, F_DSS, F_DVV, F_SLOPE, F_ROOT, F_LEN, F_ALPHA, F_MROT, F_K, F_C,
+ F_SCONST, F_TIPROW, F_TIPDEF) = range(18)
+N_BLOCKS = 18
+# scalars block
+S_G, S_H, S_AM, S_AF, S_BETA, S_GAMMA, S_CQ, S_CV, S_TOL, S_DIVLIM = range(10)
+N_SCAL = 10
+
+
+def output_layout(N: int) -> dict:
+    """Slices of the flat output vector of :func:`step` / :func:`outputs` (N joints)."""
+    names = [("tau", N), ("tip_u", N), ("tip_v", N), ("tip_slope", N), ("root_axial", N), ("root_moment", N),
+             ("root_shear", N), ("tip_position", 2), ("tip_angle", 1), ("tip_acceleration", 2),
+             ("fault_link", 1), ("fault_ratio", 1), ("iterations", 1)]
+    out, k = {}, 0
+    for name, n in names:
+        out[name] = slice(k, k + n)
+        k += n
+    out["size"] = k
+    return out
+
+
+class PackedModel:
+    """The constant data of a ChainModel (and of a stepper's coefficients) in two flat arrays."""
+
+    def __init__(self, model, stepper=None):
+        links = model.links
+        N, nd = model.layout.n_joints, model.n_dof
+        Pmax = max(lk.all_rows.P for lk in links)
+        nsmax = max(lk.n_s for lk in links)
+        nvmax = max(lk.n_v for lk in links)
+        nemax = max(lk.n_e for lk in links)
+        blocks = [None] * N_BLOCKS
+        scal = np.zeros(N_SCAL)
+        scal[S_G] = model.gravity
+        if stepper is not None:
+            scal[S_H], scal[S_AM], scal[S_AF] = stepper.dt, stepper.alpha_m, stepper.alpha_f
+            scal[S_BETA], scal[S_GAMMA] = stepper.beta, stepper.gamma
+            scal[S_CQ], scal[S_CV] = stepper.c_q, stepper.c_v
+            scal[S_TOL], scal[S_DIVLIM] = stepper.tol, stepper.divergence_limit
+        blocks[F_SCAL] = scal
+        X = np.zeros((N, Pmax))
+        Mp = np.zeros((N, Pmax))
+        PHS = np.zeros((N, Pmax, nsmax))
+        PHV = np.zeros((N, Pmax, nvmax))
+        H = np.zeros((N, Pmax, nvmax, nvmax))
+        DSS = np.zeros((N, nsmax, nsmax))
+        DVV = np.zeros((N, nvmax, nvmax))
+        SLOPE = np.zeros((N, nemax))
+        ROOT = np.zeros((N, 3, nemax))
+        for i, lk in enumerate(links):
+            r = lk.all_rows
+            P, ns, nv = r.P, lk.n_s, lk.n_v
+            X[i, :P] = r.x
+            Mp[i, :P] = r.m2[:P]
+            PHS[i, :P, :ns] = r.G[:P, :ns]
+            PHV[i, :P, :nv] = r.G[P:, ns:]
+            H[i, :P, :nv, :nv] = r.H
+            m = r.m2[:P]
+            DSS[i, :ns, :ns] = (r.G[:P, :ns] * m[:, None]).T @ r.G[:P, :ns]
+            DVV[i, :nv, :nv] = (r.G[P:, ns:] * m[:, None]).T @ r.G[P:, ns:]
+            SLOPE[i, :lk.n_e] = lk.slope
+            ROOT[i, 0, :lk.n_e] = lk.root_axial
+            ROOT[i, 1, :lk.n_e] = lk.root_moment
+            ROOT[i, 2, :lk.n_e] = lk.root_shear
+        blocks[F_X], blocks[F_M], blocks[F_PHS], blocks[F_PHV], blocks[F_H] = X, Mp, PHS, PHV, H
+        blocks[F_DSS], blocks[F_DVV], blocks[F_SLOPE], blocks[F_ROOT] = DSS, DVV, SLOPE, ROOT
+        blocks[F_LEN] = model.link_lengths
+        blocks[F_ALPHA] = model.alpha_rows
+        blocks[F_MROT] = model.M_rot
+        blocks[F_K] = model.K
+        blocks[F_C] = model.C
+        blocks[F_SCONST] = stepper.S_const if stepper is not None else np.zeros((nd, nd))
+        blocks[F_TIPROW] = model.tip_angle_row
+        blocks[F_TIPDEF] = model.tip_deflection_rows
+        starts, k = [], 0
+        for b in blocks:
+            starts.append(k)
+            k += b.size
+        starts.append(k)
+        self.f = np.concatenate([np.ascontiguousarray(b, dtype=float).ravel() for b in blocks])
+        ints = [N, nd, Pmax, nsmax, nvmax, nemax, int(bool(model.stiffening)),
+                stepper.max_iterations if stepper is not None else 1]
+        for i, lk in enumerate(links):
+            ints += [lk.all_rows.P, lk.n_s, lk.n_v, lk.n_e, model.layout.link_offsets[i]]
+        self.i = np.array(ints + starts, dtype=np.int64)
+        self.N, self.nd = N, nd
+        self.layout = output_layout(N)
+
+
+# ---------------------------------------------------------------- kernel helpers (numba)
+@njit(**_JIT)
+def _blk(f, ic, b):
+    bs = I_LINKS + LINK_INTS * ic[I_N]
+    return f[ic[bs + b]:ic[bs + b + 1]]
+
+
+@njit(**_JIT)
+def _sweep(f, ic, Q, Qd, assemble, M, h, tip):
+    """Assemble M (nd, nd) and h (nd,) (assemble) and fill tip (N, 6 + 2 nd + 2) per link:
+    [α, X(L), v(L), a_x(L), a_y(L), ω, J_x(L) (nd), J_y(L) (nd)] in the link's body frame."""
+    N = ic[I_N]
+    nd = ic[I_ND]
+    Pmax, nsmax, nvmax = ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
+    stiff = ic[I_STIFF] != 0
+    scal = _blk(f, ic, F_SCAL)
+    g = scal[S_G]
+    X_ = _blk(f, ic, F_X).reshape((N, Pmax))
+    M_ = _blk(f, ic, F_M).reshape((N, Pmax))
+    PHS = _blk(f, ic, F_PHS).reshape((N, Pmax, nsmax))
+    PHV = _blk(f, ic, F_PHV).reshape((N, Pmax, nvmax))
+    HH = _blk(f, ic, F_H).reshape((N, Pmax, nvmax, nvmax))
+    DSS = _blk(f, ic, F_DSS).reshape((N, nsmax, nsmax))
+    DVV = _blk(f, ic, F_DVV).reshape((N, nvmax, nvmax))
+    SLOPE = _blk(f, ic, F_SLOPE).reshape((N, ic[I_NEMAX]))
+    AR = _blk(f, ic, F_ALPHA).reshape((N, nd))
+    if assemble:
+        MR = _blk(f, ic, F_MROT).reshape((nd, nd))
+        K = _blk(f, ic, F_K).reshape((nd, nd))
+        C = _blk(f, ic, F_C).reshape((nd, nd))
+        M[:, :] = MR
+        for p in range(nd):
+            s = 0.0
+            for q in range(nd):
+                s += K[p, q] * Q[q] + C[p, q] * Qd[q]
+            h[p] = s
+    JOx = np.zeros(nd)
+    JOy = np.zeros(nd)
+    aOx = 0.0
+    aOy = 0.0
+    nlmax = nsmax + nvmax
+    Hq = np.empty(nvmax)
+    Hqd = np.empty(nvmax)
+    B = np.empty((3, nlmax))
+    D = np.empty((nlmax, nlmax))
+    d = np.empty(nlmax)
+    Lx = np.empty(nlmax)
+    Ly = np.empty(nlmax)
+    W = np.empty((3, nd))
+    AW = np.empty((3, nd))
+    for i in range(N):
+        base = I_LINKS + LINK_INTS * i
+        P, ns, nv, ne, o = ic[base], ic[base + 1], ic[base + 2], ic[base + 3], ic[base + 4]
+        nl = ns + nv
+        alpha = 0.0
+        omega = 0.0
+        for q in range(nd):
+            alpha += AR[i, q] * Q[q]
+            omega += AR[i, q] * Qd[q]
+        w2 = omega * omega
+        sa = np.sin(alpha)
+        ca = np.cos(alpha)
+        mt = 0.0
+        smv = 0.0
+        smX = 0.0
+        sm2 = 0.0
+        b0 = 0.0
+        b1 = 0.0
+        b2 = 0.0
+        for r in range(3):
+            for j in range(nl):
+                B[r, j] = 0.0
+        for j in range(nl):
+            d[j] = 0.0
+            for l in range(nl):
+                D[j, l] = 0.0
+        k0 = 0 if assemble else P - 1
+        Xt = vt = axt = ayt = 0.0
+        qs = Q[o:o + ns]
+        qsd = Qd[o:o + ns]
+        qv = Q[o + ns:o + ns + nv]
+        qvd = Qd[o + ns:o + ns + nv]
+        for k in range(k0, P):
+            m = M_[i, k]
+            phs = PHS[i, k]
+            phv = PHV[i, k]
+            us = 0.0
+            usd = 0.0
+            for j in range(ns):
+                us += phs[j] * qs[j]
+                usd += phs[j] * qsd[j]
+            v = 0.0
+            vd = 0.0
+            for j in range(nv):
+                v += phv[j] * qv[j]
+                vd += phv[j] * qvd[j]
+            X = X_[i, k] + us
+            Xd = usd
+            qdHqd = 0.0
+            if stiff:
+                Hk = HH[i, k]
+                qHq = 0.0
+                qHqd = 0.0
+                for j in range(nv):
+                    s1 = 0.0
+                    s2 = 0.0
+                    for l in range(nv):
+                        s1 += Hk[j, l] * qv[l]
+                        s2 += Hk[j, l] * qvd[l]
+                    Hq[j] = s1
+                    Hqd[j] = s2
+                    qHq += qv[j] * s1
+                    qHqd += qv[j] * s2
+                    qdHqd += qvd[j] * s2
+                X -= 0.5 * qHq
+                Xd -= qHqd
+            ax = aOx - w2 * X - 2.0 * omega * vd - qdHqd
+            ay = aOy - w2 * v + 2.0 * omega * Xd
+            if k == P - 1:
+                Xt, vt, axt, ayt = X, v, ax, ay
+                for j in range(ns):
+                    Lx[j] = phs[j]
+                    Ly[j] = 0.0
+                for j in range(nv):
+                    Lx[ns + j] = -Hq[j] if stiff else 0.0
+                    Ly[ns + j] = phv[j]
+            if assemble:
+                gx = ax
+                gy = ay
+                if g != 0.0:
+                    gx += g * sa
+                    gy += g * ca
+                mt += m
+                smv += m * v
+                smX += m * X
+                sm2 += m * (v * v + X * X)
+                b0 += m * gx
+                b1 += m * gy
+                b2 += m * (X * gy - v * gx)
+                for j in range(ns):
+                    ph = m * phs[j]
+                    B[0, j] += ph
+                    B[2, j] -= v * ph
+                    d[j] += ph * gx
+                for j in range(nv):
+                    pv = m * phv[j]
+                    B[1, ns + j] += pv
+                    B[2, ns + j] += X * pv
+                    d[ns + j] += pv * gy
+                if stiff:
+                    for j in range(nv):
+                        mh = m * Hq[j]
+                        B[0, ns + j] -= mh
+                        B[2, ns + j] += v * mh
+                        d[ns + j] -= mh * gx
+                        for l in range(ns):
+                            D[l, ns + j] -= phs[l] * mh
+                        for l in range(j, nv):
+                            D[ns + j, ns + l] += mh * Hq[l]
+        if assemble:  # rows W = [JO_x; JO_y; a_i] of the link's origin live in columns [0, o)
+            for q in range(o):
+                W[0, q] = JOx[q]
+                W[1, q] = JOy[q]
+                W[2, q] = AR[i, q]
+        # tip of this link: J rows and acceleration, for outputs and the next link
+        for q in range(nd):
+            JOx[q] -= vt * AR[i, q]
+            JOy[q] += Xt * AR[i, q]
+        for j in range(nl):
+            JOx[o + j] += Lx[j]
+            JOy[o + j] += Ly[j]
+        if assemble:
+            A00 = mt
+            A02 = -smv
+            A12 = smX
+            A22 = sm2
+            for q in range(o):
+                AW[0, q] = A00 * W[0, q] + A02 * W[2, q]
+                AW[1, q] = A00 * W[1, q] + A12 * W[2, q]
+                AW[2, q] = A02 * W[0, q] + A12 * W[1, q] + A22 * W[2, q]
+            for p in range(o):
+                w0, w1, w2_ = W[0, p], W[1, p], W[2, p]
+                for q in range(p, o):
+                    val = w0 * AW[0, q] + w1 * AW[1, q] + w2_ * AW[2, q]
+                    M[p, q] += val
+                    if q != p:
+                        M[q, p] += val
+                for j in range(nl):
+                    val = w0 * B[0, j] + w1 * B[1, j] + w2_ * B[2, j]
+                    M[p, o + j] += val
+                    M[o + j, p] += val
+                h[p] += w0 * b0 + w1 * b1 + w2_ * b2
+            for j in range(ns):
+                for l in range(ns):
+                    M[o + j, o + l] += DSS[i, j, l]
+            for j in range(nv):
+                for l in range(nv):
+                    M[o + ns + j, o + ns + l] += DVV[i, j, l]
+            for j in range(nl):
+                for l in range(j, nl):
+                    if D[j, l] != 0.0:
+                        M[o + j, o + l] += D[j, l]
+                        if l != j:
+                            M[o + l, o + j] += D[j, l]
+                h[o + j] += d[j]
+        tip[i, 0] = alpha
+        tip[i, 1] = Xt
+        tip[i, 2] = vt
+        tip[i, 3] = axt
+        tip[i, 4] = ayt
+        tip[i, 5] = omega
+        for q in range(nd):
+            tip[i, 6 + q] = JOx[q]
+            tip[i, 6 + nd + q] = JOy[q]
+        if i + 1 < N:
+            lam = Q[i + 1]
+            for j in range(ne):
+                lam += SLOPE[i, j] * Q[o + j]
+            c = np.cos(lam)
+            s = np.sin(lam)
+            for q in range(nd):
+                jx = JOx[q]
+                jy = JOy[q]
+                JOx[q] = c * jx + s * jy
+                JOy[q] = c * jy - s * jx
+            aOx, aOy = c * axt + s * ayt, c * ayt - s * axt
+
+
+@njit(**_JIT)
+def dynamics(f, ic, Q, Qd, M, h):
+    """M (nd, nd), h (nd,) in place: M(Q) Q̈ + h(Q, Q̇) = B τ."""
+    N = ic[I_N]
+    tip = np.empty((N, 6 + 2 * ic[I_ND]))
+    _sweep(f, ic, Q, Qd, True, M, h, tip)
+
+
+@njit(**_JIT)
+def _outputs(f, ic, Q, Qd, Qdd, have_qdd, out, tip):
+    """Sensor values at (Q, Q̇, Q̈) into out (see output_layout); tip from a tip-only or full sweep."""
+    N = ic[I_N]
+    nd = ic[I_ND]
+    nemax = ic[I_NEMAX]
+    SLOPE = _blk(f, ic, F_SLOPE).reshape((N, nemax))
+    ROOT = _blk(f, ic, F_ROOT).reshape((N, 3, nemax))
+    LEN = _blk(f, ic, F_LEN)
+    TR = _blk(f, ic, F_TIPROW)
+    Ox = 0.0
+    Oy = 0.0
+    for i in range(N):
+        base = I_LINKS + LINK_INTS * i
+        ne, o = ic[base + 3], ic[base + 4]
+        s0 = s1 = s2 = s3 = 0.0
+        for j in range(ne):
+            e = Q[o + j]
+            s0 += SLOPE[i, j] * e
+            s1 += ROOT[i, 0, j] * e
+            s2 += ROOT[i, 1, j] * e
+            s3 += ROOT[i, 2, j] * e
+        X, v = tip[i, 1], tip[i, 2]
+        out[N + i] = X - LEN[i]
+        out[2 * N + i] = v
+        out[3 * N + i] = s0
+        out[4 * N + i] = s1
+        out[5 * N + i] = s2
+        out[6 * N + i] = s3
+        ca = np.cos(tip[i, 0])
+        sa = np.sin(tip[i, 0])
+        Ox += ca * X - sa * v
+        Oy += sa * X + ca * v
+    k = 7 * N
+    out[k] = Ox
+    out[k + 1] = Oy
+    ang = 0.0
+    for q in range(nd):
+        ang += TR[q] * Q[q]
+    out[k + 2] = ang
+    if have_qdd:
+        L = N - 1
+        bx = tip[L, 3]
+        by = tip[L, 4]
+        for q in range(nd):
+            bx += tip[L, 6 + q] * Qdd[q]
+            by += tip[L, 6 + nd + q] * Qdd[q]
+        ca = np.cos(tip[L, 0])
+        sa = np.sin(tip[L, 0])
+        out[k + 3] = ca * bx - sa * by
+        out[k + 4] = sa * bx + ca * by
+    else:
+        out[k + 3] = np.nan
+        out[k + 4] = np.nan
+
+
+@njit(**_JIT)
+def outputs(f, ic, Q, Qd, Qdd, have_qdd, out):
+    """Sensor values at (Q, Q̇) (and Q̈ if have_qdd) into out (output_layout); out[:N] untouched."""
+    N = ic[I_N]
+    nd = ic[I_ND]
+    tip = np.empty((N, 6 + 2 * nd))
+    M = np.empty((1, 1))
+    h = np.empty(1)
+    _sweep(f, ic, Q, Qd, False, M, h, tip)
+    _outputs(f, ic, Q, Qd, Qdd, have_qdd, out, tip)
+
+
+@njit(**_JIT)
+def _cholesky_solve(S, r, n, L, x):
+    """x = −S⁻¹ r for SPD S (n×n) by Cholesky into L; False if S is not positive definite."""
+    for j in range(n):
+        s = S[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        djj = np.sqrt(s)
+        L[j, j] = djj
+        for i in range(j + 1, n):
+            s = S[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / djj
+    for i in range(n):
+        s = -r[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return True
+
+
+@njit(**_JIT)
+def _servo_torque(cmd, j, th, thd, limit):
+    """Servo τ_j and whether the clamp is active: τ_ff + kp(θ_d − θ) + kd(θ̇_d − θ̇), |τ| ≤ limit."""
+    tau = cmd[6, j] + cmd[7, j] * (cmd[4, j] - th) + cmd[8, j] * (cmd[5, j] - thd)
+    if limit > 0.0:
+        if tau > limit:
+            return limit, True
+        if tau < -limit:
+            return -limit, True
+    return tau, False
+
+
+@njit(**_JIT)
+def step(f, ic, Q, Qd, Qdd, a, cmd, mode, limit, out):
+    """One generalised-α step in place (see integrators.GeneralizedAlpha.step, the reference).
+
+    cmd (9, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d (servo). mode: TORQUE,
+    PRESCRIBED or SERVO; limit the servo's |τ| clamp (0: none). out: output_layout (τ of the step,
+    sensors, fault info, iterations). Returns OK, UNCONVERGED, NONFINITE or DIVERGED; on a fault
+    Q, Q̇, Q̈, a are left unchanged.
+    """
+    N = ic[I_N]
+    nd = ic[I_ND]
+    scal = _blk(f, ic, F_SCAL)
+    h_ = scal[S_H]
+    am, af, beta, gamma = scal[S_AM], scal[S_AF], scal[S_BETA], scal[S_GAMMA]
+    cq, cv, tol = scal[S_CQ], scal[S_CV], scal[S_TOL]
+    SC = _blk(f, ic, F_SCONST).reshape((nd, nd))
+    f0 = N if mode == PRESCRIBED else 0
+    nf = nd - f0
+    k1 = (1.0 - af) / (1.0 - am)
+    x = np.empty(nd)
+    base_a = np.empty(nd)
+    Qp = np.empty(nd)
+    Qdp = np.empty(nd)
+    Bt = np.zeros(nd)
+    for q in range(nd):
+        base_a[q] = (af * Qdd[q] - am * a[q]) / (1.0 - am)
+        x[q] = Qdd[q]
+    if mode == PRESCRIBED:
+        for j in range(N):
+            x[j] = cmd[3, j]
+    elif mode == TORQUE:
+        for j in range(N):
+            Bt[j] = cmd[0, j]
+    for q in range(nd):
+        a1 = base_a[q] + k1 * x[q]
+        Qp[q] = Q[q] + h_ * Qd[q] + h_ * h_ * (0.5 - beta) * a[q] + h_ * h_ * beta * a1
+        Qdp[q] = Qd[q] + h_ * (1.0 - gamma) * a[q] + h_ * gamma * a1
+    if mode == PRESCRIBED:
+        for j in range(N):
+            Qp[j] = cmd[1, j]
+            Qdp[j] = cmd[2, j]
+    M = np.empty((nd, nd))
+    hv = np.empty(nd)
+    S = np.empty((nf, nf))
+    L = np.empty((nf, nf))
+    r = np.empty(nf)
+    dx = np.empty(nf)
+    tip = np.empty((N, 6 + 2 * nd))
+    converged = False
+    it = 0
+    max_it = ic[I_MAXIT]
+    while it < max_it:
+        it += 1
+        _sweep(f, ic, Qp, Qdp, True, M, hv, tip)
+        for p in range(nf):
+            for q in range(nf):
+                S[p, q] = M[f0 + p, f0 + q] + SC[f0 + p, f0 + q]
+        if mode == SERVO:
+            for j in range(N):
+                tau, sat = _servo_torque(cmd, j, Qp[j], Qdp[j], limit)
+                Bt[j] = tau
+                if not sat:  # a clamped drive has no stiffness: leave its gains out of the iteration
+                    S[j, j] += cq * cmd[7, j] + cv * cmd[8, j]
+        for p in range(nf):
+            s = hv[f0 + p] - Bt[f0 + p]
+            for q in range(nd):
+                s += M[f0 + p, q] * x[q]
+            r[p] = s
+        if not _cholesky_solve(S, r, nf, L, dx):
+            break
+        big = 0.0
+        qmax = 0.0
+        for p in range(nf):
+            x[f0 + p] += dx[p]
+            Qp[f0 + p] += cq * dx[p]
+            Qdp[f0 + p] += cv * dx[p]
+            ad = abs(dx[p])
+            if not ad <= big:
+                big = ad
+            aq = abs(Qp[f0 + p])
+            if aq > qmax:
+                qmax = aq
+        step_norm = cq * big
+        if not np.isfinite(step_norm):
+            break
+        if step_norm <= tol * (1.0 + qmax):
+            converged = True
+            break
+    out[out.size - 1] = it
+    # divergence check (integrators.divergence_check)
+    sq = 0.0
+    sqd = 0.0
+    for q in range(nd):
+        sq += Qp[q]
+        sqd += Qdp[q]
+    if not (np.isfinite(sq) and np.isfinite(sqd)):
+        return NONFINITE
+    TD = _blk(f, ic, F_TIPDEF).reshape((N, nd))
+    LEN = _blk(f, ic, F_LEN)
+    worst = -1.0
+    wi = 0
+    for i in range(N):
+        s = 0.0
+        for q in range(nd):
+            s += TD[i, q] * Qp[q]
+        ratio = abs(s) / LEN[i]
+        if ratio > worst:
+            worst = ratio
+            wi = i
+    if worst > scal[S_DIVLIM]:
+        out[out.size - 3] = wi
+        out[out.size - 2] = worst
+        return DIVERGED
+    if mode == PRESCRIBED:
+        for j in range(N):
+            s = hv[j]
+            for q in range(nd):
+                s += M[j, q] * x[q]
+            out[j] = s
+    elif mode == SERVO:
+        for j in range(N):
+            out[j] = _servo_torque(cmd, j, Qp[j], Qdp[j], limit)[0]
+    else:
+        for j in range(N):
+            out[j] = cmd[0, j]
+    for q in range(nd):
+        Q[q] = Qp[q]
+        Qd[q] = Qdp[q]
+        a[q] = base_a[q] + k1 * x[q]
+        Qdd[q] = x[q]
+    _sweep(f, ic, Q, Qd, False, M, hv, tip)
+    _outputs(f, ic, Q, Qd, Qdd, True, out, tip)
+    return OK if converged else UNCONVERGED

@@ -1,0 +1,140 @@
+"""The compiled kernel (core/kernel.py) against the numpy reference (chain.py, integrators.py) on random states.
+
+Every model variant the kernel can meet: both theories × stiffened or not × both bases, N = 1, 2, 3
+links, payload, hubs, gravity, damping, joint friction; M and h to 1e-12 relative, one step of each
+kind (torque, prescribed motion, servo, clamped servo) and every output to 1e-10 relative. The
+numbers differ only by the order of floating-point sums (~1e-16), so these bounds leave a wide
+margin and still catch any wrong term (which shows at ≥ 1e-6).
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from flexarm_ros.core import kernel
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, LinkParams
+from flexarm_ros.core.integrators import GeneralizedAlpha, Servo, SimulationFault
+
+from test_dynamics import random_state
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
+
+OUTPUT_FIELDS = ("theta", "theta_dot", "tip_u", "tip_v", "tip_slope", "root_axial", "root_moment", "root_shear",
+                 "tip_position", "tip_angle", "tip_acceleration")
+
+
+def chain(n_links, theory, stiff, basis, extras):
+    lengths = (8.0, 6.0, 4.0)[:n_links]
+    areas = (3.84e-4, 7.3e-5, 5e-5)
+    inertias = (1.5e-7, 8.218e-9, 4e-9)
+    kw = dict(theory=theory, basis=basis, modes=3 if basis == "eigen" else 2)
+    if extras:
+        kw.update(hub_mass=1.5, hub_inertia=0.05, damping_ratio=0.02, joint_friction=0.3)
+    links = tuple(LinkParams(length=lengths[i], area=areas[i], inertia=inertias[i], **kw) for i in range(n_links))
+    return ChainParams(links=links, stiffening=stiff, gravity=9.81 if extras else 0.0,
+                       payload_mass=2.0 if extras else 0.0, payload_inertia=0.1 if extras else 0.0)
+
+
+CASES = [(n, th, st, b, ex) for n in (1, 2, 3) for th in ("euler_bernoulli", "timoshenko") for st in (True, False)
+         for b in ("eigen", "eigen+static") for ex in (False, True) if not (n == 3 and ex is False and b == "eigen")]
+
+
+def rel(a, b, scale=0.0):
+    """max |a − b| over max(|b|, scale): joint angles and rates are compared on the scale of the whole state."""
+    scale = max(np.abs(b).max(), scale, 1e-300)
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / scale
+
+
+def copy_state(st):
+    return dataclasses.replace(st, **{k: getattr(st, k).copy() for k in ("Q", "Qd", "Qdd", "a", "tau")})
+
+
+def outputs_close(oc, orf, m, Q, Qd, Qdd):
+    """Every output to 1e-10 relative to its conditioning scale: a joint angle or rate on that of the whole
+    state; a quantity linear in a link's elastic coordinates e (tip deflection and slope, root strain
+    gauges) on Σ|row|·|e|, since it is a sum of terms that may cancel (u(L) = s(L) − h(L) on |e|); the
+    tip acceleration J·Q̈ + a_vp on (ΣL + 2)·|Q̈| (a bound of Σ|J|·|Q̈|: the stiff modes' Q̈ cancel in it)."""
+    N = m.layout.n_joints
+    E = [np.abs(Q[m.layout.link(i)]) for i in range(N)]
+
+    def linear(rows):
+        return max(float(np.abs(r) @ e) for r, e in zip(rows, E))
+
+    lk = m.links
+    scales = {"theta": np.abs(Q).max(), "theta_dot": np.abs(Qd).max(), "tip_u": max(e.max() for e in E),
+              "tip_v": linear([m.tip_deflection_rows[i][m.layout.link(i)] for i in range(N)]),
+              "tip_slope": linear([k.slope for k in lk]), "root_axial": linear([k.root_axial for k in lk]),
+              "root_moment": linear([k.root_moment for k in lk]), "root_shear": linear([k.root_shear for k in lk]),
+              "tip_acceleration": (m.link_lengths.sum() + 2.0) * np.abs(Qdd).max()}
+    for f in OUTPUT_FIELDS:
+        assert rel(getattr(oc, f), getattr(orf, f), scales.get(f, 0.0)) < 1e-10, f
+
+
+@pytest.mark.parametrize("n,theory,stiff,basis,extras", CASES)
+def test_kernel_equals_numpy_reference(n, theory, stiff, basis, extras):
+    p = chain(n, theory, stiff, basis, extras)
+    mc, mr = ChainModel(p, compiled=True), ChainModel(p, compiled=False)
+    rng = np.random.default_rng(n * 7 + len(basis))
+    N = n
+    for _ in range(3):
+        Q, Qd = random_state(mr, rng)
+        Mc, hc = mc.dynamics(Q, Qd)
+        Mr, hr = mr.dynamics(Q, Qd)
+        assert rel(Mc, Mr) < 1e-12
+        assert rel(hc, hr) < 1e-12
+        Qdd = rng.normal(0, 1.0, mr.n_dof)
+        outputs_close(mc.outputs(0.0, Q, Qd, Qdd), mr.outputs(0.0, Q, Qd, Qdd), mr, Q, Qd, Qdd)
+
+        # one step of every kind, from the same consistent start; the stiff axial and shear modes start
+        # quiet (as in any real run) so that the implicit solve does not amplify rounding into the test
+        Q, Qd = random_state(mr, rng, scale=1e-4, bending_only=True)
+        tau = rng.normal(0, 5.0, N)
+        th_d = Q[:N] + rng.normal(0, 0.2, N)
+
+        def motion(t):
+            return Q[:N] + 0.1 * t, np.full(N, 0.1), np.zeros(N)
+
+        kinds = [dict(tau=tau), dict(motion=motion),
+                 dict(servo=Servo(th_d, np.zeros(N), tau, np.full(N, 300.0), np.full(N, 30.0))),
+                 dict(servo=Servo(th_d, np.zeros(N), tau, np.full(N, 300.0), np.full(N, 30.0), limit=2.0))]
+        for kind in kinds:
+            gc, gr = GeneralizedAlpha(mc, 1e-3), GeneralizedAlpha(mr, 1e-3)  # the defaults the node uses
+            # the same start for both (initial_state solves M Q̈ = τ − h, whose rounding the stiff
+            # shear modes amplify to ~1e-10: that is the start's conditioning, not the step's)
+            sr = (gr.initial_state(Q, Qd * 0.1, motion=motion) if "motion" in kind
+                  else gr.initial_state(Q, Qd * 0.1, tau0=tau))
+            sc, sp = copy_state(sr), copy_state(sr)
+            sp.Q = sp.Q * (1 + 1e-15)
+            gc.step(sc, **kind)
+            gr.step(sr, **kind)
+            gr.step(sp, **kind)
+            for name in ("Q", "Qd", "Qdd", "a", "tau"):
+                # 1e-10, or 10× the reference's own sensitivity to a 1e-15 change of Q where the
+                # stiff shear modes of a 3-link Timoshenko chain make that larger
+                bound = max(1e-10, 10 * rel(getattr(sp, name), getattr(sr, name)))
+                assert rel(getattr(sc, name), getattr(sr, name)) < bound, (name, kind.keys())
+            assert gc.last_iterations == gr.last_iterations
+            o_c = mc.outputs_from_buffer(sc.t, sc.Q, sc.Qd, gc.last_outputs)
+            # the outputs the compiled step returns are the reference's outputs at the state it reached
+            # (the two states differ by the step's rounding, checked above)
+            outputs_close(o_c, mr.outputs(sc.t, sc.Q, sc.Qd, sc.Qdd), mr, sc.Q, sc.Qd, sc.Qdd)
+
+
+def test_kernel_fault_codes_match_reference():
+    """Divergence and non-finite states raise the same SimulationFault, the state left as it was."""
+    p = chain(2, "euler_bernoulli", True, "eigen", False)
+    for compiled in (True, False):
+        m = ChainModel(p, compiled=compiled)
+        g = GeneralizedAlpha(m, 1e-3, divergence_limit=1e-6)
+        st = g.initial_state(np.zeros(m.n_dof))
+        Q0 = st.Q.copy()
+        with pytest.raises(SimulationFault) as exc:
+            g.step(st, tau=np.array([500.0, 50.0]))
+        assert exc.value.kind == "divergence" and "link" in str(exc.value)
+        np.testing.assert_array_equal(st.Q, Q0)
+        g = GeneralizedAlpha(m, 1e-3)
+        with pytest.raises(SimulationFault) as exc, np.errstate(invalid="ignore"):
+            g.step(st, tau=np.array([np.inf, 0.0]))
+        assert exc.value.kind in ("non-finite state", "divergence")
+        np.testing.assert_array_equal(st.Q, Q0)
