@@ -1,20 +1,27 @@
-"""Node benchmark: `sim` publishing at 1 kHz in real time, measured from a second process.
+"""Node benchmark: `sim` in real time, measured from a second process (an executor spinning in a thread).
 
-    python bench/bench_node.py [--seconds 10] [--config config/thin_arm.yaml]
+    python bench/bench_node.py [--seconds 10] [--config config/thin_arm.yaml] [--load]
+                               [-p dt:=0.0002 -p publish_rate:=5000.0 ...] [--startup]
 
-Prints: achieved joint-state rate at the subscriber (messages per wall
-second) and the simulator's own achieved real-time factor and overrun count
-(from /diagnostics); inter-arrival period jitter at the subscriber (p50, p99,
-max, ms); CPU use of the sim process (user + system time over wall time,
-100 % = one core); and the latency from publishing a torque command to the
-first joint state whose effort reflects it (p50, p99, max over N commands).
+Prints a markdown table: joint states received per wall second; samples lost; the simulator's
+own achieved real-time factor, lag and overrun / slip counters (from /diagnostics); inter-arrival
+period at the subscriber (p50, p99, max); CPU use of the sim process (user + system time over wall
+time, 100 % = one core); latency from publishing a torque command to the first joint state whose
+effort carries it (p50, p99, max, and how many commands were seen at all). --load runs a CPU-bound
+process beside the sim for the whole measurement (the machine has 2 cores). --startup instead
+measures seconds from launch to the first /joint_states with a cold and a warm compiled-code cache.
 DDS stays on loopback (config/fastdds_loopback.xml).
 """
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -30,10 +37,13 @@ ensure_loopback()
 os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 200 + 1))
 
 import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from rosutil import Probe, SimProcess, stamp_s  # noqa: E402
+from rosutil import SimProcess, stamp_s  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:
@@ -42,70 +52,160 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def burn(stop) -> None:
+    x = 0.0
+    while not stop.is_set():
+        for k in range(100000):
+            x += k * 1e-9
+
+
+class Listener(Node):
+    def __init__(self):
+        super().__init__("flexarm_bench")
+        self.arrivals: list = []
+        self.diag: dict = {}
+        self.create_subscription(JointState, "/joint_states", self._js, 10000)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
+        self.pub = self.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
+
+    def _js(self, m):
+        self.arrivals.append((time.perf_counter(), stamp_s(m), m.effort[0]))
+
+    def _diag(self, m):
+        st = m.status[0]
+        self.diag = {kv.key: kv.value for kv in st.values}
+
+
+def parse_params(items) -> dict:
+    out = {}
+    for it in items or []:
+        k, v = it.split(":=", 1)
+        out[k] = float(v) if v.replace(".", "", 1).replace("e-", "", 1).replace("e", "", 1).isdigit() else v
+    return out
+
+
+def measure(a) -> dict:
+    node = Listener()
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    spin = threading.Thread(target=ex.spin, daemon=True)
+    spin.start()
+    params = {"command_timeout": 0.0, **parse_params(a.param)}
+    sim = SimProcess(params_file=a.config, params=params)
+    stop = multiprocessing.Event()
+    hog = None
+    try:
+        end = time.monotonic() + 60
+        while not node.arrivals and time.monotonic() < end:
+            if not sim.alive():
+                raise SystemExit(f"sim exited:\n{sim.output()}")
+            time.sleep(0.05)
+        if a.load:
+            hog = multiprocessing.Process(target=burn, args=(stop,), daemon=True)
+            hog.start()
+        time.sleep(2.0)  # settle
+        n0 = len(node.arrivals)
+        c0, w0 = cpu_seconds(sim.proc.pid), time.perf_counter()
+        # torque commands every 20 ms through the window: latency, and the load a controller adds
+        sent = []
+        k = 0
+        while time.perf_counter() - w0 < a.seconds:
+            k += 1
+            value = 1e-6 * k
+            t_pub = time.perf_counter()
+            node.pub.publish(Float64MultiArray(data=[value, 0.0] + [0.0] * (a.joints - 2)))
+            sent.append((t_pub, value))
+            time.sleep(0.02)
+        time.sleep(0.3)
+        c1, w1 = cpu_seconds(sim.proc.pid), time.perf_counter()
+        window = [x for x in node.arrivals[n0:] if w0 <= x[0] <= w1]
+        diag = dict(node.diag)
+    finally:
+        stop.set()
+        if hog is not None:
+            hog.join(2)
+        sim.stop()
+        ex.shutdown()
+        node.destroy_node()
+    arr = np.array(window)
+    t, stamps, eff = arr[:, 0], arr[:, 1], arr[:, 2]
+    first = {}
+    for tw, _, e in window:
+        first.setdefault(round(e * 1e6), tw)
+    lat = np.array([first[round(v * 1e6)] - tp for tp, v in sent if round(v * 1e6) in first]) * 1e3
+    period = np.median(np.diff(stamps))
+    gaps = np.diff(t) * 1e3
+    return dict(rate=len(window) / (w1 - w0), sim_per_wall=(stamps[-1] - stamps[0]) / (t[-1] - t[0]),
+                lost=int(np.sum(np.round(np.diff(stamps) / period) - 1)), n=len(window), diag=diag,
+                gaps=gaps, cpu=100 * (c1 - c0) / (w1 - w0), lat=lat, sent=len(sent), period=period)
+
+
+def startup(a) -> None:
+    """Seconds from launch to the first /joint_states, cold and warm numba cache (a fresh cache directory)."""
+    cache = tempfile.mkdtemp(prefix="flexarm_numba_")
+    node = Listener()
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    threading.Thread(target=ex.spin, daemon=True).start()
+    rows = []
+    try:
+        for label in ("cold cache", "warm cache", "warm cache"):
+            node.arrivals.clear()
+            t0 = time.perf_counter()
+            sim = SimProcess(params_file=a.config, env={"NUMBA_CACHE_DIR": cache})
+            while not node.arrivals and time.perf_counter() - t0 < 120:
+                time.sleep(0.01)
+            rows.append((label, node.arrivals[0][0] - t0 if node.arrivals else float("nan")))
+            sim.stop()
+            time.sleep(1.0)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        shutil.rmtree(cache, ignore_errors=True)
+    print(f"config: {Path(a.config).name}; NUMBA_CACHE_DIR a new empty directory, then reused")
+    print("| start | seconds from launch to the first /joint_states |")
+    print("|---|---|")
+    for label, s in rows:
+        print(f"| {label} | {s:.2f} |")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--config", default=str(ROOT / "config" / "thin_arm.yaml"))
-    p.add_argument("--commands", type=int, default=100)
+    p.add_argument("--load", action="store_true", help="run a CPU-bound process beside the sim")
+    p.add_argument("-p", "--param", action="append", help="extra sim parameter, name:=value")
+    p.add_argument("--joints", type=int, default=2)
+    p.add_argument("--startup", action="store_true")
     a = p.parse_args()
+    sys.setswitchinterval(1e-4)  # the receiving thread must not wait on the publishing one for the GIL
     rclpy.init()
-    probe = Probe("flexarm_bench")
-    arrivals = []
-    probe.create_subscription(JointState, "/joint_states", lambda m: arrivals.append((time.perf_counter(), m)),
-                              10000)
-    sim = SimProcess(params_file=a.config, params={"command_timeout": 0.0, "diagnostics_rate": 1.0})
     try:
-        probe.wait_for_sim(sim)
-        probe.spin_for(2.0)  # settle
-        arrivals.clear()
-        c0, w0 = cpu_seconds(sim.proc.pid), time.perf_counter()
-        probe.spin_for(a.seconds)
-        c1, w1 = cpu_seconds(sim.proc.pid), time.perf_counter()
-        window = list(arrivals)
-        diag = probe.last_diag()
-
-        # latency: a new torque value each time, until a joint state carries it
-        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
-        lat = []
-        for k in range(a.commands):
-            value = 0.001 * (k + 1)
-            arrivals.clear()
-            t_pub = time.perf_counter()
-            pub.publish(Float64MultiArray(data=[value, 0.0]))
-            end = t_pub + 1.0
-            while time.perf_counter() < end:
-                rclpy.spin_once(probe, timeout_sec=0.001)
-                hit = [t for t, m in arrivals if abs(m.effort[0] - value) < 1e-12]
-                if hit:
-                    lat.append(hit[0] - t_pub)
-                    break
-            probe.spin_for(0.02)
+        if a.startup:
+            return startup(a)
+        r = measure(a)
     finally:
-        sim.stop()
-        probe.destroy_node()
-        rclpy.shutdown()
-
-    t = np.array([w for w, _ in window])
-    stamps = np.array([stamp_s(m) for _, m in window])
-    gaps = np.diff(t) * 1e3
-    lat_ms = np.array(lat) * 1e3
-    print(f"config: {Path(a.config).name}, publish_rate 1000 Hz, real_time_factor 1, {a.seconds:g} s window")
+        rclpy.try_shutdown()
+    d, gaps, lat = r["diag"], r["gaps"], r["lat"]
+    extra = " ".join(a.param or [])
+    print(f"config: {Path(a.config).name} {extra}, real time, {a.seconds:g} s window"
+          f"{', beside a CPU-bound process' if a.load else ''}")
     print("| metric | value |")
     print("|---|---|")
-    print(f"| joint states received per wall second | {len(window) / (w1 - w0):.1f} Hz |")
-    print(f"| simulated time per wall time, at the subscriber | {(stamps[-1] - stamps[0]) / (t[-1] - t[0]):.4f} |")
-    print(f"| samples lost (stamp gaps > 1 ms) | {int(np.sum(np.round(np.diff(stamps) * 1e3) - 1))} of "
-          f"{int(round((stamps[-1] - stamps[0]) * 1e3))} |")
-    print(f"| achieved real-time factor (sim, /diagnostics) | {diag.get('achieved_real_time_factor')} |")
-    print(f"| step overruns / deadline slips since start (sim) | {diag.get('step_overruns')} / "
-          f"{diag.get('deadline_slips')} over {float(diag.get('sim_time', 0)):.1f} s |")
+    print(f"| joint states received per wall second | {r['rate']:.1f} Hz |")
+    print(f"| simulated time per wall time, at the subscriber | {r['sim_per_wall']:.4f} |")
+    print(f"| samples lost (stamp gaps) | {r['lost']} of {r['n']} |")
+    print(f"| achieved real-time factor (sim, /diagnostics) | {d.get('achieved_real_time_factor')} |")
+    print(f"| lag now / max since start (sim) | {d.get('lag_ms')} / {d.get('max_lag_ms')} ms |")
+    print(f"| step overruns / deadline slips since start (sim) | {d.get('step_overruns')} / {d.get('deadline_slips')}"
+          f" of {d.get('steps')} steps |")
     print(f"| inter-arrival period p50 / p99 / max | {np.percentile(gaps, 50):.3f} / {np.percentile(gaps, 99):.3f}"
           f" / {gaps.max():.3f} ms |")
-    print(f"| sim CPU use (user + system) | {100 * (c1 - c0) / (w1 - w0):.0f} % of one core |")
-    if lat_ms.size:
-        print(f"| torque command → first joint state reflecting it, p50 / p99 / max | "
-              f"{np.percentile(lat_ms, 50):.2f} / {np.percentile(lat_ms, 99):.2f} / {lat_ms.max():.2f} ms "
-              f"({lat_ms.size} of {a.commands} commands) |")
+    print(f"| sim CPU use (user + system) | {r['cpu']:.0f} % of one core |")
+    if lat.size:
+        print(f"| torque command → first joint state carrying it, p50 / p99 / max | "
+              f"{np.percentile(lat, 50):.2f} / {np.percentile(lat, 99):.2f} / {lat.max():.2f} ms "
+              f"({lat.size} of {r['sent']} commands seen) |")
 
 
 if __name__ == "__main__":

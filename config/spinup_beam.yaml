@@ -30,7 +30,10 @@
     dt: 0.001                    # s, integration step (generalised-α)
     rho_inf: 0.8                 # generalised-α high-frequency spectral radius, 0..1 (1 = trapezoidal)
     max_iterations: 4            # Newton iterations per step, bounds the cost of a step
-    publish_rate: 1000.0         # Hz (simulation time) of joint_states and sensor topics; 1/rate = k·dt
+    publish_rate: 1000.0         # Hz (simulation time) of joint_states and /clock; 1/rate = k·dt
+    sensor_rate: 100.0           # Hz (simulation time) of tip_deflection, root_wrench, end_effector_pose,
+                                 # tip_acceleration and deflection_joint_states (TF); 1/rate = k·dt; set it to
+                                 # publish_rate for a controller that feeds back strain or tip motion
     marker_rate: 30.0            # Hz (simulation time) of ~/markers for RViz, 0 = off
     diagnostics_rate: 1.0        # Hz (wall time) of /diagnostics
     real_time_factor: 1.0        # simulated s per wall s; 0 = as fast as possible (use with /clock)
@@ -42,6 +45,7 @@
     servo_kp: [200.0]     # N m/rad per joint
     servo_kd: [40.0]       # N m s/rad per joint
     servo_feedforward: true      # add rigid-body inverse-dynamics torques to the servo
-    effort_limit: 0.0            # N m, |τ| clamp per joint, 0 = none
-    frame_id: world              # frame of pose, acceleration and markers
+    effort_limit: [1000.0]             # N m, |τ| clamp of torque commands and the servo (0 = none); ~3× the spin-up's peak
+    frame_id: world              # frame of pose, acceleration and markers; root link of the URDF
+    description_segments: 10     # rigid segments per link in the URDF (`describe`) and deflection_joint_states
     divergence_limit: 0.5        # tip deflection / link length beyond which the state is a fault

@@ -25,7 +25,7 @@ def test_watchdog_zero_torque_after_timeout_reported_once():
     for _ in range(20):
         sim.update()
     assert sim.status.watchdog_tripped and sim.state.tau[0] == 0.0
-    assert sum("no command" in e for e in sim.status.events) == 1
+    assert sum("no command" in text for _, text in sim.status.events) == 1
     sim.command_torque(np.array([0.01, 0.0]))
     sim.update()
     assert not sim.status.watchdog_tripped and sim.state.tau[0] == 0.01
@@ -70,10 +70,10 @@ def test_divergence_is_a_fault_state_kept_finite_and_reset_recovers():
                     SimSettings(dt=0.01, kp=(200.0,), kd=(40.0,), command_timeout=0.0))
     sim.command_trajectory(0.0, [10.0, 30.0], [[60.0], [300.0]], [[12.0], [12.0]])
     for _ in range(3000):
-        if sim.update() is None:
+        if not sim.update():
             break
     assert sim.status.state == "fault" and "divergence" in sim.status.fault
-    assert np.all(np.isfinite(sim.state.Q)) and sim.update() is None and sim.single_step() is None
+    assert np.all(np.isfinite(sim.state.Q)) and not sim.update() and not sim.single_step()
     sim.reset()
     assert sim.status.state == "running" and sim.t == 0.0 and np.all(sim.state.Q == 0.0)
 
@@ -81,8 +81,8 @@ def test_divergence_is_a_fault_state_kept_finite_and_reset_recovers():
 def test_pause_and_single_step():
     sim = make(initial_positions=(math.pi / 2, 0.0))
     sim.pause(True)
-    assert sim.update() is None and sim.t == 0.0
-    assert sim.single_step() is not None and sim.t == pytest.approx(0.001)
+    assert not sim.update() and sim.t == 0.0
+    assert sim.single_step() and sim.t == pytest.approx(0.001)
     sim.pause(False)
     sim.update()
     assert sim.t == pytest.approx(0.002)

@@ -66,3 +66,33 @@ def test_from_waypoints_starts_at_the_current_state():
     np.testing.assert_allclose(tr(4.0)[0], [1.0, 1.0])
     with pytest.raises(TrajectoryError, match=r"points\[0\].time_from_start"):
         from_waypoints(0.0, [0, 0], [0, 0], [0.0], [[1.0, 1.0]])
+
+
+def test_closed_form_pieces_equal_scipy_from_derivatives():
+    """The vectorised Hermite construction is scipy's BPoly.from_derivatives, for every order."""
+    from scipy.interpolate import BPoly
+
+    rng = np.random.default_rng(4)
+    t = np.cumsum(rng.uniform(0.1, 1.0, 7))
+    P, V, A = (rng.normal(size=(7, 3)) for _ in range(3))
+    for derivs in ([P], [P, V], [P, V, A]):
+        tr = JointTrajectory(t, *derivs)
+        for j in range(3):
+            ref = BPoly.from_derivatives(t, np.stack([d[:, j] for d in derivs], axis=1))
+            x = np.linspace(t[0], t[-1] - 1e-9, 57)
+            np.testing.assert_allclose([tr(xx)[0][j] for xx in x], ref(x), atol=1e-12)
+            np.testing.assert_allclose([tr(xx)[1][j] for xx in x], ref.derivative(1)(x), atol=1e-9)
+
+
+def test_long_trajectory_is_prepared_once_and_started_cheaply():
+    from flexarm_ros.core.trajectories import PreparedTrajectory
+
+    K = 2000
+    times = np.linspace(0.01, 20.0, K)
+    P = np.column_stack([np.sin(times), np.cos(times)])
+    prep = PreparedTrajectory(times, P, np.column_stack([np.cos(times), -np.sin(times)]))
+    tr = prep.start(5.0, [0.3, 0.1], [0.0, 0.2])
+    np.testing.assert_allclose(tr(5.0)[0], [0.3, 0.1])
+    np.testing.assert_allclose(tr(5.0)[1], [0.0, 0.2])
+    np.testing.assert_allclose(tr(5.0 + times[1000])[0], P[1000], atol=1e-12)
+    np.testing.assert_allclose(tr(25.0)[0], P[-1])

@@ -321,11 +321,11 @@ class ChainModel:
         return Outputs(t, Q[:N].copy(), Qd[:N].copy(), buf[s[0]], buf[s[1]], buf[s[2]], buf[s[3]], buf[s[4]],
                        buf[s[5]], buf[s[6]], float(buf[s[7]]), buf[s[8]], math.nan)
 
-    def centerline(self, Q: np.ndarray, points_per_link: int = 11) -> np.ndarray:
-        """Deformed centre line in the world frame, shape (N·points_per_link, 2), m.
+    def link_centerlines(self, Q: np.ndarray, points_per_link: int = 11) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Deformed centre line of every link in its own body frame: [(X, v)], each (points_per_link,), m.
 
-        The shapes at the sample points are computed once per points_per_link and cached
-        (the node draws markers at tens of Hz).
+        Sample points x = 0 … L equally spaced; the shapes there are computed once per
+        points_per_link and cached (the node draws markers and the URDF segments at tens of Hz).
         """
         if points_per_link not in self._centerline_cache:
             rows = []
@@ -335,17 +335,22 @@ class ChainModel:
                              lk.foreshortening_kernel(x)))
             self._centerline_cache[points_per_link] = rows
         out = []
-        O = np.zeros(2)
         for i, (lk, (x, Ps, Pv, H)) in enumerate(zip(self.links, self._centerline_cache[points_per_link])):
             e = Q[self.layout.link(i)]
             qv = e[lk.sl_v]
             u = Ps @ e[lk.sl_s]
             if self.stiffening:
                 u = u - 0.5 * (H @ qv) @ qv
-            v = Pv @ qv
+            out.append((x + u, Pv @ qv))
+        return out
+
+    def centerline(self, Q: np.ndarray, points_per_link: int = 11) -> np.ndarray:
+        """Deformed centre line in the world frame, shape (N·points_per_link, 2), m."""
+        out = []
+        O = np.zeros(2)
+        for i, (X, v) in enumerate(self.link_centerlines(Q, points_per_link)):
             alpha = self.alpha_rows[i] @ Q
             ca, sa = np.cos(alpha), np.sin(alpha)
-            X = x + u
             pts = O + np.column_stack([ca * X - sa * v, sa * X + ca * v])
             out.append(pts)
             O = pts[-1]

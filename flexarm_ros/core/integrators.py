@@ -71,21 +71,22 @@ def _divergence_detail(i: int, ratio: float, limit: float) -> str:
             "un-stiffened model spun above its first bending frequency, or an unstable control loop)")
 
 
-def clamp_torque(tau: np.ndarray, limit: float) -> np.ndarray:
-    """τ clipped to ±limit per joint, N m; limit 0 means no limit."""
-    return np.clip(tau, -limit, limit) if limit > 0 else tau
+def clamp_torque(tau: np.ndarray, limit) -> np.ndarray:
+    """τ clipped to ±limit per joint (scalar or (N,)), N m; a limit of 0 means none for that joint."""
+    lim = np.broadcast_to(np.asarray(limit, dtype=float), np.shape(tau))
+    return np.where(lim > 0, np.clip(tau, -lim, lim), tau)
 
 
 @dataclass
 class Servo:
-    """Joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇), clamped to ±limit (0: none); arrays (N,)."""
+    """Joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇), clamped to ±limit per joint (0: none); arrays (N,)."""
 
     theta_d: np.ndarray
     theta_d_dot: np.ndarray
     tau_ff: np.ndarray
     kp: np.ndarray
     kd: np.ndarray
-    limit: float = 0.0
+    limit: np.ndarray | float = 0.0
 
     def torque(self, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
         return self.torque_and_saturation(theta, theta_dot)[0]
@@ -93,9 +94,9 @@ class Servo:
     def torque_and_saturation(self, theta: np.ndarray, theta_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(τ, clamped) per joint: clamped joints deliver ±limit whatever θ and θ̇ do."""
         tau = self.tau_ff + self.kp * (self.theta_d - theta) + self.kd * (self.theta_d_dot - theta_dot)
-        if self.limit > 0:
-            return np.clip(tau, -self.limit, self.limit), np.abs(tau) > self.limit
-        return tau, np.zeros(tau.shape, dtype=bool)
+        lim = np.broadcast_to(np.asarray(self.limit, dtype=float), tau.shape)
+        clamped = (lim > 0) & (np.abs(tau) > lim)
+        return np.where(clamped, np.copysign(lim, tau), tau), clamped
 
 
 class GeneralizedAlpha:
@@ -143,7 +144,7 @@ class GeneralizedAlpha:
         #: the compiled step (kernel.step) when the model is compiled; outputs of its last step
         self.packed = kernel.PackedModel(model, self) if model.compiled else None
         self.last_outputs: np.ndarray | None = None
-        self._cmd = np.zeros((9, model.layout.n_joints))
+        self._cmd = np.zeros((10, model.layout.n_joints))
 
     # ------------------------------------------------------------------
     def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
@@ -246,22 +247,20 @@ class GeneralizedAlpha:
         N = m.layout.n_joints
         cmd = self._cmd
         t1 = st.t + self.dt
-        limit = 0.0
         if motion is not None:
             mode = kernel.PRESCRIBED
             cmd[1], cmd[2], cmd[3] = motion(t1)
         elif servo is not None:
             mode = kernel.SERVO
-            cmd[4], cmd[5], cmd[6], cmd[7], cmd[8] = (servo.theta_d, servo.theta_d_dot, servo.tau_ff, servo.kp,
-                                                      servo.kd)
-            limit = float(servo.limit)
+            cmd[4], cmd[5], cmd[6], cmd[7], cmd[8], cmd[9] = (servo.theta_d, servo.theta_d_dot, servo.tau_ff,
+                                                              servo.kp, servo.kd, servo.limit)
         else:
             mode = kernel.TORQUE
             cmd[0] = tau
         out = np.empty(self.packed.layout["size"])
         # in place: the stepper owns the state arrays (initial_state copies), and the kernel leaves them
         # unchanged on a fault
-        code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, limit, out)
+        code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, out)
         self.last_iterations = int(out[-1])
         if code == kernel.NONFINITE:
             raise SimulationFault("non-finite state", t1, "NaN or Inf in the generalised coordinates")

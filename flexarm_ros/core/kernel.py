@@ -481,8 +481,9 @@ def _cholesky_solve(S, r, n, L, x):
 
 
 @njit(**_JIT)
-def _servo_torque(cmd, j, th, thd, limit):
-    """Servo τ_j and whether the clamp is active: τ_ff + kp(θ_d − θ) + kd(θ̇_d − θ̇), |τ| ≤ limit."""
+def _servo_torque(cmd, j, th, thd):
+    """Servo τ_j and whether the clamp is active: τ_ff + kp(θ_d − θ) + kd(θ̇_d − θ̇), |τ| ≤ limit_j (0: none)."""
+    limit = cmd[9, j]
     tau = cmd[6, j] + cmd[7, j] * (cmd[4, j] - th) + cmd[8, j] * (cmd[5, j] - thd)
     if limit > 0.0:
         if tau > limit:
@@ -493,11 +494,11 @@ def _servo_torque(cmd, j, th, thd, limit):
 
 
 @njit(**_JIT)
-def step(f, ic, Q, Qd, Qdd, a, cmd, mode, limit, out):
+def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     """One generalised-α step in place (see integrators.GeneralizedAlpha.step, the reference).
 
-    cmd (9, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d (servo). mode: TORQUE,
-    PRESCRIBED or SERVO; limit the servo's |τ| clamp (0: none). out: output_layout (τ of the step,
+    cmd (10, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit (servo; 0: none).
+    mode: TORQUE, PRESCRIBED or SERVO. out: output_layout (τ of the step,
     sensors, fault info, iterations). Returns OK, UNCONVERGED, NONFINITE or DIVERGED; on a fault
     Q, Q̇, Q̈, a are left unchanged.
     """
@@ -551,7 +552,7 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, limit, out):
                 S[p, q] = M[f0 + p, f0 + q] + SC[f0 + p, f0 + q]
         if mode == SERVO:
             for j in range(N):
-                tau, sat = _servo_torque(cmd, j, Qp[j], Qdp[j], limit)
+                tau, sat = _servo_torque(cmd, j, Qp[j], Qdp[j])
                 Bt[j] = tau
                 if not sat:  # a clamped drive has no stiffness: leave its gains out of the iteration
                     S[j, j] += cq * cmd[7, j] + cv * cmd[8, j]
@@ -613,7 +614,7 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, limit, out):
             out[j] = s
     elif mode == SERVO:
         for j in range(N):
-            out[j] = _servo_torque(cmd, j, Qp[j], Qdp[j], limit)[0]
+            out[j] = _servo_torque(cmd, j, Qp[j], Qdp[j])[0]
     else:
         for j in range(N):
             out[j] = cmd[0, j]

@@ -11,9 +11,16 @@ state, and arbitrates the commands in force:
 * ``position``    – position set-points through the same servo (a
   JointState command with positions).
 
-Watchdog (simulation time): when no command has arrived for
-``command_timeout`` s, a torque command falls back to zero torque or to
-holding the current position, and the event is reported once.
+Watchdog (simulation time): it arms at the first command (an idle arm that
+nobody has commanded is idle, not in warning); when no command has arrived
+for ``command_timeout`` s after that, a torque command falls back to zero
+torque or to holding the current position, and the event is reported once.
+
+Events to report are (level, text) pairs, level one of INFO, WARN, ERROR;
+the node logs each level from its own call site.
+
+In the fault state the simulator refuses commands (:class:`CommandRefused`)
+until :meth:`reset`, which clears every held command.
 
 All times here are simulation time (s). The ROS node calls
 :meth:`update` once per integration step.
@@ -25,8 +32,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .chain import ChainModel, Outputs
-from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState, clamp_torque
-from .trajectories import JointTrajectory, from_waypoints
+from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState
+from .trajectories import JointTrajectory, PreparedTrajectory
+
+INFO, WARN, ERROR = "info", "warn", "error"
+
+
+class CommandRefused(ValueError):
+    """A command arrived while the simulator cannot take it (fault state); the message says why."""
 
 
 @dataclass
@@ -41,7 +54,7 @@ class SimSettings:
     kp: tuple = (2000.0, 200.0)       #: servo proportional gains, N m/rad
     kd: tuple = (400.0, 20.0)         #: servo derivative gains, N m s/rad
     feedforward: bool = True          #: add rigid-body inverse-dynamics torque to the servo
-    effort_limit: float = 0.0         #: |τ| clamp, N m (0 = none)
+    effort_limit: tuple = ()          #: |τ| clamp per joint, N m (0 = none; empty: none anywhere)
     divergence_limit: float = 0.5     #: tip deflection / link length that counts as divergence
 
 
@@ -50,9 +63,10 @@ class Status:
     state: str = "running"            #: running | paused | fault
     fault: str = ""
     mode: str = "torque"              #: torque | trajectory | position
+    watchdog_armed: bool = False      #: a command has arrived since start / reset
     watchdog_tripped: bool = False
     steps: int = 0
-    events: list = field(default_factory=list)  #: messages to report once, drained by the node
+    events: list = field(default_factory=list)  #: (level, text) to report once, drained by the node
 
 
 class Simulator:
@@ -65,6 +79,8 @@ class Simulator:
             v = getattr(settings, name)
             if len(v) != N:
                 raise ValueError(f"{name}: need {N} gains (one per joint), got {len(v)}")
+        if settings.effort_limit and len(settings.effort_limit) != N:
+            raise ValueError(f"effort_limit: need {N} values (one per joint), got {len(settings.effort_limit)}")
         if settings.initial_positions and len(settings.initial_positions) != N:
             raise ValueError(f"initial_positions: need {N} values (one per joint), got "
                              f"{len(settings.initial_positions)}")
@@ -76,7 +92,14 @@ class Simulator:
                                         divergence_limit=settings.divergence_limit)
         self.kp = np.asarray(settings.kp, dtype=float)
         self.kd = np.asarray(settings.kd, dtype=float)
+        self.set_effort_limit(settings.effort_limit)
         self.reset()
+
+    def set_effort_limit(self, limit) -> None:
+        """|τ| limit per joint (N,), N m; 0 (or empty) means none."""
+        lim = np.zeros(self.N) if not len(limit) else np.asarray(limit, dtype=float)
+        self.effort_limit = lim
+        self._clip = np.where(lim > 0, lim, np.inf)  # the clamp of every step, precomputed
 
     # ------------------------------------------------------------------
     def reset(self) -> None:
@@ -86,21 +109,29 @@ class Simulator:
             Q0[: self.N] = self.settings.initial_positions
         self.state: StepState = self.stepper.initial_state(Q0)
         self.status = Status()
+        # every held command goes: torques, set-points, trajectories (running and pending)
         self.tau_cmd = np.zeros(self.N)
         self.last_command_time = 0.0
         self.trajectory: JointTrajectory | None = None
-        self.pending = None
+        self.pending: tuple[float, PreparedTrajectory] | None = None
         self.setpoint: np.ndarray | None = None
+        self.last_setpoint = Q0[: self.N].copy()  #: base of partial position commands
         self.hold_position: np.ndarray | None = None
-        self.outputs: Outputs = m.outputs(0.0, self.state.Q, self.state.Qd, self.state.Qdd)
+        self.stepper.last_outputs = None
+        self._outputs: Outputs | None = None
 
     @property
     def t(self) -> float:
         return self.state.t
 
     # commands ---------------------------------------------------------
+    def _accepting(self) -> None:
+        if self.status.state == "fault":
+            raise CommandRefused(f"in fault ({self.status.fault}); call ~/reset")
+
     def command_torque(self, tau: np.ndarray) -> None:
         """Joint torques (N,), N m, held until the next command (or the watchdog)."""
+        self._accepting()
         self.tau_cmd = np.asarray(tau, dtype=float).copy()
         self.trajectory = self.pending = None
         self.setpoint = None
@@ -108,40 +139,62 @@ class Simulator:
 
     def command_position(self, theta: np.ndarray, tau_ff: np.ndarray | None = None) -> None:
         """Servo set-points θ (N,) rad, with optional feed-forward torques (N,) N m."""
+        self._accepting()
         self.setpoint = np.asarray(theta, dtype=float).copy()
+        self.last_setpoint = self.setpoint.copy()
         self.tau_cmd = np.zeros(self.N) if tau_ff is None else np.asarray(tau_ff, dtype=float).copy()
         self.trajectory = self.pending = None
         self._commanded("position")
 
+    def command_joints(self, index, positions=None, efforts=None) -> None:
+        """A JointState-style command for the joints in `index`: the others keep their last command.
+
+        positions → servo set-points (with the efforts as feed-forward); efforts alone → torques.
+        The base for the joints not named is the last commanded value (after reset: the initial
+        positions and zero torque).
+        """
+        self._accepting()
+        eff = None
+        if efforts is not None:
+            eff = self.tau_cmd.copy()
+            eff[index] = efforts
+        if positions is not None:
+            pos = self.last_setpoint.copy()
+            pos[index] = positions
+            self.command_position(pos, eff)
+        else:
+            self.command_torque(eff)
+
     def command_trajectory(self, t_start: float, times_rel, positions, velocities=None,
                            accelerations=None) -> None:
-        """Follow waypoints from simulation time t_start (now if in the past), starting at the state then.
+        """Follow waypoints from simulation time t_start (now if in the past), starting at the state then."""
+        self.command_prepared(t_start, PreparedTrajectory(times_rel, positions, velocities, accelerations))
 
-        Validated now (TrajectoryError names the fault); the trajectory in force
-        is replaced when t_start arrives, as joint_trajectory_controller does.
+    def command_prepared(self, t_start: float, prepared: PreparedTrajectory) -> None:
+        """Install a trajectory validated and built beforehand (outside any lock; TrajectoryError there).
+
+        The trajectory in force is replaced when t_start arrives, as joint_trajectory_controller does.
         """
-        th = self.state.Q[: self.N]
-        from_waypoints(max(t_start, self.t), th, self.state.Qd[: self.N], times_rel, positions,
-                       velocities, accelerations)  # validation only
-        self.pending = (t_start, times_rel, positions, velocities, accelerations)
+        self._accepting()
+        self.pending = (t_start, prepared)
         self.last_command_time = self.t
         if t_start <= self.t:
             self._activate_pending()
 
     def _activate_pending(self) -> None:
-        t_start, times_rel, positions, velocities, accelerations = self.pending
+        _, prepared = self.pending
         self.pending = None
         st = self.state
-        self.trajectory = from_waypoints(self.t, st.Q[: self.N], st.Qd[: self.N], times_rel, positions,
-                                         velocities, accelerations)
+        self.trajectory = prepared.start(self.t, st.Q[: self.N], st.Qd[: self.N])
         self.setpoint = None
         self._commanded("trajectory")
 
     def _commanded(self, mode: str) -> None:
         self.status.mode = mode
         self.last_command_time = self.t
+        self.status.watchdog_armed = True
         if self.status.watchdog_tripped:
-            self.status.events.append("command received: watchdog cleared")
+            self.status.events.append((INFO, "command received: watchdog cleared"))
         self.status.watchdog_tripped = False
         self.hold_position = None
 
@@ -152,7 +205,7 @@ class Simulator:
         if self.settings.feedforward and theta_d_ddot is not None:
             ff = ff + self.rigid_feedforward(theta_d, theta_d_dot, theta_d_ddot)
         return Servo(np.asarray(theta_d, dtype=float), np.asarray(theta_d_dot, dtype=float), ff, self.kp, self.kd,
-                     self.settings.effort_limit)
+                     self.effort_limit)
 
     def rigid_feedforward(self, th, thd, thdd) -> np.ndarray:
         """Joint torques of the undeformed chain for (θ, θ̇, θ̈): the M_θθ block at e = 0."""
@@ -163,19 +216,19 @@ class Simulator:
         M, h = m.dynamics(Q, Qd)
         return M[: self.N, : self.N] @ thdd + h[: self.N]
 
-    def update(self) -> Outputs | None:
-        """Advance one step dt unless paused or faulted; returns the new outputs (None if not stepped)."""
+    def update(self) -> bool:
+        """Advance one step dt unless paused or faulted; True if it stepped (then :attr:`outputs` are new)."""
         if self.status.state != "running":
-            return None
+            return False
         return self._advance()
 
-    def single_step(self) -> Outputs | None:
-        """One step while paused (lockstep); None if faulted."""
+    def single_step(self) -> bool:
+        """One step while paused (lockstep); False if faulted."""
         if self.status.state == "fault":
-            return None
+            return False
         return self._advance()
 
-    def _advance(self) -> Outputs | None:
+    def _advance(self) -> bool:
         s = self.settings
         if self.pending is not None and self.pending[0] <= self.t + 1e-12:
             self._activate_pending()
@@ -193,12 +246,11 @@ class Simulator:
             servo = self._servo(self.setpoint, np.zeros(self.N), None, self.tau_cmd)
         else:
             timeout = s.command_timeout
-            if (timeout > 0 and self.status.mode == "torque" and not self.status.watchdog_tripped
-                    and t1 - self.last_command_time > timeout):
+            if (timeout > 0 and self.status.mode == "torque" and self.status.watchdog_armed
+                    and not self.status.watchdog_tripped and t1 - self.last_command_time > timeout):
                 self.status.watchdog_tripped = True
-                self.status.events.append(
-                    f"no command for {timeout:g} s: "
-                    + ("zero torque" if s.timeout_action == "zero" else "holding position"))
+                self.status.events.append((WARN, f"no command for {timeout:g} s: "
+                                           + ("zero torque" if s.timeout_action == "zero" else "holding position")))
                 if s.timeout_action == "hold":
                     self.hold_position = st.Q[: self.N].copy()
             if self.status.watchdog_tripped and self.hold_position is not None:
@@ -208,20 +260,27 @@ class Simulator:
             else:
                 tau = self.tau_cmd
         if tau is not None:
-            tau = clamp_torque(tau, s.effort_limit)
+            tau = np.minimum(np.maximum(tau, -self._clip), self._clip)
         try:  # on a fault the stepper leaves st at the last valid state
             self.stepper.step(st, tau=tau, motion=motion, servo=servo)
         except SimulationFault as exc:
             self.status.state = "fault"
             self.status.fault = str(exc)
-            self.status.events.append(f"fault: {exc}")
-            return None
+            self.status.events.append((ERROR, f"fault: {exc}"))
+            return False
         self.status.steps += 1
-        if self.stepper.last_outputs is not None:  # the compiled step computed them already
-            self.outputs = self.model.outputs_from_buffer(st.t, st.Q, st.Qd, self.stepper.last_outputs)
-        else:
-            self.outputs = self.model.outputs(st.t, st.Q, st.Qd, st.Qdd)
-        return self.outputs
+        self._outputs = None  # built on first use (the node reads them at sensor_rate only)
+        return True
+
+    @property
+    def outputs(self) -> Outputs:
+        """Sensor values at the current state (the compiled step computed them already; numpy: on demand)."""
+        if self._outputs is None:
+            st = self.state
+            buf = self.stepper.last_outputs
+            self._outputs = (self.model.outputs_from_buffer(st.t, st.Q, st.Qd, buf) if buf is not None
+                             else self.model.outputs(st.t, st.Q, st.Qd, st.Qdd))
+        return self._outputs
 
     def pause(self, paused: bool) -> None:
         if self.status.state == "fault":

@@ -73,6 +73,27 @@ class TrajectoryError(ValueError):
     """A joint trajectory is malformed (the message names the field)."""
 
 
+def _hermite_bernstein(t: np.ndarray, derivs: list[np.ndarray]) -> np.ndarray:
+    """Bernstein coefficients (k+1, K−1, N) of the two-point Hermite interpolant on every interval.
+
+    The same polynomials as scipy's BPoly.from_derivatives for matched orders, in closed form
+    and vectorised over intervals and joints (a 2000-point trajectory takes well under a
+    millisecond instead of seconds). derivs = [P] (linear), [P, V] (cubic) or [P, V, A]
+    (quintic), each (K, N); t (K,).
+    """
+    h = np.diff(t)[:, None]
+    p0, p1 = derivs[0][:-1], derivs[0][1:]
+    if len(derivs) == 1:
+        return np.stack([p0, p1])
+    v0, v1 = derivs[1][:-1], derivs[1][1:]
+    if len(derivs) == 2:
+        return np.stack([p0, p0 + h * v0 / 3, p1 - h * v1 / 3, p1])
+    a0, a1 = derivs[2][:-1], derivs[2][1:]
+    h2 = h * h
+    return np.stack([p0, p0 + h * v0 / 5, p0 + 2 * h * v0 / 5 + h2 * a0 / 20,
+                     p1 - 2 * h * v1 / 5 + h2 * a1 / 20, p1 - h * v1 / 5, p1])
+
+
 class JointTrajectory:
     """Piecewise-polynomial joint trajectory through waypoints.
 
@@ -80,48 +101,98 @@ class JointTrajectory:
     positions (K, N); velocities / accelerations (K, N) or None. The order of
     interpolation follows what is given for *every* point (as
     joint_trajectory_controller): positions → linear, + velocities → cubic,
-    + accelerations → quintic.
+    + accelerations → quintic. One scipy BPoly over all joints (and its two
+    derivatives) is evaluated per call.
     """
 
     def __init__(self, times: Sequence[float], positions, velocities=None, accelerations=None):
-        t = np.asarray(times, dtype=float)
-        p = np.atleast_2d(np.asarray(positions, dtype=float))
-        if t.ndim != 1 or t.size < 2:
-            raise TrajectoryError("points: need at least one point after the start")
-        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-            raise TrajectoryError("points.time_from_start: must be finite and strictly increasing")
-        if p.shape[0] != t.size:
-            raise TrajectoryError("points.positions: one row per point required")
-        if not np.all(np.isfinite(p)):
-            raise TrajectoryError("points.positions: NaN or Inf")
-        derivs = [p]
-        for name, arr in (("velocities", velocities), ("accelerations", accelerations)):
-            if arr is None:
-                break
-            a = np.atleast_2d(np.asarray(arr, dtype=float))
-            if a.shape != p.shape:
-                raise TrajectoryError(f"points.{name}: shape {a.shape} does not match positions {p.shape}")
-            if not np.all(np.isfinite(a)):
-                raise TrajectoryError(f"points.{name}: NaN or Inf")
-            derivs.append(a)
+        t, derivs = _validated(times, positions, velocities, accelerations)
+        self._build(t, derivs, _hermite_bernstein(t, derivs))
+
+    @classmethod
+    def _from_parts(cls, t: np.ndarray, derivs: list[np.ndarray], coef: np.ndarray) -> "JointTrajectory":
+        self = cls.__new__(cls)
+        self._build(t, derivs, coef)
+        return self
+
+    def _build(self, t, derivs, coef) -> None:
         self.order = {1: "linear", 2: "cubic", 3: "quintic"}[len(derivs)]
         self.t0, self.t1 = float(t[0]), float(t[-1])
-        self.final = p[-1].copy()
-        yi = np.stack(derivs, axis=1)  # (K, orders, N)
-        self._poly = [BPoly.from_derivatives(t, yi[:, :, j]) for j in range(p.shape[1])]
-        self._d1 = [pp.derivative(1) for pp in self._poly]
-        self._d2 = [pp.derivative(2) for pp in self._poly]
+        self.final = derivs[0][-1].copy()
+        self._poly = BPoly(coef, t)
+        self._d1 = self._poly.derivative(1)
+        self._d2 = self._poly.derivative(2)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if t >= self.t1:
             z = np.zeros_like(self.final)
             return self.final.copy(), z, z.copy()
         tc = max(t, self.t0)
-        pos = np.array([pp(tc) for pp in self._poly])
+        pos = self._poly(tc)
         if t < self.t0:
             z = np.zeros_like(pos)
             return pos, z, z.copy()
-        return (pos, np.array([pp(tc) for pp in self._d1]), np.array([pp(tc) for pp in self._d2]))
+        return pos, self._d1(tc), self._d2(tc)
+
+
+def _validated(times, positions, velocities, accelerations) -> tuple[np.ndarray, list[np.ndarray]]:
+    t = np.asarray(times, dtype=float)
+    p = np.atleast_2d(np.asarray(positions, dtype=float))
+    if t.ndim != 1 or t.size < 2:
+        raise TrajectoryError("points: need at least one point after the start")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise TrajectoryError("points.time_from_start: must be finite and strictly increasing")
+    if p.shape[0] != t.size:
+        raise TrajectoryError("points.positions: one row per point required")
+    if not np.all(np.isfinite(p)):
+        raise TrajectoryError("points.positions: NaN or Inf")
+    derivs = [p]
+    for name, arr in (("velocities", velocities), ("accelerations", accelerations)):
+        if arr is None:
+            break
+        a = np.atleast_2d(np.asarray(arr, dtype=float))
+        if a.shape != p.shape:
+            raise TrajectoryError(f"points.{name}: shape {a.shape} does not match positions {p.shape}")
+        if not np.all(np.isfinite(a)):
+            raise TrajectoryError(f"points.{name}: NaN or Inf")
+        derivs.append(a)
+    return t, derivs
+
+
+class PreparedTrajectory:
+    """Waypoints relative to a start not yet known, with everything after the first point built.
+
+    The expensive part (validation, the polynomial pieces between waypoints) is done here, outside
+    any lock; :meth:`start` adds only the first piece, from the state at activation (θ0, θ̇0, θ̈ = 0)
+    to the first waypoint, which is joint_trajectory_controller's rule: the current state is the
+    first point of every new trajectory.
+    """
+
+    def __init__(self, times_rel, positions, velocities=None, accelerations=None):
+        tr = np.asarray(times_rel, dtype=float)
+        if tr.ndim != 1 or tr.size < 1:
+            raise TrajectoryError("points: the trajectory is empty")
+        if tr[0] <= 0:
+            raise TrajectoryError("points[0].time_from_start: must be > 0 (the current state is the start)")
+        dummy_start = np.zeros((1, np.atleast_2d(positions).shape[1]))
+        opt = [velocities, accelerations]
+        t, derivs = _validated(np.concatenate([[0.0], tr]), np.vstack([dummy_start, np.atleast_2d(positions)]),
+                               *(None if a is None else np.vstack([dummy_start, np.atleast_2d(a)]) for a in opt))
+        self.times_rel = t
+        self.derivs = derivs
+        self._tail = _hermite_bernstein(t[1:], [d[1:] for d in derivs]) if t.size > 2 else None
+
+    def start(self, t_start: float, theta0, theta_dot0) -> JointTrajectory:
+        derivs = [d.copy() for d in self.derivs]
+        derivs[0][0] = theta0
+        if len(derivs) > 1:
+            derivs[1][0] = theta_dot0
+        if len(derivs) > 2:
+            derivs[2][0] = 0.0
+        t = t_start + self.times_rel
+        head = _hermite_bernstein(t[:2], [d[:2] for d in derivs])
+        coef = head if self._tail is None else np.concatenate([head, self._tail], axis=1)
+        return JointTrajectory._from_parts(t, derivs, coef)
 
 
 def from_waypoints(t_start: float, theta0, theta_dot0, times_rel, positions, velocities=None,
@@ -132,15 +203,4 @@ def from_waypoints(t_start: float, theta0, theta_dot0, times_rel, positions, vel
     velocities / accelerations (K, N). This is joint_trajectory_controller's rule: the
     current state is the first point of every new trajectory.
     """
-    tr = np.asarray(times_rel, dtype=float)
-    if tr.ndim != 1 or tr.size < 1:
-        raise TrajectoryError("points: the trajectory is empty")
-    if tr[0] <= 0:
-        raise TrajectoryError("points[0].time_from_start: must be > 0 (the current state is the start)")
-    P = np.vstack([np.asarray(theta0, dtype=float), np.atleast_2d(positions)])
-    V = A = None
-    if velocities is not None:
-        V = np.vstack([np.asarray(theta_dot0, dtype=float), np.atleast_2d(velocities)])
-    if accelerations is not None:
-        A = np.vstack([np.zeros(P.shape[1]), np.atleast_2d(accelerations)])
-    return JointTrajectory(np.concatenate([[t_start], t_start + tr]), P, V, A)
+    return PreparedTrajectory(times_rel, positions, velocities, accelerations).start(t_start, theta0, theta_dot0)

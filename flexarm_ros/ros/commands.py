@@ -16,6 +16,12 @@ class CommandError(ValueError):
     """A command message is malformed; the message names the field."""
 
 
+def short(value, limit: int = 40) -> str:
+    """repr(value), cut to `limit` characters: a rejected 1 MB joint name must not be echoed whole."""
+    r = repr(value)
+    return r if len(r) <= limit else r[: limit - 3] + "..."
+
+
 def _finite(name: str, values) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     bad = np.flatnonzero(~np.isfinite(arr))
@@ -37,18 +43,19 @@ def _index(names, joint_names: list[str], field: str) -> list[int]:
     idx = []
     for k, n in enumerate(names):
         if n not in joint_names:
-            raise CommandError(f"{field}[{k}]: unknown joint {n!r} (known: {', '.join(joint_names)})")
+            raise CommandError(f"{field}[{k}]: unknown joint {short(n)} (known: {', '.join(joint_names)})")
         idx.append(joint_names.index(n))
     if len(set(idx)) != len(idx):
         raise CommandError(f"{field}: a joint is named twice")
     return idx
 
 
-def parse_joint_state_command(msg, joint_names: list[str], last_position, last_effort):
+def parse_joint_state_command(msg, joint_names: list[str]):
     """sensor_msgs/JointState command: positions → servo set-points, efforts → torques.
 
-    Joints may come in any order and a subset may be given; the others keep
-    their last commanded value. Returns (positions or None, efforts or None), each (N,).
+    Joints may come in any order and a subset may be given; the others keep their last
+    commanded value (Simulator.command_joints merges). Returns (index, positions or None,
+    efforts or None), the value arrays ordered like index.
     """
     if not msg.name:
         raise CommandError("name: empty (the joints must be named)")
@@ -57,20 +64,22 @@ def parse_joint_state_command(msg, joint_names: list[str], last_position, last_e
     if len(msg.position):
         if len(msg.position) != len(msg.name):
             raise CommandError(f"position: {len(msg.position)} values for {len(msg.name)} names")
-        pos = np.array(last_position, dtype=float)
-        pos[idx] = _finite("position", msg.position)
+        pos = _finite("position", msg.position)
     if len(msg.effort):
         if len(msg.effort) != len(msg.name):
             raise CommandError(f"effort: {len(msg.effort)} values for {len(msg.name)} names")
-        eff = np.array(last_effort, dtype=float)
-        eff[idx] = _finite("effort", msg.effort)
+        eff = _finite("effort", msg.effort)
     if pos is None and eff is None:
         raise CommandError("position, effort: both empty (give set-points or torques)")
-    return pos, eff
+    return idx, pos, eff
 
 
 def duration_to_sec(d) -> float:
     return d.sec + d.nanosec * 1e-9
+
+
+#: a trajectory longer than this is refused (its memory and build time would be unbounded)
+MAX_POINTS = 100_000
 
 
 def parse_trajectory(msg, joint_names: list[str]):
@@ -84,6 +93,8 @@ def parse_trajectory(msg, joint_names: list[str]):
     N = len(joint_names)
     if not msg.points:
         raise CommandError("points: empty trajectory")
+    if len(msg.points) > MAX_POINTS:
+        raise CommandError(f"points: {len(msg.points)} points, more than the {MAX_POINTS} accepted")
     idx = _index(msg.joint_names, joint_names, "joint_names")
     if len(idx) != N:
         missing = [j for j in joint_names if j not in msg.joint_names]
@@ -98,6 +109,8 @@ def parse_trajectory(msg, joint_names: list[str]):
     V = np.empty((K, N)) if has_v else None
     A = np.empty((K, N)) if has_a else None
     for k, pt in enumerate(msg.points):
+        if pt.time_from_start.nanosec >= 1_000_000_000:
+            raise CommandError(f"points[{k}].time_from_start.nanosec: {pt.time_from_start.nanosec} is not below 1e9")
         times[k] = duration_to_sec(pt.time_from_start)
         if len(pt.positions) != N:
             raise CommandError(f"points[{k}].positions: expected {N} values, got {len(pt.positions)}")
@@ -115,6 +128,8 @@ def parse_trajectory(msg, joint_names: list[str]):
                                f"points[{k - 1}] ({times[k - 1]:g} s); times must strictly increase")
     if times[0] <= 0:
         raise CommandError("points[0].time_from_start: must be > 0 s (the current state is the start point)")
+    if msg.header.stamp.nanosec >= 1_000_000_000:
+        raise CommandError(f"header.stamp.nanosec: {msg.header.stamp.nanosec} is not below 1e9")
     stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
     if not math.isfinite(stamp):
         raise CommandError("header.stamp: not finite")

@@ -61,11 +61,13 @@ SIM_PARAMETERS = (
     Spec("payload_mass", 0.0, "point mass at the tip of the last link, kg", 0.0, 1e4),
     Spec("payload_inertia", 0.0, "rotary inertia of the payload, kg m²", 0.0, 1e4),
     Spec("joint_names", ["joint1", "joint2"], "joint names, one per link, base to tip"),
-    Spec("initial_positions", 0.0, "joint angles at start and after reset, rad", per_joint=True),
+    Spec("initial_positions", 0.0, "joint angles at start and after reset, rad", -1e3, 1e3, per_joint=True),
     Spec("dt", 0.001, "integration step, s", 1e-6, 0.1),
     Spec("rho_inf", 0.8, "generalised-α spectral radius at infinite frequency (1: no numerical damping)", 0.0, 1.0),
     Spec("max_iterations", 4, "Newton iterations per step (bounds the cost of a step)", 1, 50),
-    Spec("publish_rate", 1000.0, "rate of /joint_states and the sensor topics, Hz of simulation time", 1.0, 1e5),
+    Spec("publish_rate", 1000.0, "rate of /joint_states and /clock, Hz of simulation time", 1.0, 1e5),
+    Spec("sensor_rate", 100.0, "rate of the tip-deflection, root-wrench, end-effector, acceleration and "
+         "deflection-joint topics, Hz of simulation time", 1.0, 1e5),
     Spec("marker_rate", 30.0, "rate of the RViz markers, Hz of simulation time (0: off)", 0.0, 1000.0),
     Spec("diagnostics_rate", 1.0, "rate of /diagnostics, Hz of wall time", 0.1, 100.0),
     Spec("real_time_factor", 1.0, "simulated s per wall s; 0: as fast as possible", 0.0, 1000.0),
@@ -77,14 +79,42 @@ SIM_PARAMETERS = (
          read_only=False),
     Spec("trajectory_mode", "exact", "follow trajectories exactly (prescribed motion) or through the servo",
          choices=("exact", "servo"), read_only=False),
-    Spec("servo_kp", 2000.0, "servo proportional gains, N m/rad", 0.0, 1e9, read_only=False, per_joint=True),
-    Spec("servo_kd", 400.0, "servo derivative gains, N m s/rad", 0.0, 1e9, read_only=False, per_joint=True),
+    Spec("servo_kp", 2000.0, "servo proportional gains, N m/rad", 0.0, 1e7, read_only=False, per_joint=True),
+    Spec("servo_kd", 400.0, "servo derivative gains, N m s/rad", 0.0, 1e6, read_only=False, per_joint=True),
     Spec("servo_feedforward", True, "add the rigid-body inverse-dynamics torque to the servo", read_only=False),
-    Spec("effort_limit", 0.0, "|τ| limit per joint, N m (0: none)", 0.0, 1e9, read_only=False),
-    Spec("frame_id", "world", "frame of the pose, acceleration and markers"),
+    Spec("effort_limit", 0.0, "|τ| limit per joint, N m (0: none); clamps torque commands and the servo", 0.0, 1e9,
+         read_only=False, per_joint=True),
+    Spec("frame_id", "world", "frame of the pose, acceleration and markers; root link of the robot description"),
+    Spec("description_segments", 10, "rigid segments per flexible link in the robot description (URDF) and on "
+         "~/deflection_joint_states", 1, 200),
     Spec("divergence_limit", 0.5, "a tip deflection above this fraction of the link length is a fault", 1e-3, 10.0),
 )
 SPEC = {s.name: s for s in SIM_PARAMETERS}
+
+
+def check_value(spec: Spec, value: Any, n_joints: int) -> None:
+    """ConfigError naming the parameter unless value fits its declaration (length, finiteness, range, choice).
+
+    rclpy enforces the type and the range of scalars it declares, but neither a NaN nor the range of
+    the elements of an array; this is the one check used at start-up and for every run-time set.
+    """
+    name = spec.name
+    if spec.choices and value not in spec.choices:
+        raise ConfigError(f"{name}: must be one of {', '.join(spec.choices)}, got {value!r}")
+    if spec.per_joint:
+        vals = list(value)
+        if len(vals) != n_joints:
+            raise ConfigError(f"{name}: need {n_joints} values (one per joint), got {len(vals)}")
+    elif isinstance(spec.default, float) and not isinstance(value, bool):
+        vals = [value]
+    else:
+        return
+    for k, v in enumerate(vals):
+        where = f"{name}[{k}]" if spec.per_joint else name
+        if not math.isfinite(v):
+            raise ConfigError(f"{where}: must be finite, got {v!r}")
+        if spec.low is not None and not spec.low <= v <= spec.high:
+            raise ConfigError(f"{where}: must be in [{spec.low:g}, {spec.high:g}], got {v!r}")
 
 
 def default_link(index: int) -> LinkParams:
@@ -107,25 +137,29 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
     if len(set(names)) != N or not all(names):
         raise ConfigError(f"joint_names: names must be unique and non-empty, got {names}")
     for s in SIM_PARAMETERS:
-        if s.per_joint and len(values[s.name]) != N:
-            raise ConfigError(f"{s.name}: need {N} values (one per joint), got {len(values[s.name])}")
-        if s.per_joint and not all(math.isfinite(v) for v in values[s.name]):
-            raise ConfigError(f"{s.name}: values must be finite, got {values[s.name]}")
+        check_value(s, values[s.name], N)
     dt = values["dt"]
-    steps_per_pub = round(1.0 / (values["publish_rate"] * dt))
-    if steps_per_pub < 1 or abs(steps_per_pub * dt * values["publish_rate"] - 1.0) > 1e-6:
-        raise ConfigError(f"publish_rate: 1/publish_rate = {1 / values['publish_rate']:g} s must be a whole "
-                          f"multiple of dt = {dt:g} s")
+    every = {"joint_states": steps_per(values, "publish_rate", dt), "sensors": steps_per(values, "sensor_rate", dt),
+             "markers": max(1, round(1.0 / (values["marker_rate"] * dt))) if values["marker_rate"] > 0 else 0}
     settings = SimSettings(dt=dt, rho_inf=values["rho_inf"], max_iterations=values["max_iterations"],
                            initial_positions=tuple(values["initial_positions"]),
                            command_timeout=values["command_timeout"], timeout_action=values["timeout_action"],
                            trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
                            kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
-                           effort_limit=values["effort_limit"], divergence_limit=values["divergence_limit"])
-    node = {"joint_names": names, "steps_per_publish": steps_per_pub,
-            **{k: values[k] for k in ("publish_rate", "marker_rate", "diagnostics_rate", "real_time_factor",
-                                      "publish_clock", "start_paused", "frame_id")}}
+                           effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"])
+    node = {"joint_names": names, "every": every,
+            **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
+                                      "real_time_factor", "publish_clock", "start_paused", "frame_id")}}
     return chain, settings, node
+
+
+def steps_per(values: dict, name: str, dt: float) -> int:
+    """Steps between publications at rate values[name] (Hz); ConfigError unless 1/rate is a multiple of dt."""
+    rate = values[name]
+    n = round(1.0 / (rate * dt))
+    if n < 1 or abs(n * dt * rate - 1.0) > 1e-6:
+        raise ConfigError(f"{name}: 1/{name} = {1 / rate:g} s must be a whole multiple of dt = {dt:g} s")
+    return n
 
 
 def markdown_table() -> str:

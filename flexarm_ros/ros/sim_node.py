@@ -1,17 +1,28 @@
 """`sim`: the flexible-arm simulator as a ROS 2 node.
 
-Threads: the executor (main thread) runs subscriptions, services and
-parameter callbacks; one simulation thread steps the core against absolute
-wall-clock deadlines (or as fast as possible) and publishes. A lock guards
-the Simulator between the two. Only this layer imports rclpy.
+Threads: an rclpy executor (main thread) runs subscriptions, services
+and parameter callbacks; one simulation thread (loop.py) steps the core
+against absolute wall-clock deadlines (or as fast as possible) and publishes
+(publishers.py). A lock guards the Simulator between the two; the compiled
+step releases the GIL, and commands are parsed and trajectories built before
+the lock is taken, so a callback never waits long and stepping never stalls
+on a callback. Only this layer imports rclpy.
+
+Fault tolerance: a fault (divergence, non-finite state) stops stepping, keeps
+publishing the last valid state at 10 Hz and reports ERROR on /diagnostics
+until ~/reset; commands meanwhile are refused with the reason. An exception
+from any callback (ours or rclpy's, e.g. a malformed parameter request) is
+logged and the node keeps serving; if the stepping thread dies, the process
+logs why and exits with code 1.
 
 Topics (names relative to the node; remap as usual)::
 
     in   ~/effort_commands   std_msgs/Float64MultiArray    torques, configured joint order
     in   ~/joint_trajectory  trajectory_msgs/JointTrajectory
     in   ~/joint_commands    sensor_msgs/JointState        position and/or effort by name
-    out  joint_states        sensor_msgs/JointState        θ, θ̇, τ at publish_rate
-    out  ~/<link>/tip_deflection  geometry_msgs/PointStamped  x = u(L) axial, y = v(L) transverse, m
+    out  joint_states        sensor_msgs/JointState        θ, θ̇, τ at publish_rate (+ /clock)
+    out  ~/deflection_joint_states  sensor_msgs/JointState  actuated + passive segment joints (URDF), sensor_rate
+    out  ~/<link>/tip_deflection  geometry_msgs/PointStamped  x = u(L) axial, y = v(L) transverse, m (sensor_rate)
     out  ~/<link>/root_wrench     geometry_msgs/WrenchStamped force.x axial, force.y shear (N), torque.z moment (N m)
     out  ~/end_effector_pose      geometry_msgs/PoseStamped   world frame, deflection included
     out  ~/tip_acceleration       geometry_msgs/AccelStamped  world frame, m/s²
@@ -21,7 +32,6 @@ Topics (names relative to the node; remap as usual)::
 """
 from __future__ import annotations
 
-import math
 import sys
 import threading
 import time
@@ -30,37 +40,41 @@ import numpy as np
 
 from ..core.chain import ChainModel
 from ..core.config import ConfigError
-from ..core.simulator import Simulator
-from ..core.trajectories import TrajectoryError
+from ..core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
+from ..core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from .dds import ensure_loopback
-from .params import LINK_SPECS, SIM_PARAMETERS, SPEC, build_configuration, default_link
+from .description import ArmDescription
+from .loop import PacedLoop
+from .params import LINK_SPECS, SIM_PARAMETERS, SPEC, build_configuration, check_value, default_link
+from .publishers import LEVELS, SimPublishers
 
 import rclpy  # noqa: E402  (after ensure_loopback is importable)
-from builtin_interfaces.msg import Time as TimeMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point, PointStamped, PoseStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA, Float64MultiArray
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import Marker, MarkerArray
+
+#: longest text kept from a rejected command or a fault in /diagnostics and the log
+MAX_TEXT = 300
+#: queue depth of the command subscriptions (a burst of commands is taken, not dropped)
+COMMAND_DEPTH = 100
 
 
-def stamp(t: float) -> TimeMsg:
-    ns = int(round(t * 1e9))
-    return TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+def bounded(text: str, limit: int = MAX_TEXT) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _descriptor(spec, name: str) -> ParameterDescriptor:
     d = ParameterDescriptor(name=name, description=spec.description, read_only=spec.read_only)
     if spec.choices:
         d.additional_constraints = "one of: " + ", ".join(spec.choices)
+    elif spec.per_joint and spec.low is not None:
+        d.additional_constraints = f"one value per joint, each in [{spec.low:g}, {spec.high:g}]"
     if spec.low is not None and not spec.per_joint:
         if isinstance(spec.default, bool):
             pass
@@ -77,9 +91,6 @@ class SimNode(Node):
         super().__init__("flexarm_sim", **kwargs)
         values = self._declare_parameters()
         chain, settings, cfg = build_configuration(values)
-        for s in SIM_PARAMETERS:
-            if s.choices and values[s.name] not in s.choices:
-                raise ConfigError(f"{s.name}: must be one of {', '.join(s.choices)}, got {values[s.name]!r}")
         self.cfg = cfg
         self.joint_names = cfg["joint_names"]
         self.link_names = list(values["links"])
@@ -90,40 +101,34 @@ class SimNode(Node):
         self.rejected = 0
         self._warned: dict = {}
         self.last_rejection = ""
-        self.overruns = 0
-        self.slips = 0
-        self.achieved_rtf = 0.0
-        self._last_cmd_pos = np.array(settings.initial_positions or [0.0] * self.N, dtype=float)
-        self._last_cmd_eff = np.zeros(self.N)
-        dt = settings.dt
-        self.marker_every = (max(1, round(1.0 / (cfg["marker_rate"] * dt))) if cfg["marker_rate"] > 0 else 0)
+        self.callback_errors = 0
+        self.exit_code = 0
+        self.description = ArmDescription(self.model, self.link_names, self.joint_names,
+                                          segments=values["description_segments"], root=cfg["frame_id"])
+        self.pubs = SimPublishers(self, self.model, self.joint_names, self.link_names, cfg["frame_id"], cfg["every"],
+                                  cfg["publish_clock"], self.description)
 
-        self.pub_js = self.create_publisher(JointState, "joint_states", 10)
-        self.pub_tip = [self.create_publisher(PointStamped, f"~/{n}/tip_deflection", 10) for n in self.link_names]
-        self.pub_root = [self.create_publisher(WrenchStamped, f"~/{n}/root_wrench", 10) for n in self.link_names]
-        self.pub_pose = self.create_publisher(PoseStamped, "~/end_effector_pose", 10)
-        self.pub_acc = self.create_publisher(AccelStamped, "~/tip_acceleration", 10)
-        self.pub_markers = self.create_publisher(MarkerArray, "~/markers", 10)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.pub_clock = self.create_publisher(Clock, "/clock", 10) if cfg["publish_clock"] else None
-
-        self.create_subscription(Float64MultiArray, "~/effort_commands", self._on_effort, 10)
-        self.create_subscription(JointTrajectory, "~/joint_trajectory", self._on_trajectory, 10)
-        self.create_subscription(JointState, "~/joint_commands", self._on_joint_command, 10)
-        self.create_service(Trigger, "~/reset", self._srv_reset)
-        self.create_service(SetBool, "~/pause", self._srv_pause)
-        self.create_service(Trigger, "~/step", self._srv_step)
+        self.create_subscription(Float64MultiArray, "~/effort_commands", self._guard(self._on_effort), COMMAND_DEPTH)
+        self.create_subscription(JointTrajectory, "~/joint_trajectory", self._guard(self._on_trajectory),
+                                 COMMAND_DEPTH)
+        self.create_subscription(JointState, "~/joint_commands", self._guard(self._on_joint_command), COMMAND_DEPTH)
+        self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
+        self.create_service(SetBool, "~/pause", self._guard_srv(self._srv_pause))
+        self.create_service(Trigger, "~/step", self._guard_srv(self._srv_step))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._guard_parameter_services()
 
         if cfg["start_paused"]:
             self.sim.pause(True)
-        self._stop = threading.Event()
-        self._reanchor = True
-        self._thread = threading.Thread(target=self._loop, name="flexarm_sim_loop", daemon=True)
+        self.loop = PacedLoop(self, cfg["real_time_factor"], settings.dt, 1.0 / cfg["diagnostics_rate"],
+                              self._loop_died)
         self.get_logger().info(
             f"{self.N}-link arm ({', '.join(lk.theory for lk in chain.links)}; "
-            f"{'stiffened' if chain.stiffening else 'un-stiffened'}), {self.model.n_dof} dof, dt = {dt:g} s, "
-            f"real_time_factor = {cfg['real_time_factor']:g}{' (as fast as possible)' if not cfg['real_time_factor'] else ''}")
+            f"{'stiffened' if chain.stiffening else 'un-stiffened'}; "
+            f"{', '.join(lk.basis for lk in chain.links)}), {self.model.n_dof} dof, dt = {settings.dt:g} s, "
+            f"{'compiled' if self.model.compiled else 'numpy'} step, "
+            f"real_time_factor = {cfg['real_time_factor']:g}"
+            f"{' (as fast as possible)' if not cfg['real_time_factor'] else ''}")
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self) -> dict:
@@ -160,21 +165,19 @@ class SimNode(Node):
         return values
 
     def _on_set_parameters(self, params) -> SetParametersResult:
-        changes = {p.name: p.value for p in params}
-        s = self.sim.settings
+        """Validate every change against its declaration (names the field; the old value stays), then apply."""
         try:
-            for name, v in changes.items():
-                spec = SPEC.get(name)
+            for p in params:
+                spec = SPEC.get(p.name)
                 if spec is None or spec.read_only:
                     continue
-                if spec.choices and v not in spec.choices:
-                    raise ConfigError(f"{name}: must be one of {', '.join(spec.choices)}")
-                if spec.per_joint and len(v) != self.N:
-                    raise ConfigError(f"{name}: need {self.N} values")
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+                check_value(spec, p.value, self.N)
+        except (ConfigError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=bounded(str(exc)))
+        s = self.sim.settings
         with self.lock:
-            for name, v in changes.items():
+            for p in params:
+                name, v = p.name, p.value
                 if name == "command_timeout":
                     s.command_timeout = v
                 elif name == "timeout_action":
@@ -188,50 +191,87 @@ class SimNode(Node):
                 elif name == "servo_feedforward":
                     s.feedforward = v
                 elif name == "effort_limit":
-                    s.effort_limit = v
+                    self.sim.set_effort_limit(v)
         return SetParametersResult(successful=True)
+
+    def _guard_parameter_services(self) -> None:
+        """rclpy's parameter services raise on some malformed requests (e.g. an unknown ParameterValue type),
+        which would end the executor: answer those requests with a failure instead."""
+        for srv in self.services:
+            name = srv.srv_name.rsplit("/", 1)[-1]
+            if name in ("set_parameters", "set_parameters_atomically", "get_parameters", "describe_parameters",
+                        "get_parameter_types", "list_parameters"):
+                srv.callback = self._guard_srv(srv.callback, parameter_service=name)
+
+    # ------------------------------------------------------------------ callback guards
+    def _callback_failed(self, where: str, exc: BaseException) -> None:
+        self.callback_errors += 1
+        self.get_logger().error(bounded(f"{where}: {exc!r} (the node keeps serving)"), throttle_duration_sec=1.0)
+
+    def _guard(self, fn):
+        def guarded(msg):
+            try:
+                fn(msg)
+            except Exception as exc:  # noqa: BLE001 - a callback must never end the executor
+                self._callback_failed(fn.__name__, exc)
+        return guarded
+
+    def _guard_srv(self, fn, parameter_service: str | None = None):
+        def guarded(request, response):
+            try:
+                return fn(request, response)
+            except Exception as exc:  # noqa: BLE001
+                self._callback_failed(parameter_service or fn.__name__, exc)
+                reason = bounded(f"request refused: {exc}")
+                if hasattr(response, "success"):
+                    response.success = False
+                    response.message = reason
+                elif hasattr(response, "results"):  # set_parameters: one failed result per parameter
+                    response.results = [SetParametersResult(successful=False, reason=reason)
+                                        for _ in request.parameters]
+                elif hasattr(response, "result"):
+                    response.result = SetParametersResult(successful=False, reason=reason)
+                return response
+        return guarded
 
     # ------------------------------------------------------------------ commands
     def _reject(self, topic: str, exc: Exception) -> None:
         """Count, remember and log a rejection; the same fault (topic + field) at most once a second."""
+        text = bounded(f"{topic}: {exc}")
         self.rejected += 1
-        self.last_rejection = f"{topic}: {exc}"
-        key = (topic, str(exc).split(":", 1)[0])
+        self.last_rejection = text
+        key = (topic, str(exc).split(":", 1)[0][:MAX_TEXT])
         now = time.monotonic()
         if now - self._warned.get(key, -1e9) >= 1.0:
+            if len(self._warned) > 1000:
+                self._warned.clear()
             self._warned[key] = now
-            self.get_logger().warning(f"rejected command on {topic}: {exc}")
+            self.get_logger().warning(f"rejected command on {text}")
 
     def _on_effort(self, msg) -> None:
         try:
             tau = cmd.parse_effort(msg, self.joint_names)
-        except cmd.CommandError as exc:
-            return self._reject("effort_commands", exc)
-        with self.lock:
-            self.sim.command_torque(tau)
-            self._last_cmd_eff = tau
+            with self.lock:
+                self.sim.command_torque(tau)
+        except (cmd.CommandError, CommandRefused) as exc:
+            self._reject("effort_commands", exc)
 
     def _on_joint_command(self, msg) -> None:
         try:
-            pos, eff = cmd.parse_joint_state_command(msg, self.joint_names, self._last_cmd_pos, self._last_cmd_eff)
-        except cmd.CommandError as exc:
-            return self._reject("joint_commands", exc)
-        with self.lock:
-            if pos is not None:
-                self._last_cmd_pos = pos
-                self.sim.command_position(pos, eff)
-            else:
-                self.sim.command_torque(eff)
-            if eff is not None:
-                self._last_cmd_eff = eff
+            idx, pos, eff = cmd.parse_joint_state_command(msg, self.joint_names)
+            with self.lock:
+                self.sim.command_joints(idx, pos, eff)
+        except (cmd.CommandError, CommandRefused) as exc:
+            self._reject("joint_commands", exc)
 
     def _on_trajectory(self, msg) -> None:
         try:
             start, times, P, V, A = cmd.parse_trajectory(msg, self.joint_names)
+            prepared = PreparedTrajectory(times, P, V, A)  # the expensive part, outside the lock
             with self.lock:
-                self.sim.command_trajectory(self.sim.t if start is None else start, times, P, V, A)
-        except (cmd.CommandError, TrajectoryError) as exc:
-            return self._reject("joint_trajectory", exc)
+                self.sim.command_prepared(self.sim.t if start is None else start, prepared)
+        except (cmd.CommandError, TrajectoryError, CommandRefused) as exc:
+            self._reject("joint_trajectory", exc)
 
     # ------------------------------------------------------------------ services
     def _srv_reset(self, request, response):
@@ -239,8 +279,9 @@ class SimNode(Node):
             self.sim.reset()
             if self.cfg["start_paused"]:
                 self.sim.pause(True)
-            self._reanchor = True
-            self._publish(self.sim.outputs, force=True)
+            self.loop.reanchor = True
+            self._publish_locked(force=True)
+        self.get_logger().info("reset to the initial state")
         response.success = True
         response.message = "reset to the initial state"
         return response
@@ -249,10 +290,10 @@ class SimNode(Node):
         with self.lock:
             if self.sim.status.state == "fault":
                 response.success = False
-                response.message = f"in fault ({self.sim.status.fault}); call ~/reset"
+                response.message = bounded(f"in fault ({self.sim.status.fault}); call ~/reset")
                 return response
             self.sim.pause(request.data)
-            self._reanchor = True
+            self.loop.reanchor = True
         response.success = True
         response.message = "paused" if request.data else "running"
         return response
@@ -261,177 +302,108 @@ class SimNode(Node):
         with self.lock:
             if self.sim.status.state != "paused":
                 response.success = False
-                response.message = f"not paused (state: {self.sim.status.state})"
+                response.message = bounded(f"not paused (state: {self.sim.status.state})")
                 return response
-            out = self.sim.single_step()
-            self._drain_events()
-            if out is not None:
-                self._publish(out, force=True)
-            response.success = out is not None
-            response.message = f"t = {self.sim.t:.6f} s" if out is not None else self.sim.status.fault
+            stepped = self.sim.single_step()
+            if stepped:
+                self._publish_locked(force=True)
+            response.success = stepped
+            response.message = f"t = {self.sim.t:.6f} s" if stepped else bounded(self.sim.status.fault)
+        self.drain_events()
         return response
 
-    # ------------------------------------------------------------------ loop
+    # ------------------------------------------------------------------ used by the loop
     def start(self) -> None:
-        self._thread.start()
+        self.loop.start()
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
+        self.loop.stop()
 
-    def _drain_events(self) -> None:
-        ev = self.sim.status.events
-        while ev:
-            msg = ev.pop(0)
-            (self.get_logger().error if msg.startswith("fault") else self.get_logger().warning)(msg)
+    def _loop_died(self, exc: BaseException) -> None:
+        """The stepping thread ended: make the process exit non-zero (spin returns on shutdown)."""
+        self.exit_code = 1
+        rclpy.try_shutdown(context=self.context)
+        # if the executor does not return promptly, do not linger as a silent zombie
+        threading.Timer(5.0, lambda: (sys.stderr.write("flexarm_sim: forced exit\n"), sys.stderr.flush(),
+                                      __import__("os")._exit(1))).start()
 
-    def _loop(self) -> None:
-        try:
-            self._run_loop()
-        except Exception as exc:  # noqa: BLE001
-            if self.context.ok() and not self._stop.is_set():
-                self.get_logger().fatal(f"simulation loop died: {exc!r}")
-                raise
-            # shutting down (SIGINT/SIGTERM invalidated the context): end quietly
-
-    def _run_loop(self) -> None:
-        rtf = self.cfg["real_time_factor"]
-        dt = self.sim.settings.dt
-        perf = time.perf_counter
-        diag_period = 1.0 / self.cfg["diagnostics_rate"]
-        next_diag = perf()
-        next_idle_pub = perf()
-        win_wall, win_sim = perf(), self.sim.t
-        anchor_wall, anchor_sim = perf(), self.sim.t
+    def step_once(self) -> tuple[bool, float]:
+        """One simulator update and the publications due; (stepped, simulation time)."""
         with self.lock:
-            self._publish(self.sim.outputs, force=True)
-        while not self._stop.is_set():
-            with self.lock:
-                out = self.sim.update()
-                self._drain_events()
-                if out is not None:
-                    self._publish(out)
-                t_sim = self.sim.t
-                if self._reanchor:
-                    self._reanchor = False
-                    anchor_wall, anchor_sim = perf(), t_sim
-                    win_wall, win_sim = perf(), t_sim
-            now = perf()
-            if now >= next_diag:
-                span = now - win_wall
-                self.achieved_rtf = (t_sim - win_sim) / span if span > 0 else 0.0
-                win_wall, win_sim = now, t_sim
-                next_diag = now + diag_period
-                self._publish_diagnostics()
-            if out is None:  # paused or fault: keep the last state visible to late joiners
-                if now >= next_idle_pub and self.sim.status.state == "paused":
-                    with self.lock:
-                        self._publish(self.sim.outputs, force=True)
-                    next_idle_pub = now + 0.1
-                self._stop.wait(0.002)
-                anchor_wall, anchor_sim = perf(), self.sim.t
-                continue
-            if rtf > 0:
-                deadline = anchor_wall + (t_sim - anchor_sim) / rtf
-                late = perf() - deadline
-                if late < 0:
-                    time.sleep(-late)
-                elif late > dt / rtf:
-                    self.overruns += 1
-                    if late > 0.1:  # far behind: give up catching up rather than burst
-                        self.slips += 1
-                        anchor_wall, anchor_sim = perf(), t_sim
+            stepped = self.sim.update()
+            if stepped:
+                self.pubs.publish(self.sim)
+            t = self.sim.t
+        if self.sim.status.events:
+            self.drain_events()
+        return stepped, t
 
-    # ------------------------------------------------------------------ output
-    def _publish(self, out, force: bool = False) -> None:
-        steps = self.sim.status.steps
-        st = stamp(out.t)
-        if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=st))
-        if not force and steps % self.cfg["steps_per_publish"]:
-            return
-        frame = self.cfg["frame_id"]
-        js = JointState()
-        js.header.stamp = st
-        js.name = self.joint_names
-        js.position = out.theta.tolist()
-        js.velocity = out.theta_dot.tolist()
-        js.effort = self.sim.state.tau.tolist()
-        self.pub_js.publish(js)
-        for i, name in enumerate(self.link_names):
-            p = PointStamped()
-            p.header.stamp = st
-            p.header.frame_id = name
-            p.point.x, p.point.y = float(out.tip_u[i]), float(out.tip_v[i])
-            self.pub_tip[i].publish(p)
-            w = WrenchStamped()
-            w.header.stamp = st
-            w.header.frame_id = name
-            w.wrench.force.x = float(out.root_axial[i])
-            w.wrench.force.y = float(out.root_shear[i])
-            w.wrench.torque.z = float(out.root_moment[i])
-            self.pub_root[i].publish(w)
-        pose = PoseStamped()
-        pose.header.stamp = st
-        pose.header.frame_id = frame
-        pose.pose.position.x, pose.pose.position.y = (float(v) for v in out.tip_position)
-        pose.pose.orientation.z = math.sin(out.tip_angle / 2)
-        pose.pose.orientation.w = math.cos(out.tip_angle / 2)
-        self.pub_pose.publish(pose)
-        acc = AccelStamped()
-        acc.header.stamp = st
-        acc.header.frame_id = frame
-        if np.all(np.isfinite(out.tip_acceleration)):
-            acc.accel.linear.x, acc.accel.linear.y = (float(v) for v in out.tip_acceleration)
-        self.pub_acc.publish(acc)
-        if self.marker_every and (force or steps % self.marker_every == 0):
-            self._publish_markers(st, frame)
+    def publish_now(self) -> None:
+        with self.lock:
+            self._publish_locked(force=True)
 
-    def _publish_markers(self, st, frame) -> None:
-        pts = self.model.centerline(self.sim.state.Q, 21)
-        arm = Marker()
-        arm.header.stamp = st
-        arm.header.frame_id = frame
-        arm.ns, arm.id, arm.type, arm.action = "flexarm", 0, Marker.LINE_STRIP, Marker.ADD
-        arm.pose.orientation.w = 1.0
-        arm.scale.x = 0.02 * max(lk.params.length for lk in self.model.links) / 8.0 + 0.002
-        arm.color = ColorRGBA(r=0.1, g=0.4, b=0.9, a=1.0)
-        arm.points = [Point(x=float(x), y=float(y)) for x, y in pts]
-        joints = Marker()
-        joints.header = arm.header
-        joints.ns, joints.id, joints.type, joints.action = "flexarm", 1, Marker.SPHERE_LIST, Marker.ADD
-        joints.pose.orientation.w = 1.0
-        joints.scale.x = joints.scale.y = joints.scale.z = 3 * arm.scale.x
-        joints.color = ColorRGBA(r=0.9, g=0.3, b=0.1, a=1.0)
-        per = len(pts) // self.N
-        joints.points = [Point(x=float(pts[i * per][0]), y=float(pts[i * per][1])) for i in range(self.N)]
-        joints.points.append(Point(x=float(pts[-1][0]), y=float(pts[-1][1])))
-        self.pub_markers.publish(MarkerArray(markers=[arm, joints]))
+    def _publish_locked(self, force: bool) -> None:
+        self.pubs.publish(self.sim, force=force)
 
-    def _publish_diagnostics(self) -> None:
+    def drain_events(self) -> None:
+        """Log what the simulator reported: one call site per severity (rclpy refuses a site that changes it)."""
+        with self.lock:
+            events = list(self.sim.status.events)
+            self.sim.status.events.clear()
+        log = self.get_logger()
+        for level, text in events:
+            text = bounded(text)
+            if level == ERROR:
+                log.error(text)
+            elif level == WARN:
+                log.warning(text)
+            else:
+                log.info(text)
+
+    def diagnostics(self) -> tuple[str, str, dict]:
+        """(level, message, key values) of the simulator's health, as /diagnostics reports it."""
         with self.lock:
             s = self.sim.status
             t = self.sim.t
             unconverged = self.sim.stepper.unconverged_steps
-        level = {"running": DiagnosticStatus.OK, "paused": DiagnosticStatus.OK,
-                 "fault": DiagnosticStatus.ERROR}[s.state]
-        if s.state == "running" and s.watchdog_tripped:
-            level = DiagnosticStatus.WARN
-        msg = s.state if s.state != "fault" else f"fault: {s.fault}"
-        if s.watchdog_tripped and s.state == "running":
-            msg += " (command watchdog tripped)"
-        kv = {"state": s.state, "mode": s.mode, "sim_time": f"{t:.6f}", "achieved_real_time_factor":
-              f"{self.achieved_rtf:.3f}", "target_real_time_factor": f"{self.cfg['real_time_factor']:g}",
-              "step_overruns": str(self.overruns), "deadline_slips": str(self.slips),
+            state, fault, mode, tripped, steps = s.state, s.fault, s.mode, s.watchdog_tripped, s.steps
+        lp = self.loop
+        if state == "fault":
+            level, msg = "error", bounded(f"fault: {fault}; call ~/reset")
+        elif tripped:
+            level, msg = "warn", "running (command watchdog tripped: no command within command_timeout)"
+        elif state == "running" and self.cfg["real_time_factor"] > 0 and lp.achieved_rtf < 0.95 * self.cfg[
+                "real_time_factor"] and steps > 0:
+            level, msg = "warn", f"running behind real time (achieved {lp.achieved_rtf:.3f})"
+        else:
+            level, msg = "ok", state
+        kv = {"state": state, "mode": mode, "sim_time": f"{t:.6f}", "steps": str(steps),
+              "achieved_real_time_factor": f"{lp.achieved_rtf:.3f}",
+              "target_real_time_factor": f"{self.cfg['real_time_factor']:g}",
+              "loop_busy_s": f"{lp.busy:.3f}", "lag_ms": f"{1e3 * lp.lag:.3f}", "max_lag_ms": f"{1e3 * lp.max_lag:.3f}",
+              "step_overruns": str(lp.overruns), "deadline_slips": str(lp.slips),
               "rejected_commands": str(self.rejected), "last_rejection": self.last_rejection,
-              "watchdog_tripped": str(s.watchdog_tripped), "unconverged_steps": str(unconverged),
-              "fault": s.fault}
-        status = DiagnosticStatus(level=level, name="flexarm_sim: simulator", message=msg, hardware_id="flexarm_sim",
-                                  values=[KeyValue(key=k, value=v) for k, v in kv.items()])
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = stamp(t)
-        self.pub_diag.publish(arr)
+              "callback_errors": str(self.callback_errors),
+              "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
+        return level, msg, kv
+
+    def publish_diagnostics(self) -> None:
+        level, msg, kv = self.diagnostics()
+        self.pubs.publish_diagnostics(float(kv["sim_time"]), LEVELS[level], msg, kv)
+
+
+def spin_supervised(node: SimNode, executor) -> None:
+    """Spin until shutdown; an exception escaping a callback is logged and spinning resumes."""
+    while node.context.ok():
+        try:
+            executor.spin()
+            return
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return
+        except Exception as exc:  # noqa: BLE001 - e.g. rclpy's own callbacks on a malformed request
+            if not node.context.ok():
+                return
+            node._callback_failed("executor", exc)
 
 
 def main(args=None) -> int:
@@ -443,16 +415,26 @@ def main(args=None) -> int:
         print(f"flexarm_sim: configuration error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 1
+    # rclpy 7.1.6's EventsExecutor busy-waits (a full core while idle, measured): the classic executor
+    # is idle when idle, and the stepping thread leaves it the GIL (it sleeps, and the kernel is nogil)
+    executor = SingleThreadedExecutor(context=node.context)
+    # the stepping thread must get the GIL back within a fraction of a step when it wakes, not after
+    # CPython's default 5 ms switch interval
+    sys.setswitchinterval(1e-4)
+    executor.add_node(node)
     node.start()
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_supervised(node, executor)
+    except KeyboardInterrupt:
         pass
     finally:
         node.stop()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    if node.exit_code:
+        print(f"flexarm_sim: exiting with code {node.exit_code}: {node.loop.error!r}", file=sys.stderr)
+    return node.exit_code
 
 
 if __name__ == "__main__":

@@ -1,0 +1,111 @@
+"""The pacing thread of `sim`: steps against absolute wall-clock deadlines, supervised.
+
+One step per iteration: under the node's lock, advance the simulator and publish what is due;
+then sleep until the wall time at which that state is current (deadline = anchor +
+(t_sim − anchor_sim) / real_time_factor), or not at all when real_time_factor is 0 (as fast as
+possible, with /clock). Paused or in fault, the last valid state is republished at 10 Hz so that
+late subscribers and recordings see where the arm is.
+
+Timing counters (in /diagnostics):
+  lag         how far the loop is behind its deadline now (0 when on time), ms;
+  overruns    steps that left the loop more than one period behind its deadline; the next steps
+              catch up (absolute deadlines), so a few are harmless: they are jitter, not drift;
+  slips       times the loop was more than 0.1 s behind and re-anchored instead of bursting
+              (simulated time then lags wall time by that much: the machine could not keep up).
+
+Supervision: the loop runs inside a guard; if it ends by an exception while the node is not
+shutting down, the reason is logged (FATAL) and `on_death` is called (the node shuts the context
+down and the process exits non-zero, so a launch file's respawn or a supervisor restarts it).
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+
+
+class PacedLoop:
+    IDLE_PERIOD = 0.1  #: s, republishing period while paused or in fault
+    SLIP_LAG = 0.1     #: s behind the deadline at which the loop re-anchors
+
+    def __init__(self, node, real_time_factor: float, dt: float, diagnostics_period: float, on_death):
+        self.node = node
+        self.rtf = real_time_factor
+        self.dt = dt
+        self.diag_period = diagnostics_period
+        self.on_death = on_death
+        self.overruns = 0
+        self.slips = 0
+        self.lag = 0.0
+        self.max_lag = 0.0
+        self.achieved_rtf = 0.0
+        self.busy = 0.0  #: s of wall time spent stepping and publishing (the loop's own load)
+        self.reanchor = True
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._guarded, name="flexarm_sim_loop", daemon=True)
+        self.error: BaseException | None = None
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self.stopping.set()
+        if self.thread.is_alive() and threading.current_thread() is not self.thread:
+            self.thread.join(timeout=timeout)
+
+    def _guarded(self) -> None:
+        try:
+            self._run()
+        except BaseException as exc:  # noqa: BLE001 - anything that ends the loop is reported
+            if self.stopping.is_set() or not self.node.context.ok():
+                return  # shutting down (SIGINT/SIGTERM invalidated the context): end quietly
+            self.error = exc
+            self.node.get_logger().fatal(f"simulation loop died: {exc!r}\n{traceback.format_exc()}")
+            self.on_death(exc)
+
+    def _run(self) -> None:
+        node = self.node
+        perf = time.perf_counter
+        rtf, period = self.rtf, (self.dt / self.rtf if self.rtf > 0 else 0.0)
+        next_diag = perf()
+        next_idle = perf()
+        win_wall, win_sim = perf(), node.sim.t
+        anchor_wall, anchor_sim = win_wall, win_sim
+        node.publish_now()
+        while not self.stopping.is_set():
+            t_wake = perf()
+            stepped, t_sim = node.step_once()
+            now = perf()
+            self.busy += now - t_wake
+            if self.reanchor:
+                self.reanchor = False
+                anchor_wall, anchor_sim = now, t_sim
+                win_wall, win_sim = now, t_sim
+            if now >= next_diag:
+                span = now - win_wall
+                self.achieved_rtf = (t_sim - win_sim) / span if span > 0 else 0.0
+                win_wall, win_sim = now, t_sim
+                next_diag = now + self.diag_period
+                node.publish_diagnostics()
+            if not stepped:  # paused or fault: keep the last state visible to late joiners
+                if now >= next_idle:
+                    node.publish_now()
+                    next_idle = now + self.IDLE_PERIOD
+                self.stopping.wait(0.002)
+                anchor_wall, anchor_sim = perf(), node.sim.t
+                self.lag = 0.0
+                continue
+            if rtf > 0:
+                deadline = anchor_wall + (t_sim - anchor_sim) / rtf
+                late = perf() - deadline
+                if late < 0:
+                    self.lag = 0.0
+                    time.sleep(-late)
+                else:
+                    self.lag = late
+                    self.max_lag = max(self.max_lag, late)
+                    if late > period:
+                        self.overruns += 1
+                    if late > self.SLIP_LAG:  # far behind: give up catching up rather than burst
+                        self.slips += 1
+                        anchor_wall, anchor_sim = perf(), t_sim

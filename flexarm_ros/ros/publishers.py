@@ -1,0 +1,185 @@
+"""What the `sim` node publishes: messages built once and updated in place, one rate per topic group.
+
+Groups (rates in Hz of simulation time, each a whole number of steps):
+
+    joint_states, /clock            publish_rate   (what a controller closes its loop on)
+    ~/<link>/tip_deflection,        sensor_rate    (the flexible-arm sensors)
+    ~/<link>/root_wrench,
+    ~/end_effector_pose, ~/tip_acceleration
+    ~/deflection_joint_states       sensor_rate    (actuated + passive deflection joints, for
+                                                    robot_state_publisher / TF of the bent arm)
+    ~/markers                       marker_rate
+
+Publishing is a C conversion of the message: updating the fields of a message
+built once costs a fraction of building a new one, and the per-step path stays
+short (measured in bench/bench_node.py).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, Point, PointStamped, PoseStamped, WrenchStamped
+from rclpy.event_handler import PublisherEventCallbacks
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+#: the topics of the node, relative names (also what `record` takes by default)
+def topic_names(link_names) -> list[str]:
+    names = ["joint_states", "~/deflection_joint_states"]
+    for n in link_names:
+        names += [f"~/{n}/tip_deflection", f"~/{n}/root_wrench"]
+    return names + ["~/end_effector_pose", "~/tip_acceleration", "~/markers", "/clock", "/diagnostics"]
+
+
+def set_stamp(msg_stamp, t: float) -> None:
+    """Write simulation time t (s) into a builtin_interfaces/Time in place."""
+    ns = int(round(t * 1e9))
+    msg_stamp.sec = ns // 1_000_000_000
+    msg_stamp.nanosec = ns % 1_000_000_000
+
+
+def stamp(t: float) -> TimeMsg:
+    msg = TimeMsg()
+    set_stamp(msg, t)
+    return msg
+
+
+class SimPublishers:
+    """Publishers and their message objects; :meth:`publish` is called after every step."""
+
+    def __init__(self, node, model, joint_names, link_names, frame_id: str, every: dict, publish_clock: bool,
+                 description=None):
+        self.model = model
+        self.N = len(joint_names)
+        self.link_names = list(link_names)
+        self.frame_id = frame_id
+        self.every = every  #: steps between publications per group: joint_states, sensors, markers (0: off)
+        def create(msg_type, topic):
+            # no QoS event handlers: each would be a waitable that wakes the executor (measured: the
+            # default ones cost the executor thread ~20 % of a core at 1 kHz); depth 10, reliable
+            return node.create_publisher(msg_type, topic, 10,
+                                         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+        self.pub_js = create(JointState, "joint_states")
+        self.pub_tip = [create(PointStamped, f"~/{n}/tip_deflection") for n in link_names]
+        self.pub_root = [create(WrenchStamped, f"~/{n}/root_wrench") for n in link_names]
+        self.pub_pose = create(PoseStamped, "~/end_effector_pose")
+        self.pub_acc = create(AccelStamped, "~/tip_acceleration")
+        self.pub_markers = create(MarkerArray, "~/markers")
+        self.pub_diag = create(DiagnosticArray, "/diagnostics")
+        self.pub_clock = create(Clock, "/clock") if publish_clock else None
+        self.description = description
+        self.pub_defl = create(JointState, "~/deflection_joint_states") if description is not None else None
+
+        self.js = JointState()
+        self.js.name = list(joint_names)
+        self.clock = Clock()
+        self.tip = []
+        self.root = []
+        for n in link_names:
+            p = PointStamped()
+            p.header.frame_id = n
+            self.tip.append(p)
+            w = WrenchStamped()
+            w.header.frame_id = n
+            self.root.append(w)
+        self.pose = PoseStamped()
+        self.pose.header.frame_id = frame_id
+        self.acc = AccelStamped()
+        self.acc.header.frame_id = frame_id
+        if description is not None:
+            self.defl = JointState()
+            self.defl.name = list(description.joint_names)
+
+    # ------------------------------------------------------------------
+    def publish(self, sim, force: bool = False) -> None:
+        """Publish the groups due at the simulator's step count (all of them if force)."""
+        every = self.every
+        steps = sim.status.steps
+        st = sim.state
+        N = self.N
+        if force or steps % every["joint_states"] == 0:
+            if self.pub_clock is not None:
+                set_stamp(self.clock.clock, st.t)
+                self.pub_clock.publish(self.clock)
+            js = self.js
+            set_stamp(js.header.stamp, st.t)
+            js.position = st.Q[:N].tolist()
+            js.velocity = st.Qd[:N].tolist()
+            js.effort = st.tau.tolist()
+            self.pub_js.publish(js)
+        if force or steps % every["sensors"] == 0:
+            self._publish_sensors(sim.outputs, st.Q)
+        if every["markers"] and (force or steps % every["markers"] == 0):
+            self.publish_markers(st.t, st.Q)
+
+    def _publish_sensors(self, out, Q) -> None:
+        t = out.t
+        for i in range(self.N):
+            p = self.tip[i]
+            set_stamp(p.header.stamp, t)
+            p.point.x = float(out.tip_u[i])
+            p.point.y = float(out.tip_v[i])
+            self.pub_tip[i].publish(p)
+            w = self.root[i]
+            set_stamp(w.header.stamp, t)
+            w.wrench.force.x = float(out.root_axial[i])
+            w.wrench.force.y = float(out.root_shear[i])
+            w.wrench.torque.z = float(out.root_moment[i])
+            self.pub_root[i].publish(w)
+        pose = self.pose
+        set_stamp(pose.header.stamp, t)
+        pose.pose.position.x = float(out.tip_position[0])
+        pose.pose.position.y = float(out.tip_position[1])
+        pose.pose.orientation.z = math.sin(out.tip_angle / 2)
+        pose.pose.orientation.w = math.cos(out.tip_angle / 2)
+        self.pub_pose.publish(pose)
+        acc = self.acc
+        set_stamp(acc.header.stamp, t)
+        a = out.tip_acceleration
+        if math.isfinite(a[0]) and math.isfinite(a[1]):
+            acc.accel.linear.x = float(a[0])
+            acc.accel.linear.y = float(a[1])
+        self.pub_acc.publish(acc)
+        if self.pub_defl is not None:
+            d = self.defl
+            set_stamp(d.header.stamp, t)
+            d.position = self.description.joint_positions(Q).tolist()
+            self.pub_defl.publish(d)
+
+    def publish_markers(self, t: float, Q: np.ndarray) -> None:
+        pts = self.model.centerline(Q, 21)
+        arm = Marker()
+        set_stamp(arm.header.stamp, t)
+        arm.header.frame_id = self.frame_id
+        arm.ns, arm.id, arm.type, arm.action = "flexarm", 0, Marker.LINE_STRIP, Marker.ADD
+        arm.pose.orientation.w = 1.0
+        arm.scale.x = 0.02 * max(lk.params.length for lk in self.model.links) / 8.0 + 0.002
+        arm.color = ColorRGBA(r=0.1, g=0.4, b=0.9, a=1.0)
+        arm.points = [Point(x=float(x), y=float(y)) for x, y in pts]
+        joints = Marker()
+        joints.header = arm.header
+        joints.ns, joints.id, joints.type, joints.action = "flexarm", 1, Marker.SPHERE_LIST, Marker.ADD
+        joints.pose.orientation.w = 1.0
+        joints.scale.x = joints.scale.y = joints.scale.z = 3 * arm.scale.x
+        joints.color = ColorRGBA(r=0.9, g=0.3, b=0.1, a=1.0)
+        per = len(pts) // self.N
+        joints.points = [Point(x=float(pts[i * per][0]), y=float(pts[i * per][1])) for i in range(self.N)]
+        joints.points.append(Point(x=float(pts[-1][0]), y=float(pts[-1][1])))
+        self.pub_markers.publish(MarkerArray(markers=[arm, joints]))
+
+    def publish_diagnostics(self, t: float, level: int, message: str, values: dict) -> None:
+        status = DiagnosticStatus(level=level, name="flexarm_sim: simulator", message=message,
+                                  hardware_id="flexarm_sim",
+                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        arr = DiagnosticArray(status=[status])
+        set_stamp(arr.header.stamp, t)
+        self.pub_diag.publish(arr)
+
+
+LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
