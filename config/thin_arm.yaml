@@ -17,8 +17,9 @@
       poisson_ratio: 0.33          # ν; shear modulus G = E / (2 (1 + ν)) (the paper does not give ν)
       shear_factor: 0.8333333333333334  # μ, Timoshenko shear coefficient (5/6, rectangular section)
       theory: euler_bernoulli     # euler_bernoulli | timoshenko
-      modes: 3                     # n, Galerkin shapes per field (the paper uses 3), 1..12
-      basis: eigen                 # eigen (the paper) | eigen+static (adds tip force/moment shapes)
+      modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
+                                   # (test_accuracy.py; the paper's discretisation: config/paper_*.yaml)
+      basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
       damping_ratio: 0.0           # modal damping ratio of each clamped-link mode, - (paper: 0)
       hub_mass: 0.0                # kg, motor mass at the link root
@@ -33,8 +34,9 @@
       poisson_ratio: 0.33          # ν; shear modulus G = E / (2 (1 + ν)) (the paper does not give ν)
       shear_factor: 0.8333333333333334  # μ, Timoshenko shear coefficient (5/6, rectangular section)
       theory: euler_bernoulli     # euler_bernoulli | timoshenko
-      modes: 3                     # n, Galerkin shapes per field (the paper uses 3), 1..12
-      basis: eigen                 # eigen (the paper) | eigen+static (adds tip force/moment shapes)
+      modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
+                                   # (test_accuracy.py; the paper's discretisation: config/paper_*.yaml)
+      basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
       damping_ratio: 0.0           # modal damping ratio of each clamped-link mode, - (paper: 0)
       hub_mass: 0.0                # kg, motor mass at the link root

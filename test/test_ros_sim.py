@@ -95,8 +95,8 @@ def test_torque_command_reproduces_the_offline_core_run(probe):
     sim.command_torque(np.array([60.0, -4.0]))
     offline = {}
     for _ in range(1000):
-        out = sim.update()
-        offline[round(out.t * 1e6)] = out.theta.copy()
+        sim.update()
+        offline[round(sim.t * 1e6)] = sim.outputs.theta.copy()
     compared = 0
     for m in probe.states:
         key = round(stamp_s(m) * 1e6)
@@ -216,6 +216,10 @@ def test_watchdog_zeroes_torque_and_says_so_once(probe):
     proc = start(probe, {"real_time_factor": 0.0, "command_timeout": 0.2, "diagnostics_rate": 5.0}, THICK)
     try:
         eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        # idle and never commanded: the watchdog is not armed, /diagnostics OK, nothing logged
+        probe.spin_until(lambda: float(probe.last_diag().get("sim_time", 0)) > 1.0, 20, "1 s of idle")
+        assert probe.last_diag()["watchdog_tripped"] == "False" and probe.last_diag()["level"] == 0
+        eff.publish(Float64MultiArray(data=[0.01, 0.0]))
         probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "True", 10, "watchdog")
         assert probe.states[-1].effort[0] == 0.0
         assert proc.output().count("no command for 0.2 s") == 1

@@ -95,3 +95,52 @@ def test_bad_settings_name_the_field():
         make(initial_positions=(0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="timeout_action"):
         make(timeout_action="brake")
+
+
+def test_a_saturated_servo_behaves_like_the_same_torque_sent_as_effort():
+    """effort_limit 5 N m with the thin arm's stiff servo: while clamped, the servo is a constant torque and the
+    implicit step must converge as it does for effort commands (it diverged when the gains stayed in S)."""
+    from conftest import thin_links
+
+    def thin(**kw):
+        return Simulator(ChainModel(ChainParams(links=thin_links())),
+                         SimSettings(kp=(2000.0, 200.0), kd=(400.0, 40.0), effort_limit=(5.0, 5.0),
+                                     command_timeout=0.0, **kw))
+
+    servo, torque = thin(), thin()
+    servo.command_position(np.array([1.0, 1.0]))
+    torque.command_torque(np.array([5.0, 5.0]))
+    for _ in range(300):  # 0.3 s: both joints still far from 1 rad, so the servo is clamped at +5 N m
+        assert servo.update() and torque.update()
+        np.testing.assert_allclose(servo.state.tau, [5.0, 5.0])
+    np.testing.assert_allclose(servo.state.Q, torque.state.Q, rtol=0, atol=1e-9)
+    for _ in range(1700):
+        assert servo.update(), servo.status.fault
+    assert servo.stepper.unconverged_steps <= 20
+    assert servo.status.state == "running"
+
+
+def test_reset_clears_held_set_points_and_partial_commands_start_from_the_initial_state():
+    sim = make(command_timeout=0.0, initial_positions=(0.2, -0.1))
+    sim.command_joints([0, 1], positions=np.array([0.5, 0.5]), efforts=np.array([0.3, 0.0]))
+    sim.reset()
+    sim.command_joints([1], efforts=np.array([0.01]))
+    np.testing.assert_array_equal(sim.tau_cmd, [0.0, 0.01])
+    sim.command_joints([0], positions=np.array([0.4]))
+    np.testing.assert_array_equal(sim.setpoint, [0.4, -0.1])
+
+
+def test_events_carry_their_level_and_the_watchdog_waits_for_the_first_command():
+    from flexarm_ros.core.simulator import ERROR, INFO, WARN
+
+    sim = make(command_timeout=0.01)
+    for _ in range(50):
+        sim.update()
+    assert not sim.status.watchdog_tripped and not sim.status.events  # idle is not a warning
+    sim.command_torque(np.array([0.01, 0.0]))
+    for _ in range(20):
+        sim.update()
+    sim.command_torque(np.array([0.0, 0.0]))
+    sim.command_torque(np.array([1e300, 0.0]))
+    sim.update()
+    assert [lvl for lvl, _ in sim.status.events] == [WARN, INFO, ERROR]

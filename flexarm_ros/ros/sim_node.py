@@ -32,6 +32,7 @@ Topics (names relative to the node; remap as usual)::
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -103,6 +104,8 @@ class SimNode(Node):
         self.last_rejection = ""
         self.callback_errors = 0
         self.exit_code = 0
+        # fault injection for the supervision test: the loop raises after this many steps (0: never)
+        self._inject_fault_at = int(os.environ.get("FLEXARM_INJECT_LOOP_FAULT", "0") or 0)
         self.description = ArmDescription(self.model, self.link_names, self.joint_names,
                                           segments=values["description_segments"], root=cfg["frame_id"])
         self.pubs = SimPublishers(self, self.model, self.joint_names, self.link_names, cfg["frame_id"], cfg["every"],
@@ -324,11 +327,15 @@ class SimNode(Node):
         self.exit_code = 1
         rclpy.try_shutdown(context=self.context)
         # if the executor does not return promptly, do not linger as a silent zombie
-        threading.Timer(5.0, lambda: (sys.stderr.write("flexarm_sim: forced exit\n"), sys.stderr.flush(),
-                                      __import__("os")._exit(1))).start()
+        watchdog = threading.Timer(5.0, lambda: (sys.stderr.write("flexarm_sim: forced exit\n"), sys.stderr.flush(),
+                                                 os._exit(1)))
+        watchdog.daemon = True
+        watchdog.start()
 
     def step_once(self) -> tuple[bool, float]:
         """One simulator update and the publications due; (stepped, simulation time)."""
+        if self._inject_fault_at and self.sim.status.steps >= self._inject_fault_at:
+            raise RuntimeError(f"injected fault at step {self.sim.status.steps} (FLEXARM_INJECT_LOOP_FAULT)")
         with self.lock:
             stepped = self.sim.update()
             if stepped:

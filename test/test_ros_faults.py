@@ -1,0 +1,173 @@
+"""The node never dies silently: every event kind in every order, supervision, the fault state, and each
+class of fault the fuzz harness found (each test failed on the main of 2026-12-13)."""
+import math
+import time
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from rosutil import ROOT, Probe, SimProcess
+
+THIN = ROOT / "config" / "thin_arm.yaml"
+pytestmark = pytest.mark.usefixtures("ros_context")
+
+
+@pytest.fixture
+def probe():
+    node = Probe()
+    yield node
+    node.destroy_node()
+
+
+def start(probe, params=None, env=None):
+    proc = SimProcess(params_file=THIN, params=params, env=env)
+    try:
+        probe.wait_for_sim(proc)
+    except BaseException:
+        proc.stop()
+        raise
+    return proc
+
+
+def set_param(probe, name, value, type_=ParameterType.PARAMETER_DOUBLE_ARRAY):
+    v = ParameterValue(type=type_)
+    if type_ == ParameterType.PARAMETER_DOUBLE_ARRAY:
+        v.double_array_value = value
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+    return probe.call(SetParameters, "set_parameters", req).results[0]
+
+
+def get_param(probe, name):
+    from rcl_interfaces.srv import GetParameters
+
+    return list(probe.call(GetParameters, "get_parameters", GetParameters.Request(names=[name])).values[0]
+                .double_array_value)
+
+
+def finite_states(probe):
+    return all(all(math.isfinite(x) for x in list(m.position) + list(m.velocity) + list(m.effort))
+               for m in probe.states)
+
+
+def test_every_event_kind_in_every_order_through_the_loop_and_step(probe):
+    """watchdog (WARN) → fault (ERROR) → reset → watchdog → cleared (INFO) → fault through ~/step while paused:
+    rclpy refuses a call site that changes severity, so each kind must log from its own."""
+    proc = start(probe, {"command_timeout": 0.05, "effort_limit": [0.0, 0.0], "diagnostics_rate": 10.0})
+    try:
+        eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        eff.publish(Float64MultiArray(data=[1.0, 0.1]))
+        probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "True", 20, "watchdog")
+        eff.publish(Float64MultiArray(data=[1e300, -1e300]))  # finite, absurd: the state blows up
+        probe.spin_until(lambda: probe.last_diag().get("state") == "fault", 20, "fault")
+        assert probe.last_diag()["level"] == 2
+        # in fault: the last valid state keeps coming (10 Hz), finite; commands are refused with the reason
+        n = len(probe.states)
+        probe.spin_for(0.6)
+        assert len(probe.states) - n >= 3 and finite_states(probe)
+        rejected = int(probe.last_diag()["rejected_commands"])
+        eff.publish(Float64MultiArray(data=[1.0, 0.0]))
+        probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", 0)) > rejected, 10, "refusal")
+        assert "fault" in probe.last_diag()["last_rejection"]
+        assert probe.call(Trigger, "reset", Trigger.Request()).success
+        eff.publish(Float64MultiArray(data=[1.0, 0.1]))
+        probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "True", 20, "watchdog again")
+        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.0)  # so that it stays cleared
+        assert probe.call(SetParameters, "set_parameters", SetParameters.Request(
+            parameters=[Parameter(name="command_timeout", value=pv)])).results[0].successful
+        eff.publish(Float64MultiArray(data=[0.5, 0.0]))  # cleared (INFO)
+        probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "False", 20, "cleared")
+        assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
+        eff.publish(Float64MultiArray(data=[1e300, 0.0]))
+        probe.spin_for(0.2)
+        r = probe.call(Trigger, "step", Trigger.Request())
+        assert not r.success and ("non-finite" in r.message or "divergence" in r.message)
+        assert probe.call(Trigger, "reset", Trigger.Request()).success
+        probe.states.clear()
+        probe.spin_until(lambda: len(probe.states) > 2, 10, "states after the second reset")
+        assert proc.alive() and finite_states(probe)
+    finally:
+        out = proc.output()
+        proc.stop()
+    assert "Logger severity" not in out and "Traceback" not in out
+    assert "no command for 0.05 s" in out and "watchdog cleared" in out and "fault:" in out
+
+
+def test_the_loop_dying_ends_the_process_with_a_reason_and_code_1(probe):
+    proc = SimProcess(params_file=THIN, env={"FLEXARM_INJECT_LOOP_FAULT": "300"})
+    try:
+        proc.proc.wait(60)
+    finally:
+        proc.stop()
+    assert proc.proc.returncode == 1
+    out = proc.output()
+    assert "simulation loop died" in out and "injected fault" in out
+
+
+@pytest.mark.parametrize("name,value,field", [("servo_kp", [math.nan, math.nan], "servo_kp[0]"),
+                                              ("servo_kp", [math.inf, 1.0], "servo_kp[0]"),
+                                              ("servo_kd", [-2000.0, -2000.0], "servo_kd[0]"),
+                                              ("servo_kp", [2e9, 1.0], "servo_kp[0]"),
+                                              ("effort_limit", [1.0], "effort_limit"),
+                                              ("servo_kd", [1.0, math.nan], "servo_kd[1]")])
+def test_run_time_parameter_arrays_are_validated_and_the_old_value_stays(probe, name, value, field):
+    proc = start(probe)
+    try:
+        before = get_param(probe, name)
+        res = set_param(probe, name, value)
+        assert not res.successful and field in res.reason
+        assert get_param(probe, name) == before
+    finally:
+        proc.stop()
+
+
+def test_start_up_parameter_arrays_are_validated():
+    proc = SimProcess(params_file=THIN, params={"servo_kp": [-2000.0, -2000.0]})
+    try:
+        proc.proc.wait(60)
+    finally:
+        proc.stop()
+    assert proc.proc.returncode == 1 and "servo_kp[0]" in proc.output()
+
+
+def test_reset_clears_every_held_command(probe):
+    proc = start(probe, {"command_timeout": 0.0})
+    try:
+        eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        eff.publish(Float64MultiArray(data=[3.0, -0.3]))
+        probe.spin_until(lambda: probe.states and probe.states[-1].effort[0] == 3.0, 10, "the torque")
+        assert probe.call(Trigger, "reset", Trigger.Request()).success
+        js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
+        js.publish(JointState(name=["joint2"], effort=[0.1]))
+        probe.spin_until(lambda: probe.states and probe.states[-1].effort[1] == 0.1, 10, "the new torque")
+        assert list(probe.states[-1].effort) == [0.0, 0.1]
+    finally:
+        proc.stop()
+
+
+def test_a_malformed_parameter_request_is_answered_and_the_node_keeps_serving(probe):
+    proc = start(probe)
+    try:
+        res = set_param(probe, "servo_kp", [], type_=42)
+        assert not res.successful
+        probe.states.clear()
+        probe.spin_until(lambda: len(probe.states) > 10, 10, "joint states after the bad request")
+        assert probe.call(Trigger, "reset", Trigger.Request()).success and proc.alive()
+    finally:
+        proc.stop()
+
+
+def test_what_goes_into_diagnostics_is_bounded(probe):
+    proc = start(probe)
+    try:
+        js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
+        js.publish(JointState(name=["x" * 1_000_000], position=[0.0]))
+        probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", 0)) >= 1, 10, "the rejection")
+        d = probe.last_diag()
+        assert "unknown joint" in d["last_rejection"] and len(d["last_rejection"]) <= 300
+    finally:
+        proc.stop()
