@@ -14,7 +14,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*")),
     ],
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,  # numba caches compiled code beside the sources (or per user when read-only)
     maintainer="flexarm_ros developers",
     maintainer_email="flexarm@example.com",
     description="Real-time flexible-link manipulator simulator for ROS 2",

@@ -26,19 +26,20 @@ from flexarm_ros.core.chain import ChainModel  # noqa: E402
 from flexarm_ros.core.config import ChainParams, LinkParams  # noqa: E402
 from flexarm_ros.core.integrators import GeneralizedAlpha, reference_prescribed  # noqa: E402
 from flexarm_ros.core.trajectories import paper_maneuver  # noqa: E402
-from flexarm_ros.offline import DEFAULT_DT  # noqa: E402
+from flexarm_ros.offline import default_dt  # noqa: E402
 
 
-def links(case: str, theory: str):
+def links(case: str, theory: str, basis: str = "eigen+static"):
     L = 8.0 if case == "thin" else 0.25
-    return (LinkParams(length=L, area=3.84e-4, inertia=1.5e-7, theory=theory),
-            LinkParams(length=L, area=7.3e-5, inertia=8.218e-9, theory=theory))
+    modes = 2 if basis == "eigen+static" else 3
+    return (LinkParams(length=L, area=3.84e-4, inertia=1.5e-7, theory=theory, basis=basis, modes=modes),
+            LinkParams(length=L, area=7.3e-5, inertia=8.218e-9, theory=theory, basis=basis, modes=modes))
 
 
-def run(case, theory, stiff, t_end, dt=None, ref=True):
-    m = ChainModel(ChainParams(links=links(case, theory), stiffening=stiff))
+def run(case, theory, stiff, t_end, dt=None, ref=True, basis="eigen+static"):
+    m = ChainModel(ChainParams(links=links(case, theory, basis), stiffening=stiff))
     motion = paper_maneuver(2, 15.0, 1.0 if case == "thin" else 100.0)
-    dt = dt or DEFAULT_DT[case]
+    dt = dt or default_dt(15.0, 1.0 if case == "thin" else 100.0)
     ga = GeneralizedAlpha(m, dt)
     st = ga.initial_state(np.zeros(m.n_dof), motion=motion)
     n = int(round(t_end / dt))
@@ -69,15 +70,17 @@ def main() -> None:
     p.add_argument("--t-end", type=float, default=20.0)
     p.add_argument("--cases", default="thin,thick")
     p.add_argument("--no-reference", action="store_true")
+    p.add_argument("--basis", default="eigen+static", choices=("eigen+static", "eigen"),
+                   help="eigen+static with 2 modes (the default) or the paper's eigen with 3")
     a = p.parse_args()
-    print(f"paper manoeuvre, T_s = 15 s, {a.t_end:g} s runs; errors relative to each signal's peak")
+    print(f"paper manoeuvre, T_s = 15 s, {a.t_end:g} s runs, basis {a.basis}; errors relative to each signal's peak")
     print("| case | theory | stiffening | dof | dt [ms] | µs/step | real-time factor | peak tip v1, v2 [m] "
           "| tip error v1, v2 | torque error τ1, τ2 | reference wall [s] | reference / fixed cost |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for case in a.cases.split(","):
         for theory in ("euler_bernoulli", "timoshenko"):
             for stiff in (True, False):
-                r = run(case, theory, stiff, a.t_end, ref=not a.no_reference)
+                r = run(case, theory, stiff, a.t_end, ref=not a.no_reference, basis=a.basis)
                 fixed_wall = a.t_end / r["rtf"]
                 if "ref_wall" in r:
                     tail = (f"{r['peak_tip'][0]:.3g}, {r['peak_tip'][1]:.3g} | {100 * r['err_tip'][0]:.3f} %, "

@@ -5,7 +5,8 @@
 Fig. 3/7: tip deflection of the inner link, 4/8: of the outer link (each in its
 own body frame); 5/9: torque at the inner joint, 6/10: at the junction joint.
 3–6 are the thin arm (L = 8 m, ω_s = 1 rad/s), 7–10 the thick one (L = 0.25 m,
-ω_s = 100 rad/s). A summary of peaks goes to <out>/summary.json.
+ω_s = 100 rad/s). A summary of peaks goes to <out>/summary.json. The curves are the converged
+discretisation (eigen+static, 2 modes) unless --paper-basis asks for the paper's (eigen, 3 modes).
 """
 from __future__ import annotations
 
@@ -36,13 +37,13 @@ def config_path(case: str) -> str:
     return str(Path(offline.default_config()).with_name(f"{case}_arm.yaml"))
 
 
-def run_all(t_end: float, quiet: bool):
+def run_all(t_end: float, quiet: bool, paper_basis: bool = False):
     runs = {}
     for case in ("thin", "thick"):
         for theory, stiff, label, _ in MODELS:
             args = offline.build_parser().parse_args(
                 ["--config", config_path(case), "--theory", theory, "--stiffening", stiff,
-                 "--t-end", str(t_end), "--quiet"])
+                 "--t-end", str(t_end), "--quiet", "--no-estimate"] + (["--paper-basis"] if paper_basis else []))
             cols, data, info = offline.run(args)
             runs[case, label] = (cols, data, info)
             if not quiet:
@@ -84,8 +85,10 @@ def main(argv=None) -> int:
     p.add_argument("--out", default="docs/figures", help="output folder (default docs/figures)")
     p.add_argument("--t-end", type=float, default=20.0, help="run length, s (default 20)")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--paper-basis", action="store_true",
+                   help="draw the paper's discretisation (basis eigen, 3 modes) instead of the converged default")
     args = p.parse_args(argv)
-    summary = plot(run_all(args.t_end, args.quiet), Path(args.out))
+    summary = plot(run_all(args.t_end, args.quiet, args.paper_basis), Path(args.out))
     for fig, rows in summary.items():
         print(fig, ", ".join(f"{k}: {v['peak_abs']:.4g}" for k, v in rows.items()))
     return 0

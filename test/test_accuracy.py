@@ -36,7 +36,7 @@ def peak_errors(links, stiff, omega_s, dt, t_end):
 @pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
 @pytest.mark.parametrize("stiff", [True, False])
 def test_thin_arm_fixed_step_within_one_percent_of_reference(theory, stiff):
-    e_tip, e_tau, unconverged = peak_errors(thin_links(theory=theory), stiff, 1.0, offline.DEFAULT_DT["thin"], 20.0)
+    e_tip, e_tau, unconverged = peak_errors(thin_links(theory=theory), stiff, 1.0, offline.default_dt(15.0, 1.0), 20.0)
     assert np.all(e_tip < 0.01), e_tip     # measured 0.06 % and 0.25 %
     assert np.all(e_tau < 0.01), e_tau
     assert unconverged == 0
@@ -45,13 +45,13 @@ def test_thin_arm_fixed_step_within_one_percent_of_reference(theory, stiff):
 @pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
 def test_thick_arm_fixed_step_within_one_percent_of_reference(theory):
     # 5 s of the 20 s run keeps the stiff reference affordable here; bench/ runs all 20 s
-    e_tip, e_tau, _ = peak_errors(thick_links(theory=theory), True, 100.0, offline.DEFAULT_DT["thick"], 5.0)
+    e_tip, e_tau, _ = peak_errors(thick_links(theory=theory), True, 100.0, offline.default_dt(15.0, 100.0), 5.0)
     assert np.all(e_tip < 0.01), e_tip
     assert np.all(e_tau < 0.01), e_tau
 
 
 def tip_peaks(n, basis):
-    args = offline.build_parser().parse_args(["--modes", str(n), "--basis", basis, "--quiet"])
+    args = offline.build_parser().parse_args(["--modes", str(n), "--basis", basis, "--quiet", "--no-estimate"])
     cols, data, _ = offline.run(args)
     return np.array([np.abs(data[:, cols.index(c)]).max() for c in ("tip_v1", "tip_v2")])
 
@@ -86,3 +86,44 @@ def test_unstiffened_model_above_critical_speed_is_reported_as_divergence():
         else:
             assert fault is None
             assert abs(m.tip_deflection_rows @ st.Q)[0] < 0.5
+
+
+def series(extra, t_end):
+    args = offline.build_parser().parse_args(["--quiet", "--no-estimate", "--t-end", str(t_end)] + extra)
+    cols, data, info = offline.run(args)
+    assert not info["fault"]
+    return cols, data
+
+
+def series_error(a, b, cols):
+    """Worst over tip deflections and torques of max |a − b| over the run / max |b|."""
+    return max(np.abs(a[:, cols.index(c)] - b[:, cols.index(c)]).max() / np.abs(b[:, cols.index(c)]).max()
+               for c in cols if c.startswith(("tip_v", "tau")))
+
+
+@pytest.mark.parametrize("case,theory,t_end", [("thin", "euler_bernoulli", 20.0), ("thin", "timoshenko", 20.0),
+                                               ("thick", "euler_bernoulli", 5.0), ("thick", "timoshenko", 5.0)])
+def test_the_shipped_basis_is_mode_converged_over_the_whole_time_series(root, case, theory, t_end):
+    """The default (eigen+static, 2 modes, as shipped in config/*_arm.yaml) against the same model with 8
+    modes, whole time series of tip deflections and torques: within 1 % (measured 0.1–0.4 %); the paper's
+    basis (eigen, 3 modes) is several % off the same converged run."""
+    cfg = ["--config", str(root / "config" / f"{case}_arm.yaml"), "--theory", theory]
+    cols, shipped = series(cfg, t_end)
+    _, converged = series(cfg + ["--modes", "8"], t_end)
+    _, paper = series(cfg + ["--paper-basis"], t_end)
+    assert series_error(shipped, converged, cols) < 0.01
+    if case == "thin":  # the thick arm's paper basis is 0.2–0.4 % off over these 5 s (3.6 % over 20 s)
+        assert series_error(paper, converged, cols) > 0.02
+
+
+def test_offline_step_follows_the_manoeuvre_time_scale(root):
+    """The thick arm's manoeuvre a hundred times faster (T_s = 0.15 s, ω_s = 100 rad/s, t_end 0.2 s) with the
+    default options stays within 1 % of its own adaptive reference, as the T_s = 15 s run does
+    (test_thick_arm_fixed_step_within_one_percent_of_reference); a fixed 5 ms step gave 40 steps and 3–4 %."""
+    args = offline.build_parser().parse_args(["--config", str(root / "config" / "thick_arm.yaml"), "--Ts", "0.15",
+                                              "--omega-s", "100", "--t-end", "0.2", "--quiet"])
+    cols, data, info = offline.run(args)
+    assert info["dt"] < 1e-4 and info["error_estimate"] <= offline.TARGET_ERROR
+    args.reference, args.dt = True, info["dt"]  # the reference sampled at the same steps
+    _, ref, _ = offline.run(args)
+    assert series_error(data, ref, cols) < 0.01

@@ -87,8 +87,9 @@ def test_power_balance_holds_at_random_states(theory, stiff):
     check, at any state, that M and h come from one Lagrangian: an inconsistent
     Coriolis or stiffening term breaks it at first order.
     """
+    # the eigenbasis: bending_only states are its exact modes, so the stiff shear modes start quiet
     links = tuple(LinkParams(**{**lk.__dict__, "damping_ratio": 0.02, "joint_friction": 3.0, "hub_mass": 2.0,
-                                "hub_inertia": 0.3}) for lk in thin_links(theory=theory))
+                                "hub_inertia": 0.3}) for lk in thin_links(theory=theory, basis="eigen", modes=3))
     m = ChainModel(ChainParams(links=links, stiffening=stiff, gravity=9.81, payload_mass=1.0, payload_inertia=0.1))
     rng = np.random.default_rng(5)
     for _ in range(3):
@@ -133,7 +134,8 @@ def test_free_chain_conserves_energy_and_base_angular_momentum(stiff):
 
 
 def test_fixed_step_energy_error_converges_at_second_order():
-    m = ChainModel(ChainParams(links=thin_links()))
+    # the eigenbasis: bending_only random states are exact modes in it, so the stiff modes start quiet
+    m = ChainModel(ChainParams(links=thin_links(basis="eigen", modes=3)))
     rng = np.random.default_rng(3)
     Q0, Qd0 = random_state(m, rng, 2e-2, bending_only=True)
     drift = []

@@ -14,7 +14,7 @@ BEAM = dict(length=8.0, area=7.3e-5, inertia=8.218e-9)  # the spin-up benchmark 
 
 
 def test_clamped_euler_bernoulli_link_spectrum_is_exact_and_modal_matrices_diagonal():
-    lp = LinkParams(**BEAM, modes=8)
+    lp = LinkParams(**BEAM, modes=8, basis="eigen")  # the eigenbasis itself is under test
     lk = LinkModel(lp)
     rhoA, EI, EA = lp.density * lp.area, lp.youngs_modulus * lp.inertia, lp.youngs_modulus * lp.area
     bend = modes.euler_bernoulli_roots(8) ** 2 * np.sqrt(EI / (rhoA * lp.length**4))

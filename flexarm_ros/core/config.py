@@ -67,8 +67,8 @@ class LinkParams:
     poisson_ratio: float = 0.33      #: ν; shear modulus G = E / (2(1 + ν))
     shear_factor: float = 5.0 / 6.0  #: μ (Timoshenko shear coefficient)
     theory: str = "euler_bernoulli"  #: 'euler_bernoulli' or 'timoshenko'
-    modes: int = 3                   #: n, Galerkin shapes per field (s, v, ψ)
-    basis: str = "eigen"             #: 'eigen' or 'eigen+static' (adds tip-force/moment shapes)
+    modes: int = 2                   #: n, Galerkin shapes per field (s, v, ψ); 2 + static shapes is converged
+    basis: str = "eigen+static"      #: 'eigen+static' (adds tip-force/moment shapes) or the paper's 'eigen'
     rotary_inertia: str = "complete"  #: Timoshenko: 'complete' ρI(ω+ψ̇)² or the paper's 'paper' ρIψ̇²
     damping_ratio: float = 0.0       #: modal damping ratio of every clamped-link mode
     hub_mass: float = 0.0            #: kg, point mass at the link root (the motor)

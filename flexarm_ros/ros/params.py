@@ -42,9 +42,9 @@ LINK_SPECS = {
     "poisson_ratio": Spec("poisson_ratio", 0.33, "Poisson's ratio ν (G = E/(2(1+ν)))", -0.999, 0.5),
     "shear_factor": Spec("shear_factor", 5.0 / 6.0, "Timoshenko shear factor μ", 1e-3, 1.0),
     "theory": Spec("theory", "euler_bernoulli", "beam theory", choices=("euler_bernoulli", "timoshenko")),
-    "modes": Spec("modes", 3, "Galerkin shapes per field (s, v, ψ)", 1, 12),
-    "basis": Spec("basis", "eigen", "bending basis: eigenfunctions, or + static tip-force/moment shapes",
-                  choices=("eigen", "eigen+static")),
+    "modes": Spec("modes", 2, "Galerkin shapes per field (s, v, ψ); the paper uses 3 with basis eigen", 1, 12),
+    "basis": Spec("basis", "eigen+static", "bending basis: eigenfunctions + static tip-force/moment shapes "
+                  "(converged at 2 modes), or the paper's eigenfunctions alone", choices=("eigen+static", "eigen")),
     "rotary_inertia": Spec("rotary_inertia", "complete", "Timoshenko rotary inertia ρI(ω+ψ̇)² or the paper's ρIψ̇²",
                            choices=("complete", "paper")),
     "damping_ratio": Spec("damping_ratio", 0.0, "modal damping ratio of every clamped-link mode", 0.0, 1.0),
