@@ -12,6 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.xml")),
+        ("share/" + package_name + "/rviz", glob("rviz/*.rviz")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,  # numba caches compiled code beside the sources (or per user when read-only)
@@ -25,6 +27,9 @@ setup(
             "pd_controller = flexarm_ros.pd_controller:main",
             "offline = flexarm_ros.offline:main",
             "figures = flexarm_ros.figures:main",
+            "describe = flexarm_ros.describe:main",
+            "record = flexarm_ros.record:main",
+            "plot = flexarm_ros.plot:main",
         ],
     },
 )

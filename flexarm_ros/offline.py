@@ -15,13 +15,16 @@ import math
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
+from . import records
 from .core.chain import ChainModel
 from .core.config import ChainParams, ConfigError, load_yaml
 from .core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
 from .core.trajectories import paper_maneuver, spinup_maneuver
+from .ros.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
 
 #: the default step resolves the manoeuvre, not the arm's size: T_s / STEPS_PER_TS, and at most
 #: SPIN_ANGLE_PER_STEP rad of the final spin per step (the outer link's forced oscillation at ω_s);
@@ -66,7 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the step-doubling error estimate (a run at 2·dt) and the refinement it drives")
     p.add_argument("--reference", action="store_true", help="use the adaptive Radau reference instead")
     p.add_argument("--every", type=int, default=1, help="write every k-th step (default 1)")
-    p.add_argument("--out", default="offline.csv", help="CSV file to write (default offline.csv)")
+    p.add_argument("--out", default="offline.csv",
+                   help="file to write, format by suffix: .csv, or .mcap (a rosbag2 directory named without the "
+                        "suffix, MCAP storage, the topics `record` takes; default offline.csv)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -123,11 +128,7 @@ def motion_for(args, chain: ChainParams):
     return spinup_maneuver(N, args.Ts, omega_s)
 
 
-def columns(N: int) -> list[str]:
-    cols = ["t"]
-    for name in ("theta", "theta_dot", "tau", "tip_u", "tip_v", "root_moment", "root_shear"):
-        cols += [f"{name}{i + 1}" for i in range(N)]
-    return cols + ["tip_x", "tip_y"]
+columns = records.columns
 
 
 def row(model: ChainModel, t, Q, Qd, tau) -> list[float]:
@@ -245,9 +246,16 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"offline: configuration error: {exc}", file=sys.stderr)
         return 1
-    write_csv(args.out, cols, data)
+    if args.out.endswith(".mcap"):
+        out = str(Path(args.out).with_suffix(""))
+        values = values_from_file(args.config or default_config())
+        records.write_bag(out, cols, data, values["links"], values["joint_names"])
+        where = f"the bag {out}/"
+    else:
+        write_csv(args.out, cols, data)
+        where = args.out
     est = info["error_estimate"]
-    msg = f"wrote {len(data)} rows to {args.out} (dt = {info['dt']:g} s, {info['n_dof']} dof, " \
+    msg = f"wrote {len(data)} rows to {where} (dt = {info['dt']:g} s, {info['n_dof']} dof, " \
           f"{info['wall_s']:.2f} s wall, real-time factor {args.t_end / info['wall_s']:.1f}" \
           f"{'' if math.isnan(est) else f', estimated error {100 * est:.2g} % of peak (step doubling)'})"
     print(msg, file=sys.stderr)

@@ -221,7 +221,7 @@ def test_watchdog_zeroes_torque_and_says_so_once(probe):
         assert probe.last_diag()["watchdog_tripped"] == "False" and probe.last_diag()["level"] == 0
         eff.publish(Float64MultiArray(data=[0.01, 0.0]))
         probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "True", 10, "watchdog")
-        assert probe.states[-1].effort[0] == 0.0
+        probe.spin_until(lambda: probe.states[-1].effort[0] == 0.0, 10, "zero torque in joint_states")
         assert proc.output().count("no command for 0.2 s") == 1
         assert probe.last_diag()["level"] == 1  # WARN
     finally:

@@ -91,7 +91,7 @@ class ArmDescription:
                           '    <visual>',
                           f'      <origin xyz="{seg / 2:.9g} 0 0" rpy="0 0 0"/>',
                           f'      <geometry><box size="{seg:.9g} {width:.9g} {width:.9g}"/></geometry>',
-                          f'      <material name="{ln}_{k % 2}"><color rgba="{colour}"/></material>',
+                          f'      <material name="{child}"><color rgba="{colour}"/></material>',
                           '    </visual>',
                           '  </link>',
                           _joint(f"{ln}_defl_{k}", prev, child, seg if k else 0.0)]

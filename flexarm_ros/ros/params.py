@@ -162,6 +162,42 @@ def steps_per(values: dict, name: str, dt: float) -> int:
     return n
 
 
+def values_from_file(path: str | None, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Every parameter value the node would run with for a --params-file (and -p overrides): flat names.
+
+    Used by `describe`, so that the robot description is built from exactly the configuration the
+    node runs; ConfigError names an unknown key.
+    """
+    from ..core.config import parameters_from_yaml
+
+    given: dict[str, Any] = {}
+    if path:
+        for k, v in parameters_from_yaml(path).items():
+            if isinstance(v, dict):  # a link block: link1: {length: ...}
+                given.update({f"{k}.{f}": fv for f, fv in v.items()})
+            else:
+                given[k] = v
+    given.update(overrides or {})
+    links = list(given.get("links", SPEC["links"].default))
+    N = len(links)
+    values: dict[str, Any] = {"links": links}
+    for i, name in enumerate(links):
+        base = default_link(i)
+        for f in LINK_SPECS:
+            values[f"{name}.{f}"] = given.pop(f"{name}.{f}", getattr(base, f))
+    given.pop("links", None)
+    for s in SIM_PARAMETERS:
+        if s.name == "links":
+            continue
+        default = ([float(s.default)] * N if s.per_joint else
+                   [f"joint{i + 1}" for i in range(N)] if s.name == "joint_names" else s.default)
+        values[s.name] = given.pop(s.name, default)
+    given.pop("use_sim_time", None)
+    if given:
+        raise ConfigError(f"{sorted(given)[0]}: unknown parameter")
+    return values
+
+
 def markdown_table() -> str:
     rows = ["| parameter | type | default | range / choices | read-only | description |",
             "|---|---|---|---|---|---|"]

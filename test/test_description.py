@@ -1,0 +1,135 @@
+"""Robot description (URDF of the bent arm), the launch file and the RViz view: parse, names, kinematics."""
+import io
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+import yaml
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.simulator import SimSettings, Simulator
+from flexarm_ros.ros.description import ArmDescription
+from flexarm_ros.ros.params import SPEC, build_configuration, values_from_file
+
+yourdfpy = pytest.importorskip("yourdfpy")
+
+
+def describe(root, *args):
+    res = subprocess.run([sys.executable, "-m", "flexarm_ros.describe", *args], capture_output=True, text=True,
+                         cwd=root, timeout=120)
+    return res
+
+
+def bent_state(config, tau):
+    values = values_from_file(config)
+    chain, settings, cfg = build_configuration(values)
+    sim = Simulator(ChainModel(chain), settings)
+    sim.command_torque(np.array(tau))  # a hard start: both links bend
+    for _ in range(400):
+        sim.update()
+    return values, cfg, sim
+
+
+@pytest.mark.parametrize("name,tau", [("thin_arm", [150.0, -15.0]), ("thick_arm", [5.0, -0.2])])
+def test_urdf_loads_names_match_and_fk_of_the_segment_angles_reaches_the_modelled_tip(root, name, tau):
+    config = str(root / "config" / f"{name}.yaml")
+    res = describe(root, "--config", config)
+    assert res.returncode == 0, res.stderr
+    robot = yourdfpy.URDF.load(io.StringIO(res.stdout), load_meshes=False, load_collision_meshes=False)
+    values, cfg, sim = bent_state(config, tau)
+    desc = ArmDescription(sim.model, values["links"], cfg["joint_names"], values["description_segments"])
+    assert robot.actuated_joint_names == desc.joint_names
+    assert [j for j in robot.actuated_joint_names if not j.endswith(("_tip_joint",)) and "_defl_" not in j] \
+        == cfg["joint_names"]
+    q = desc.joint_positions(sim.state.Q)
+    robot.update_cfg(q)
+    tip = robot.get_transform(f"{values['links'][-1]}_tip", "world")
+    out = sim.outputs
+    bound = desc.tip_bound(sim.state.Q)
+    assert np.abs(out.tip_v).max() > 1e-5 * sim.model.link_lengths.min()  # it is bent
+    assert np.hypot(*(tip[:2, 3] - out.tip_position)) <= bound + 1e-12
+    assert bound < 1e-3 * sim.model.link_lengths.sum()
+    # the tip frame is turned as the model's tip section
+    yaw = np.arctan2(tip[1, 0], tip[0, 0])
+    assert abs(np.angle(np.exp(1j * (yaw - out.tip_angle)))) < 1e-9
+    # every link's tip frame is where that link's tip is
+    first_tip = robot.get_transform(f"{values['links'][0]}_tip", "world")[:2, 3]
+    pts = sim.model.centerline(sim.state.Q, desc.K + 1)
+    assert np.hypot(*(first_tip - pts[desc.K])) <= bound + 1e-12
+
+
+def test_describe_rejects_a_bad_configuration(root, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    link1: {length: -1.0}\n")
+    res = describe(root, "--config", str(bad))
+    assert res.returncode == 1 and "link1.length" in res.stderr
+
+
+def installed_files(root):
+    """share/ files setup.py installs: {install path: source path}."""
+    ns: dict = {}
+    src = (root / "setup.py").read_text()
+    files = {}
+    for dest, pattern in (("config", "config/*"), ("launch", "launch/*.launch.xml"), ("rviz", "rviz/*.rviz")):
+        assert f'"/{dest}", glob("{pattern}")' in src, dest
+        for f in root.glob(pattern):
+            files[f"{dest}/{f.name}"] = f
+    return files, ns
+
+
+def test_launch_file_names_installed_executables_files_and_declared_parameters(root):
+    tree = ET.parse(root / "launch" / "sim.launch.xml").getroot()
+    files, _ = installed_files(root)
+    setup = (root / "setup.py").read_text()
+    args = {a.get("name"): a.get("default") for a in tree.iter("arg")}
+    assert {"config", "rviz", "controller", "use_sim_time"} <= set(args)
+    assert args["config"] == "$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
+    assert "config/thin_arm.yaml" in files and "rviz/flexarm.rviz" in files
+    rsp_documented = {"robot_description", "use_sim_time", "publish_frequency", "frame_prefix", "ignore_timestamp"}
+    pd_source = (root / "flexarm_ros" / "ros" / "pd_controller_node.py").read_text()
+    package_xml = (root / "package.xml").read_text()
+    for node in tree.iter("node"):
+        pkg, exe = node.get("pkg"), node.get("exec")
+        if pkg == "flexarm_ros":
+            assert f'"{exe} = flexarm_ros.' in setup, exe
+        else:
+            assert f"<exec_depend>{pkg}</exec_depend>" in package_xml, pkg
+        for p in node.iter("param"):
+            if p.get("from"):
+                assert p.get("from") == "$(var config)"
+                continue
+            name = p.get("name")
+            if exe == "sim":
+                assert name in SPEC or name == "use_sim_time"
+            elif exe == "pd_controller":
+                assert name == "use_sim_time" or f'p("{name}"' in pd_source, name
+            elif exe == "robot_state_publisher":
+                assert name in rsp_documented, name
+        for r in node.iter("remap"):
+            assert r.get("to") == "/flexarm_sim/deflection_joint_states"
+        if exe == "rviz2":
+            assert "$(find-pkg-share flexarm_ros)/rviz/flexarm.rviz" in node.get("args")
+    for dep in ("launch_ros", "launch_xml", "robot_state_publisher", "rviz2"):
+        assert f"<exec_depend>{dep}</exec_depend>" in package_xml
+    # the description command the launch file runs is the installed describe executable
+    rsp = next(n for n in tree.iter("node") if n.get("exec") == "robot_state_publisher")
+    value = next(p for p in rsp.iter("param") if p.get("name") == "robot_description").get("value")
+    assert "$(find-pkg-prefix flexarm_ros)/lib/flexarm_ros/describe --config $(var config)" in value
+
+
+def test_rviz_config_parses_and_names_topics_the_node_publishes(root):
+    from flexarm_ros.ros.publishers import topic_names
+
+    cfg = yaml.safe_load((root / "rviz" / "flexarm.rviz").read_text())
+    vm = cfg["Visualization Manager"]
+    assert vm["Global Options"]["Fixed Frame"] == "world"
+    classes = {d["Class"] for d in vm["Displays"]}
+    assert {"rviz_default_plugins/RobotModel", "rviz_default_plugins/TF",
+            "rviz_default_plugins/MarkerArray"} <= classes
+    published = {t.replace("~", "/flexarm_sim") for t in topic_names(["link1", "link2"])} | {"/robot_description"}
+    for d in vm["Displays"]:
+        for key in ("Topic", "Description Topic"):
+            if key in d:
+                assert d[key]["Value"] in published, d
