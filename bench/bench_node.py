@@ -141,29 +141,31 @@ def measure(a) -> dict:
 
 
 def startup(a) -> None:
-    """Seconds from launch to the first /joint_states, cold and warm numba cache (a fresh cache directory)."""
+    """Seconds from launch to the first /joint_states, cold and warm numba cache (a fresh cache directory).
+
+    A fresh listener per launch, as a user's controller would be.
+    """
     cache = tempfile.mkdtemp(prefix="flexarm_numba_")
-    node = Listener()
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    threading.Thread(target=ex.spin, daemon=True).start()
     rows = []
     try:
         for label in ("cold cache", "warm cache", "warm cache"):
-            node.arrivals.clear()
+            node = Listener()
+            ex = SingleThreadedExecutor()
+            ex.add_node(node)
+            threading.Thread(target=ex.spin, daemon=True).start()
             t0 = time.perf_counter()
             sim = SimProcess(params_file=a.config, env={"NUMBA_CACHE_DIR": cache})
             while not node.arrivals and time.perf_counter() - t0 < 120:
                 time.sleep(0.01)
             rows.append((label, node.arrivals[0][0] - t0 if node.arrivals else float("nan")))
             sim.stop()
+            ex.shutdown()
+            node.destroy_node()
             time.sleep(1.0)
     finally:
-        ex.shutdown()
-        node.destroy_node()
         shutil.rmtree(cache, ignore_errors=True)
     print(f"config: {Path(a.config).name}; NUMBA_CACHE_DIR a new empty directory, then reused")
-    print("| start | seconds from launch to the first /joint_states |")
+    print("| start | seconds from launch to the first /joint_states at a listener |")
     print("|---|---|")
     for label, s in rows:
         print(f"| {label} | {s:.2f} |")

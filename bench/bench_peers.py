@@ -132,8 +132,8 @@ def main() -> None:
     print("| engine | model | dt [ms] | time-series error [% of peak] | real-time factor |")
     print("|---|---|---|---|---|")
     rows = []
-    dts = (0.005, 0.01, 0.02, 0.05) if not a.quick else (0.01, 0.05)
-    for modes in (2, 3):
+    dts = (0.005, 0.01, 0.02, 0.05, 0.1) if not a.quick else (0.01, 0.05)
+    for modes in (1, 2, 3):
         for dt in dts:
             v, rtf = flexarm(dt, modes)
             rows.append(("flexarm_ros", f"eigen+static, {modes} modes", dt, error(v, dt, ref), rtf))
@@ -164,16 +164,18 @@ def main() -> None:
         best = max(ok, key=lambda r: r[4])
         print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | {rtf:.0f} | {best[1]}, dt {1000 * best[2]:g} ms "
               f"| {best[3]:.3f} | {best[4]:.0f} | {best[4] / rtf:.1f} |")
-    finite = [r for r in theirs if np.isfinite(r[3])]
-    if finite:
-        best_mj = max(finite, key=lambda r: r[4])
-        ok = [r for r in ours if r[3] <= best_mj[3]]
+    ratios = []
+    for eng, model, dt, err, rtf in theirs:
+        ok = [r for r in ours if r[3] <= err]
         if ok:
-            best = max(ok, key=lambda r: r[4])
-            print(f"\nratio of flexarm_ros's best real-time factor to MuJoCo's best at equal or lower error: "
-                  f"{best[4] / best_mj[4]:.1f} (MuJoCo {best_mj[1]}, dt {1000 * best_mj[2]:g} ms: {best_mj[3]:.3f} %, "
-                  f"RTF {best_mj[4]:.0f}; flexarm_ros {best[1]}, dt {1000 * best[2]:g} ms: {best[3]:.3f} %, "
-                  f"RTF {best[4]:.0f})")
+            ratios.append((max(r[4] for r in ok) / rtf, model, dt, err))
+    if ratios:
+        worst = min(ratios)
+        within = [r for r in ratios if r[3] <= 1.0]
+        print(f"\nratio of flexarm_ros's best real-time factor to MuJoCo's at equal or lower error: at least "
+              f"{worst[0]:.1f} over every MuJoCo configuration (the worst: {worst[1]}, dt {1000 * worst[2]:g} ms, "
+              f"{worst[3]:.3f} %)" + (f"; at least {min(within)[0]:.1f} over those within 1 % of peak, median "
+                                      f"{np.median([r[0] for r in within]):.1f}" if within else ""))
 
 
 if __name__ == "__main__":

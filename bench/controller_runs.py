@@ -67,6 +67,8 @@ def one_run(watch: Watch, seconds: float) -> tuple[bool, str]:
         t0 = time.monotonic()
         while watch.last is None and time.monotonic() - t0 < 60:
             time.sleep(0.05)
+        if watch.last is None:
+            return False, f"no joint states from the sim within 60 s:\n{sim.output()[-2000:]}"
         pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
@@ -93,7 +95,8 @@ def main() -> None:
     watch = Watch()
     ex = SingleThreadedExecutor()
     ex.add_node(watch)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
     ok = 0
     try:
         for k in range(a.runs):
@@ -101,9 +104,10 @@ def main() -> None:
             ok += success
             print(f"run {k + 1}: {'ok' if success else 'FAILED'} ({why})", flush=True)
     finally:
+        rclpy.try_shutdown()
+        spinner.join(5.0)
         ex.shutdown()
         watch.destroy_node()
-        rclpy.try_shutdown()
     print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, real time, 1 kHz; "
           f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']})")
 

@@ -57,19 +57,27 @@ def main() -> None:
         s0 = node.arrivals[-1][1]
         last = None
         k = 0
+
+        def fold():  # the arrivals into the statistics, then dropped (bounded memory)
+            nonlocal last
+            batch, node.arrivals = node.arrivals, []
+            for tw, ts, _ in batch:
+                if last is not None:
+                    stats["max_stamp_gap"] = max(stats["max_stamp_gap"], ts - last[1])
+                    stats["max_wall_gap"] = max(stats["max_wall_gap"], tw - last[0])
+                    stats["lost"] += max(0, int(round((ts - last[1]) / 1e-3)) - 1)
+                last = (tw, ts)
+                stats["n"] += 1
+
+        node.arrivals = []
         while time.perf_counter() - w0 < 60 * a.minutes:
             k += 1
             node.pub.publish(Float64MultiArray(data=[float(np.sin(0.01 * k)), 0.1 * float(np.cos(0.01 * k))]))
             time.sleep(0.01)
-            if k % 100 == 0:  # fold the arrivals into the statistics and drop them (bounded memory)
-                batch, node.arrivals = node.arrivals, []
-                for tw, ts, _ in batch:
-                    if last is not None:
-                        stats["max_stamp_gap"] = max(stats["max_stamp_gap"], ts - last[1])
-                        stats["max_wall_gap"] = max(stats["max_wall_gap"], tw - last[0])
-                        stats["lost"] += max(0, int(round((ts - last[1]) / 1e-3)) - 1)
-                    last = (tw, ts)
-                    stats["n"] += 1
+            if k % 100 == 0:
+                fold()
+        time.sleep(0.05)
+        fold()
         w1 = time.perf_counter()
         c1 = cpu_seconds(sim.proc.pid)
         s1 = last[1]
@@ -83,7 +91,8 @@ def main() -> None:
     print(f"config: {Path(a.config).name}, real time, {a.minutes:g} min, a torque command every 10 ms")
     print("| metric | value |")
     print("|---|---|")
-    print(f"| simulated − wall time over the run | {1e3 * ((s1 - s0) - (w1 - w0)):.1f} ms of {w1 - w0:.0f} s |")
+    print(f"| simulated − wall time over the run (last sample vs its arrival) | "
+          f"{1e3 * ((s1 - s0) - (last[0] - w0)):.1f} ms of {w1 - w0:.0f} s |")
     print(f"| largest stamp gap / arrival gap | {1e3 * stats['max_stamp_gap']:.1f} / {1e3 * stats['max_wall_gap']:.1f} ms |")
     print(f"| samples lost | {stats['lost']} of {stats['n']} |")
     print(f"| sim RSS start → end | {rss0:.0f} → {rss1:.0f} MB |")

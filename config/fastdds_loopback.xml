@@ -37,6 +37,17 @@
           </locator>
         </defaultUnicastLocatorList>
         <builtin>
+          <!-- unicast-only discovery: a participant that misses another's initial announcements finds it at
+               the next periodic one (default 3 s; start-ups were seen 12 s late): announce fast for 3 s,
+               then every second -->
+          <discovery_config>
+            <initialAnnouncements>
+              <count>30</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <leaseDuration><sec>10</sec></leaseDuration>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator>
               <udpv4><address>127.0.0.1</address></udpv4>

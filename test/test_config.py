@@ -55,3 +55,13 @@ def test_yaml_files_load_and_bad_files_are_named(tmp_path, root):
     bad.write_text("/**:\n  ros__parameters:\n    links: [l1]\n    l1: {modes: 0}\n")
     with pytest.raises(ConfigError, match=r"l1\.modes"):
         load_yaml(str(bad))
+
+
+def test_sim_help_prints_usage_and_the_parameter_table_and_exits_0(root):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "flexarm_ros.sim", "--help"], capture_output=True, text=True,
+                         cwd=root, timeout=60)
+    assert res.returncode == 0
+    assert "usage: sim" in res.stdout and "| `servo_kp` |" in res.stdout and "| `<link>.basis` |" in res.stdout

@@ -71,12 +71,6 @@ def _divergence_detail(i: int, ratio: float, limit: float) -> str:
             "un-stiffened model spun above its first bending frequency, or an unstable control loop)")
 
 
-def clamp_torque(tau: np.ndarray, limit) -> np.ndarray:
-    """τ clipped to ±limit per joint (scalar or (N,)), N m; a limit of 0 means none for that joint."""
-    lim = np.broadcast_to(np.asarray(limit, dtype=float), np.shape(tau))
-    return np.where(lim > 0, np.clip(tau, -lim, lim), tau)
-
-
 @dataclass
 class Servo:
     """Joint servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇), clamped to ±limit per joint (0: none); arrays (N,)."""
