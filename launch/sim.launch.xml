@@ -26,7 +26,8 @@
   </node>
 
   <node pkg="robot_state_publisher" exec="robot_state_publisher" name="robot_state_publisher" output="screen">
-    <param name="robot_description"
+    <!-- type="str": the URDF is text, not YAML (its comment has a colon) -->
+    <param name="robot_description" type="str"
            value="$(command '$(find-pkg-prefix flexarm_ros)/lib/flexarm_ros/describe --config $(var config)')"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
     <remap from="joint_states" to="/flexarm_sim/deflection_joint_states"/>

@@ -14,6 +14,7 @@ tip deflection.
 """
 from __future__ import annotations
 
+import signal
 import sys
 
 import numpy as np
@@ -108,7 +109,11 @@ def main(args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy taking a message while the context shuts down (Ctrl-C from a launch file)
+        if rclpy.ok():
+            raise
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -33,6 +33,7 @@ Topics (names relative to the node; remap as usual)::
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 import time
@@ -435,6 +436,8 @@ def main(args=None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        # a second Ctrl-C (a launch file and a terminal both send one) must not interrupt the cleanup
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         node.stop()
         executor.shutdown()
         node.destroy_node()
