@@ -133,3 +133,45 @@ def test_rviz_config_parses_and_names_topics_the_node_publishes(root):
         for key in ("Topic", "Description Topic"):
             if key in d:
                 assert d[key]["Value"] in published, d
+
+
+@pytest.mark.usefixtures("ros_context")
+def test_published_deflection_joints_put_the_urdf_tip_on_the_published_end_effector_pose(root):
+    """Over DDS: the sim's ~/deflection_joint_states, through the URDF's forward kinematics, land the last
+    tip frame on ~/end_effector_pose of the same stamp (lockstep, so both are of the same state)."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+
+    from rosutil import Probe, SimProcess, stamp_s
+
+    config = root / "config" / "thin_arm.yaml"
+    robot = yourdfpy.URDF.load(io.StringIO(describe(root, "--config", str(config)).stdout), load_meshes=False,
+                               load_collision_meshes=False)
+    probe = Probe("flexarm_fk_probe")
+    defl, poses = {}, {}
+    probe.create_subscription(JointState, "/flexarm_sim/deflection_joint_states",
+                              lambda m: defl.__setitem__(round(stamp_s(m) * 1e6), m), 100)
+    probe.create_subscription(PoseStamped, "/flexarm_sim/end_effector_pose",
+                              lambda m: poses.__setitem__(round(stamp_s(m) * 1e6), m), 100)
+    sim = SimProcess(params_file=config, params={"start_paused": True, "command_timeout": 0.0})
+    try:
+        probe.wait_for_sim(sim)
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        pub.publish(Float64MultiArray(data=[150.0, -15.0]))
+        probe.spin_for(0.3)
+        for _ in range(300):  # 0.3 s of a hard start: both links bend
+            assert probe.call(Trigger, "step", Trigger.Request()).success
+        probe.spin_until(lambda: round(0.3 * 1e6) in defl and round(0.3 * 1e6) in poses, 20, "the t = 0.3 s samples")
+    finally:
+        sim.stop()
+        probe.destroy_node()
+    key = round(0.3 * 1e6)
+    js, pose = defl[key], poses[key]
+    assert list(js.name) == robot.actuated_joint_names
+    robot.update_cfg(np.array(js.position))
+    tip = robot.get_transform("link2_tip", "world")[:3, 3]
+    p = pose.pose.position
+    assert np.abs(js.position[2:11]).max() > 1e-4  # the segments are turned: the link is bent
+    assert np.hypot(tip[0] - p.x, tip[1] - p.y) < 1e-3 * 16.0  # the in-process test checks the exact bound
