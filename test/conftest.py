@@ -48,3 +48,13 @@ def ros_context():
     yield
     SimProcess.stop_all()  # whatever a failing test left running
     rclpy.shutdown()
+
+
+@pytest.fixture
+def probe(ros_context):
+    """A Probe node (rosutil) for one test, on the module's rclpy context."""
+    from rosutil import Probe
+
+    node = Probe()
+    yield node
+    node.destroy_node()

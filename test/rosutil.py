@@ -133,3 +133,15 @@ class Probe(Node):
             if not proc.alive():
                 raise AssertionError(f"sim exited with {proc.proc.returncode}:\n{proc.output()}")
         raise AssertionError(f"no joint_states from the sim within {timeout} s:\n{proc.output()}")
+
+
+def start_sim(probe: Probe, params: dict | None = None, params_file=ROOT / "config" / "thin_arm.yaml",
+              env: dict | None = None) -> SimProcess:
+    """A sim the probe has heard from (stopped again if it never publishes)."""
+    proc = SimProcess(params_file=params_file, params=params, env=env)
+    try:
+        probe.wait_for_sim(proc)
+    except BaseException:
+        proc.stop()
+        raise
+    return proc

@@ -11,27 +11,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from rosutil import ROOT, Probe, SimProcess
+from rosutil import ROOT, SimProcess, start_sim
 
 THIN = ROOT / "config" / "thin_arm.yaml"
 pytestmark = pytest.mark.usefixtures("ros_context")
 
 
-@pytest.fixture
-def probe():
-    node = Probe()
-    yield node
-    node.destroy_node()
-
-
 def start(probe, params=None, env=None):
-    proc = SimProcess(params_file=THIN, params=params, env=env)
-    try:
-        probe.wait_for_sim(proc)
-    except BaseException:
-        proc.stop()
-        raise
-    return proc
+    return start_sim(probe, params, THIN, env)
 
 
 def set_param(probe, name, value, type_=ParameterType.PARAMETER_DOUBLE_ARRAY):

@@ -19,7 +19,7 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
 
-from rosutil import ROOT, Probe, SimProcess, stamp_s
+from rosutil import ROOT, SimProcess, stamp_s, start_sim
 
 THIN = ROOT / "config" / "thin_arm.yaml"
 THICK = ROOT / "config" / "thick_arm.yaml"
@@ -28,21 +28,8 @@ THICK = ROOT / "config" / "thick_arm.yaml"
 pytestmark = pytest.mark.usefixtures("ros_context")
 
 
-@pytest.fixture
-def probe():
-    node = Probe()
-    yield node
-    node.destroy_node()
-
-
 def start(probe, params=None, params_file=THIN):
-    proc = SimProcess(params_file=params_file, params=params)
-    try:
-        probe.wait_for_sim(proc)
-    except BaseException:
-        proc.stop()
-        raise
-    return proc
+    return start_sim(probe, params, params_file)
 
 
 def test_joint_states_and_sensor_topics_arrive_stamped_in_sim_time(probe):

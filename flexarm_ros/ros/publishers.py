@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, Point, PointStamped, PoseStamped, WrenchStamped
 from rclpy.event_handler import PublisherEventCallbacks
@@ -41,12 +40,6 @@ def set_stamp(msg_stamp, t: float) -> None:
     ns = int(round(t * 1e9))
     msg_stamp.sec = ns // 1_000_000_000
     msg_stamp.nanosec = ns % 1_000_000_000
-
-
-def stamp(t: float) -> TimeMsg:
-    msg = TimeMsg()
-    set_stamp(msg, t)
-    return msg
 
 
 class SimPublishers:

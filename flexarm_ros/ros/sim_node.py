@@ -368,8 +368,8 @@ class SimNode(Node):
             else:
                 log.info(text)
 
-    def diagnostics(self) -> tuple[str, str, dict]:
-        """(level, message, key values) of the simulator's health, as /diagnostics reports it."""
+    def diagnostics(self) -> tuple[str, str, dict, float]:
+        """(level, message, key values, simulation time) of the simulator's health, as /diagnostics reports it."""
         with self.lock:
             s = self.sim.status
             t = self.sim.t
@@ -393,11 +393,11 @@ class SimNode(Node):
               "rejected_commands": str(self.rejected), "last_rejection": self.last_rejection,
               "callback_errors": str(self.callback_errors),
               "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
-        return level, msg, kv
+        return level, msg, kv, t
 
     def publish_diagnostics(self) -> None:
-        level, msg, kv = self.diagnostics()
-        self.pubs.publish_diagnostics(float(kv["sim_time"]), LEVELS[level], msg, kv)
+        level, msg, kv, t = self.diagnostics()
+        self.pubs.publish_diagnostics(t, LEVELS[level], msg, kv)
 
 
 def spin_supervised(node: SimNode, executor) -> None:
