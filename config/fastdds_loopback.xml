@@ -18,6 +18,11 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>32</maxInitialPeersRange>
+        <!-- a small datagram takes ~1 KB of a socket buffer: the kernel default (212 KB) holds ~5 ms of
+             an as-fast-as-possible run, a descheduled receive thread loses a burst; 4 MB (the
+             usual net.core.rmem_max; Fast DDS falls back to what the kernel allows) holds ~100 ms -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>loopback_shm</transport_id>

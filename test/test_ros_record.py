@@ -31,20 +31,33 @@ def read_independently(bag_dir):
     return out
 
 
-def test_record_keeps_every_message_of_a_run_with_sim_time_stamps(tmp_path):
-    """10 s of a real-time run (the recorder is Python: about 5 000 messages/s, fewer than an
-    as-fast-as-possible run publishes)."""
+def wait_for_line(path, text, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if text in path.read_text():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"no {text!r} in {path.read_text()[-2000:]}")
+
+
+def ms(stamp) -> int:
+    return round((stamp.sec + stamp.nanosec * 1e-9) * 1e3)
+
+
+def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
+    """10 s of simulated time as fast as possible (~10x real time here, ~30 000 messages/s)."""
     probe = Probe("flexarm_record_probe")
     sim = SimProcess(params_file=ROOT / "config" / "thin_arm.yaml",
-                     params={"start_paused": True, "real_time_factor": 1.0, "command_timeout": 0.0})
+                     params={"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0})
     bag = tmp_path / "run"
+    log = tmp_path / "record.log"
     rec = None
     try:
         probe.wait_for_sim(sim)
-        rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag)], cwd=ROOT,
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        time.sleep(6.0)  # discovery (3 s) and the subscriptions matched
-        assert rec.poll() is None
+        with open(log, "w") as f:
+            rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag)], cwd=ROOT,
+                                   stdout=f, stderr=subprocess.STDOUT, text=True)
+        wait_for_line(log, "recording", 30)  # said once every subscription has met its publisher
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         pub.publish(Float64MultiArray(data=[40.0, -3.0]))
         probe.spin_for(0.2)
@@ -52,26 +65,33 @@ def test_record_keeps_every_message_of_a_run_with_sim_time_stamps(tmp_path):
         probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 10.0, 120, "10 s of sim time")
         assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
         probe.spin_for(1.0)
+        final = ms(probe.states[-1].header.stamp)  # republished while paused: where the run stopped
     finally:
         if rec is not None:
             rec.send_signal(signal.SIGINT)
-            out, _ = rec.communicate(timeout=30)
+            rec.wait(timeout=30)
         sim.stop()
         probe.destroy_node()
+    out = log.read_text()
     assert rec.returncode == 0, out
+    # the recorder's own count: no gap in any topic's DDS publication sequence numbers
+    assert "; 0 missed" in out, out
     assert (bag / "metadata.yaml").exists()
     got = read_independently(bag)
     js = got["/joint_states"]
-    stamps = sorted({round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) * 1e3) for _, m in js})
-    last = stamps[-1]
-    assert last >= 10_000
-    # every step's sample is there (the node publishes joint_states at every 1 ms step while running)
-    assert stamps == list(range(stamps[0], last + 1)), "samples missing from the bag"
-    # recorded with the simulation time, as ros2 bag record --use-sim-time
-    for t_ns, m in js[-50:]:
-        assert abs(t_ns - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) <= 2_000_000
-    assert {"/clock", "/flexarm_sim/link1/tip_deflection", "/flexarm_sim/end_effector_pose",
-            "/flexarm_sim/deflection_joint_states"} <= set(got)
+    stamps = sorted({ms(m.header.stamp) for _, m in js})
+    # every step's sample, from the paused start to where the run stopped (1 ms steps)
+    assert final >= 10_000 and stamps == list(range(0, final + 1)), "samples missing from the bag"
+    clock = sorted({ms(m.clock) for _, m in got["/clock"]})
+    assert clock == stamps  # /clock goes out with every joint_states sample
+    # the sensors at every 10th step (sensor_rate 100 Hz), plus the republished final state
+    grid = set(range(0, final + 1, 10)) | {final}
+    for topic in ("/flexarm_sim/link1/tip_deflection", "/flexarm_sim/link2/root_wrench",
+                  "/flexarm_sim/end_effector_pose", "/flexarm_sim/deflection_joint_states"):
+        assert {ms(m.header.stamp) for _, m in got[topic]} == grid, topic
+    # logged at the simulation time, as ros2 bag record --use-sim-time: a sample at the /clock of its step
+    bad = [(t_ns, ms(m.header.stamp)) for t_ns, m in js if t_ns != m.header.stamp.sec * 10**9 + m.header.stamp.nanosec]
+    assert not bad, (len(bad), bad[:5], bad[-5:])
     # and rosbags (the writer's library) reads the same run back to the CSV columns
     cols, data = records.read_bag(str(bag))
     assert len(data) == len(js)

@@ -27,6 +27,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+#: writer history (samples, reliable, keep-last): a subscriber that lost a burst of datagrams gets
+#: them resent from here; 1 000 is a second of joint_states at 1 kHz, 50 ms of an as-fast-as-possible
+#: run (with depth 10 a recorder lost runs of up to 10 samples in such a run)
+DEPTH = 1000
+
+
 #: the topics of the node, relative names (also what `record` takes by default)
 def topic_names(link_names) -> list[str]:
     names = ["joint_states", "~/deflection_joint_states"]
@@ -54,8 +60,8 @@ class SimPublishers:
         self.every = every  #: steps between publications per group: joint_states, sensors, markers (0: off)
         def create(msg_type, topic):
             # no QoS event handlers: each would be a waitable that wakes the executor (measured: the
-            # default ones cost the executor thread ~20 % of a core at 1 kHz); depth 10, reliable
-            return node.create_publisher(msg_type, topic, 10,
+            # default ones cost the executor thread ~20 % of a core at 1 kHz); reliable
+            return node.create_publisher(msg_type, topic, DEPTH,
                                          event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
         self.pub_js = create(JointState, "joint_states")

@@ -1,27 +1,48 @@
 """`record`: the sim's topics into a rosbag2 directory (MCAP storage) without `ros2 bag`.
 
-Subscribes raw (the serialized CDR bytes are written as they arrive, no Python message on the path)
-with reliable, depth-1000 queues, and stamps every message with the latest /clock, as
-`ros2 bag record --use-sim-time` does (wall time until a /clock arrives). A Python recorder keeps
-up with a real-time run (every sample of the default topics, tested); a run several times faster
-than real time outruns it (about 5 000 messages/s here): record those with `ros2 bag` or slow them. The bag's metadata.yaml
-is what `ros2 bag info` / `play`, Foxglove and PlotJuggler read (rosbags' writer, version 9).
+Why not an executor: rclpy's executor costs ~200 µs per callback, so it kept ~5 000 messages/s —
+fewer than an as-fast-as-possible run publishes (~20 000/s). Here one loop takes every queued
+sample of every subscription directly (raw CDR bytes, ~6 µs each) and hands them to the bag
+writer (~3 µs each); the DDS reader queues (depth 5 000 each, Fast DDS' default sample limit)
+absorb the moments the loop is descheduled.
+
+Stamps, as ``ros2 bag record --use-sim-time``: a message is logged at the latest /clock published
+before it (wall time until a /clock arrives). Samples are held 0.2 s and written in the order they
+were published (their DDS source timestamps), so a sample that DDS had to resend, or that was
+taken before the /clock of its step, still gets its own step's clock; the bag is in time order.
+
+Losses are counted, not guessed: a topic with one publisher numbers its samples 1, 2, 3, … (DDS
+publication sequence numbers), and a gap between two samples recorded is a sample missed. The
+summary line says how many, per topic; the exit code is 0 either way (a recording with a gap is
+still a recording).
+
+The bag's metadata.yaml is what ``ros2 bag info`` / ``play``, Foxglove and PlotJuggler read
+(rosbags' writer, version 9).
 """
 from __future__ import annotations
 
+import heapq
+import itertools
 import signal
 import struct
 import sys
-import threading
 import time
 from pathlib import Path
 
 from .dds import ensure_loopback
 
 import rclpy  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
+
+#: per-topic reader queue (samples); Fast DDS caps a reader's history at 5 000 samples by default
+DEPTH = 5000
+#: sleep when a round found nothing (s): the queues hold DEPTH samples, far more than this
+IDLE_S = 0.001
+#: how long a sample is held to be put in publication order (ns of wall time): resent samples arrive
+#: within milliseconds
+HOLD_NS = 200_000_000
 
 
 def get_message(typ: str):
@@ -32,26 +53,45 @@ def get_message(typ: str):
     return getattr(importlib.import_module(f"{pkg}.{sub}"), name)
 
 
+def sim_topics(names_and_types, wanted: set[str] | None) -> dict[str, str]:
+    """{topic: type} to record from a graph listing: the named ones, else every topic of the sim."""
+    found = {}
+    for name, types in names_and_types:
+        if wanted is not None:
+            keep = name in wanted
+        else:
+            keep = name.startswith("/flexarm_sim/") or name in ("/joint_states", "/clock", "/diagnostics")
+        if keep:
+            found[name] = types[0]
+    return found
+
+
+def clock_ns(raw: bytes) -> int:
+    """Simulation time (ns) in the CDR of a rosgraph_msgs/Clock: 4-byte header, int32 sec, uint32 nanosec."""
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
 class Recorder(Node):
+    """Raw subscriptions to the topics found in ``discover_s`` seconds; :meth:`drain` writes what arrived."""
+
     def __init__(self, writer, topics: list[str] | None, discover_s: float):
         super().__init__("flexarm_record")
         from rosbags.typesys import Stores, get_typestore
 
         self.writer = writer
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
-        self.lock = threading.Lock()
-        self.clock_ns: int | None = None
+        self.clock: int | None = None
         self.counts: dict[str, int] = {}
-        self.conns: dict = {}
+        self.lost: dict[str, int] = {}
+        self._last_seq: dict[str, int] = {}
+        self._held: list = []  #: heap of samples not yet written, see drain()
+        self._order = itertools.count()  #: tie-break: never compare raw bytes
         wanted = set(topics) if topics else None
         end = time.monotonic() + discover_s
         found: dict[str, str] = {}
         while time.monotonic() < end:
-            for name, types in self.get_topic_names_and_types():
-                if (wanted is None and (name.startswith("/flexarm_sim/") or name in ("/joint_states", "/clock",
-                                                                                    "/diagnostics"))) \
-                        or (wanted is not None and name in wanted):
-                    found[name] = types[0]
+            found = sim_topics(self.get_topic_names_and_types(), wanted)
             if (wanted is not None and set(found) >= wanted) or (wanted is None and "/joint_states" in found
                                                                   and len(found) > 5):
                 break
@@ -59,25 +99,70 @@ class Recorder(Node):
         if wanted is not None and set(found) != wanted:
             missing = sorted(wanted - set(found))
             raise ValueError(f"topics: not published (yet): {', '.join(missing)}")
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self.subs = []  #: (topic, connection, subscription)
         for name, typ in sorted(found.items()):
-            self.conns[name] = writer.add_connection(name, typ, typestore=self.typestore)
+            conn = writer.add_connection(name, typ, typestore=self.typestore)
+            sub = self.create_subscription(get_message(typ), name, lambda _raw: None, qos, raw=True)
+            self.subs.append((name, conn, sub))
             self.counts[name] = 0
-            cb = self._on_clock if name == "/clock" else (lambda raw, n=name: self._on(n, raw))
-            self.create_subscription(get_message(typ), name, cb, qos, raw=True)
+            self.lost[name] = 0
+        # "recording" is said once every subscription has met its publisher (a sample sent before
+        # that is not ours to keep), or after another discover_s seconds for those that have none
+        end = time.monotonic() + discover_s
+        while time.monotonic() < end and any(sub.get_publisher_count() == 0 for _, _, sub in self.subs):
+            time.sleep(0.05)
         self.get_logger().info(f"recording {len(found)} topics: {', '.join(sorted(found))}")
 
-    def _on_clock(self, raw: bytes) -> None:
-        # CDR of rosgraph_msgs/Clock: 4-byte encapsulation header, then int32 sec, uint32 nanosec
-        sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
-        self.clock_ns = sec * 1_000_000_000 + nanosec
-        self._on("/clock", raw)
+    def drain(self, flush: bool = False) -> int:
+        """Take every sample queued on every subscription; write those published more than HOLD_S ago.
 
-    def _on(self, name: str, raw: bytes) -> None:
-        stamp = self.clock_ns if self.clock_ns is not None else time.time_ns()
-        with self.lock:
-            self.writer.write(self.conns[name], stamp, raw)
+        Samples wait HOLD_S in a heap ordered by publication time, so a sample resent by DDS after a
+        lost datagram (it arrives after later ones) still goes to the bag in its place, stamped with
+        its own step's /clock. flush: write everything held (at the end). Returns the samples taken.
+        """
+        held = self._held
+        n = 0
+        for name, conn, sub in self.subs:
+            take = sub.handle.take_message
+            typ = sub.msg_type
+            is_clock = name == "/clock"
+            with sub.handle:
+                while (got := take(typ, True)) is not None:
+                    raw, info = got
+                    # a /clock and a message of its step can carry the same source timestamp: clock first
+                    heapq.heappush(held, (info["source_timestamp"], not is_clock, next(self._order), name, conn,
+                                          raw, info["publication_sequence_number"]))
+                    n += 1
+        cutoff = float("inf") if flush else time.time_ns() - HOLD_NS
+        write = self.writer.write
+        while held and held[0][0] < cutoff:
+            _, not_clock, _, name, conn, raw, seq = heapq.heappop(held)
+            if not not_clock:
+                self.clock = clock_ns(raw)
+            write(conn, self.clock if self.clock is not None else time.time_ns(), raw)
             self.counts[name] += 1
+            self._count_gap(name, seq)
+        return n
+
+    def _count_gap(self, name: str, seq: int | None) -> None:
+        if seq is None:
+            return
+        last = self._last_seq.get(name)
+        self._last_seq[name] = seq
+        # sequence numbers are per publisher: only a topic with one publisher numbers its samples 1, 2, 3
+        if last is not None and seq > last + 1 and self.count_publishers(name) == 1:
+            self.lost[name] += seq - last - 1
+
+    def summary(self, out: Path) -> str:
+        total = sum(self.counts.values())
+        text = f"record: wrote {total} messages on {len(self.counts)} topics to {out}/"
+        lost = {n: k for n, k in self.lost.items() if k}
+        if lost:
+            text += "; MISSED (sequence gaps): " + ", ".join(f"{n} {k}" for n, k in sorted(lost.items()))
+        else:
+            text += "; 0 missed"
+        return text
 
 
 def main(args=None) -> int:
@@ -96,33 +181,31 @@ def main(args=None) -> int:
         print(f"record: --output: {out} exists already", file=sys.stderr)
         return 1
     ensure_loopback()
-    rclpy.init(args=ros_args)
+    stop = []
+    # our own handlers: Ctrl-C / SIGTERM end the loop, the queued samples are still written
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
     writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
     node = None
     rc = 0
     try:
         node = Recorder(writer, a.topics or None, a.discover)
-        ex = SingleThreadedExecutor()
-        ex.add_node(node)
-        if a.duration > 0:
-            threading.Timer(a.duration, lambda: rclpy.try_shutdown()).start()
-        signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-        ex.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        end = time.monotonic() + a.duration if a.duration > 0 else float("inf")
+        while not stop and time.monotonic() < end:
+            if node.drain() == 0:
+                time.sleep(IDLE_S)
+        node.drain(flush=True)
     except ValueError as exc:
         print(f"record: {exc}", file=sys.stderr)
         rc = 1
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C cannot cut the bag's index short
+        writer.close()
         if node is not None:
-            with node.lock:
-                writer.close()
-            total = sum(node.counts.values())
-            print(f"record: wrote {total} messages on {len(node.counts)} topics to {out}/", file=sys.stderr)
+            print(node.summary(out), file=sys.stderr)
             node.destroy_node()
-        else:
-            writer.close()
         rclpy.try_shutdown()
     return rc
 
