@@ -11,10 +11,13 @@ import time
 
 import numpy as np
 import pytest
+import yaml
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 
 from flexarm_ros import records
+from flexarm_ros.ros import recorder
 
 from rosutil import ROOT, Probe, SimProcess, stamp_s
 
@@ -95,6 +98,51 @@ def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
     # and rosbags (the writer's library) reads the same run back to the CSV columns
     cols, data = records.read_bag(str(bag))
     assert len(data) == len(js)
+
+
+def test_record_adapts_its_qos_to_the_publishers_as_ros2_bag_does(tmp_path):
+    """A best-effort stream (a reliable reader would not match it) and a latched sample published
+    before the recorder started (transient local: kept, as /tf_static or a description is)."""
+    probe = Probe("flexarm_record_qos_probe")
+    fast = probe.create_publisher(Float64MultiArray, "/qos_test/best_effort",
+                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    latched = probe.create_publisher(Float64MultiArray, "/qos_test/latched",
+                                     QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    latched.publish(Float64MultiArray(data=[7.0]))
+    bag = tmp_path / "qos"
+    log = tmp_path / "record.log"
+    try:
+        with open(log, "w") as f:
+            rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag), "--duration", "8",
+                                    "/qos_test/best_effort", "/qos_test/latched"], cwd=ROOT, stdout=f,
+                                   stderr=subprocess.STDOUT, text=True)
+        probe.spin_until(lambda: fast.get_subscription_count() > 0, 30, "the recorder on the best-effort topic")
+        for k in range(50):
+            fast.publish(Float64MultiArray(data=[float(k)]))
+            probe.spin_for(0.02)
+        assert rec.wait(timeout=30) == 0, log.read_text()
+    finally:
+        probe.destroy_node()
+    got = read_independently(bag)
+    assert [m.data[0] for _, m in got["/qos_test/latched"]] == [7.0]
+    assert [m.data[0] for _, m in got["/qos_test/best_effort"]] == [float(k) for k in range(50)]
+    # metadata.yaml carries the offered QoS, for ros2 bag play to offer again
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    offered = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+               for t in meta["topics_with_message_count"]}
+    assert offered["/qos_test/best_effort"][0]["reliability"] == "best_effort"
+    assert offered["/qos_test/latched"][0]["durability"] == "transient_local"
+
+
+def test_subscription_qos_follows_the_offers():
+    rel, be = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
+    vol, tl = DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL
+    q = lambda r, d: QoSProfile(depth=1, reliability=r, durability=d)  # noqa: E731
+    cases = [([q(rel, vol)], rel, vol), ([q(rel, vol), q(be, vol)], be, vol), ([q(rel, tl)], rel, tl),
+             ([q(rel, tl), q(rel, vol)], rel, vol), ([], be, vol)]
+    for offered, reliability, durability in cases:
+        got = recorder.subscription_qos(offered)
+        assert (got.reliability, got.durability, got.depth) == (reliability, durability, recorder.DEPTH)
 
 
 def test_offline_bag_equals_the_csv_of_the_same_run(tmp_path):

@@ -33,7 +33,7 @@ from .dds import ensure_loopback
 
 import rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 #: per-topic reader queue (samples); Fast DDS caps a reader's history at 5 000 samples by default
@@ -64,6 +64,34 @@ def sim_topics(names_and_types, wanted: set[str] | None) -> dict[str, str]:
         if keep:
             found[name] = types[0]
     return found
+
+
+def subscription_qos(offered) -> QoSProfile:
+    """The QoS to record a topic with, from its publishers' QoS profiles, as ``ros2 bag record`` adapts:
+    reliable if every publisher offers reliable (else best effort, which matches both),
+    transient local if every one offers it (a latched /tf_static or description is recorded),
+    keep-last DEPTH."""
+    offered = list(offered)
+    reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(depth=DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def bag_qos(q):
+    """An rclpy QoSProfile as the rosbags Qos of metadata.yaml's offered_qos_profiles (what
+    ``ros2 bag play`` re-offers); an infinite duration is written as rosbag2 writes it."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    def duration(d):
+        ns = d.nanoseconds
+        return QosTime(2147483647, 4294967295) if ns >= 2**63 - 1 else QosTime(ns // 10**9, ns % 10**9)
+
+    return Qos(QosHistory(int(q.history)), q.depth, QosReliability(int(q.reliability)),
+               QosDurability(int(q.durability)), duration(q.deadline), duration(q.lifespan),
+               QosLiveliness(int(q.liveliness)), duration(q.liveliness_lease_duration),
+               q.avoid_ros_namespace_conventions)
 
 
 def clock_ns(raw: bytes) -> int:
@@ -99,18 +127,24 @@ class Recorder(Node):
         if wanted is not None and set(found) != wanted:
             missing = sorted(wanted - set(found))
             raise ValueError(f"topics: not published (yet): {', '.join(missing)}")
-        qos = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.subs = []  #: (topic, connection, subscription)
+        published = []
         for name, typ in sorted(found.items()):
-            conn = writer.add_connection(name, typ, typestore=self.typestore)
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(name)]
+            conn = writer.add_connection(name, typ, typestore=self.typestore,
+                                         offered_qos_profiles=[bag_qos(q) for q in offered])
+            qos = subscription_qos(offered)
             sub = self.create_subscription(get_message(typ), name, lambda _raw: None, qos, raw=True)
             self.subs.append((name, conn, sub))
             self.counts[name] = 0
             self.lost[name] = 0
-        # "recording" is said once every subscription has met its publisher (a sample sent before
-        # that is not ours to keep), or after another discover_s seconds for those that have none
+            if offered:
+                published.append(sub)
+        # "recording" is said once every subscription to a published topic has met its publisher (a
+        # sample sent before that is not ours to keep); a command topic nobody publishes yet is
+        # subscribed best effort, which a later publisher of either reliability matches
         end = time.monotonic() + discover_s
-        while time.monotonic() < end and any(sub.get_publisher_count() == 0 for _, _, sub in self.subs):
+        while time.monotonic() < end and any(sub.get_publisher_count() == 0 for sub in published):
             time.sleep(0.05)
         self.get_logger().info(f"recording {len(found)} topics: {', '.join(sorted(found))}")
 
