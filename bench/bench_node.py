@@ -21,7 +21,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -43,7 +42,7 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from rosutil import SimProcess, stamp_s  # noqa: E402
+from rosutil import SimProcess, spin_in_thread, stamp_s  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:
@@ -88,8 +87,7 @@ def measure(a) -> dict:
     node = Listener()
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    spin = threading.Thread(target=ex.spin, daemon=True)
-    spin.start()
+    spin = spin_in_thread(ex)
     params = {"command_timeout": 0.0, **parse_params(a.param)}
     sim = SimProcess(params_file=a.config, params=params)
     stop = multiprocessing.Event()
@@ -126,6 +124,7 @@ def measure(a) -> dict:
             hog.join(2)
         sim.stop()
         ex.shutdown()
+        spin.join(5.0)
         node.destroy_node()
     arr = np.array(window)
     t, stamps, eff = arr[:, 0], arr[:, 1], arr[:, 2]
@@ -152,7 +151,7 @@ def startup(a) -> None:
             node = Listener()
             ex = SingleThreadedExecutor()
             ex.add_node(node)
-            threading.Thread(target=ex.spin, daemon=True).start()
+            spin = spin_in_thread(ex)
             t0 = time.perf_counter()
             sim = SimProcess(params_file=a.config, env={"NUMBA_CACHE_DIR": cache})
             while not node.arrivals and time.perf_counter() - t0 < 120:
@@ -160,6 +159,7 @@ def startup(a) -> None:
             rows.append((label, node.arrivals[0][0] - t0 if node.arrivals else float("nan")))
             sim.stop()
             ex.shutdown()
+            spin.join(5.0)
             node.destroy_node()
             time.sleep(1.0)
     finally:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -34,7 +33,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from rosutil import SimProcess  # noqa: E402
+from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 TARGET = np.array([0.6, -0.8])
 SIM_PARAMS = {"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01}
@@ -95,8 +94,7 @@ def main() -> None:
     watch = Watch()
     ex = SingleThreadedExecutor()
     ex.add_node(watch)
-    spinner = threading.Thread(target=ex.spin, daemon=True)
-    spinner.start()
+    spinner = spin_in_thread(ex)
     ok = 0
     try:
         for k in range(a.runs):

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -31,7 +30,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from bench_node import Listener, cpu_seconds  # noqa: E402
-from rosutil import SimProcess  # noqa: E402
+from rosutil import SimProcess, spin_in_thread  # noqa: E402
 from test_ros_fuzz import rss_mb  # noqa: E402
 
 
@@ -45,7 +44,7 @@ def main() -> None:
     node = Listener()
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spin = spin_in_thread(ex)
     sim = SimProcess(params_file=a.config, params={"diagnostics_rate": 1.0})
     stats = {"max_stamp_gap": 0.0, "max_wall_gap": 0.0, "lost": 0, "n": 0}
     try:
@@ -86,6 +85,7 @@ def main() -> None:
     finally:
         sim.stop()
         ex.shutdown()
+        spin.join(5.0)  # the spinning thread ends before the interpreter does
         node.destroy_node()
         rclpy.try_shutdown()
     print(f"config: {Path(a.config).name}, real time, {a.minutes:g} min, a torque command every 10 ms")

@@ -4,11 +4,13 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -133,6 +135,19 @@ class Probe(Node):
             if not proc.alive():
                 raise AssertionError(f"sim exited with {proc.proc.returncode}:\n{proc.output()}")
         raise AssertionError(f"no joint_states from the sim within {timeout} s:\n{proc.output()}")
+
+
+def spin_in_thread(executor) -> threading.Thread:
+    """executor.spin() in a daemon thread that ends quietly when the context is shut down."""
+    def spin():
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    return thread
 
 
 def start_sim(probe: Probe, params: dict | None = None, params_file=ROOT / "config" / "thin_arm.yaml",
