@@ -60,6 +60,27 @@ def test_joint_states_and_sensor_topics_arrive_stamped_in_sim_time(probe):
         assert proc.stop() == 0
 
 
+def test_a_topic_is_published_only_while_somebody_subscribes(probe):
+    """The sensors of 2 s of running (200 samples at 100 Hz) are not published to nobody: a late
+    subscriber's first sample is among the first its publisher ever sent (DDS publication
+    sequence number), and from then on it gets every one at sensor_rate."""
+    proc = start(probe)
+    got = []
+    try:
+        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 2.0, 30, "2 s of sim time")
+        probe.create_subscription(PointStamped, "/flexarm_sim/link1/tip_deflection",
+                                  lambda m, info: got.append((stamp_s(m), info["publication_sequence_number"])), 100)
+        probe.spin_until(lambda: len(got) >= 30, 30, "30 tip deflection samples")
+    finally:
+        assert proc.stop() == 0
+    t0, seq0 = got[0]
+    assert t0 >= 2.0
+    assert seq0 <= 20, f"sample {seq0} of the publisher at t = {t0:.2f} s: published before anybody listened"
+    seqs = [q for _, q in got]
+    assert seqs == list(range(seq0, seq0 + len(got)))
+    assert np.allclose(np.diff([t for t, _ in got]), 0.01, atol=1e-9)
+
+
 def collect_until(probe, t_end, timeout=60):
     probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end, timeout, f"sim time {t_end}")
 

@@ -12,7 +12,11 @@ Groups (rates in Hz of simulation time, each a whole number of steps):
 
 Publishing is a C conversion of the message: updating the fields of a message
 built once costs a fraction of building a new one, and the per-step path stays
-short (measured in bench/bench_node.py).
+short (measured in bench/bench_node.py). A topic nobody subscribes to is not
+published at all (the matched-subscription count, ~1 µs, is checked first): DDS
+would drop the sample anyway, but rclpy would still convert and hand it over, a
+cold 20–40 µs per message inside a 1 ms step; the tip/strain outputs are not even
+computed while no sensor topic has a subscriber.
 """
 from __future__ import annotations
 
@@ -74,6 +78,9 @@ class SimPublishers:
         self.pub_clock = create(Clock, "/clock") if publish_clock else None
         self.description = description
         self.pub_defl = create(JointState, "~/deflection_joint_states") if description is not None else None
+        #: the sensor_rate group; each is published only while it has a subscriber
+        self.sensor_pubs = self.pub_tip + self.pub_root + [self.pub_pose, self.pub_acc] + \
+            ([self.pub_defl] if self.pub_defl is not None else [])
 
         self.js = JointState()
         self.js.name = list(joint_names)
@@ -103,49 +110,56 @@ class SimPublishers:
         st = sim.state
         N = self.N
         if force or steps % every["joint_states"] == 0:
-            if self.pub_clock is not None:
+            if self.pub_clock is not None and self.pub_clock.get_subscription_count():
                 set_stamp(self.clock.clock, st.t)
                 self.pub_clock.publish(self.clock)
-            js = self.js
-            set_stamp(js.header.stamp, st.t)
-            js.position = st.Q[:N].tolist()
-            js.velocity = st.Qd[:N].tolist()
-            js.effort = st.tau.tolist()
-            self.pub_js.publish(js)
+            if self.pub_js.get_subscription_count():
+                js = self.js
+                set_stamp(js.header.stamp, st.t)
+                js.position = st.Q[:N].tolist()
+                js.velocity = st.Qd[:N].tolist()
+                js.effort = st.tau.tolist()
+                self.pub_js.publish(js)
         if force or steps % every["sensors"] == 0:
-            self._publish_sensors(sim.outputs, st.Q)
-        if every["markers"] and (force or steps % every["markers"] == 0):
+            wanted = [pub for pub in self.sensor_pubs if pub.get_subscription_count()]
+            if wanted:  # the outputs (a kernel call) only when somebody listens
+                self._publish_sensors(sim.outputs, st.Q, set(wanted))
+        if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
             self.publish_markers(st.t, st.Q)
 
-    def _publish_sensors(self, out, Q) -> None:
+    def _publish_sensors(self, out, Q, wanted) -> None:
         t = out.t
         for i in range(self.N):
-            p = self.tip[i]
-            set_stamp(p.header.stamp, t)
-            p.point.x = float(out.tip_u[i])
-            p.point.y = float(out.tip_v[i])
-            self.pub_tip[i].publish(p)
-            w = self.root[i]
-            set_stamp(w.header.stamp, t)
-            w.wrench.force.x = float(out.root_axial[i])
-            w.wrench.force.y = float(out.root_shear[i])
-            w.wrench.torque.z = float(out.root_moment[i])
-            self.pub_root[i].publish(w)
-        pose = self.pose
-        set_stamp(pose.header.stamp, t)
-        pose.pose.position.x = float(out.tip_position[0])
-        pose.pose.position.y = float(out.tip_position[1])
-        pose.pose.orientation.z = math.sin(out.tip_angle / 2)
-        pose.pose.orientation.w = math.cos(out.tip_angle / 2)
-        self.pub_pose.publish(pose)
-        acc = self.acc
-        set_stamp(acc.header.stamp, t)
-        a = out.tip_acceleration
-        if math.isfinite(a[0]) and math.isfinite(a[1]):
-            acc.accel.linear.x = float(a[0])
-            acc.accel.linear.y = float(a[1])
-        self.pub_acc.publish(acc)
-        if self.pub_defl is not None:
+            if self.pub_tip[i] in wanted:
+                p = self.tip[i]
+                set_stamp(p.header.stamp, t)
+                p.point.x = float(out.tip_u[i])
+                p.point.y = float(out.tip_v[i])
+                self.pub_tip[i].publish(p)
+            if self.pub_root[i] in wanted:
+                w = self.root[i]
+                set_stamp(w.header.stamp, t)
+                w.wrench.force.x = float(out.root_axial[i])
+                w.wrench.force.y = float(out.root_shear[i])
+                w.wrench.torque.z = float(out.root_moment[i])
+                self.pub_root[i].publish(w)
+        if self.pub_pose in wanted:
+            pose = self.pose
+            set_stamp(pose.header.stamp, t)
+            pose.pose.position.x = float(out.tip_position[0])
+            pose.pose.position.y = float(out.tip_position[1])
+            pose.pose.orientation.z = math.sin(out.tip_angle / 2)
+            pose.pose.orientation.w = math.cos(out.tip_angle / 2)
+            self.pub_pose.publish(pose)
+        if self.pub_acc in wanted:
+            acc = self.acc
+            set_stamp(acc.header.stamp, t)
+            a = out.tip_acceleration
+            if math.isfinite(a[0]) and math.isfinite(a[1]):
+                acc.accel.linear.x = float(a[0])
+                acc.accel.linear.y = float(a[1])
+            self.pub_acc.publish(acc)
+        if self.pub_defl is not None and self.pub_defl in wanted:
             d = self.defl
             set_stamp(d.header.stamp, t)
             d.position = self.description.joint_positions(Q).tolist()

@@ -32,6 +32,7 @@ Topics (names relative to the node; remap as usual)::
 """
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -430,6 +431,12 @@ def main(args=None) -> int:
     # CPython's default 5 ms switch interval
     sys.setswitchinterval(1e-4)
     executor.add_node(node)
+    # everything built so far (modules, numba's compiled code, the model) lives as long as the
+    # process: out of the collector's sight, a full collection scans only what the run allocates
+    # (measured: 2 full collections of ~31 ms each in the first 12 s without this, each a stall
+    # of the stepping thread, which holds the GIL to publish)
+    gc.collect()
+    gc.freeze()
     node.start()
     try:
         spin_supervised(node, executor)
