@@ -5,9 +5,12 @@
 
 Prints a markdown table: joint states received per wall second; samples lost; the simulator's
 own achieved real-time factor, lag and overrun / slip counters (from /diagnostics); inter-arrival
-period at the subscriber (p50, p99, max); CPU use of the sim process (user + system time over wall
+period at the subscriber (p50, p99, max), both at its Python callback and at DDS reception (the
+reception timestamp Fast DDS' receive thread gives each sample: the callback's figure minus the
+listener's own scheduling, which on a shared 2-core machine is most of the jitter); CPU use of the sim process (user + system time over wall
 time, 100 % = one core); latency from publishing a torque command to the first joint state whose
-effort carries it (p50, p99, max, and how many commands were seen at all). --load runs a CPU-bound
+effort carries it (p50, p99, max, and how many commands were seen at all), at the callback and
+at DDS reception. --load runs a CPU-bound
 process beside the sim for the whole measurement (the machine has 2 cores). --startup instead
 measures seconds from launch to the first /joint_states with a cold and a warm compiled-code cache.
 DDS stays on loopback (config/fastdds_loopback.xml).
@@ -67,8 +70,10 @@ class Listener(Node):
         self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
         self.pub = self.create_publisher(Float64MultiArray, "/flexarm_sim/effort_commands", 10)
 
-    def _js(self, m):
-        self.arrivals.append((time.perf_counter(), stamp_s(m), m.effort[0]))
+    def _js(self, m, info):
+        # the Python callback's time, and the DDS reception time (the subscriber's receive thread,
+        # system clock ns): the difference is the listener's own scheduling
+        self.arrivals.append((time.perf_counter(), stamp_s(m), m.effort[0], info["received_timestamp"]))
 
     def _diag(self, m):
         st = m.status[0]
@@ -79,7 +84,13 @@ def parse_params(items) -> dict:
     out = {}
     for it in items or []:
         k, v = it.split(":=", 1)
-        out[k] = float(v) if v.replace(".", "", 1).replace("e-", "", 1).replace("e", "", 1).isdigit() else v
+        # as ros2 run reads `-p name:=value`: 50 is an integer, 50.0 a double, anything else a string
+        if v.lstrip("-").isdigit():
+            out[k] = int(v)
+        elif v.replace(".", "", 1).replace("e-", "", 1).replace("e", "", 1).isdigit():
+            out[k] = float(v)
+        else:
+            out[k] = v
     return out
 
 
@@ -110,9 +121,9 @@ def measure(a) -> dict:
         while time.perf_counter() - w0 < a.seconds:
             k += 1
             value = 1e-6 * k
-            t_pub = time.perf_counter()
+            t_pub, t_pub_ns = time.perf_counter(), time.time_ns()
             node.pub.publish(Float64MultiArray(data=[value, 0.0] + [0.0] * (a.joints - 2)))
-            sent.append((t_pub, value))
+            sent.append((t_pub, value, t_pub_ns))
             time.sleep(0.02)
         time.sleep(0.3)
         c1, w1 = cpu_seconds(sim.proc.pid), time.perf_counter()
@@ -126,17 +137,22 @@ def measure(a) -> dict:
         ex.shutdown()
         spin.join(5.0)
         node.destroy_node()
-    arr = np.array(window)
+    arr = np.array([w[:3] for w in window])
     t, stamps, eff = arr[:, 0], arr[:, 1], arr[:, 2]
-    first = {}
-    for tw, _, e in window:
+    received_ns = np.array([w[3] for w in window], dtype=np.int64)
+    first, first_dds = {}, {}
+    for tw, _, e, rx in window:
         first.setdefault(round(e * 1e6), tw)
-    lat = np.array([first[round(v * 1e6)] - tp for tp, v in sent if round(v * 1e6) in first]) * 1e3
+        first_dds.setdefault(round(e * 1e6), rx)
+    lat = np.array([first[round(v * 1e6)] - tp for tp, v, _ in sent if round(v * 1e6) in first]) * 1e3
+    lat_dds = np.array([first_dds[round(v * 1e6)] - tn for _, v, tn in sent if round(v * 1e6) in first_dds]) * 1e-6
     period = np.median(np.diff(stamps))
     gaps = np.diff(t) * 1e3
+    gaps_dds = np.diff(received_ns) * 1e-6
     return dict(rate=len(window) / (w1 - w0), sim_per_wall=(stamps[-1] - stamps[0]) / (t[-1] - t[0]),
                 lost=int(np.sum(np.round(np.diff(stamps) / period) - 1)), n=len(window), diag=diag,
-                gaps=gaps, cpu=100 * (c1 - c0) / (w1 - w0), lat=lat, sent=len(sent), period=period)
+                gaps=gaps, cpu=100 * (c1 - c0) / (w1 - w0), lat=lat, sent=len(sent), period=period,
+                gaps_dds=gaps_dds, lat_dds=lat_dds)
 
 
 def startup(a) -> None:
@@ -201,13 +217,19 @@ def main() -> None:
     print(f"| lag now / max since start (sim) | {d.get('lag_ms')} / {d.get('max_lag_ms')} ms |")
     print(f"| step overruns / deadline slips since start (sim) | {d.get('step_overruns')} / {d.get('deadline_slips')}"
           f" of {d.get('steps')} steps |")
-    print(f"| inter-arrival period p50 / p99 / max | {np.percentile(gaps, 50):.3f} / {np.percentile(gaps, 99):.3f}"
-          f" / {gaps.max():.3f} ms |")
+    gd = r["gaps_dds"]
+    print(f"| inter-arrival period p50 / p99 / max, at the listener's callback | {np.percentile(gaps, 50):.3f} / "
+          f"{np.percentile(gaps, 99):.3f} / {gaps.max():.3f} ms |")
+    print(f"| inter-arrival period p50 / p99 / max, at DDS reception | {np.percentile(gd, 50):.3f} / "
+          f"{np.percentile(gd, 99):.3f} / {gd.max():.3f} ms |")
     print(f"| sim CPU use (user + system) | {r['cpu']:.0f} % of one core |")
     if lat.size:
         print(f"| torque command → first joint state carrying it, p50 / p99 / max | "
               f"{np.percentile(lat, 50):.2f} / {np.percentile(lat, 99):.2f} / {lat.max():.2f} ms "
               f"({lat.size} of {r['sent']} commands seen) |")
+        ld = r["lat_dds"]
+        print(f"| … to its DDS reception at the listener, p50 / p99 / max | {np.percentile(ld, 50):.2f} / "
+              f"{np.percentile(ld, 99):.2f} / {ld.max():.2f} ms |")
 
 
 if __name__ == "__main__":

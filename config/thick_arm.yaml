@@ -55,6 +55,8 @@
     marker_rate: 30.0            # Hz (simulation time) of ~/markers for RViz, 0 = off
     diagnostics_rate: 1.0        # Hz (wall time) of /diagnostics
     real_time_factor: 1.0        # simulated s per wall s; 0 = as fast as possible (use with /clock)
+    thread_priority: 0           # SCHED_FIFO priority 1–99 of the stepping thread in real time (needs
+                                 # CAP_SYS_NICE / an rtprio limit, else a warning); 0 = normal scheduling
     publish_clock: true          # publish /clock with the simulation time
     start_paused: false          # start paused; ~/step advances one dt, ~/pause false resumes
     command_timeout: 0.5          # s (simulation time) without a torque command before the watchdog acts; 0 = off

@@ -158,3 +158,58 @@ def test_what_goes_into_diagnostics_is_bounded(probe):
         assert "unknown joint" in d["last_rejection"] and len(d["last_rejection"]) <= 300
     finally:
         proc.stop()
+
+
+def sched_of_threads(pid: int) -> set[tuple[int, int]]:
+    """{(policy, rt_priority)} of the process' threads (/proc/<pid>/task/*/stat fields 41 and 40)."""
+    import os
+
+    out = set()
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{tid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+        out.add((int(fields[38]), int(fields[37])))
+    return out
+
+
+def test_thread_priority_puts_the_stepping_thread_at_sched_fifo_in_real_time_only(probe):
+    import os
+
+    proc = start_sim(probe, {"thread_priority": 10})
+    try:
+        probe.spin_until(lambda: probe.last_diag().get("thread_priority") is not None, 10, "diagnostics")
+        applied = probe.last_diag()["thread_priority"]
+        threads = sched_of_threads(proc.proc.pid)
+    finally:
+        assert proc.stop() == 0
+    if applied == "10":
+        assert (os.SCHED_FIFO, 10) in threads
+        assert "stepping thread at SCHED_FIFO priority 10" in proc.output()
+    else:  # a machine that refuses it: normal scheduling, and the reason in a warning
+        assert applied == "0" and "thread_priority 10: not permitted" in proc.output()
+        assert all(policy != os.SCHED_FIFO for policy, _ in threads)
+    # as fast as possible the loop never sleeps: no FIFO priority, and it says why
+    probe.spin_for(0.5)
+    probe.states.clear()
+    probe.diags.clear()
+    proc = start_sim(probe, {"thread_priority": 10, "real_time_factor": 0.0})
+    try:
+        probe.spin_until(lambda: probe.last_diag().get("thread_priority") is not None, 10, "diagnostics")
+        assert probe.last_diag()["thread_priority"] == "0"
+        assert all(policy != os.SCHED_FIFO for policy, _ in sched_of_threads(proc.proc.pid))
+    finally:
+        assert proc.stop() == 0
+    assert "not applied as fast as possible" in proc.output()
+
+
+def test_a_refused_priority_is_reported_not_raised():
+    from flexarm_ros.ros.loop import set_fifo_priority
+
+    def refuse(*_):
+        raise PermissionError(1, "Operation not permitted")
+
+    applied, text = set_fifo_priority(50, setter=refuse)
+    assert not applied and "thread_priority 50: not permitted (Operation not permitted)" in text
+    calls = []
+    applied, text = set_fifo_priority(50, setter=lambda *a: calls.append(a))
+    assert applied and calls and calls[0][2].sched_priority == 50

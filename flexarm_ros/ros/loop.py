@@ -13,23 +13,47 @@ Timing counters (in /diagnostics):
   slips       times the loop was more than 0.1 s behind and re-anchored instead of bursting
               (simulated time then lags wall time by that much: the machine could not keep up).
 
+Priority: `thread_priority` > 0 puts the stepping thread at that SCHED_FIFO priority in real time
+(the loop sleeps most of each period, so it wakes on time instead of queueing behind other work).
+
 Supervision: the loop runs inside a guard; if it ends by an exception while the node is not
 shutting down, the reason is logged (FATAL) and `on_death` is called (the node shuts the context
 down and the process exits non-zero, so a launch file's respawn or a supervisor restarts it).
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 import traceback
+
+
+def set_fifo_priority(priority: int, setter=None) -> tuple[bool, str]:
+    """SCHED_FIFO at priority (1–99) for the calling thread; (applied, what to log).
+
+    As ros2_control's controller_manager: a refusal (no CAP_SYS_NICE, no rtprio limit, not Linux)
+    is not an error, the thread keeps normal scheduling and the reason is reported.
+    """
+    setter = setter or getattr(os, "sched_setscheduler", None)
+    if setter is None or not hasattr(os, "SCHED_FIFO"):
+        return False, f"thread_priority {priority}: SCHED_FIFO not available here; normal scheduling"
+    try:
+        setter(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        return False, (f"thread_priority {priority}: not permitted ({exc.strerror or exc}); normal scheduling "
+                       "(grant CAP_SYS_NICE or an rtprio limit, e.g. in /etc/security/limits.conf)")
+    return True, f"stepping thread at SCHED_FIFO priority {priority}"
 
 
 class PacedLoop:
     IDLE_PERIOD = 0.1  #: s, republishing period while paused or in fault
     SLIP_LAG = 0.1     #: s behind the deadline at which the loop re-anchors
 
-    def __init__(self, node, real_time_factor: float, dt: float, diagnostics_period: float, on_death):
+    def __init__(self, node, real_time_factor: float, dt: float, diagnostics_period: float, on_death,
+                 priority: int = 0):
         self.node = node
+        self.priority = priority  #: requested SCHED_FIFO priority (0: normal scheduling)
+        self.fifo = False  #: whether the stepping thread runs at it
         self.rtf = real_time_factor
         self.dt = dt
         self.diag_period = diagnostics_period
@@ -65,6 +89,17 @@ class PacedLoop:
 
     def _run(self) -> None:
         node = self.node
+        if self.priority > 0:
+            # as fast as possible the loop never sleeps: at FIFO priority it would take a core from
+            # everything else, so the priority is for real time only
+            if self.rtf > 0:
+                self.fifo, text = set_fifo_priority(self.priority)
+            else:
+                text = f"thread_priority {self.priority}: not applied as fast as possible (real_time_factor 0)"
+            if self.fifo:
+                node.get_logger().info(text)
+            else:
+                node.get_logger().warning(text)
         perf = time.perf_counter
         rtf, period = self.rtf, (self.dt / self.rtf if self.rtf > 0 else 0.0)
         next_diag = perf()

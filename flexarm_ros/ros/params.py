@@ -71,6 +71,9 @@ SIM_PARAMETERS = (
     Spec("marker_rate", 30.0, "rate of the RViz markers, Hz of simulation time (0: off)", 0.0, 1000.0),
     Spec("diagnostics_rate", 1.0, "rate of /diagnostics, Hz of wall time", 0.1, 100.0),
     Spec("real_time_factor", 1.0, "simulated s per wall s; 0: as fast as possible", 0.0, 1000.0),
+    Spec("thread_priority", 0, "SCHED_FIFO priority of the stepping thread in real time, as ros2_control's "
+         "controller_manager (needs CAP_SYS_NICE or an rtprio limit; refused: a warning, normal scheduling); "
+         "0: normal scheduling", 0, 99),
     Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
     Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
     Spec("command_timeout", 0.5, "watchdog: s of simulation time without a torque command (0: off)", 0.0, 1e6,
@@ -149,7 +152,8 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                            effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"])
     node = {"joint_names": names, "every": every,
             **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
-                                      "real_time_factor", "publish_clock", "start_paused", "frame_id")}}
+                                      "real_time_factor", "thread_priority", "publish_clock", "start_paused",
+                                      "frame_id")}}
     return chain, settings, node
 
 

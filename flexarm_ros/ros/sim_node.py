@@ -126,7 +126,7 @@ class SimNode(Node):
         if cfg["start_paused"]:
             self.sim.pause(True)
         self.loop = PacedLoop(self, cfg["real_time_factor"], settings.dt, 1.0 / cfg["diagnostics_rate"],
-                              self._loop_died)
+                              self._loop_died, priority=cfg["thread_priority"])
         self.get_logger().info(
             f"{self.N}-link arm ({', '.join(lk.theory for lk in chain.links)}; "
             f"{'stiffened' if chain.stiffening else 'un-stiffened'}; "
@@ -391,6 +391,7 @@ class SimNode(Node):
               "target_real_time_factor": f"{self.cfg['real_time_factor']:g}",
               "loop_busy_s": f"{lp.busy:.3f}", "lag_ms": f"{1e3 * lp.lag:.3f}", "max_lag_ms": f"{1e3 * lp.max_lag:.3f}",
               "step_overruns": str(lp.overruns), "deadline_slips": str(lp.slips),
+              "thread_priority": str(lp.priority if lp.fifo else 0),
               "rejected_commands": str(self.rejected), "last_rejection": self.last_rejection,
               "callback_errors": str(self.callback_errors),
               "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
