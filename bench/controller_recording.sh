@@ -4,6 +4,7 @@
 set -e
 cd "$(dirname "$0")/.."
 . scripts/setup.sh
+export ROS_DOMAIN_ID=$(( ($$ % 100) + 1 ))  # its own domain: no cross-talk with a sim you have running
 out="${1:-docs/figures/controller_run.png}"
 bag="$(mktemp -d)/controller_run"
 python -m flexarm_ros.sim --ros-args --params-file config/thick_arm.yaml \

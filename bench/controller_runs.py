@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT / "test"))
 from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 200 + 1))
+os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

@@ -12,12 +12,14 @@ if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_r
   "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" -c "$_root/constraints.txt"
   cat "$_root/requirements.txt" "$_root/constraints.txt" > "$_stamp"
 fi
-# DDS stays on loopback (hard rule of these machines), each shell its own domain unless set
+# DDS stays on loopback (hard rule of these machines). ROS_DOMAIN_ID, unless set: one per checkout,
+# the same in every shell (a sim in one terminal and its controller in another find each other;
+# two checkouts, e.g. two CI runs, do not cross-talk); the tests and benches pick their own
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export FASTRTPS_DEFAULT_PROFILES_FILE="$_root/config/fastdds_loopback.xml"
 export FASTDDS_DEFAULT_PROFILES_FILE="$_root/config/fastdds_loopback.xml"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 100) + 1 ))}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf %s "$_root" | cksum | cut -d' ' -f1) % 100 + 1 ))}"
 export PYTHONPATH="$_root${PYTHONPATH:+:$PYTHONPATH}"
 export PATH="$_root/.venv/bin:$PATH"
 unset _root _py _stamp

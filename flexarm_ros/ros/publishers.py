@@ -31,10 +31,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-#: writer history (samples, reliable, keep-last): a subscriber that lost a burst of datagrams gets
-#: them resent from here; 1 000 is a second of joint_states at 1 kHz, 50 ms of an as-fast-as-possible
-#: run (with depth 10 a recorder lost runs of up to 10 samples in such a run)
-DEPTH = 1000
+#: writer history (samples, reliable, keep-last): the ROS default. Deliberately not deeper: a reliable
+#: reader delivers in order, so a lost datagram that the writer can still resend holds back every
+#: later sample until the repair arrives; with 1 000 a PD controller beside a recorder was fed
+#: bursts of stale states and went unstable in 3 of 8 runs (0 of 8 with 10). Bursts of loss are
+#: prevented instead by the loopback profile's socket buffers.
+DEPTH = 10
 
 
 #: the topics of the node, relative names (also what `record` takes by default)
