@@ -36,7 +36,6 @@ sys.path.insert(0, str(ROOT / "test"))
 from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -197,6 +196,7 @@ def main() -> None:
     p.add_argument("--startup", action="store_true")
     a = p.parse_args()
     sys.setswitchinterval(1e-4)  # the receiving thread must not wait on the publishing one for the GIL
+    os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
     rclpy.init()
     try:
         if a.startup:

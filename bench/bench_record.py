@@ -34,7 +34,8 @@ sys.path.insert(0, str(ROOT / "test"))
 from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
+if "--as" not in sys.argv:  # the baseline recorder it starts inherits the bench's domain
+    os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
 
 from bench_node import cpu_seconds  # noqa: E402
 
