@@ -87,11 +87,10 @@ def executor_recorder(out: str) -> int:
 
 
 def one_run(kind: str, seconds: float, work: Path) -> dict:
-    import rclpy
     from mcap_ros2.reader import read_ros2_messages
     from std_srvs.srv import SetBool
 
-    from rosutil import Probe, SimProcess, stamp_s
+    from rosutil import Probe, SimProcess, stamp_s, wait_for_line
 
     probe = Probe("flexarm_bench_record_probe")
     sim = SimProcess(params_file=ROOT / "config" / "thin_arm.yaml",
@@ -104,9 +103,7 @@ def one_run(kind: str, seconds: float, work: Path) -> dict:
         probe.wait_for_sim(sim)
         with open(log, "w") as f:
             rec = subprocess.Popen(cmd, cwd=ROOT, stdout=f, stderr=subprocess.STDOUT, text=True)
-        end = time.monotonic() + 30
-        while "recording" not in log.read_text() and time.monotonic() < end:
-            time.sleep(0.1)
+        wait_for_line(log, "recording", 30)
         cpu0, t0 = cpu_seconds(rec.pid), time.monotonic()
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= seconds, 300, "the run")

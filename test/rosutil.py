@@ -137,6 +137,16 @@ class Probe(Node):
         raise AssertionError(f"no joint_states from the sim within {timeout} s:\n{proc.output()}")
 
 
+def wait_for_line(path: Path, text: str, timeout: float) -> None:
+    """Until the log file at path contains text (a subprocess writing it), else AssertionError with its tail."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if text in path.read_text():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"no {text!r} within {timeout} s in {path}:\n{path.read_text()[-2000:]}")
+
+
 def spin_in_thread(executor) -> threading.Thread:
     """executor.spin() in a daemon thread that ends quietly when the context is shut down."""
     def spin():

@@ -19,7 +19,7 @@ from std_srvs.srv import SetBool
 from flexarm_ros import records
 from flexarm_ros.ros import recorder
 
-from rosutil import ROOT, Probe, SimProcess, stamp_s
+from rosutil import ROOT, Probe, SimProcess, stamp_s, wait_for_line
 
 mcap_reader = pytest.importorskip("mcap_ros2.reader")
 pytestmark = pytest.mark.usefixtures("ros_context")
@@ -32,15 +32,6 @@ def read_independently(bag_dir):
     for m in mcap_reader.read_ros2_messages(str(mcap)):
         out[m.channel.topic].append((m.log_time_ns, m.ros_msg))
     return out
-
-
-def wait_for_line(path, text, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if text in path.read_text():
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"no {text!r} in {path.read_text()[-2000:]}")
 
 
 def ms(stamp) -> int:

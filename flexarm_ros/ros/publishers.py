@@ -15,8 +15,8 @@ built once costs a fraction of building a new one, and the per-step path stays
 short (measured in bench/bench_node.py). A topic nobody subscribes to is not
 published at all (the matched-subscription count, ~1 µs, is checked first): DDS
 would drop the sample anyway, but rclpy would still convert and hand it over, a
-cold 20–40 µs per message inside a 1 ms step; the tip/strain outputs are not even
-computed while no sensor topic has a subscriber.
+cold 20–40 µs per message inside a 1 ms step; while no sensor topic has a
+subscriber, the simulator's lazy outputs are not even assembled.
 """
 from __future__ import annotations
 
@@ -123,9 +123,9 @@ class SimPublishers:
                 js.effort = st.tau.tolist()
                 self.pub_js.publish(js)
         if force or steps % every["sensors"] == 0:
-            wanted = [pub for pub in self.sensor_pubs if pub.get_subscription_count()]
-            if wanted:  # the outputs (a kernel call) only when somebody listens
-                self._publish_sensors(sim.outputs, st.Q, set(wanted))
+            wanted = {pub for pub in self.sensor_pubs if pub.get_subscription_count()}
+            if wanted:  # sim.outputs is assembled on first use: only when somebody listens
+                self._publish_sensors(sim.outputs, st.Q, wanted)
         if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
             self.publish_markers(st.t, st.Q)
 
@@ -161,7 +161,7 @@ class SimPublishers:
                 acc.accel.linear.x = float(a[0])
                 acc.accel.linear.y = float(a[1])
             self.pub_acc.publish(acc)
-        if self.pub_defl is not None and self.pub_defl in wanted:
+        if self.pub_defl in wanted:
             d = self.defl
             set_stamp(d.header.stamp, t)
             d.position = self.description.joint_positions(Q).tolist()
