@@ -60,7 +60,7 @@ def main() -> None:
         def fold():  # the arrivals into the statistics, then dropped (bounded memory)
             nonlocal last
             batch, node.arrivals = node.arrivals, []
-            for tw, ts, _ in batch:
+            for tw, ts, *_ in batch:
                 if last is not None:
                     stats["max_stamp_gap"] = max(stats["max_stamp_gap"], ts - last[1])
                     stats["max_wall_gap"] = max(stats["max_wall_gap"], tw - last[0])

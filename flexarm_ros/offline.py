@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the paper's discretisation: basis eigen, 3 modes (default: the converged eigen+static)")
     p.add_argument("--dt", type=float, default=None,
                    help=f"fixed step, s (default: min(T_s/{STEPS_PER_TS}, {SPIN_ANGLE_PER_STEP}/ω_s), halved until "
-                        f"the step-doubling estimate is below {100 * TARGET_ERROR:g} % of peak)")
+                        f"the step-doubling estimate is below {100 * TARGET_ERROR:g} %% of peak)")
     p.add_argument("--no-estimate", action="store_true",
                    help="skip the step-doubling error estimate (a run at 2·dt) and the refinement it drives")
     p.add_argument("--reference", action="store_true", help="use the adaptive Radau reference instead")

@@ -11,6 +11,8 @@ _stamp="$_root/.venv/.flexarm_requirements"
 if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/constraints.txt"); then
   "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" -c "$_root/constraints.txt"
   cat "$_root/requirements.txt" "$_root/constraints.txt" > "$_stamp"
+  # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
+  PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel || true
 fi
 # DDS stays on loopback (hard rule of these machines). ROS_DOMAIN_ID, unless set: one per checkout,
 # the same in every shell (a sim in one terminal and its controller in another find each other;

@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
@@ -104,18 +105,25 @@ def test_record_adapts_its_qos_to_the_publishers_as_ros2_bag_does(tmp_path):
     log = tmp_path / "record.log"
     try:
         with open(log, "w") as f:
-            rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag), "--duration", "8",
+            rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag),
                                     "/qos_test/best_effort", "/qos_test/latched"], cwd=ROOT, stdout=f,
                                    stderr=subprocess.STDOUT, text=True)
-        probe.spin_until(lambda: fast.get_subscription_count() > 0, 30, "the recorder on the best-effort topic")
+        wait_for_line(log, "recording", 60)  # every subscription has met its publisher
         for k in range(50):
             fast.publish(Float64MultiArray(data=[float(k)]))
-            probe.spin_for(0.02)
-        assert rec.wait(timeout=30) == 0, log.read_text()
+            time.sleep(0.002)
+        # events, not seconds: a reliable sample sent after the 50 and acknowledged by the recorder's
+        # reader, then Ctrl-C (what has arrived is written)
+        latched.publish(Float64MultiArray(data=[8.0]))
+        assert latched.wait_for_all_acked(Duration(seconds=30)), "the recorder did not acknowledge"
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=60) == 0, log.read_text()
     finally:
+        if rec.poll() is None:
+            rec.kill()
         probe.destroy_node()
     got = read_independently(bag)
-    assert [m.data[0] for _, m in got["/qos_test/latched"]] == [7.0]
+    assert [m.data[0] for _, m in got["/qos_test/latched"]] == [7.0, 8.0]
     assert [m.data[0] for _, m in got["/qos_test/best_effort"]] == [float(k) for k in range(50)]
     # metadata.yaml carries the offered QoS, for ros2 bag play to offer again
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

@@ -626,3 +626,50 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     _sweep(f, ic, Q, Qd, False, M, hv, tip)
     _outputs(f, ic, Q, Qd, Qdd, True, out, tip)
     return OK if converged else UNCONVERGED
+
+
+# ---------------------------------------------------------------- the on-disk cache
+def cache_is_warm() -> bool:
+    """True when every kernel function has an entry in numba's on-disk cache (a start then takes ~1 s,
+    not the ~10–40 s of compiling). Reads numba's cache index files; False without numba."""
+    if not AVAILABLE:
+        return False
+    from pathlib import Path
+
+    dispatchers = [v for v in globals().values() if getattr(v, "_cache", None) is not None]
+    try:  # an index whose source stamp no longer matches kernel.py loads as empty: that is cold too
+        return bool(dispatchers) and all(Path(d._cache._cache_file._index_path).is_file()
+                                         and d._cache._cache_file._load_index() for d in dispatchers)
+    except (AttributeError, OSError, EOFError, ValueError):  # another numba's internals: say cold, the caller only logs more
+        return False
+
+
+def warm_up() -> float:
+    """Compile every kernel function into the cache (one step and the outputs of a small arm); wall s taken.
+
+    The signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them.
+    """
+    import time
+
+    from .chain import ChainModel
+    from .config import ChainParams, LinkParams
+    from .simulator import SimSettings, Simulator
+
+    t0 = time.perf_counter()
+    model = ChainModel(ChainParams(links=(LinkParams(), LinkParams())), compiled=True)
+    sim = Simulator(model, SimSettings(command_timeout=0.0))
+    sim.command_torque(np.array([1.0, 0.1]))
+    sim.update()
+    sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
+    model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":  # python -m flexarm_ros.core.kernel: compile into the cache (set-up time)
+    if not AVAILABLE:
+        print("flexarm_ros: numba not available; the numpy step runs (no kernel to compile)")
+    elif cache_is_warm():
+        print("flexarm_ros: step kernel already compiled (numba cache warm)")
+    else:
+        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~10-40 s) ...", flush=True)
+        print(f"flexarm_ros: compiled in {warm_up():.1f} s")

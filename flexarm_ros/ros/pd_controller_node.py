@@ -31,28 +31,43 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 
+#: (name, default, description) of every parameter (the defaults are for two joints)
+PARAMETERS = (
+    ("joint_names", ["joint1", "joint2"], "joints, in the simulator's order"),
+    ("mode", "target", "target (hold `target`) or paper (track the paper's manoeuvre)"),
+    ("target", [0.0, 0.0], "joint targets, rad"),
+    ("kp", [2000.0, 200.0], "proportional gains, N m/rad"),
+    ("kd", [400.0, 40.0], "derivative gains, N m s/rad"),
+    ("k_tip", [0.0, 0.0], "tip-deflection-rate gains, N m s (0: off)"),
+    ("link_names", ["link1", "link2"], "links (their tip_deflection topics)"),
+    ("link_lengths", [8.0, 8.0], "link lengths, m (tip term)"),
+    ("Ts", 15.0, "paper manoeuvre time, s"),
+    ("omega_s", 1.0, "paper manoeuvre spin rate, rad/s"),
+    ("sim_node", "/flexarm_sim", "the simulator node whose topics to use"),
+)
+
+
 class PDController(Node):
     def __init__(self, **kwargs):
         super().__init__("pd_controller", **kwargs)
 
-        def p(name, default, desc):
-            return self.declare_parameter(name, default, ParameterDescriptor(description=desc)).value
-
-        self.joint_names = list(p("joint_names", ["joint1", "joint2"], "joints, in the simulator's order"))
+        p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+             for name, default, text in PARAMETERS}
+        self.joint_names = list(p["joint_names"])
         N = len(self.joint_names)
-        self.mode = p("mode", "target", "target (hold `target`) or paper (track the paper's manoeuvre)")
+        self.mode = p["mode"]
         if self.mode not in ("target", "paper"):
             raise ValueError(f"mode: must be target or paper, got {self.mode!r}")
-        self.target = np.array(p("target", [0.0] * N, "joint targets, rad"), dtype=float)
-        self.kp = np.array(p("kp", [2000.0, 200.0][:N] + [200.0] * max(0, N - 2), "N m/rad"), dtype=float)
-        self.kd = np.array(p("kd", [400.0, 40.0][:N] + [40.0] * max(0, N - 2), "N m s/rad"), dtype=float)
-        self.k_tip = np.array(p("k_tip", [0.0] * N, "tip-deflection-rate gains, N m s"), dtype=float)
-        self.link_names = list(p("link_names", [f"link{i + 1}" for i in range(N)], "links (tip topics)"))
-        self.link_lengths = np.array(p("link_lengths", [8.0] * N, "link lengths, m (tip term)"), dtype=float)
-        self.Ts = p("Ts", 15.0, "paper manoeuvre time, s")
-        self.omega_s = p("omega_s", 1.0, "paper manoeuvre spin rate, rad/s")
-        sim = p("sim_node", "/flexarm_sim", "the simulator node whose topics to use")
-        for name in ("target", "kp", "kd", "k_tip"):
+        self.target = np.array(p["target"], dtype=float)
+        self.kp = np.array(p["kp"], dtype=float)
+        self.kd = np.array(p["kd"], dtype=float)
+        self.k_tip = np.array(p["k_tip"], dtype=float)
+        self.link_names = list(p["link_names"])
+        self.link_lengths = np.array(p["link_lengths"], dtype=float)
+        self.Ts = p["Ts"]
+        self.omega_s = p["omega_s"]
+        sim = p["sim_node"]
+        for name in ("target", "kp", "kd", "k_tip", "link_names", "link_lengths"):
             if len(getattr(self, name)) != N:
                 raise ValueError(f"{name}: need {N} values (one per joint)")
         self.pub = self.create_publisher(Float64MultiArray, f"{sim}/effort_commands", 10)

@@ -204,7 +204,8 @@ def main(args=None) -> int:
 
     p = argparse.ArgumentParser(prog="record", description=__doc__.split("\n\n")[0])
     p.add_argument("-o", "--output", default=None, help="bag directory to create (default flexarm_<date-time>)")
-    p.add_argument("--duration", type=float, default=0.0, help="stop after this many wall seconds (0: on Ctrl-C)")
+    p.add_argument("--duration", type=float, default=0.0,
+                   help="stop this many wall seconds after 'recording' (every subscription matched; 0: on Ctrl-C)")
     p.add_argument("--discover", type=float, default=3.0, help="seconds to wait for the topics to appear")
     p.add_argument("topics", nargs="*", help="topics to record (default: every topic of the sim)")
     a, ros_args = p.parse_known_args(args)

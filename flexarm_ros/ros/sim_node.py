@@ -41,6 +41,7 @@ import time
 
 import numpy as np
 
+from ..core import kernel
 from ..core.chain import ChainModel
 from ..core.config import ConfigError
 from ..core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
@@ -98,6 +99,11 @@ class SimNode(Node):
         self.joint_names = cfg["joint_names"]
         self.link_names = list(values["links"])
         self.model = ChainModel(chain)
+        if self.model.compiled and not kernel.cache_is_warm():
+            # numba compiles on the first step otherwise: say so, or a first start looks hung
+            self.get_logger().info("compiling the step kernel into numba's cache: first start after an install "
+                                   "or upgrade only, ~10-60 s (scripts/setup.sh does it at set-up time) ...")
+            self.get_logger().info(f"step kernel compiled in {kernel.warm_up():.1f} s; later starts reuse it")
         self.sim = Simulator(self.model, settings)
         self.N = len(self.joint_names)
         self.lock = threading.Lock()
