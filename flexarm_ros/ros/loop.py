@@ -16,6 +16,12 @@ Timing counters (in /diagnostics):
 Priority: `thread_priority` > 0 puts the stepping thread at that SCHED_FIFO priority in real time
 (the loop sleeps most of each period, so it wakes on time instead of queueing behind other work).
 
+Lockstep (`lockstep: true`): the loop waits for the controller instead of the wall clock, at
+every wait point (lockstep.py has the rules): it opens the gate, publishes the state (/clock
+last), takes the first command that answers it, applies it `command_delay_steps` later and steps
+on to the next wait point; on a timeout the policy applies. Until the first command after start
+or reset it waits without a timeout, republishing the state at 10 Hz.
+
 Supervision: the loop runs inside a guard; if it ends by an exception while the node is not
 shutting down, the reason is logged (FATAL) and `on_death` is called (the node shuts the context
 down and the process exits non-zero, so a launch file's respawn or a supervisor restarts it).
@@ -26,6 +32,9 @@ import os
 import threading
 import time
 import traceback
+from collections import deque
+
+import numpy as np
 
 
 def set_fifo_priority(priority: int, setter=None) -> tuple[bool, str]:
@@ -50,8 +59,14 @@ class PacedLoop:
     SLIP_LAG = 0.1     #: s behind the deadline at which the loop re-anchors
 
     def __init__(self, node, real_time_factor: float, dt: float, diagnostics_period: float, on_death,
-                 priority: int = 0):
+                 priority: int = 0, gate=None, lockstep_every: int = 1,
+                 lockstep_timeout: float = 1.0, lockstep_timeout_action: str = "hold", end_time: float = 0.0):
         self.node = node
+        self.gate = gate  #: lockstep when set
+        self.lockstep_every = lockstep_every  #: steps between wait points
+        self.lockstep_timeout = lockstep_timeout  #: s of wall time
+        self.lockstep_timeout_action = lockstep_timeout_action  #: hold | zero | pause
+        self.end_time = end_time  #: s of simulation time at which the run pauses (0: never)
         self.priority = priority  #: requested SCHED_FIFO priority (0: normal scheduling)
         self.fifo = False  #: whether the stepping thread runs at it
         self.rtf = real_time_factor
@@ -74,6 +89,8 @@ class PacedLoop:
 
     def stop(self, timeout: float = 2.0) -> None:
         self.stopping.set()
+        if self.gate is not None:
+            self.gate.poke()
         if self.thread.is_alive() and threading.current_thread() is not self.thread:
             self.thread.join(timeout=timeout)
 
@@ -100,6 +117,9 @@ class PacedLoop:
                 node.get_logger().info(text)
             else:
                 node.get_logger().warning(text)
+        if self.gate is not None:
+            self._run_lockstep()
+            return
         perf = time.perf_counter
         rtf, period = self.rtf, (self.dt / self.rtf if self.rtf > 0 else 0.0)
         next_diag = perf()
@@ -122,6 +142,8 @@ class PacedLoop:
                 win_wall, win_sim = now, t_sim
                 next_diag = now + self.diag_period
                 node.publish_diagnostics()
+            if stepped:
+                self._check_end(t_sim)
             if not stepped:  # paused or fault: keep the last state visible to late joiners
                 if now >= next_idle:
                     node.publish_now()
@@ -144,3 +166,74 @@ class PacedLoop:
                     if late > self.SLIP_LAG:  # far behind: give up catching up rather than burst
                         self.slips += 1
                         anchor_wall, anchor_sim = perf(), t_sim
+
+    def _check_end(self, t_sim: float) -> None:
+        if self.end_time > 0 and t_sim >= self.end_time - 1e-9:
+            self.node.reached_end(t_sim)
+
+    def _window(self, now: float, t_sim: float, state: dict) -> None:
+        """The achieved real-time factor over the diagnostics period, and /diagnostics when due."""
+        if now >= state["next_diag"]:
+            span = now - state["win_wall"]
+            self.achieved_rtf = (t_sim - state["win_sim"]) / span if span > 0 else 0.0
+            state.update(win_wall=now, win_sim=t_sim, next_diag=now + self.diag_period)
+            self.node.publish_diagnostics()
+
+    def _run_lockstep(self) -> None:
+        """Step when the controller has answered (lockstep.LockstepGate), never on the wall clock."""
+        node, gate = self.node, self.gate
+        perf = time.perf_counter
+        every, action = self.lockstep_every, self.lockstep_timeout_action
+        win = {"next_diag": perf(), "win_wall": perf(), "win_sim": node.sim.t}
+        next_idle = 0.0
+        answered = None  #: step whose wait point has been answered (or timed out)
+        generation = gate.generation
+        log = node.get_logger()
+        while not self.stopping.is_set():
+            now = perf()
+            sim = node.sim
+            self._window(now, sim.t, win)
+            if gate.generation != generation:  # reset: start over at the initial state
+                generation, answered = gate.generation, None
+            if sim.status.state != "running":  # paused or fault: as in real time
+                if now >= next_idle:
+                    node.publish_now()
+                    next_idle = now + self.IDLE_PERIOD
+                self.stopping.wait(0.002)
+                continue
+            steps = sim.status.steps
+            if steps % every == 0 and answered != steps:
+                if gate.opened_step != steps:  # start, reset, resume after ~/step: announce this state
+                    node.open_wait_point(gate)
+                    next_idle = perf() + self.IDLE_PERIOD
+                kind, apply, topic = gate.take(self.IDLE_PERIOD if gate.first else self.lockstep_timeout)
+                if kind == gate.POKE:
+                    continue
+                if kind == gate.IDLE:  # no first command yet: keep the state visible, keep waiting
+                    node.publish_now()
+                    continue
+                if kind == gate.ANSWER:
+                    if gate.burst:
+                        log.info(f"lockstep: the controller answers again after {gate.burst} timeouts")
+                        gate.burst = 0
+                    gate.schedule(steps, apply, topic)
+                else:  # TIMEOUT
+                    if gate.burst == 1:
+                        log.warning(f"lockstep: no command within lockstep_timeout = {self.lockstep_timeout:g} s "
+                                    f"(wall) of the state at t = {sim.t:.6f} s; "
+                                    + {"hold": "holding the last command", "zero": "zero torque",
+                                       "pause": "pausing (resume with ~/pause false)"}[action]
+                                    + " (said once; counted in /diagnostics as lockstep_timeouts)")
+                    if action == "pause":
+                        node.lockstep_timeout_pause()
+                        continue
+                    if action == "zero":
+                        node.apply_command(lambda s: s.command_torque(np.zeros(s.N)), "lockstep_timeout")
+                answered = steps
+            for apply, topic in gate.due(steps):
+                node.apply_command(apply, topic)
+            t_wake = perf()
+            stepped, t_sim = node.step_once(open_gate=gate if (steps + 1) % every == 0 else None)
+            self.busy += perf() - t_wake
+            if stepped:
+                self._check_end(t_sim)

@@ -74,6 +74,17 @@ SIM_PARAMETERS = (
     Spec("thread_priority", 0, "SCHED_FIFO priority of the stepping thread in real time, as ros2_control's "
          "controller_manager (needs CAP_SYS_NICE or an rtprio limit; refused: a warning, normal scheduling); "
          "0: normal scheduling", 0, 99),
+    Spec("lockstep", False, "wait for the controller instead of the wall clock: after each wait point's state "
+         "the sim steps only when a command answers it (see docs/lockstep.md); real_time_factor is then unused"),
+    Spec("lockstep_period", 0.0, "lockstep: s of simulation time between wait points, a whole multiple of "
+         "1/publish_rate (0: every /joint_states sample); set it to a slower controller's period", 0.0, 10.0),
+    Spec("lockstep_timeout", 1.0, "lockstep: s of wall time to wait for an answer before lockstep_timeout_action",
+         1e-3, 3600.0),
+    Spec("lockstep_timeout_action", "hold", "lockstep: on a timeout hold the last command, apply zero torque, or "
+         "pause", choices=("hold", "zero", "pause")),
+    Spec("command_delay_steps", 0, "lockstep: apply each answer this many steps after the state it answers "
+         "(a deterministic loop delay of command_delay_steps·dt)", 0, 100000),
+    Spec("end_time", 0.0, "pause when the simulation time reaches this, s (0: run on)", 0.0, 1e9),
     Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
     Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
     Spec("command_timeout", 0.5, "watchdog: s of simulation time without a torque command (0: off)", 0.0, 1e6,
@@ -150,10 +161,20 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                            trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
                            kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
                            effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"])
+    every["lockstep"] = every["joint_states"]
+    if values["lockstep_period"] > 0:
+        period = values["lockstep_period"]
+        every["lockstep"] = n = round(period / dt)
+        if n < 1 or abs(n * dt - period) > 1e-6 * period:
+            raise ConfigError(f"lockstep_period: {period:g} s must be a whole multiple of dt = {dt:g} s")
+        if n % every["joint_states"]:
+            raise ConfigError(f"lockstep_period: {values['lockstep_period']:g} s must be a whole multiple of "
+                              f"1/publish_rate = {every['joint_states'] * dt:g} s (a wait point publishes the state)")
     node = {"joint_names": names, "every": every,
             **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
                                       "real_time_factor", "thread_priority", "publish_clock", "start_paused",
-                                      "frame_id")}}
+                                      "frame_id", "lockstep", "lockstep_timeout", "lockstep_timeout_action",
+                                      "command_delay_steps", "end_time")}}
     return chain, settings, node
 
 

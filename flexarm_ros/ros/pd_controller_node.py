@@ -78,6 +78,7 @@ class PDController(Node):
         for i, ln in enumerate(self.link_names):
             self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection",
                                      lambda m, i=i: self._on_tip(i, m), 10)
+        self._answered = None  #: (stamp, θ, θ̇) of the last state answered
         self.t0 = None
         self.motion = None
         self.theta0 = None
@@ -96,6 +97,13 @@ class PDController(Node):
             return
         th = np.array(msg.position)[idx]
         thd = np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx))
+        # one answer per state: a paused sim, or one waiting in lockstep for its first command,
+        # republishes the same state every 0.1 s; answering each copy would put a second, late answer
+        # to that state in the lockstep queue, where it could be taken for the answer to the next one
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, tuple(th), tuple(thd))
+        if key == self._answered:
+            return
+        self._answered = key
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if self.t0 is None:
             self.t0 = t

@@ -47,9 +47,14 @@ def topic_names(link_names) -> list[str]:
     return names + ["~/end_effector_pose", "~/tip_acceleration", "~/markers", "/clock", "/diagnostics"]
 
 
+def stamp_ns(t: float) -> int:
+    """Simulation time t (s) as the integer ns of every stamp the node publishes."""
+    return int(round(t * 1e9))
+
+
 def set_stamp(msg_stamp, t: float) -> None:
     """Write simulation time t (s) into a builtin_interfaces/Time in place."""
-    ns = int(round(t * 1e9))
+    ns = stamp_ns(t)
     msg_stamp.sec = ns // 1_000_000_000
     msg_stamp.nanosec = ns % 1_000_000_000
 
@@ -111,10 +116,15 @@ class SimPublishers:
         steps = sim.status.steps
         st = sim.state
         N = self.N
+        # order: the sensors, then joint_states, then /clock last, so that a controller woken by the
+        # clock (use_sim_time timers) or by joint_states finds the state of that step already there
+        if force or steps % every["sensors"] == 0:
+            wanted = {pub for pub in self.sensor_pubs if pub.get_subscription_count()}
+            if wanted:  # sim.outputs is assembled on first use: only when somebody listens
+                self._publish_sensors(sim.outputs, st.Q, wanted)
+        if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
+            self.publish_markers(st.t, st.Q)
         if force or steps % every["joint_states"] == 0:
-            if self.pub_clock is not None and self.pub_clock.get_subscription_count():
-                set_stamp(self.clock.clock, st.t)
-                self.pub_clock.publish(self.clock)
             if self.pub_js.get_subscription_count():
                 js = self.js
                 set_stamp(js.header.stamp, st.t)
@@ -122,12 +132,9 @@ class SimPublishers:
                 js.velocity = st.Qd[:N].tolist()
                 js.effort = st.tau.tolist()
                 self.pub_js.publish(js)
-        if force or steps % every["sensors"] == 0:
-            wanted = {pub for pub in self.sensor_pubs if pub.get_subscription_count()}
-            if wanted:  # sim.outputs is assembled on first use: only when somebody listens
-                self._publish_sensors(sim.outputs, st.Q, wanted)
-        if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
-            self.publish_markers(st.t, st.Q)
+            if self.pub_clock is not None and self.pub_clock.get_subscription_count():
+                set_stamp(self.clock.clock, st.t)
+                self.pub_clock.publish(self.clock)
 
     def _publish_sensors(self, out, Q, wanted) -> None:
         t = out.t

@@ -6,10 +6,13 @@ sample of every subscription directly (raw CDR bytes, ~6 µs each) and hands the
 writer (~3 µs each); the DDS reader queues (depth 5 000 each, Fast DDS' default sample limit)
 absorb the moments the loop is descheduled.
 
-Stamps, as ``ros2 bag record --use-sim-time``: a message is logged at the latest /clock published
-before it (wall time until a /clock arrives). Samples are held 0.2 s and written in the order they
-were published (their DDS source timestamps), so a sample that DDS had to resend, or that was
-taken before the /clock of its step, still gets its own step's clock; the bag is in time order.
+Stamps, in simulation time: the sim publishes each step's messages and then that step's /clock
+(last, so that a node woken by the clock finds the state there), so a message is logged at the
+first /clock published after it — the step it belongs to; a command answering the state of step
+k is logged at step k + 1, the step it acts on (wall time until a /clock arrives; after the last
+/clock, at that clock). Samples are held 0.2 s and taken in the order they were published (their
+DDS source timestamps), so a sample that DDS had to resend still gets its own step's clock; the
+bag is in time order.
 
 Losses are counted, not guessed: a topic with one publisher numbers its samples 1, 2, 3, … (DDS
 publication sequence numbers), and a gap between two samples recorded is a sample missed. The
@@ -114,6 +117,7 @@ class Recorder(Node):
         self.lost: dict[str, int] = {}
         self._last_seq: dict[str, int] = {}
         self._held: list = []  #: heap of samples not yet written, see drain()
+        self._waiting: list = []  #: samples in publication order since the last /clock (their step's)
         self._order = itertools.count()  #: tie-break: never compare raw bytes
         wanted = set(topics) if topics else None
         end = time.monotonic() + discover_s
@@ -164,20 +168,29 @@ class Recorder(Node):
             with sub.handle:
                 while (got := take(typ, True)) is not None:
                     raw, info = got
-                    # a /clock and a message of its step can carry the same source timestamp: clock first
-                    heapq.heappush(held, (info["source_timestamp"], not is_clock, next(self._order), name, conn,
+                    # a /clock and a message of its step can carry the same source timestamp: clock last
+                    heapq.heappush(held, (info["source_timestamp"], is_clock, next(self._order), name, conn,
                                           raw, info["publication_sequence_number"]))
                     n += 1
         cutoff = float("inf") if flush else time.time_ns() - HOLD_NS
-        write = self.writer.write
+        waiting = self._waiting
         while held and held[0][0] < cutoff:
-            _, not_clock, _, name, conn, raw, seq = heapq.heappop(held)
-            if not not_clock:
+            _, is_clock, _, name, conn, raw, seq = heapq.heappop(held)
+            waiting.append((name, conn, raw, seq))
+            if is_clock:  # a /clock closes its step: what was published since the last one is of this step
                 self.clock = clock_ns(raw)
-            write(conn, self.clock if self.clock is not None else time.time_ns(), raw)
+                self._write_waiting(self.clock)
+        if flush and waiting:  # after the last /clock: at that clock (or wall time if none ever came)
+            self._write_waiting(self.clock if self.clock is not None else time.time_ns())
+        return n
+
+    def _write_waiting(self, t_ns: int) -> None:
+        write = self.writer.write
+        for name, conn, raw, seq in self._waiting:
+            write(conn, t_ns, raw)
             self.counts[name] += 1
             self._count_gap(name, seq)
-        return n
+        self._waiting.clear()
 
     def _count_gap(self, name: str, seq: int | None) -> None:
         if seq is None:

@@ -49,9 +49,10 @@ from ..core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from .dds import ensure_loopback
 from .description import ArmDescription
+from .lockstep import CommandInbox, LockstepGate, NeverExecuted
 from .loop import PacedLoop
 from .params import LINK_SPECS, SIM_PARAMETERS, SPEC, build_configuration, check_value, default_link
-from .publishers import LEVELS, SimPublishers
+from .publishers import LEVELS, SimPublishers, stamp_ns
 
 import rclpy  # noqa: E402  (after ensure_loopback is importable)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
@@ -119,10 +120,18 @@ class SimNode(Node):
         self.pubs = SimPublishers(self, self.model, self.joint_names, self.link_names, cfg["frame_id"], cfg["every"],
                                   cfg["publish_clock"], self.description)
 
-        self.create_subscription(Float64MultiArray, "~/effort_commands", self._guard(self._on_effort), COMMAND_DEPTH)
-        self.create_subscription(JointTrajectory, "~/joint_trajectory", self._guard(self._on_trajectory),
-                                 COMMAND_DEPTH)
-        self.create_subscription(JointState, "~/joint_commands", self._guard(self._on_joint_command), COMMAND_DEPTH)
+        commands = ((Float64MultiArray, "~/effort_commands", self._parse_effort),
+                    (JointTrajectory, "~/joint_trajectory", self._parse_trajectory),
+                    (JointState, "~/joint_commands", self._parse_joint_command))
+        if cfg["lockstep"]:  # the stepping thread reads them itself; the executor never sees them
+            group = NeverExecuted()
+            self.inbox = CommandInbox(self.context, [
+                (self.create_subscription(typ, topic, lambda _msg: None, COMMAND_DEPTH, callback_group=group),
+                 self._guard_parse(parse)) for typ, topic, parse in commands])
+        else:
+            self.inbox = None
+            for typ, topic, parse in commands:
+                self.create_subscription(typ, topic, self._guard(self._applying(parse)), COMMAND_DEPTH)
         self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
         self.create_service(SetBool, "~/pause", self._guard_srv(self._srv_pause))
         self.create_service(Trigger, "~/step", self._guard_srv(self._srv_step))
@@ -131,15 +140,22 @@ class SimNode(Node):
 
         if cfg["start_paused"]:
             self.sim.pause(True)
+        #: lockstep: commands reach the simulator only through the gate, applied by the stepping loop
+        self.gate = LockstepGate(self.inbox, cfg["command_delay_steps"]) if cfg["lockstep"] else None
+        self._ended = False
         self.loop = PacedLoop(self, cfg["real_time_factor"], settings.dt, 1.0 / cfg["diagnostics_rate"],
-                              self._loop_died, priority=cfg["thread_priority"])
+                              self._loop_died, priority=cfg["thread_priority"], gate=self.gate,
+                              lockstep_every=cfg["every"]["lockstep"], lockstep_timeout=cfg["lockstep_timeout"],
+                              lockstep_timeout_action=cfg["lockstep_timeout_action"], end_time=cfg["end_time"])
         self.get_logger().info(
             f"{self.N}-link arm ({', '.join(lk.theory for lk in chain.links)}; "
             f"{'stiffened' if chain.stiffening else 'un-stiffened'}; "
             f"{', '.join(lk.basis for lk in chain.links)}), {self.model.n_dof} dof, dt = {settings.dt:g} s, "
             f"{'compiled' if self.model.compiled else 'numpy'} step, "
-            f"real_time_factor = {cfg['real_time_factor']:g}"
-            f"{' (as fast as possible)' if not cfg['real_time_factor'] else ''}")
+            + (f"lockstep every {cfg['every']['lockstep']} step(s), command delay {cfg['command_delay_steps']} "
+               f"step(s): waiting for the first command" if cfg["lockstep"] else
+               f"real_time_factor = {cfg['real_time_factor']:g}"
+               f"{' (as fast as possible)' if not cfg['real_time_factor'] else ''}"))
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self) -> dict:
@@ -227,6 +243,16 @@ class SimNode(Node):
                 self._callback_failed(fn.__name__, exc)
         return guarded
 
+    def _guard_parse(self, parse):
+        """A parser run by the stepping thread: an unexpected exception is counted, never ends the loop."""
+        def guarded(msg):
+            try:
+                return parse(msg)
+            except Exception as exc:  # noqa: BLE001
+                self._callback_failed(parse.__name__, exc)
+                return None
+        return guarded
+
     def _guard_srv(self, fn, parameter_service: str | None = None):
         def guarded(request, response):
             try:
@@ -259,38 +285,63 @@ class SimNode(Node):
             self._warned[key] = now
             self.get_logger().warning(f"rejected command on {text}")
 
-    def _on_effort(self, msg) -> None:
+    # Each parser validates a message into (stamp ns or None, apply(simulator), topic), or rejects it
+    # (None). Outside lockstep the executor's callback applies it at once; in lockstep the stepping
+    # thread reads the topics itself (lockstep.CommandInbox) and the gate decides when.
+    def apply_command(self, apply, topic: str) -> None:
+        """apply(simulator) under the lock; a refusal (fault) is a rejection like a malformed command."""
+        try:
+            with self.lock:
+                apply(self.sim)
+        except CommandRefused as exc:
+            self._reject(topic, exc)
+
+    def _parse_effort(self, msg):
         try:
             tau = cmd.parse_effort(msg, self.joint_names)
-            with self.lock:
-                self.sim.command_torque(tau)
-        except (cmd.CommandError, CommandRefused) as exc:
+        except cmd.CommandError as exc:
             self._reject("effort_commands", exc)
+            return None
+        return None, lambda sim: sim.command_torque(tau), "effort_commands"
 
-    def _on_joint_command(self, msg) -> None:
+    def _parse_joint_command(self, msg):
         try:
             idx, pos, eff = cmd.parse_joint_state_command(msg, self.joint_names)
-            with self.lock:
-                self.sim.command_joints(idx, pos, eff)
-        except (cmd.CommandError, CommandRefused) as exc:
+        except cmd.CommandError as exc:
             self._reject("joint_commands", exc)
+            return None
+        return cmd.stamp_ns(msg.header.stamp), lambda sim: sim.command_joints(idx, pos, eff), "joint_commands"
 
-    def _on_trajectory(self, msg) -> None:
+    def _parse_trajectory(self, msg):
         try:
             start, times, P, V, A = cmd.parse_trajectory(msg, self.joint_names)
             prepared = PreparedTrajectory(times, P, V, A)  # the expensive part, outside the lock
-            with self.lock:
-                self.sim.command_prepared(self.sim.t if start is None else start, prepared)
-        except (cmd.CommandError, TrajectoryError, CommandRefused) as exc:
+        except (cmd.CommandError, TrajectoryError) as exc:
             self._reject("joint_trajectory", exc)
+            return None
+        return (cmd.stamp_ns(msg.header.stamp),
+                lambda sim: sim.command_prepared(sim.t if start is None else start, prepared), "joint_trajectory")
+
+    def _applying(self, parse):
+        """An executor callback: parse, then apply at once (outside lockstep)."""
+        def on_message(msg):
+            parsed = parse(msg)
+            if parsed is not None:
+                self.apply_command(parsed[1], parsed[2])
+        on_message.__name__ = parse.__name__.replace("_parse", "_on")
+        return on_message
 
     # ------------------------------------------------------------------ services
     def _srv_reset(self, request, response):
         with self.lock:
             self.sim.reset()
+            self._ended = False
             if self.cfg["start_paused"]:
                 self.sim.pause(True)
             self.loop.reanchor = True
+            if self.gate is not None:
+                self.gate.reset()
+                self.gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
             self._publish_locked(force=True)
         self.get_logger().info("reset to the initial state")
         response.success = True
@@ -305,6 +356,8 @@ class SimNode(Node):
                 return response
             self.sim.pause(request.data)
             self.loop.reanchor = True
+        if self.gate is not None:
+            self.gate.poke()
         response.success = True
         response.message = "paused" if request.data else "running"
         return response
@@ -317,6 +370,8 @@ class SimNode(Node):
                 return response
             stepped = self.sim.single_step()
             if stepped:
+                if self.gate is not None:  # the controller answers this state when the run resumes
+                    self.gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
                 self._publish_locked(force=True)
             response.success = stepped
             response.message = f"t = {self.sim.t:.6f} s" if stepped else bounded(self.sim.status.fault)
@@ -340,13 +395,17 @@ class SimNode(Node):
         watchdog.daemon = True
         watchdog.start()
 
-    def step_once(self) -> tuple[bool, float]:
-        """One simulator update and the publications due; (stepped, simulation time)."""
+    def step_once(self, open_gate: LockstepGate | None = None) -> tuple[bool, float]:
+        """One simulator update and the publications due; (stepped, simulation time).
+
+        open_gate: the new state is a lockstep wait point; the gate opens before it is published."""
         if self._inject_fault_at and self.sim.status.steps >= self._inject_fault_at:
             raise RuntimeError(f"injected fault at step {self.sim.status.steps} (FLEXARM_INJECT_LOOP_FAULT)")
         with self.lock:
             stepped = self.sim.update()
             if stepped:
+                if open_gate is not None:
+                    open_gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
                 self.pubs.publish(self.sim)
             t = self.sim.t
         if self.sim.status.events:
@@ -356,6 +415,24 @@ class SimNode(Node):
     def publish_now(self) -> None:
         with self.lock:
             self._publish_locked(force=True)
+
+    def open_wait_point(self, gate: LockstepGate) -> None:
+        """Lockstep: open the gate at the current state, then publish it."""
+        with self.lock:
+            gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+            self._publish_locked(force=True)
+
+    def reached_end(self, t: float) -> None:
+        """end_time reached: pause there (the state keeps being republished), said once per run."""
+        with self.lock:
+            self.sim.pause(True)
+        if not self._ended:
+            self._ended = True
+            self.get_logger().info(f"end_time reached at t = {t:.6f} s: paused (~/reset or ~/pause false)")
+
+    def lockstep_timeout_pause(self) -> None:
+        with self.lock:
+            self.sim.pause(True)
 
     def _publish_locked(self, force: bool) -> None:
         self.pubs.publish(self.sim, force=force)
@@ -387,6 +464,8 @@ class SimNode(Node):
             level, msg = "error", bounded(f"fault: {fault}; call ~/reset")
         elif tripped:
             level, msg = "warn", "running (command watchdog tripped: no command within command_timeout)"
+        elif self.gate is not None and state == "running":
+            level, msg = "ok", f"running in lockstep ({self.gate.state})"
         elif state == "running" and self.cfg["real_time_factor"] > 0 and lp.achieved_rtf < 0.95 * self.cfg[
                 "real_time_factor"] and steps > 0:
             level, msg = "warn", f"running behind real time (achieved {lp.achieved_rtf:.3f})"
@@ -401,6 +480,12 @@ class SimNode(Node):
               "rejected_commands": str(self.rejected), "last_rejection": self.last_rejection,
               "callback_errors": str(self.callback_errors),
               "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
+        if self.gate is not None:
+            g = self.gate
+            kv["target_real_time_factor"] = "lockstep"
+            kv.update({"lockstep_state": g.state, "lockstep_answers": str(g.answers),
+                       "lockstep_timeouts": str(g.timeouts), "lockstep_stale_commands": str(g.stale),
+                       "lockstep_wait_s": f"{g.wait_s:.3f}", "command_delay_steps": str(g.delay_steps)})
         return level, msg, kv, t
 
     def publish_diagnostics(self) -> None:
