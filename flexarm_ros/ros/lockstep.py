@@ -5,8 +5,10 @@
 
 Which command answers the state of step k (stamp t_k, ns), :meth:`LockstepGate.take`:
 
-* a command with a stamp (JointState, JointTrajectory ``header.stamp``) answers when stamped at
-  or after t_k; an older non-zero stamp is *stale*: dropped and counted;
+* a command with a stamp (JointState, JointTrajectory ``header.stamp``) answers when stamped t_k,
+  the stamp of the state it was computed from; any other non-zero stamp is *stale* (older: an
+  answer to a state gone by; newer: from before a ~/reset): dropped and counted. (A trajectory's
+  header.stamp is its start time; in lockstep it starts at the state it answers, or give 0);
 * a stampless command (Float64MultiArray, or a zero stamp) answers when DDS received it after the
   gate opened for state k (its reception timestamp, taken by Fast DDS' receive thread, against
   the wall time of the opening); one received earlier was computed from an older state: stale.
@@ -94,7 +96,7 @@ class LockstepGate:
 
     # loop thread -----------------------------------------------------------------------------------
     def _fresh(self, stamp_ns, received_ns) -> bool:
-        return stamp_ns >= self.t_ns if stamp_ns is not None else received_ns >= self.opened_ns
+        return stamp_ns == self.t_ns if stamp_ns is not None else received_ns >= self.opened_ns
 
     def _first_fresh(self):
         with self.lock:

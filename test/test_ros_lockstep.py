@@ -1,0 +1,260 @@
+"""Lockstep over DDS with real processes: the sim waits for the controller, and a run's states depend
+on the commands alone — equal to the offline core, bit-identical from run to run, beside a CPU-bound
+process too. Every wait here is for an event (a state with a given stamp, a log line); the caps on
+those waits are generous and never the verdict."""
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import load_yaml
+from flexarm_ros.core.simulator import SimSettings, Simulator
+from rosutil import ROOT, SimProcess, stamp_s, wait_for_line
+from test_ros_record import read_independently
+
+THICK = ROOT / "config" / "thick_arm.yaml"
+DAMPED = {"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01}
+LOCK = {"lockstep": True, "command_timeout": 0.0, **DAMPED}
+WAIT = 180  # s: cap on waiting for an event (a slow, loaded machine); never the verdict
+
+
+def ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def by_stamp(states) -> dict:
+    """{stamp ns: first sample with it} (a paused or waiting sim republishes its state)."""
+    out = {}
+    for m in states:
+        out.setdefault(ns(m), m)
+    return out
+
+
+def until_time(probe, t_end: float) -> None:
+    probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, WAIT, f"t = {t_end} s")
+
+
+def torque(k: int) -> list[float]:
+    """An open-loop torque sequence, N m, answer to the state of step k."""
+    return [0.05 * math.sin(k / 20.0), 0.01 * math.cos(k / 30.0)]
+
+
+def answer_each_state(probe, pub) -> dict:
+    """The probe answers every new joint_states stamp once with torque(step), while flags["on"]."""
+    answered = set()
+    flags = {"on": True}
+
+    def on_state(m):
+        k = round(stamp_s(m) * 1000)
+        if flags["on"] and k not in answered:
+            answered.add(k)
+            pub.publish(Float64MultiArray(data=torque(k)))
+    probe.create_subscription(JointState, "/joint_states", on_state, 10000)
+    return flags
+
+
+def offline_states(steps: int, delay: int = 0, params=None) -> list:
+    """(θ, θ̇) after each step of the core fed the same sequence, each answer applied `delay` steps late."""
+    chain = load_yaml(str(THICK))
+    from dataclasses import replace
+
+    chain = replace(chain, links=tuple(replace(lk, damping_ratio=0.01) for lk in chain.links))
+    sim = Simulator(ChainModel(chain), SimSettings(initial_positions=(math.pi / 2, 0.0), command_timeout=0.0))
+    out = []
+    for k in range(steps):
+        if k - delay >= 0:
+            sim.command_torque(np.array(torque(k - delay)))
+        assert sim.update()
+        out.append((sim.state.Q[:2].copy(), sim.state.Qd[:2].copy()))
+    return out
+
+
+@pytest.mark.parametrize("delay", [0, 3])
+def test_an_open_loop_sequence_in_lockstep_equals_the_offline_core(probe, delay):
+    """Each answer reaches the step it answers (+ command_delay_steps): 1e-12 rad against the core."""
+    proc = SimProcess(params_file=THICK, params={**LOCK, "end_time": 0.3, "command_delay_steps": delay})
+    try:
+        probe.wait_for_sim(proc)
+        answer_each_state(probe, probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands"))
+        until_time(probe, 0.3)
+    finally:
+        proc.stop()
+    got = by_stamp(probe.states)
+    ref = offline_states(300, delay)
+    for k in range(1, 301):
+        m = got[k * 1_000_000]
+        np.testing.assert_allclose(m.position, ref[k - 1][0], atol=1e-12, rtol=0, err_msg=f"step {k}")
+        np.testing.assert_allclose(m.velocity, ref[k - 1][1], atol=1e-12, rtol=0, err_msg=f"step {k}")
+    assert "end_time reached at t = 0.300000 s" in proc.output()
+
+
+def test_no_step_before_the_first_command_and_reset_waits_again(probe):
+    proc = SimProcess(params_file=THICK, params={**LOCK, "diagnostics_rate": 10.0})
+    try:
+        probe.wait_for_sim(proc)
+        probe.spin_until(lambda: len(probe.states) >= 3, WAIT, "three republications of the initial state")
+        assert {ns(m) for m in probe.states} == {0}
+        d = probe.last_diag()
+        assert d["steps"] == "0" and d["lockstep_state"] == "waiting for the first command", d
+        assert d["target_real_time_factor"] == "lockstep" and d["level"] == 0
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        answering = answer_each_state(probe, pub)
+        until_time(probe, 0.05)
+        # a stampless answer in flight across a reset would be taken for the first command of the next
+        # run (nothing tells them apart): fall silent until the sim has taken them all and times out
+        answering["on"] = False
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 1, WAIT, "a timeout")
+        assert probe.call(Trigger, "reset", Trigger.Request()).success
+        probe.spin_until(lambda: ns(probe.states[-1]) == 0, WAIT, "the reset state")
+        probe.states.clear()
+        # the probe has answered t = 0 already: the sim waits at step 0 again, republishing
+        probe.spin_until(lambda: len(probe.states) >= 3, WAIT, "the reset state republished")
+        assert {ns(m) for m in probe.states} == {0}
+    finally:
+        proc.stop()
+
+
+def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_once(probe):
+    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.02, "diagnostics_rate": 10.0})
+    try:
+        probe.wait_for_sim(proc)
+        js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
+        js.publish(JointState(name=["joint1", "joint2"], effort=[0.2, 0.0]))  # the first (stamp 0: stampless)
+        until_time(probe, 0.02)
+        stale = JointState(name=["joint1", "joint2"], effort=[-5.0, 0.0])
+        stale.header.stamp.nanosec = 1_000_000  # the state of t = 1 ms: long gone
+        js.publish(stale)
+        until_time(probe, 0.05)
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_stale_commands", 0)) >= 1, WAIT, "the stale one")
+        d = probe.last_diag()
+        assert int(d["lockstep_timeouts"]) >= 40 and d["lockstep_answers"] == "1", d
+        assert all(m.effort[0] == pytest.approx(0.2) for m in probe.states if ns(m) > 0)  # held, never −5
+    finally:
+        proc.stop()
+    assert proc.output().count("lockstep: no command within") == 1
+
+
+def test_a_timeout_can_pause_the_run(probe):
+    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05,
+                                                 "lockstep_timeout_action": "pause", "diagnostics_rate": 10.0})
+    try:
+        probe.wait_for_sim(proc)
+        probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands").publish(Float64MultiArray(data=[0.1, 0.0]))
+        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", WAIT, "paused by the timeout")
+        assert probe.last_diag()["steps"] == "1"  # stepped on the first command, paused at the next wait point
+        assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 2, WAIT, "second timeout")
+    finally:
+        proc.stop()
+
+
+def lockstep_run_recorded(tmp_path, name: str, burn: bool) -> list:
+    """The README recipe in lockstep (thick arm, 1 % damping, pd_controller) to t = 2 s, recorded with
+    `record`; the /joint_states of the bag (the paused final state's republications dropped)."""
+    from rosutil import Probe
+
+    probe = Probe(f"flexarm_lockstep_probe_{name}")
+    # a CPU-bound process beside the run (this machine has 2 cores: the sim, pd and record share the rest)
+    burner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if burn else None
+    sim = SimProcess(params_file=THICK, params={**LOCK, "end_time": 2.0})
+    bag, log = tmp_path / name, tmp_path / f"{name}.log"
+    rec = pd = None
+    try:
+        probe.wait_for_sim(sim)
+        with open(log, "w") as f:
+            rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag), "/joint_states"],
+                                   cwd=ROOT, stdout=f, stderr=subprocess.STDOUT, text=True)
+        wait_for_line(log, "recording", WAIT)
+        pd = SimProcess(module="flexarm_ros.pd_controller",
+                        params={"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]})
+        until_time(probe, 2.0)
+    finally:
+        if rec is not None:
+            rec.send_signal(signal.SIGINT)
+            rec.wait(timeout=60)
+        for p in (pd, sim):
+            if p is not None:
+                p.stop()
+        if burner is not None:
+            burner.kill()
+            burner.wait()
+        probe.destroy_node()
+    assert rec.returncode == 0 and "0 missed" in log.read_text(), log.read_text()
+    states = [m for _, m in read_independently(bag)["/joint_states"]]
+    out, seen = [], set()
+    for m in states:
+        if ns(m) not in seen:
+            seen.add(ns(m))
+            out.append((ns(m), tuple(m.position), tuple(m.velocity), tuple(m.effort)))
+    assert [s[0] for s in out] == [k * 1_000_000 for k in range(2001)]  # every step from 0, in order
+    return out
+
+
+def test_the_pd_recipe_in_lockstep_is_bit_identical_run_to_run_and_beside_a_cpu_bound_process(tmp_path, ros_context):
+    a = lockstep_run_recorded(tmp_path, "run_a", burn=False)
+    b = lockstep_run_recorded(tmp_path, "run_b", burn=False)
+    c = lockstep_run_recorded(tmp_path, "run_c", burn=True)
+    assert a == b, next(k for k in range(len(a)) if a[k] != b[k])
+    assert a == c, next(k for k in range(len(a)) if a[k] != c[k])
+    assert a[-1][1] != a[0][1]  # it moved
+
+
+def run_controller(kind: str, params: dict, args: list, t_end: float) -> dict:
+    """A lockstep run to t_end with a controller of lockstep_controllers.py; its states by stamp, the last
+    /diagnostics. A probe of its own per run: no sample of an earlier run can reach it."""
+    from rosutil import Probe
+
+    probe = Probe(f"flexarm_lockstep_{kind}_{time.monotonic_ns()}")
+    proc = SimProcess(params_file=THICK, params={**LOCK, "end_time": t_end, **params})
+    ctl = None
+    try:
+        probe.wait_for_sim(proc)
+        ctl = subprocess.Popen([sys.executable, str(ROOT / "test" / "lockstep_controllers.py"), kind, *args],
+                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+        until_time(probe, t_end)
+        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", WAIT, "the paused end")
+        diag = probe.last_diag()
+    finally:
+        if ctl is not None:
+            ctl.send_signal(signal.SIGINT)
+            ctl.wait(timeout=30)
+        proc.stop()
+        probe.destroy_node()
+    states = by_stamp(probe.states)
+    return {"states": {k: (tuple(m.position), tuple(m.velocity), tuple(m.effort)) for k, m in states.items()},
+            "diag": diag}
+
+
+def test_a_sim_time_timer_controller_is_waited_for_at_its_own_period(ros_context):
+    """A 250 Hz controller on /clock (like ros2_control_node) and lockstep_period 4 ms: each command
+    holds for 4 steps, stamped with the clock of the state it answers; two runs are identical."""
+    runs = [run_controller("timer", {"lockstep_period": 0.004, "diagnostics_rate": 10.0}, ["--period", "0.004"],
+                           1.0) for _ in range(2)]
+    assert runs[0]["states"] == runs[1]["states"]
+    d = runs[0]["diag"]
+    assert d["lockstep_answers"] == "250" and d["lockstep_timeouts"] == "0", d  # t = 0, 4 ms, …, 996 ms
+    efforts = [runs[0]["states"][k * 1_000_000][2] for k in range(1, 1001)]
+    for k in range(0, 1000, 4):  # zero-order hold over each controller period
+        assert len({efforts[k + j] for j in range(4)}) == 1, k
+    assert efforts[0] != efforts[4]
+
+
+def test_a_client_that_publishes_only_changes_is_held_through_timeouts(ros_context):
+    """Position set-points while they ramp (0.3 s), then silence: the sim holds the last set-point through
+    lockstep timeouts and the arm settles there; two runs are identical."""
+    runs = [run_controller("changes", {"lockstep_timeout": 0.05, "trajectory_mode": "servo",
+                                              "diagnostics_rate": 10.0}, ["--ramp", "0.3"], 0.45)
+            for _ in range(2)]
+    assert runs[0]["states"] == runs[1]["states"]
+    d = runs[0]["diag"]
+    assert int(d["lockstep_answers"]) >= 250 and int(d["lockstep_timeouts"]) >= 100, d
+    final = runs[0]["states"][450_000_000][0]
+    np.testing.assert_allclose(final, [1.2, -0.4], atol=0.05)
