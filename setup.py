@@ -30,6 +30,7 @@ setup(
             "describe = flexarm_ros.describe:main",
             "record = flexarm_ros.record:main",
             "plot = flexarm_ros.plot:main",
+            "evaluate = flexarm_ros.evaluate:main",
         ],
     },
 )

@@ -1,12 +1,17 @@
-"""The README's controller-in-the-loop recipe, exactly as written, N times in real time: how many reach the target.
+"""The README's controller-in-the-loop recipe, exactly as written, N times: how many reach the target.
 
-    python bench/controller_runs.py [--runs 10] [--seconds 12]
+    python bench/controller_runs.py [--runs 10] [--seconds 12]              # real time (the machine's delay)
+    python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]  # lockstep (a delay you choose)
 
 Each run starts `sim` (thick_arm.yaml, 1 % modal damping on both links, real time, 1 kHz) and
 `pd_controller` (target [0.6, -0.8] rad, kp [5.0, 0.5], kd [0.2, 0.02]) as two processes, as the
 README shows, and watches /joint_states and /diagnostics from a third. A run succeeds when both
 joints are within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s) before --seconds of wall
 time, with no fault reported. Prints one line per run and the count.
+
+--lockstep: the sim waits for pd_controller's answer to every state (lockstep: true, end_time 10 s);
+success is judged in simulation time (settled within the 10 s), and the final states of the runs
+are compared: in lockstep they must all be the same, bit for bit.
 """
 from __future__ import annotations
 
@@ -45,11 +50,20 @@ class Watch(Node):
         super().__init__("flexarm_controller_watch")
         self.last = None
         self.fault = ""
+        self.t = 0.0  #: simulation time of the last state
+        self.settled_at = None  #: simulation time at which the arm first was at the target, at rest
         self.create_subscription(JointState, "/joint_states", self._js, 100)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
 
+    def reset(self):
+        self.last, self.fault, self.t, self.settled_at = None, "", 0.0, None
+
     def _js(self, m):
         self.last = (np.array(m.position), np.array(m.velocity))
+        self.t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        th, thd = self.last
+        if self.settled_at is None and np.abs(th - TARGET).max() < 5e-3 and np.abs(thd).max() < 1e-2:
+            self.settled_at = self.t
 
     def _diag(self, m):
         st = m.status[0]
@@ -58,8 +72,44 @@ class Watch(Node):
             self.fault = st.message
 
 
+LOCKSTEP_END = 10.0  #: s of simulation time of a lockstep run
+
+
+def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0) -> tuple[bool, str, tuple]:
+    """(success, why, final (θ, θ̇)) of the recipe in lockstep to LOCKSTEP_END s of simulation time."""
+    watch.reset()
+    sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
+                     params={**SIM_PARAMS, "lockstep": True, "end_time": LOCKSTEP_END, "command_delay_steps": delay_steps})
+    pd = None
+    try:
+        t0 = time.monotonic()
+        while watch.last is None and time.monotonic() - t0 < 120:
+            time.sleep(0.05)
+        if watch.last is None:
+            return False, f"no joint states from the sim within 120 s:\n{sim.output()[-2000:]}", ()
+        pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < wall_cap and watch.t < LOCKSTEP_END - 1e-9 and not watch.fault:
+            time.sleep(0.05)
+        wall = time.monotonic() - t0
+        final = tuple(watch.last[0]) + tuple(watch.last[1])
+        if watch.fault:
+            return False, f"fault at t = {watch.t:.3f} s: {watch.fault}", final
+        if watch.t < LOCKSTEP_END - 1e-9:
+            return False, f"only t = {watch.t:.3f} s after {wall_cap:g} s of wall time", final
+        if watch.settled_at is None:
+            th, _ = watch.last
+            return False, f"not at the target at t = {LOCKSTEP_END:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
+        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time; "
+                      f"{LOCKSTEP_END / wall:.2f}x real time)"), final
+    finally:
+        if pd is not None:
+            pd.stop()
+        sim.stop()
+
+
 def one_run(watch: Watch, seconds: float) -> tuple[bool, str]:
-    watch.last, watch.fault = None, ""
+    watch.reset()
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml", params=SIM_PARAMS)
     pd = None
     try:
@@ -89,6 +139,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--seconds", type=float, default=12.0)
+    p.add_argument("--lockstep", action="store_true", help="lockstep runs (10 s of simulation time each)")
+    p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
     a = p.parse_args()
     rclpy.init()
     watch = Watch()
@@ -96,9 +148,14 @@ def main() -> None:
     ex.add_node(watch)
     spinner = spin_in_thread(ex)
     ok = 0
+    finals = set()
     try:
         for k in range(a.runs):
-            success, why = one_run(watch, a.seconds)
+            if a.lockstep:
+                success, why, final = one_lockstep_run(watch, a.delay_steps)
+                finals.add(final)
+            else:
+                success, why = one_run(watch, a.seconds)
             ok += success
             print(f"run {k + 1}: {'ok' if success else 'FAILED'} ({why})", flush=True)
     finally:
@@ -106,8 +163,12 @@ def main() -> None:
         spinner.join(5.0)
         ex.shutdown()
         watch.destroy_node()
-    print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, real time, 1 kHz; "
+    how = (f"lockstep, command_delay_steps {a.delay_steps}" if a.lockstep else "real time")
+    print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
           f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']})")
+    if a.lockstep:
+        print(f"final states at t = {LOCKSTEP_END:g} s: {len(finals)} distinct over {a.runs} runs "
+              f"({'identical' if len(finals) == 1 else 'NOT identical'})")
 
 
 if __name__ == "__main__":

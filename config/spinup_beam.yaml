@@ -37,6 +37,12 @@
     marker_rate: 30.0            # Hz (simulation time) of ~/markers for RViz, 0 = off
     diagnostics_rate: 1.0        # Hz (wall time) of /diagnostics
     real_time_factor: 1.0        # simulated s per wall s; 0 = as fast as possible (use with /clock)
+    lockstep: false              # wait for the controller instead of the wall clock (docs/lockstep.md)
+    lockstep_period: 0.0         # s of simulation time between lockstep wait points, a multiple of 1/publish_rate; 0 = every joint_states sample
+    lockstep_timeout: 1.0        # s of wall time to wait for the controller's answer, then lockstep_timeout_action
+    lockstep_timeout_action: hold  # hold the last command | zero torque | pause
+    command_delay_steps: 0       # lockstep: each answer applied this many steps after its state (loop delay = steps · dt)
+    end_time: 0.0                # s of simulation time at which the run pauses; 0 = run on
     thread_priority: 0           # SCHED_FIFO priority 1–99 of the stepping thread in real time (needs
                                  # CAP_SYS_NICE / an rtprio limit, else a warning); 0 = normal scheduling
     publish_clock: true          # publish /clock with the simulation time

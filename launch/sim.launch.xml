@@ -6,6 +6,7 @@
     ros2 launch flexarm_ros sim.launch.xml
     ros2 launch flexarm_ros sim.launch.xml config:=$(ros2 pkg prefix flexarm_ros)/share/flexarm_ros/config/thick_arm.yaml rviz:=true
     ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd
+    ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd lockstep:=true
 
   robot_state_publisher reads the sim's ~/deflection_joint_states (actuated + passive segment joints,
   remapped from its joint_states input), so TF carries the deformed arm and every link's tip frame;
@@ -16,6 +17,8 @@
        description="parameter file of the arm and the simulator (config/*.yaml)"/>
   <arg name="rviz" default="false" description="start rviz2 with the shipped view (rviz/flexarm.rviz)"/>
   <arg name="controller" default="none" description="none | pd (the pd_controller example)"/>
+  <arg name="lockstep" default="false"
+       description="the sim waits for the controller's answer to every state instead of the wall clock (docs/lockstep.md)"/>
   <arg name="use_sim_time" default="false" description="robot_state_publisher, rviz2 and the controller run on /clock"/>
   <arg name="pd_target" default="[0.6, -0.8]" description="pd_controller target, rad"/>
   <arg name="pd_kp" default="[5.0, 0.5]" description="pd_controller kp, N m/rad (the README's thick-arm recipe)"/>
@@ -23,6 +26,7 @@
 
   <node pkg="flexarm_ros" exec="sim" name="flexarm_sim" output="screen">
     <param from="$(var config)"/>
+    <param name="lockstep" value="$(var lockstep)"/>
   </node>
 
   <node pkg="robot_state_publisher" exec="robot_state_publisher" name="robot_state_publisher" output="screen">

@@ -56,6 +56,10 @@ class SimSettings:
     feedforward: bool = True          #: add rigid-body inverse-dynamics torque to the servo
     effort_limit: tuple = ()          #: |τ| clamp per joint, N m (0 = none; empty: none anywhere)
     divergence_limit: float = 0.5     #: tip deflection / link length that counts as divergence
+    #: torque pulses at the joints, ((t_start, t_end, (τ_1 … τ_N)), …): s of simulation time and N m, added
+    #: to the commanded torque while t_start ≤ t < t_end (in servo modes to the drive's feed-forward, inside
+    #: its clamp); an external disturbance for controller tests; /joint_states effort includes it
+    disturbance: tuple = ()
 
 
 @dataclass
@@ -93,6 +97,10 @@ class Simulator:
         self.kp = np.asarray(settings.kp, dtype=float)
         self.kd = np.asarray(settings.kd, dtype=float)
         self.set_effort_limit(settings.effort_limit)
+        self.disturbance = [(float(a), float(b), np.asarray(tau, dtype=float)) for a, b, tau in settings.disturbance]
+        for k, (a, b, tau) in enumerate(self.disturbance):
+            if tau.shape != (N,) or not b > a:
+                raise ValueError(f"disturbance[{k}]: need t_start < t_end and {N} torques, got {a}, {b}, {tau}")
         self.reset()
 
     def set_effort_limit(self, limit) -> None:
@@ -238,12 +246,17 @@ class Simulator:
         tau = None
         servo = None
         traj = self.trajectory
+        pulse = None
+        for a, b, d in self.disturbance:
+            if a <= st.t < b:
+                pulse = d if pulse is None else pulse + d
         if traj is not None and s.trajectory_mode == "exact":
             motion = traj
         elif traj is not None:
-            servo = self._servo(*traj(t1))
+            servo = self._servo(*traj(t1), tau_extra=pulse)
         elif self.setpoint is not None:
-            servo = self._servo(self.setpoint, np.zeros(self.N), None, self.tau_cmd)
+            servo = self._servo(self.setpoint, np.zeros(self.N), None,
+                                self.tau_cmd if pulse is None else self.tau_cmd + pulse)
         else:
             timeout = s.command_timeout
             if (timeout > 0 and self.status.mode == "torque" and self.status.watchdog_armed
@@ -254,13 +267,15 @@ class Simulator:
                 if s.timeout_action == "hold":
                     self.hold_position = st.Q[: self.N].copy()
             if self.status.watchdog_tripped and self.hold_position is not None:
-                servo = self._servo(self.hold_position, np.zeros(self.N), None)
+                servo = self._servo(self.hold_position, np.zeros(self.N), None, pulse)
             elif self.status.watchdog_tripped:
                 tau = np.zeros(self.N)
             else:
                 tau = self.tau_cmd
         if tau is not None:
             tau = np.minimum(np.maximum(tau, -self._clip), self._clip)
+            if pulse is not None:  # external: not the motor's, so not within its limit
+                tau = tau + pulse
         try:  # on a fault the stepper leaves st at the last valid state
             self.stepper.step(st, tau=tau, motion=motion, servo=servo)
         except SimulationFault as exc:

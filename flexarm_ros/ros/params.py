@@ -85,6 +85,8 @@ SIM_PARAMETERS = (
     Spec("command_delay_steps", 0, "lockstep: apply each answer this many steps after the state it answers "
          "(a deterministic loop delay of command_delay_steps·dt)", 0, 100000),
     Spec("end_time", 0.0, "pause when the simulation time reaches this, s (0: run on)", 0.0, 1e9),
+    Spec("disturbance", [], "torque pulses at the joints for controller tests, groups of 2 + N values: t_start s, "
+         "t_end s, then one torque per joint, N m, added while t_start ≤ t < t_end (unset: none)"),
     Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
     Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
     Spec("command_timeout", 0.5, "watchdog: s of simulation time without a torque command (0: off)", 0.0, 1e6,
@@ -160,7 +162,8 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                            command_timeout=values["command_timeout"], timeout_action=values["timeout_action"],
                            trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
                            kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
-                           effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"])
+                           effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"],
+                           disturbance=disturbance_pulses(values.get("disturbance") or [], N))
     every["lockstep"] = every["joint_states"]
     if values["lockstep_period"] > 0:
         period = values["lockstep_period"]
@@ -176,6 +179,23 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                                       "frame_id", "lockstep", "lockstep_timeout", "lockstep_timeout_action",
                                       "command_delay_steps", "end_time")}}
     return chain, settings, node
+
+
+def disturbance_pulses(flat, n_joints: int) -> tuple:
+    """((t_start, t_end, (τ…)), …) from the flat parameter [t_start, t_end, τ_1 … τ_N, …]; ConfigError names the pulse."""
+    flat = [float(x) for x in flat]
+    group = 2 + n_joints
+    if len(flat) % group:
+        raise ConfigError(f"disturbance: {len(flat)} values is not a whole number of pulses of {group} "
+                          f"(t_start, t_end and {n_joints} torques)")
+    out = []
+    for k in range(0, len(flat), group):
+        a, b, *tau = flat[k:k + group]
+        if not all(math.isfinite(x) for x in flat[k:k + group]) or not 0 <= a < b:
+            raise ConfigError(f"disturbance[{k // group}]: need finite values and 0 <= t_start < t_end, "
+                              f"got {flat[k:k + group]}")
+        out.append((a, b, tuple(tau)))
+    return tuple(out)
 
 
 def steps_per(values: dict, name: str, dt: float) -> int:

@@ -59,6 +59,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
@@ -186,6 +187,8 @@ class SimNode(Node):
                 default = [float(s.default)] * N
             elif s.name == "joint_names":
                 default = [f"joint{i + 1}" for i in range(N)]
+            elif s.name == "disturbance":  # an empty list carries no type: declared as a double array, unset
+                default = Parameter.Type.DOUBLE_ARRAY
             else:
                 default = s.default
             declare(s.name, default, s)

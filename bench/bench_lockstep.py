@@ -1,0 +1,171 @@
+"""Lockstep benchmark: closed-loop steps per wall second with pd_controller in another process, the round
+trip, where the time goes, and the loop delay the README recipe tolerates.
+
+    python bench/bench_lockstep.py [--seconds 5] [--runs 3]      # throughput (simulated seconds per run)
+    python bench/bench_lockstep.py --sweep-delay [--max 64]       # largest command_delay_steps that still settles
+
+Throughput: the sim (thick arm, 1 % damping, lockstep, 1 kHz) and pd_controller (the README recipe)
+as two processes; a listener here records each /joint_states arrival. Printed per run: steps per
+wall second, the step-to-step period at the listener (p50 / p99: one round trip, sim → controller →
+sim), and the sim's own split from /diagnostics: stepping + publishing (loop_busy_s) against waiting
+for the answer (lockstep_wait_s: DDS both ways and the controller's computation).
+
+Sweep: the recipe with command_delay_steps d (each answer applied d steps after the state it
+answers), 10 s of simulation time; d doubles until two in a row fail, then the gap is bisected;
+prints the largest d that settles — "stable up to d ms of loop delay" at dt = 1 ms.
+Every figure says which machine it came from (the speed of a 10⁷-iteration Python loop).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "test"))
+sys.path.insert(0, str(ROOT / "bench"))
+
+from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
+
+ensure_loopback()
+os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)
+
+import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from controller_runs import PD_PARAMS, SIM_PARAMS, Watch, one_lockstep_run  # noqa: E402
+from rosutil import SimProcess, spin_in_thread  # noqa: E402
+
+
+def machine() -> str:
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(10_000_000):
+        s += i
+    return f"this machine: a 10^7-iteration `s += i` loop takes {time.perf_counter() - t0:.2f} s, {os.cpu_count()} cores"
+
+
+class Listener(Node):
+    def __init__(self):
+        super().__init__("flexarm_bench_lockstep")
+        self.arrivals: list = []
+        self.diag: dict = {}
+        self.create_subscription(JointState, "/joint_states", self._js, 10000)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
+
+    def _js(self, m, info):
+        self.arrivals.append((info["received_timestamp"] * 1e-9, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
+
+    def _diag(self, m):
+        self.diag = {kv.key: kv.value for kv in m.status[0].values}
+
+
+def throughput(node: Listener, seconds: float) -> dict:
+    node.arrivals, node.diag = [], {}
+    sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
+                     params={**SIM_PARAMS, "lockstep": True, "end_time": seconds, "diagnostics_rate": 10.0})
+    pd = None
+    try:
+        while not node.arrivals:
+            time.sleep(0.05)
+        pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
+        while not node.arrivals or node.arrivals[-1][1] < seconds - 1e-9:
+            time.sleep(0.05)
+        while node.diag.get("state") != "paused":
+            time.sleep(0.05)
+        diag = dict(node.diag)
+    finally:
+        if pd is not None:
+            pd.stop()
+        sim.stop()
+    run = [a for a in node.arrivals if a[1] > 0]
+    seen, uniq = set(), []
+    for a in run:
+        if a[1] not in seen:
+            seen.add(a[1])
+            uniq.append(a)
+    # skip the first 0.2 s of simulation time (the controller's first callbacks, caches)
+    steady = [a for a in uniq if a[1] >= 0.2]
+    wall = np.array([a[0] for a in steady])
+    period = np.diff(wall) * 1e3
+    steps = int(diag["steps"])
+    return {"steps_per_s": (len(steady) - 1) / (wall[-1] - wall[0]), "p50": np.percentile(period, 50),
+            "p99": np.percentile(period, 99), "busy_ms": 1e3 * float(diag["loop_busy_s"]) / steps,
+            "wait_ms": 1e3 * float(diag["lockstep_wait_s"]) / steps, "steps": steps,
+            "timeouts": diag["lockstep_timeouts"], "stale": diag["lockstep_stale_commands"]}
+
+
+def sweep(watch: Watch, d_max: int) -> None:
+    results: dict[int, bool] = {}
+
+    def trial(d: int) -> bool:
+        if d not in results:
+            ok, why, _ = one_lockstep_run(watch, d)
+            results[d] = ok
+            print(f"| {d} | {d} ms | {'settles' if ok else 'FAILS'} | {why} |", flush=True)
+        return results[d]
+
+    print("| command_delay_steps | loop delay (dt 1 ms) | result | detail |\n|---|---|---|---|")
+    d, fails, last_ok = 0, 0, None
+    while d <= d_max and fails < 2:
+        if trial(d):
+            last_ok, fails = d, 0
+        else:
+            fails += 1
+        d = 1 if d == 0 else 2 * d
+    if last_ok is None:
+        print("the recipe does not settle even without delay")
+        return
+    first_fail = min((k for k, ok in results.items() if not ok and k > last_ok), default=None)
+    lo, hi = last_ok, first_fail
+    while hi is not None and hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if trial(mid) else (lo, mid)
+    best = lo  # the largest delay that settles below the first one that fails
+    print(f"\nthe README recipe settles with up to {best} steps = {best} ms of loop delay "
+          f"(lockstep, deterministic; first failure tried: {hi if hi is not None else f'none up to {d_max}'})")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per throughput run")
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--sweep-delay", action="store_true")
+    p.add_argument("--max", type=int, default=64, help="sweep: largest command_delay_steps tried")
+    a = p.parse_args()
+    print(machine(), flush=True)
+    rclpy.init()
+    node = Watch() if a.sweep_delay else Listener()
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    spinner = spin_in_thread(ex)
+    try:
+        if a.sweep_delay:
+            sweep(node, a.max)
+            return
+        print(f"thick arm, 1 % damping, lockstep at every 1 ms step, pd_controller in another process, "
+              f"{a.seconds:g} s of simulation time per run")
+        print("| run | closed-loop steps per wall s | step period at the listener p50 / p99 | "
+              "sim: stepping + publishing per step | sim: waiting for the answer per step | timeouts / stale |")
+        print("|---|---|---|---|---|---|")
+        for k in range(a.runs):
+            r = throughput(node, a.seconds)
+            print(f"| {k + 1} | {r['steps_per_s']:.0f} | {r['p50']:.3f} / {r['p99']:.3f} ms | {r['busy_ms']:.3f} ms | "
+                  f"{r['wait_ms']:.3f} ms | {r['timeouts']} / {r['stale']} |", flush=True)
+    finally:
+        rclpy.try_shutdown()
+        spinner.join(5.0)
+        ex.shutdown()
+        node.destroy_node()
+
+
+if __name__ == "__main__":
+    main()

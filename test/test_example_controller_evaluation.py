@@ -1,0 +1,63 @@
+"""How to test your own controller: copy this file, put your node's command line in CONTROLLER.
+
+`evaluate` runs the scenario in lockstep (the sim waits for your controller's answer to every state),
+so the metrics are the same on every machine and a threshold is a real verdict, not a race. The run
+leaves a bag, a plot and metrics.json in the output directory for when a threshold fails.
+"""
+import math
+import sys
+
+import pytest
+
+from flexarm_ros.evaluate import Scenario, evaluate, run_metrics
+
+from conftest import ROOT
+
+#: your controller; {target} is replaced by the scenario's target
+CONTROLLER = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p target:='{{target}}' "
+              "-p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'")
+
+
+def test_the_pd_example_settles_on_the_thick_arm(tmp_path):
+    scenario = Scenario(target=[0.6, -0.8], duration=4.0,
+                        sim_params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01})
+    result = evaluate(scenario, CONTROLLER, config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path,
+                      maxima={"settling_time": 3.0, "overshoot": 1.0, "faults": 0, "lockstep_timeouts": 0})
+    assert result.failed == [], (result.failed, result.metrics)
+    m = result.metrics
+    assert m["steady_state_error"] < 5e-3 and m["peak_torque"] > 0.5  # it moved, and arrived
+    assert (tmp_path / "run.png").stat().st_size > 10_000 and (tmp_path / "metrics.json").exists()
+
+
+def test_a_torque_pulse_shows_in_the_metrics_and_a_threshold_can_fail(tmp_path):
+    """A 0.3 s, 1 N m pulse on joint 1 after the arm has settled: it must leave the band and come back."""
+    scenario = Scenario(target=[0.6, -0.8], duration=5.0, tolerance=5e-3,
+                        disturbances=[{"start": 3.5, "end": 3.8, "torque": [1.0, 0.0]}],
+                        sim_params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01})
+    result = evaluate(scenario, CONTROLLER, config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path,
+                      maxima={"settling_time": 3.0})
+    assert result.metrics["settling_time"] > 3.5  # knocked out of the band by the pulse
+    assert result.failed and result.failed[0].startswith("settling_time = ")
+    assert result.metrics["peak_torque"] >= 1.0
+
+
+def test_the_metrics_against_a_closed_form_response():
+    """A second-order step response θ(t) = 1 − e^(−ζωt)(cos ω_d t + ζ/√(1−ζ²) sin ω_d t): overshoot
+    e^(−πζ/√(1−ζ²)) and the 10–90 % rise time, computed from the samples."""
+    import numpy as np
+
+    from flexarm_ros.records import columns
+
+    zeta, wn = 0.3, 10.0
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    t = np.arange(0, 5, 1e-4)
+    th = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+    cols = columns(1)
+    data = np.zeros((t.size, len(cols)))
+    data[:, 0], data[:, cols.index("theta1")] = t, th
+    m = run_metrics(cols, data, [1.0], [0.0], 0.02)
+    assert m["overshoot"] == pytest.approx(math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)), rel=1e-4)
+    k10, k90 = np.flatnonzero(th >= 0.1)[0], np.flatnonzero(th >= 0.9)[0]
+    assert m["rise_time"] == pytest.approx(t[k90] - t[k10], abs=1e-12)
+    # 2 % settling: the last time the envelope-bounded response leaves the band
+    assert abs(th[t >= m["settling_time"]] - 1).max() <= 0.02 < abs(th[t < m["settling_time"]][-1] - 1)
