@@ -11,7 +11,7 @@ sim), and the sim's own split from /diagnostics: stepping + publishing (loop_bus
 for the answer (lockstep_wait_s: DDS both ways and the controller's computation).
 
 Sweep: the recipe with command_delay_steps d (each answer applied d steps after the state it
-answers), 10 s of simulation time; d doubles until two in a row fail, then the gap is bisected;
+answers), 10 s of simulation time (--sim-seconds); d doubles until two in a row fail, then the gap is bisected;
 prints the largest d that settles — "stable up to d ms of loop delay" at dt = 1 ms.
 Every figure says which machine it came from (the speed of a 10⁷-iteration Python loop).
 """
@@ -103,12 +103,12 @@ def throughput(node: Listener, seconds: float) -> dict:
             "timeouts": diag["lockstep_timeouts"], "stale": diag["lockstep_stale_commands"]}
 
 
-def sweep(watch: Watch, d_max: int) -> None:
+def sweep(watch: Watch, d_max: int, end: float) -> None:
     results: dict[int, bool] = {}
 
     def trial(d: int) -> bool:
         if d not in results:
-            ok, why, _ = one_lockstep_run(watch, d)
+            ok, why, _ = one_lockstep_run(watch, d, end=end)
             results[d] = ok
             print(f"| {d} | {d} ms | {'settles' if ok else 'FAILS'} | {why} |", flush=True)
         return results[d]
@@ -140,6 +140,7 @@ def main() -> None:
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--sweep-delay", action="store_true")
     p.add_argument("--max", type=int, default=64, help="sweep: largest command_delay_steps tried")
+    p.add_argument("--sim-seconds", type=float, default=10.0, help="sweep: simulated seconds per trial")
     a = p.parse_args()
     print(machine(), flush=True)
     rclpy.init()
@@ -149,7 +150,7 @@ def main() -> None:
     spinner = spin_in_thread(ex)
     try:
         if a.sweep_delay:
-            sweep(node, a.max)
+            sweep(node, a.max, a.sim_seconds)
             return
         print(f"thick arm, 1 % damping, lockstep at every 1 ms step, pd_controller in another process, "
               f"{a.seconds:g} s of simulation time per run")

@@ -75,11 +75,12 @@ class Watch(Node):
 LOCKSTEP_END = 10.0  #: s of simulation time of a lockstep run
 
 
-def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0) -> tuple[bool, str, tuple]:
-    """(success, why, final (θ, θ̇)) of the recipe in lockstep to LOCKSTEP_END s of simulation time."""
+def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0,
+                     end: float = LOCKSTEP_END) -> tuple[bool, str, tuple]:
+    """(success, why, final (θ, θ̇)) of the recipe in lockstep to `end` s of simulation time."""
     watch.reset()
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
-                     params={**SIM_PARAMS, "lockstep": True, "end_time": LOCKSTEP_END, "command_delay_steps": delay_steps})
+                     params={**SIM_PARAMS, "lockstep": True, "end_time": end, "command_delay_steps": delay_steps})
     pd = None
     try:
         t0 = time.monotonic()
@@ -89,19 +90,19 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
             return False, f"no joint states from the sim within 120 s:\n{sim.output()[-2000:]}", ()
         pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
         t0 = time.monotonic()
-        while time.monotonic() - t0 < wall_cap and watch.t < LOCKSTEP_END - 1e-9 and not watch.fault:
+        while time.monotonic() - t0 < wall_cap and watch.t < end - 1e-9 and not watch.fault:
             time.sleep(0.05)
         wall = time.monotonic() - t0
         final = tuple(watch.last[0]) + tuple(watch.last[1])
         if watch.fault:
             return False, f"fault at t = {watch.t:.3f} s: {watch.fault}", final
-        if watch.t < LOCKSTEP_END - 1e-9:
+        if watch.t < end - 1e-9:
             return False, f"only t = {watch.t:.3f} s after {wall_cap:g} s of wall time", final
         if watch.settled_at is None:
             th, _ = watch.last
-            return False, f"not at the target at t = {LOCKSTEP_END:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
+            return False, f"not at the target at t = {end:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
         return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time; "
-                      f"{LOCKSTEP_END / wall:.2f}x real time)"), final
+                      f"{end / wall:.2f}x real time)"), final
     finally:
         if pd is not None:
             pd.stop()
@@ -141,6 +142,7 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=12.0)
     p.add_argument("--lockstep", action="store_true", help="lockstep runs (10 s of simulation time each)")
     p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
+    p.add_argument("--sim-seconds", type=float, default=LOCKSTEP_END, help="lockstep: simulated seconds per run")
     a = p.parse_args()
     rclpy.init()
     watch = Watch()
@@ -152,7 +154,7 @@ def main() -> None:
     try:
         for k in range(a.runs):
             if a.lockstep:
-                success, why, final = one_lockstep_run(watch, a.delay_steps)
+                success, why, final = one_lockstep_run(watch, a.delay_steps, end=a.sim_seconds)
                 finals.add(final)
             else:
                 success, why = one_run(watch, a.seconds)
@@ -167,7 +169,7 @@ def main() -> None:
     print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
           f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']})")
     if a.lockstep:
-        print(f"final states at t = {LOCKSTEP_END:g} s: {len(finals)} distinct over {a.runs} runs "
+        print(f"final states at t = {a.sim_seconds:g} s: {len(finals)} distinct over {a.runs} runs "
               f"({'identical' if len(finals) == 1 else 'NOT identical'})")
 
 
