@@ -10,11 +10,15 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 ROOT = Path(__file__).resolve().parents[1]
+#: s: the least any wait for an event may take before it fails (machines differ run to run by 5x and
+#: more, and CI may run beside other work); waits are for events that must come, so only failures wait long
+EVENT_CAP = 300.0
 
 
 def stamp_s(msg) -> float:
@@ -86,6 +90,9 @@ class Probe(Node):
         self.create_subscription(DiagnosticArray, "/diagnostics", self.diags.append, 100)
 
     def spin_until(self, predicate, timeout: float = 20.0, what: str = "condition") -> None:
+        """Spin until predicate() holds. timeout is a cap, never a verdict: it is raised to EVENT_CAP, so an
+        event that comes late on a slow or loaded machine still passes (a test that fails takes longer)."""
+        timeout = max(timeout, EVENT_CAP)
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             self.drain()
@@ -110,9 +117,17 @@ class Probe(Node):
         self.spin_until(lambda: pub.get_subscription_count() > 0, timeout, f"a subscriber on {topic}")
         return pub
 
+    def send(self, pub, msg) -> None:
+        """Publish and wait until the reader has acknowledged it (an event, not a sleep): the sample is in
+        the sim's queue, so a service request sent next is served after it (rclpy's executor takes
+        ready subscriptions before ready services)."""
+        pub.publish(msg)
+        if not pub.wait_for_all_acked(Duration(seconds=EVENT_CAP)):
+            raise AssertionError(f"{pub.topic_name}: not acknowledged within {EVENT_CAP:g} s")
+
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         cli = self.create_client(srv_type, f"{self.sim}/{name}")
-        if not cli.wait_for_service(timeout_sec=timeout):
+        if not cli.wait_for_service(timeout_sec=max(timeout, EVENT_CAP)):
             raise AssertionError(f"service {self.sim}/{name} not available")
         fut = cli.call_async(request)
         self.spin_until(fut.done, timeout, f"reply of {name}")
@@ -127,6 +142,7 @@ class Probe(Node):
         return {"level": level, "message": st.message, **{kv.key: kv.value for kv in st.values}}
 
     def wait_for_sim(self, proc: SimProcess, timeout: float = 30.0) -> None:
+        timeout = max(timeout, EVENT_CAP)  # a cold numba cache compiles for ~10-60 s first
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             rclpy.spin_once(self, timeout_sec=0.05)
@@ -139,6 +155,7 @@ class Probe(Node):
 
 def wait_for_line(path: Path, text: str, timeout: float) -> None:
     """Until the log file at path contains text (a subprocess writing it), else AssertionError with its tail."""
+    timeout = max(timeout, EVENT_CAP)
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if text in path.read_text():

@@ -159,8 +159,7 @@ def test_published_deflection_joints_put_the_urdf_tip_on_the_published_end_effec
     try:
         probe.wait_for_sim(sim)
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
-        pub.publish(Float64MultiArray(data=[150.0, -15.0]))
-        probe.spin_for(0.3)
+        probe.send(pub, Float64MultiArray(data=[150.0, -15.0]))
         for _ in range(300):  # 0.3 s of a hard start: both links bend
             assert probe.call(Trigger, "step", Trigger.Request()).success
         probe.spin_until(lambda: round(0.3 * 1e6) in defl and round(0.3 * 1e6) in poses, 20, "the t = 0.3 s samples")

@@ -84,7 +84,9 @@ def test_colcon_build_installs_ros2_run_layout_and_the_installed_sim_starts(tmp_
                             stderr=subprocess.STDOUT, text=True)
     probe = Probe()
     try:
-        probe.spin_until(lambda: len(probe.states) > 10 or proc.poll() is not None, 60, "installed sim")
+        # an event, not seconds: a fresh install compiles the step kernel on its first start (numba's cache
+        # is per source path), ~10 s on one machine and ~50 s on a slower one; the cap is not the verdict
+        probe.spin_until(lambda: len(probe.states) > 10 or proc.poll() is not None, 900, "installed sim")
         assert proc.poll() is None
         assert list(probe.states[-1].name) == ["joint1", "joint2"]
     finally:
@@ -93,3 +95,4 @@ def test_colcon_build_installs_ros2_run_layout_and_the_installed_sim_starts(tmp_
         out, _ = proc.communicate(timeout=20)
     assert proc.returncode == 0, out
     assert "2-link arm" in out
+    assert "compiling the step kernel" in out  # a cold first start says what it is doing

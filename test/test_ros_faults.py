@@ -54,8 +54,8 @@ def test_every_event_kind_in_every_order_through_the_loop_and_step(probe):
         assert probe.last_diag()["level"] == 2
         # in fault: the last valid state keeps coming (10 Hz), finite; commands are refused with the reason
         n = len(probe.states)
-        probe.spin_for(0.6)
-        assert len(probe.states) - n >= 3 and finite_states(probe)
+        probe.spin_until(lambda: len(probe.states) - n >= 3, 30, "three republications in fault")
+        assert finite_states(probe)
         rejected = int(probe.last_diag()["rejected_commands"])
         eff.publish(Float64MultiArray(data=[1.0, 0.0]))
         probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", 0)) > rejected, 10, "refusal")
@@ -69,8 +69,7 @@ def test_every_event_kind_in_every_order_through_the_loop_and_step(probe):
         eff.publish(Float64MultiArray(data=[0.5, 0.0]))  # cleared (INFO)
         probe.spin_until(lambda: probe.last_diag().get("watchdog_tripped") == "False", 20, "cleared")
         assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
-        eff.publish(Float64MultiArray(data=[1e300, 0.0]))
-        probe.spin_for(0.2)
+        probe.send(eff, Float64MultiArray(data=[1e300, 0.0]))
         r = probe.call(Trigger, "step", Trigger.Request())
         assert not r.success and ("non-finite" in r.message or "divergence" in r.message)
         assert probe.call(Trigger, "reset", Trigger.Request()).success

@@ -54,8 +54,7 @@ def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
                                    stdout=f, stderr=subprocess.STDOUT, text=True)
         wait_for_line(log, "recording", 30)  # said once every subscription has met its publisher
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
-        pub.publish(Float64MultiArray(data=[40.0, -3.0]))
-        probe.spin_for(0.2)
+        probe.send(pub, Float64MultiArray(data=[40.0, -3.0]))
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 10.0, 120, "10 s of sim time")
         assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success

@@ -90,8 +90,7 @@ def test_torque_command_reproduces_the_offline_core_run(probe):
     try:
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         for _ in range(10):
-            pub.publish(Float64MultiArray(data=[60.0, -4.0]))
-            probe.spin_for(0.05)
+            probe.send(pub, Float64MultiArray(data=[60.0, -4.0]))
         probe.states.clear()
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         collect_until(probe, 1.0)
@@ -135,8 +134,7 @@ def test_trajectory_is_tracked(probe, mode):
     try:
         pub = probe.publisher(JointTrajectory, "/flexarm_sim/joint_trajectory")
         # joints named in the reverse order: the node must map them by name
-        pub.publish(trajectory(["joint2", "joint1"], [0.5, 1.0], [[0.2, 1.2], [0.4, 1.0]], [[0.4, -0.4], [0.0, 0.0]]))
-        probe.spin_for(0.3)
+        probe.send(pub, trajectory(["joint2", "joint1"], [0.5, 1.0], [[0.2, 1.2], [0.4, 1.0]], [[0.4, -0.4], [0.0, 0.0]]))
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         collect_until(probe, 2.0)
     finally:
@@ -161,8 +159,7 @@ def test_reset_pause_and_single_step(probe):
         probe.spin_until(lambda: stamp_s(probe.states[-1]) >= 0.003 - 1e-9, 5, "three steps")
         assert stamp_s(probe.states[-1]) == pytest.approx(0.003, abs=1e-9)
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
-        pub.publish(Float64MultiArray(data=[0.05, 0.0]))
-        probe.spin_for(0.2)
+        probe.send(pub, Float64MultiArray(data=[0.05, 0.0]))
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         probe.spin_until(lambda: stamp_s(probe.states[-1]) > 0.3, 10, "running")
         assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
@@ -188,8 +185,7 @@ def test_bad_commands_are_rejected_and_the_last_valid_one_stays(probe):
         eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         traj = probe.publisher(JointTrajectory, "/flexarm_sim/joint_trajectory")
         js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
-        eff.publish(Float64MultiArray(data=[0.02, 0.0]))
-        probe.spin_for(0.3)
+        probe.send(eff, Float64MultiArray(data=[0.02, 0.0]))
         bad = [
             (eff, Float64MultiArray(data=[1.0, 2.0, 3.0])),                                  # wrong length
             (eff, Float64MultiArray(data=[float("nan"), 0.0])),                              # NaN
@@ -198,9 +194,9 @@ def test_bad_commands_are_rejected_and_the_last_valid_one_stays(probe):
             (traj, trajectory(["joint1", "joint2"], [], [])),                               # empty
             (traj, trajectory(["joint1", "elbow"], [1.0], [[0.0, 0.0]])),                    # unknown joint
         ]
-        for pub, msg in bad:
-            pub.publish(msg)
-            probe.spin_for(0.1)
+        for k, (pub, msg) in enumerate(bad):  # one at a time: the last rejection is the last one sent
+            probe.send(pub, msg)
+            probe.spin_until(lambda: probe.last_diag().get("rejected_commands") == str(k + 1), 10, f"rejection {k + 1}")
         probe.diags.clear()
         probe.spin_until(lambda: probe.last_diag().get("rejected_commands") == str(len(bad)), 10,
                          "six rejections in /diagnostics")
@@ -208,8 +204,8 @@ def test_bad_commands_are_rejected_and_the_last_valid_one_stays(probe):
         assert d["state"] == "running" and d["mode"] == "torque"
         assert "joint_names[1]: unknown joint 'elbow'" in d["last_rejection"]
         n = len(probe.states)
-        probe.spin_for(0.5)
-        assert len(probe.states) > n + 100 and proc.alive()                              # lives on
+        probe.spin_until(lambda: len(probe.states) > n + 100, 30, "100 more states")            # lives on
+        assert proc.alive()
         out = proc.output()
         for needle in ("data: expected 2 values", "data[0]: not finite", "name[1]: unknown joint 'wrist'",
                        "points[1].time_from_start", "points: empty trajectory"):
@@ -277,8 +273,7 @@ def test_joint_state_commands_drive_the_servo_like_joint_state_topic_hardware_in
     proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0}, THICK)
     try:
         pub = probe.publisher(JointState, "/flexarm_sim/joint_commands")
-        pub.publish(JointState(name=["joint2", "joint1"], position=[0.2, 1.2]))
-        probe.spin_for(0.3)
+        probe.send(pub, JointState(name=["joint2", "joint1"], position=[0.2, 1.2]))
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         collect_until(probe, 2.0)
     finally:

@@ -29,8 +29,7 @@ import threading
 import time
 from collections import deque
 
-from rclpy.callback_groups import CallbackGroup
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from .direct import DirectReader
 
 
 class LockstepGate:
@@ -149,49 +148,26 @@ class LockstepGate:
         return out
 
 
-class NeverExecuted(CallbackGroup):
-    """A callback group the executor neither waits on nor runs: its entities are read by CommandInbox."""
-
-    def can_execute(self, entity) -> bool:
-        return False
-
-    def beginning_execution(self, entity) -> bool:
-        return False
-
-    def ending_execution(self, entity) -> None:
-        pass
-
-
 class CommandInbox:
-    """The command subscriptions, read by the stepping thread: an rcl wait set and direct takes.
+    """The command subscriptions, read by the stepping thread (direct.DirectReader: no executor).
 
-    subscriptions: (rclpy Subscription created in a NeverExecuted group, parse) pairs; parse(msg)
-    returns (stamp_ns or None, apply, topic) or None for a rejected message (it reports why).
+    subscriptions: (rclpy Subscription created in a direct.NeverExecuted group, parse) pairs;
+    parse(msg) returns (stamp_ns or None, apply, topic), or None for a rejected message (it says why).
     """
 
     def __init__(self, context, subscriptions):
-        self.context = context
-        self.subs = list(subscriptions)
-        self.guard = _rclpy.GuardCondition(context.handle)
-        self.wait_set = _rclpy.WaitSet(len(self.subs), 1, 0, 0, 0, 0, context.handle)
+        self.reader = DirectReader(context, subscriptions)
 
     def wake(self) -> None:
-        self.guard.trigger_guard_condition()
+        self.reader.wake()
 
     def poll(self, timeout: float, offer) -> None:
         """Wait up to timeout s (GIL released) for a sample on any command topic; offer every one queued."""
-        ws = self.wait_set
-        with self.context.handle:
-            ws.clear_entities()
-            for sub, _ in self.subs:
-                ws.add_subscription(sub.handle)
-            ws.add_guard_condition(self.guard)
-            ws.wait(max(0, int(timeout * 1e9)))
-        for sub, parse in self.subs:
-            with sub.handle:
-                while (got := sub.handle.take_message(sub.msg_type, False)) is not None:
-                    msg, info = got
-                    parsed = parse(msg)
-                    if parsed is not None:
-                        stamp_ns, apply, topic = parsed
-                        offer(stamp_ns, info["received_timestamp"], apply, topic)
+        def handle(parse, msg, info):
+            parsed = parse(msg)
+            if parsed is not None:
+                stamp_ns, apply, topic = parsed
+                offer(stamp_ns, info["received_timestamp"], apply, topic)
+
+        self.reader.wait(timeout)
+        self.reader.take_all(handle)

@@ -16,16 +16,18 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 
 import numpy as np
 
 from ..core.trajectories import paper_maneuver
 from .dds import ensure_loopback
+from .direct import DirectReader, NeverExecuted
 
 import rclpy  # noqa: E402
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -71,13 +73,19 @@ class PDController(Node):
             if len(getattr(self, name)) != N:
                 raise ValueError(f"{name}: need {N} values (one per joint)")
         self.pub = self.create_publisher(Float64MultiArray, f"{sim}/effort_commands", 10)
-        self.create_subscription(JointState, "joint_states", self._on_state, 10)
+        # the state topics are read by the main thread directly (direct.py: a fraction of an executor's
+        # cost per message, which is most of a lockstep round trip); the executor serves the parameters
+        group = NeverExecuted()
+        subs = [(self.create_subscription(JointState, "joint_states", self._on_state, 10, callback_group=group),
+                 self._on_state)]
         self.tip = np.zeros(N)
         self.tip_rate = np.zeros(N)
         self._tip_t = [None] * N
         for i, ln in enumerate(self.link_names):
-            self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection",
-                                     lambda m, i=i: self._on_tip(i, m), 10)
+            cb = (lambda m, i=i: self._on_tip(i, m))
+            subs.append((self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection", cb, 10,
+                                                  callback_group=group), cb))
+        self.reader = DirectReader(self.context, subs)
         self._answered = None  #: (stamp, θ, θ̇) of the last state answered
         self.t0 = None
         self.motion = None
@@ -119,6 +127,13 @@ class PDController(Node):
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
 
 
+def _spin(executor) -> None:
+    try:
+        executor.spin()
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+
+
 def main(args=None) -> int:
     ensure_loopback()
     rclpy.init(args=args)
@@ -128,8 +143,14 @@ def main(args=None) -> int:
         print(f"pd_controller: configuration error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 1
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
+    spinner.start()
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            node.reader.wait(0.1)
+            node.reader.take_all(lambda callback, msg, _info: callback(msg))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy taking a message while the context shuts down (Ctrl-C from a launch file)
@@ -137,8 +158,10 @@ def main(args=None) -> int:
             raise
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        node.destroy_node()
         rclpy.try_shutdown()
+        spinner.join(5.0)
+        executor.shutdown()
+        node.destroy_node()
     return 0
 
 

@@ -49,7 +49,8 @@ from ..core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from .dds import ensure_loopback
 from .description import ArmDescription
-from .lockstep import CommandInbox, LockstepGate, NeverExecuted
+from .direct import NeverExecuted
+from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
 from .params import LINK_SPECS, SIM_PARAMETERS, SPEC, build_configuration, check_value, default_link
 from .publishers import LEVELS, SimPublishers, stamp_ns
