@@ -57,6 +57,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=4000)
     a = p.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from machine import machine
+
+    print(machine())
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")
     print("| theory | stiffening | basis, modes | dof | compiled µs/step | numpy µs/step | ratio "
           "| compiled µs/eval | numpy µs/eval |")

@@ -42,15 +42,8 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from controller_runs import PD_PARAMS, SIM_PARAMS, Watch, one_lockstep_run  # noqa: E402
+from machine import machine  # noqa: E402
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
-
-
-def machine() -> str:
-    t0 = time.perf_counter()
-    s = 0
-    for i in range(10_000_000):
-        s += i
-    return f"this machine: a 10^7-iteration `s += i` loop takes {time.perf_counter() - t0:.2f} s, {os.cpu_count()} cores"
 
 
 class Listener(Node):

@@ -206,6 +206,9 @@ def main() -> None:
         rclpy.try_shutdown()
     d, gaps, lat = r["diag"], r["gaps"], r["lat"]
     extra = " ".join(a.param or [])
+    from machine import machine
+
+    print(machine())
     print(f"config: {Path(a.config).name} {extra}, real time, {a.seconds:g} s window"
           f"{', beside a CPU-bound process' if a.load else ''}")
     print("| metric | value |")
@@ -230,6 +233,11 @@ def main() -> None:
         ld = r["lat_dds"]
         print(f"| … to its DDS reception at the listener, p50 / p99 / max | {np.percentile(ld, 50):.2f} / "
               f"{np.percentile(ld, 99):.2f} / {ld.max():.2f} ms |")
+        # compare with bench_lockstep.py --sweep-delay: the delay the recipe tolerates, in steps
+        dt_ms = 1e3 * r["period"]
+        print(f"| loop delay this machine gave in real time (command → state at DDS reception) | "
+              f"p50 {np.percentile(ld, 50) / dt_ms:.1f} / p99 {np.percentile(ld, 99) / dt_ms:.1f} / max "
+              f"{ld.max() / dt_ms:.1f} steps of {dt_ms:g} ms (lockstep's command_delay_steps to compare) |")
 
 
 if __name__ == "__main__":

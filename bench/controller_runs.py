@@ -144,6 +144,9 @@ def main() -> None:
     p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
     p.add_argument("--sim-seconds", type=float, default=LOCKSTEP_END, help="lockstep: simulated seconds per run")
     a = p.parse_args()
+    from machine import machine
+
+    print(machine(), flush=True)
     rclpy.init()
     watch = Watch()
     ex = SingleThreadedExecutor()

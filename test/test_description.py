@@ -88,7 +88,9 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
     assert args["config"] == "$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
     assert "config/thin_arm.yaml" in files and "rviz/flexarm.rviz" in files
     rsp_documented = {"robot_description", "use_sim_time", "publish_frequency", "frame_prefix", "ignore_timestamp"}
-    pd_source = (root / "flexarm_ros" / "ros" / "pd_controller_node.py").read_text()
+    from flexarm_ros.ros.pd_controller_node import PARAMETERS as PD_PARAMETERS
+
+    pd_declared = {name for name, _, _ in PD_PARAMETERS}
     package_xml = (root / "package.xml").read_text()
     for node in tree.iter("node"):
         pkg, exe = node.get("pkg"), node.get("exec")
@@ -104,7 +106,7 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
             if exe == "sim":
                 assert name in SPEC or name == "use_sim_time"
             elif exe == "pd_controller":
-                assert name == "use_sim_time" or f'p("{name}"' in pd_source, name
+                assert name == "use_sim_time" or name in pd_declared, name
             elif exe == "robot_state_publisher":
                 assert name in rsp_documented, name
         for r in node.iter("remap"):
