@@ -193,7 +193,8 @@ def test_thread_priority_puts_the_stepping_thread_at_sched_fifo_in_real_time_onl
     probe.diags.clear()
     proc = start_sim(probe, {"thread_priority": 10, "real_time_factor": 0.0})
     try:
-        probe.spin_until(lambda: probe.last_diag().get("thread_priority") is not None, 10, "diagnostics")
+        # this sim's diagnostics (a late sample of the first one may still be queued at the probe)
+        probe.spin_until(lambda: probe.last_diag().get("target_real_time_factor") == "0", 10, "diagnostics")
         assert probe.last_diag()["thread_priority"] == "0"
         assert all(policy != os.SCHED_FIFO for policy, _ in sched_of_threads(proc.proc.pid))
     finally:
