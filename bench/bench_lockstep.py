@@ -8,7 +8,8 @@ Throughput: the sim (thick arm, 1 % damping, lockstep, 1 kHz) and pd_controller 
 as two processes; a listener here records each /joint_states arrival. Printed per run: steps per
 wall second, the step-to-step period at the listener (p50 / p99: one round trip, sim → controller →
 sim), and the sim's own split from /diagnostics: stepping + publishing (loop_busy_s) against waiting
-for the answer (lockstep_wait_s: DDS both ways and the controller's computation).
+for the answer (lockstep_wait_s: DDS both ways and the controller's computation); then the floor:
+the round trip of a bare message between two Python processes on the same DDS profile.
 
 Sweep: the recipe with command_delay_steps d (each answer applied d steps after the state it
 answers), 10 s of simulation time (--sim-seconds); d doubles until two in a row fail, then the gap is bisected;
@@ -33,7 +34,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)
+# its own domain (the echo child of the floor run shares its parent's)
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("FLEXARM_BENCH_DOMAIN") or str(os.getpid() % 200 + 1)
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -59,6 +61,61 @@ class Listener(Node):
 
     def _diag(self, m):
         self.diag = {kv.key: kv.value for kv in m.status[0].values}
+
+
+def echo() -> None:
+    """--echo: answer every /flexarm_bench/ping with the same message on /flexarm_bench/pong (the floor run)."""
+    from std_msgs.msg import Float64MultiArray
+
+    from flexarm_ros.ros.direct import DirectReader, NeverExecuted
+
+    rclpy.init()
+    n = rclpy.create_node("flexarm_bench_echo")
+    pub = n.create_publisher(Float64MultiArray, "/flexarm_bench/pong", 10)
+    sub = n.create_subscription(Float64MultiArray, "/flexarm_bench/ping", lambda m: None, 10,
+                                callback_group=NeverExecuted())
+    reader = DirectReader(n.context, [(sub, None)])
+    try:
+        while rclpy.ok():
+            reader.wait(0.5)
+            reader.take_all(lambda _d, m, _i: pub.publish(m))
+    except KeyboardInterrupt:
+        pass
+
+
+def floor(n_trips: int = 2000) -> tuple[float, float]:
+    """Round trip p50 / p99 (ms) of a bare message between two Python processes over the same DDS
+    profile, no executor on either side and nothing computed: what any lockstep step costs at least."""
+    import subprocess
+
+    from std_msgs.msg import Float64MultiArray
+
+    from flexarm_ros.ros.direct import DirectReader, NeverExecuted
+
+    proc = subprocess.Popen([sys.executable, __file__, "--echo"],
+                            env={**os.environ, "FLEXARM_BENCH_DOMAIN": os.environ["ROS_DOMAIN_ID"]})
+    n = rclpy.create_node("flexarm_bench_ping")
+    try:
+        pub = n.create_publisher(Float64MultiArray, "/flexarm_bench/ping", 10)
+        sub = n.create_subscription(Float64MultiArray, "/flexarm_bench/pong", lambda m: None, 10,
+                                    callback_group=NeverExecuted())
+        reader = DirectReader(n.context, [(sub, None)])
+        while pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        msg, trips = Float64MultiArray(data=[0.0, 0.0]), []
+        for _ in range(n_trips):
+            t0 = time.perf_counter()
+            pub.publish(msg)
+            while reader.take_all(lambda *_: None) == 0:
+                reader.wait(1.0)
+            trips.append(time.perf_counter() - t0)
+    finally:
+        proc.terminate()
+        proc.wait(10)
+        n.destroy_node()
+    rt = 1e3 * np.array(trips[n_trips // 10:])
+    return float(np.percentile(rt, 50)), float(np.percentile(rt, 99))
 
 
 def throughput(node: Listener, seconds: float) -> dict:
@@ -134,7 +191,10 @@ def main() -> None:
     p.add_argument("--sweep-delay", action="store_true")
     p.add_argument("--max", type=int, default=64, help="sweep: largest command_delay_steps tried")
     p.add_argument("--sim-seconds", type=float, default=10.0, help="sweep: simulated seconds per trial")
+    p.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     a = p.parse_args()
+    if a.echo:
+        return echo()
     print(machine(), flush=True)
     rclpy.init()
     node = Watch() if a.sweep_delay else Listener()
@@ -154,6 +214,9 @@ def main() -> None:
             r = throughput(node, a.seconds)
             print(f"| {k + 1} | {r['steps_per_s']:.0f} | {r['p50']:.3f} / {r['p99']:.3f} ms | {r['busy_ms']:.3f} ms | "
                   f"{r['wait_ms']:.3f} ms | {r['timeouts']} / {r['stale']} |", flush=True)
+        f50, f99 = floor(500 if a.seconds < 1 else 2000)
+        print(f"\nfloor: a bare message's round trip between two Python processes (same DDS profile, no executor, "
+              f"nothing computed) p50 / p99 {f50:.3f} / {f99:.3f} ms = at most {1e3 / f50:.0f} round trips per s")
     finally:
         rclpy.try_shutdown()
         spinner.join(5.0)

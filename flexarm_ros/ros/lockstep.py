@@ -59,7 +59,7 @@ class LockstepGate:
         self.stale = 0
         self.timeouts = 0
         self.burst = 0  #: timeouts since the last answer
-        self.wait_s = 0.0  #: wall time spent waiting for answers
+        self.wait_s = 0.0  #: wall time spent waiting for answers (not for the first command)
         self.state = "waiting for the first command"
 
     # any thread ------------------------------------------------------------------------------------
@@ -117,6 +117,7 @@ class LockstepGate:
         TIMEOUT (IDLE while no command has come since start / reset); POKE when woken. Stale ones go."""
         t0 = time.monotonic()
         deadline = t0 + timeout
+        waiting_for_first = self.first  # the wait for a first command is not the controller's round trip
         try:
             while True:
                 got = self._first_fresh()
@@ -134,7 +135,8 @@ class LockstepGate:
                     return self.TIMEOUT, None, ""
                 self.inbox.poll(remaining, self.offer)
         finally:
-            self.wait_s += time.monotonic() - t0
+            if not waiting_for_first:
+                self.wait_s += time.monotonic() - t0
 
     def schedule(self, step: int, apply, topic: str) -> None:
         """The answer to the state of `step`: applied before the simulator leaves step + delay_steps."""
