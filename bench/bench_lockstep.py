@@ -19,6 +19,7 @@ Every figure says which machine it came from (the speed of a 10⁷-iteration Pyt
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -45,6 +46,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from controller_runs import PD_PARAMS, SIM_PARAMS, Watch, one_lockstep_run  # noqa: E402
 from machine import machine  # noqa: E402
+
+# controller_runs chose a domain of its own on import: ours (and the echo child's) wins
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("FLEXARM_BENCH_DOMAIN") or str(os.getpid() % 200 + 1)
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 
@@ -100,7 +104,10 @@ def floor(n_trips: int = 2000) -> tuple[float, float]:
         sub = n.create_subscription(Float64MultiArray, "/flexarm_bench/pong", lambda m: None, 10,
                                     callback_group=NeverExecuted())
         reader = DirectReader(n.context, [(sub, None)])
+        end = time.monotonic() + 120
         while pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+            if time.monotonic() > end or proc.poll() is not None:
+                return math.nan, math.nan  # the echo process never matched: no floor, said in the output
             time.sleep(0.05)
         time.sleep(0.5)
         msg, trips = Float64MultiArray(data=[0.0, 0.0]), []
