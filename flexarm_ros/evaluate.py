@@ -265,7 +265,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         _wait_line(rec_log, "recording", rec, start_timeout)
         ctl = subprocess.Popen(ctl_cmd, shell=True, stdout=ctl_log.open("w"), stderr=subprocess.STDOUT, env=env,
                                start_new_session=True)
-        _follow(sim_log, sim, ctl, t_end, progress)
+        _follow(sim_log, sim, ctl, t_end, progress, int(env["ROS_DOMAIN_ID"]))
     finally:
         for proc, name in ((ctl, "controller"), (rec, "record"), (sim, "sim")):
             _stop(proc, name, stopped)
@@ -285,7 +285,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     return Result(metrics, failed, out)
 
 
-def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool) -> None:
+def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool, domain_id: int) -> None:
     """Until the sim logs that it reached end_time (lockstep: at exactly t_end), with a progress bar of
     simulation time read from /clock by a node of our own."""
     from .ros.dds import ensure_loopback
@@ -296,7 +296,7 @@ def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool) -> None:
     from rosgraph_msgs.msg import Clock
 
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(_env()["ROS_DOMAIN_ID"]))
+    rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node("flexarm_evaluate", context=context)
     now = [0.0]
     node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), 10)

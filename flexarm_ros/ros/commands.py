@@ -74,7 +74,7 @@ def parse_joint_state_command(msg, joint_names: list[str]):
     return idx, pos, eff
 
 
-def stamp_ns(stamp) -> int | None:
+def header_stamp_ns(stamp) -> int | None:
     """A builtin_interfaces/Time as integer ns; None for a zero stamp (lockstep counts it as stampless)."""
     ns = stamp.sec * 1_000_000_000 + stamp.nanosec
     return ns or None

@@ -32,7 +32,6 @@ import os
 import threading
 import time
 import traceback
-from collections import deque
 
 import numpy as np
 
@@ -122,10 +121,9 @@ class PacedLoop:
             return
         perf = time.perf_counter
         rtf, period = self.rtf, (self.dt / self.rtf if self.rtf > 0 else 0.0)
-        next_diag = perf()
         next_idle = perf()
-        win_wall, win_sim = perf(), node.sim.t
-        anchor_wall, anchor_sim = win_wall, win_sim
+        win = {"next_diag": perf(), "win_wall": perf(), "win_sim": node.sim.t}
+        anchor_wall, anchor_sim = win["win_wall"], win["win_sim"]
         node.publish_now()
         while not self.stopping.is_set():
             t_wake = perf()
@@ -135,13 +133,8 @@ class PacedLoop:
             if self.reanchor:
                 self.reanchor = False
                 anchor_wall, anchor_sim = now, t_sim
-                win_wall, win_sim = now, t_sim
-            if now >= next_diag:
-                span = now - win_wall
-                self.achieved_rtf = (t_sim - win_sim) / span if span > 0 else 0.0
-                win_wall, win_sim = now, t_sim
-                next_diag = now + self.diag_period
-                node.publish_diagnostics()
+                win.update(win_wall=now, win_sim=t_sim)
+            self._window(now, t_sim, win)
             if stepped:
                 self._check_end(t_sim)
             if not stepped:  # paused or fault: keep the last state visible to late joiners
@@ -225,7 +218,7 @@ class PacedLoop:
                                        "pause": "pausing (resume with ~/pause false)"}[action]
                                     + " (said once; counted in /diagnostics as lockstep_timeouts)")
                     if action == "pause":
-                        node.lockstep_timeout_pause()
+                        node.pause()
                         continue
                     if action == "zero":
                         node.apply_command(lambda s: s.command_torque(np.zeros(s.N)), "lockstep_timeout")

@@ -314,7 +314,7 @@ class SimNode(Node):
         except cmd.CommandError as exc:
             self._reject("joint_commands", exc)
             return None
-        return cmd.stamp_ns(msg.header.stamp), lambda sim: sim.command_joints(idx, pos, eff), "joint_commands"
+        return cmd.header_stamp_ns(msg.header.stamp), lambda sim: sim.command_joints(idx, pos, eff), "joint_commands"
 
     def _parse_trajectory(self, msg):
         try:
@@ -323,7 +323,7 @@ class SimNode(Node):
         except (cmd.CommandError, TrajectoryError) as exc:
             self._reject("joint_trajectory", exc)
             return None
-        return (cmd.stamp_ns(msg.header.stamp),
+        return (cmd.header_stamp_ns(msg.header.stamp),
                 lambda sim: sim.command_prepared(sim.t if start is None else start, prepared), "joint_trajectory")
 
     def _applying(self, parse):
@@ -345,7 +345,7 @@ class SimNode(Node):
             self.loop.reanchor = True
             if self.gate is not None:
                 self.gate.reset()
-                self.gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+                self._open_gate_locked(self.gate)
             self._publish_locked(force=True)
         self.get_logger().info("reset to the initial state")
         response.success = True
@@ -375,7 +375,7 @@ class SimNode(Node):
             stepped = self.sim.single_step()
             if stepped:
                 if self.gate is not None:  # the controller answers this state when the run resumes
-                    self.gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+                    self._open_gate_locked(self.gate)
                 self._publish_locked(force=True)
             response.success = stepped
             response.message = f"t = {self.sim.t:.6f} s" if stepped else bounded(self.sim.status.fault)
@@ -409,7 +409,7 @@ class SimNode(Node):
             stepped = self.sim.update()
             if stepped:
                 if open_gate is not None:
-                    open_gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+                    self._open_gate_locked(open_gate)
                 self.pubs.publish(self.sim)
             t = self.sim.t
         if self.sim.status.events:
@@ -420,23 +420,27 @@ class SimNode(Node):
         with self.lock:
             self._publish_locked(force=True)
 
+    def _open_gate_locked(self, gate: LockstepGate) -> None:
+        """Lockstep: a wait point at the current state (the lock held; before that state is published)."""
+        gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+
     def open_wait_point(self, gate: LockstepGate) -> None:
         """Lockstep: open the gate at the current state, then publish it."""
         with self.lock:
-            gate.open(stamp_ns(self.sim.t), self.sim.status.steps)
+            self._open_gate_locked(gate)
             self._publish_locked(force=True)
+
+    def pause(self) -> None:
+        """Pause from the stepping thread (end_time, a lockstep timeout with action pause)."""
+        with self.lock:
+            self.sim.pause(True)
 
     def reached_end(self, t: float) -> None:
         """end_time reached: pause there (the state keeps being republished), said once per run."""
-        with self.lock:
-            self.sim.pause(True)
+        self.pause()
         if not self._ended:
             self._ended = True
             self.get_logger().info(f"end_time reached at t = {t:.6f} s: paused (~/reset or ~/pause false)")
-
-    def lockstep_timeout_pause(self) -> None:
-        with self.lock:
-            self.sim.pause(True)
 
     def _publish_locked(self, force: bool) -> None:
         self.pubs.publish(self.sim, force=force)
