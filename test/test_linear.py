@@ -1,0 +1,163 @@
+"""The linearised model (core/linear.py) against closed forms, published values and the nonlinear model."""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, LinkParams, load_yaml
+from flexarm_ros.core.linear import frequencies, linearize
+
+from conftest import thin_links
+
+
+def tip_body_roots(mu: float, j: float, count: int) -> np.ndarray:
+    """β_k of a clamped Euler–Bernoulli beam carrying a tip body (mass ratio μ = M/ρAL, inertia ratio
+    j = J/ρAL³): 1 + cos β cosh β + μβ(cos β sinh β − sin β cosh β) − jβ³(cosh β sin β + sinh β cos β)
+    + μjβ⁴(1 − cos β cosh β) = 0 (e.g. Blevins, Formulas for natural frequency, table 8-1), ω = β²√(EI/ρAL⁴)."""
+    def f(b):
+        c, s, ch, sh = np.cos(b), np.sin(b), np.cosh(b), np.sinh(b)
+        return (1 + c * ch + mu * b * (c * sh - s * ch) - j * b**3 * (ch * s + sh * c) + mu * j * b**4 * (1 - c * ch)) / ch
+
+    grid = np.linspace(0.2, 15.0, 3000)
+    vals = f(grid)
+    roots = [brentq(f, a, b, xtol=1e-14) for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:]) if fa * fb < 0]
+    return np.array(roots[:count])
+
+
+@pytest.mark.parametrize("mu, j", [(0.0, 0.0), (0.7, 0.05), (2.0, 0.2)])
+def test_clamped_link_with_a_tip_body_matches_the_closed_form_frequency_equation(mu, j):
+    lp = LinkParams(length=1.0, area=1e-4, inertia=1e-10)  # default modes: 2 eigenfunctions + 2 static shapes
+    rhoA = lp.density * lp.area
+    m = ChainModel(ChainParams(links=(lp,), payload_mass=mu * rhoA, payload_inertia=j * rhoA))
+    sp = frequencies(m, [0.0], hold_joints=True)
+    bending = np.array([f for f, k in zip(sp.frequencies_hz, sp.kind) if k == "bending"])
+    scale = np.sqrt(lp.youngs_modulus * lp.inertia / rhoA)
+    exact = tip_body_roots(mu, j, 2) ** 2 * scale / (2 * np.pi)
+    np.testing.assert_allclose(bending[:2], exact, rtol=1e-4)
+    assert np.all(sp.damping_ratio == pytest.approx(0.0, abs=1e-9))
+
+
+@pytest.mark.parametrize("slenderness, ref", [(10, [3.227128, 14.468928]), (20, [3.435275, 19.103623]),
+                                              (50, [3.502641, 21.469824])])
+def test_clamped_timoshenko_link_matches_the_published_table_at_the_default_mode_count(slenderness, ref):
+    A, L = 1e-4, 1.0
+    r = L / slenderness
+    lp = LinkParams(length=L, area=A, inertia=A * r * r, poisson_ratio=0.3, theory="timoshenko")
+    sp = frequencies(ChainModel(ChainParams(links=(lp,))), [0.0], hold_joints=True)
+    b = 2 * np.pi * np.array([f for f, k in zip(sp.frequencies_hz, sp.kind) if k == "bending"])
+    b *= L**2 * np.sqrt(lp.density * A / (lp.youngs_modulus * lp.inertia))
+    np.testing.assert_allclose(b[:2], ref, rtol=1e-4)
+
+
+def test_free_joints_give_rigid_modes_at_zero_frequency_and_friction_a_real_pole():
+    m = ChainModel(ChainParams(links=thin_links()))
+    lin = linearize(m, [0.3, 1.1])
+    lam = np.linalg.eigvals(lin.A)
+    assert lin.spectrum().rigid == 4  # a double zero per free joint
+    assert np.sort(np.abs(lam))[:4] == pytest.approx(0.0, abs=1e-6 * np.abs(lam).max())
+    # a rigid rotation of joint 1 (θ₁ alone) is an equilibrium: no restoring acceleration
+    assert np.abs(lin.A[:, 0]).max() == 0.0
+    mf = ChainModel(ChainParams(links=thin_links(joint_friction=5.0)))
+    sf = linearize(mf, [0.3, 1.1]).spectrum()
+    assert sf.rigid == 2  # one zero each; the other pole of each joint is real, −friction/inertia
+    np.testing.assert_allclose(sf.frequencies_hz[:2], lin.spectrum().frequencies_hz[:2], rtol=0.05)
+
+
+def test_finite_difference_jacobians_equal_the_analytic_ones_at_rest():
+    for links in (thin_links(), thin_links(theory="timoshenko", damping_ratio=0.02)):
+        m = ChainModel(ChainParams(links=links))
+        a = linearize(m, [0.4, -0.9])
+        f = linearize(m, [0.4, -0.9], method="finite differences")
+        assert a.method == "analytic" and f.method == "finite differences"
+        np.testing.assert_allclose(f.A, a.A, rtol=0, atol=1e-7 * np.abs(a.A).max())
+        np.testing.assert_allclose(f.B, a.B, rtol=1e-12)
+
+
+def test_the_hub_held_spectrum_lies_below_the_free_one_and_moves_with_the_elbow():
+    m = ChainModel(load_yaml("config/deluca_siciliano_two_link.yaml"))
+    f0 = frequencies(m, [0.0, 0.0], hold_joints=True).frequencies_hz
+    f3 = frequencies(m, [0.0, 3.0], hold_joints=True).frequencies_hz
+    free = frequencies(m, [0.0, 0.0]).frequencies_hz
+    assert free[0] > f0[0]          # a pinned hub lets the link swing: a higher first flexible mode
+    assert abs(f3[0] / f0[0] - 1) > 0.1  # folding the elbow changes the load on link 1
+
+
+def simulate_pulse(m, lin, amplitude, t_end=0.6, width=0.05):
+    """Tip deflections and end effector, nonlinear vs linear, for a torque pulse at joint 1."""
+    n = m.n_dof
+    y0 = np.concatenate([lin.point.Q, lin.point.Qd])
+    tau = lambda t: lin.point.tau + (np.array([amplitude, 0.0]) if t < width else 0.0)
+
+    def f(t, y):
+        return np.concatenate([y[n:], m.forward(y[:n], y[n:], tau(t))])
+
+    def fl(t, x):
+        return lin.A @ x + lin.B @ (tau(t) - lin.point.tau)
+
+    t_eval = np.linspace(0, t_end, 301)
+    opts = dict(method="Radau", rtol=1e-10, atol=1e-13)
+    nl, li = [], []
+    for (a, b) in ((0.0, width), (width, t_end)):
+        te = t_eval[(t_eval >= a) & (t_eval <= b)]
+        s = solve_ivp(f, (a, b), y0, t_eval=te, **opts)
+        sl = solve_ivp(fl, (a, b), np.zeros(2 * n) if a == 0 else xl, t_eval=te, **opts)
+        y0, xl = s.y[:, -1], sl.y[:, -1]
+        nl.append(s.y)
+        li.append(sl.y)
+    nl, li = np.hstack(nl), np.hstack(li)
+    rows = [i for i, name in enumerate(lin.output_names) if "tip_deflection" in name or "end_effector" in name]
+    z_nl = []
+    for y in nl.T:
+        o = m.outputs(0.0, y[:n], y[n:])
+        z_nl.append(np.concatenate([o.tip_v, o.tip_position]))
+    z_lin = (lin.C @ li)[rows].T + lin.z0[rows]
+    return np.array(z_nl) - lin.z0[rows], z_lin - lin.z0[rows]
+
+
+def test_linear_model_follows_the_nonlinear_one_for_a_small_pulse_with_a_quadratic_error():
+    m = ChainModel(load_yaml("config/deluca_siciliano_two_link.yaml").with_links(damping_ratio=0.01))
+    lin = linearize(m, [0.0, 0.5])
+    errors = []
+    for a in (2e-3, 1e-3):
+        z_nl, z_lin = simulate_pulse(m, lin, a)
+        peak = np.abs(z_lin).max(axis=0)
+        errors.append(np.abs(z_nl - z_lin).max(axis=0))
+        assert np.all(errors[-1] <= 1e-3 * peak), (a, errors[-1] / peak)
+    ratio = errors[0] / errors[1]
+    assert np.all((ratio > 3.5) & (ratio < 4.5)), ratio  # error ∝ amplitude²
+
+
+def test_linear_model_of_a_steady_spin_uses_finite_differences_and_has_the_stiffened_rise():
+    lp = LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9, modes=5)
+    m = ChainModel(ChainParams(links=(lp,)))
+    scale = np.sqrt(lp.youngs_modulus * lp.inertia / (lp.density * lp.area * lp.length**4))
+    lin = linearize(m, [0.0], spin=5.0 * scale, hold_joints=True)
+    assert lin.method == "finite differences" and lin.B.shape[1] == 0
+    lam = 2 * np.pi * lin.spectrum().frequencies_hz / scale
+    np.testing.assert_allclose(lam[:2], [4.0739, 24.950], rtol=5e-3)  # MODEL_NOTES §3, γ = 5
+
+
+def test_names_statespace_and_files(tmp_path):
+    from scipy.io import loadmat
+
+    m = ChainModel(ChainParams(links=thin_links()))
+    lin = linearize(m, [0.1, 0.2])
+    assert lin.state_names[:2] == ["theta1", "theta2"] and "link2.q_v1_dot" in lin.state_names
+    assert len(lin.state_names) == lin.A.shape[0] and lin.input_names == ["tau1", "tau2"]
+    assert lin.output_names[-2:] == ["end_effector.x", "end_effector.y"]
+    ss = lin.statespace()
+    np.testing.assert_array_equal(ss.A, lin.A)
+    lin.save(str(tmp_path / "m.npz"))
+    lin.save(str(tmp_path / "m.mat"))
+    z = np.load(tmp_path / "m.npz")
+    np.testing.assert_array_equal(z["B"], lin.B)
+    mat = loadmat(tmp_path / "m.mat")
+    np.testing.assert_array_equal(mat["C"], lin.C)
+    assert [str(s).strip() for s in np.ravel(mat["state_names"])][:2] == ["theta1", "theta2"]
+    # the end-effector rows: a small joint-1 rotation moves the tip tangentially, |r| = reach
+    tip = lin.z0[-2:]
+    dx = lin.C[-2:, 0]
+    assert dx @ tip == pytest.approx(0.0, abs=1e-6) and np.hypot(*dx) == pytest.approx(np.hypot(*tip), rel=1e-6)
+    with pytest.raises(ValueError, match="theta"):
+        linearize(m, [0.1])
