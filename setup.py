@@ -31,6 +31,8 @@ setup(
             "record = flexarm_ros.record:main",
             "plot = flexarm_ros.plot:main",
             "evaluate = flexarm_ros.evaluate:main",
+            "linearize = flexarm_ros.linearize:main",
+            "frequencies = flexarm_ros.frequencies:main",
         ],
     },
 )

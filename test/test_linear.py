@@ -161,3 +161,25 @@ def test_names_statespace_and_files(tmp_path):
     assert dx @ tip == pytest.approx(0.0, abs=1e-6) and np.hypot(*dx) == pytest.approx(np.hypot(*tip), rel=1e-6)
     with pytest.raises(ValueError, match="theta"):
         linearize(m, [0.1])
+
+
+def test_frequencies_json_for_scripts_and_linearize_file(tmp_path, capsys):
+    import json
+
+    from flexarm_ros import frequencies as freq_cmd
+    from flexarm_ros import linearize as lin_cmd
+
+    assert freq_cmd.main(["--config", "config/thin_arm.yaml", "--at", "theta=[0, 1.2]", "--hold-joints", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = ChainModel(load_yaml("config/thin_arm.yaml"))
+    ref = frequencies(m, [0.0, 1.2], hold_joints=True)
+    np.testing.assert_allclose(out["frequencies_hz"], ref.frequencies_hz, rtol=1e-12)
+    assert out["frequencies_hz"] == sorted(out["frequencies_hz"]) and len(out["damping_ratio"]) == len(ref.kind)
+    assert lin_cmd.main(["--config", "config/thin_arm.yaml", "--set", "payload_mass=0.5", "--out",
+                         str(tmp_path / "m.mat")]) == 0
+    assert (tmp_path / "m.mat").stat().st_size > 0
+    assert lin_cmd.main(["--at", "[1]"]) == 2
+    assert "--at: need 2 joint angles" in capsys.readouterr().err
+    assert freq_cmd.main(["--set", "link9.length=1", "--json"]) == 2
+    assert freq_cmd.main(["--set", "link1.lenght=1", "--json"]) == 2
+    assert "link1.lenght" in capsys.readouterr().err

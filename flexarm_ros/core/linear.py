@@ -51,7 +51,8 @@ class Spectrum:
     """Flexible modes about an operating point, ascending in frequency."""
     frequencies_hz: np.ndarray   #: (m,) undamped natural frequencies |λ|/2π, Hz
     damping_ratio: np.ndarray    #: (m,) −Re λ / |λ|
-    kind: list                   #: 'bending' or 'axial' (where most of the mode's strain energy is)
+    kind: list                   #: 'bending' or 'axial' (where most of the mode's strain energy is), or
+                                 #: 'joint' (little strain: a joint swinging under centrifugal load in a spin)
     shapes: np.ndarray           #: (n_dof, m) real mode shapes on Q (δθ rows included), max |δv_tip| = 1
     rigid: int                   #: number of rigid-body modes (|λ| ≈ 0: free joints without friction…)
 
@@ -277,6 +278,7 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
     keep = np.arange(N, n) if lin.hold_joints else np.arange(n)
     shapes = np.zeros((n, osc.size))
     kinds = []
+    M = model.dynamics(lin.point.Q, lin.point.Qd)[0]
     for c, k in enumerate(osc):
         v = V[:m, k]
         v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))  # the real mode shape of a (lightly) damped mode
@@ -291,9 +293,13 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
             axial += e[lk.sl_s] @ Ke[lk.sl_s, lk.sl_s] @ e[lk.sl_s]
             rest = slice(lk.n_s, lk.n_e)
             bending += e[rest] @ Ke[rest, rest] @ e[rest]
-        kinds.append("axial" if axial > bending else "bending")
+        # an elastic mode stores its energy as strain: sᵀKs ≈ ω² sᵀMs (equal without gyroscopic terms)
+        kinetic = abs(lam[k]) ** 2 * (shape @ M @ shape)
+        kinds.append("joint" if axial + bending < 0.1 * kinetic else "axial" if axial > bending else "bending")
     w = np.abs(lam[osc])
-    return Spectrum(w / (2 * np.pi), -lam[osc].real / w, kinds, shapes, rigid)
+    zeta = -lam[osc].real / w
+    zeta[np.abs(zeta) < 1e-12] = 0.0  # round-off of an undamped mode
+    return Spectrum(w / (2 * np.pi), zeta, kinds, shapes, rigid)
 
 
 def frequencies(model: ChainModel, theta, spin: float = 0.0, hold_joints: bool = False) -> Spectrum:

@@ -1,0 +1,141 @@
+"""`frequencies`: natural frequencies and damping ratios of the flexible modes, and how they move.
+
+    python -m flexarm_ros.frequencies --config config/deluca_siciliano_two_link.yaml --plot freq.png
+    python -m flexarm_ros.frequencies --config config/thin_arm.yaml --at "[0, 1.2]" --hold-joints --json
+
+Prints the modes at one configuration (--at, default the configuration's initial_positions): frequency
+(Hz), damping ratio, kind (bending / axial), then a sweep of the elbow angle θ2 (two or more links)
+for each payload mass (--payload). --plot draws the sweep and the mode shapes at the configuration.
+--json prints only {"frequencies_hz": [...], "damping_ratio": [...], ...} at the one configuration
+(flexible modes, ascending), for scripts. Joints are free (hub inertias, joint friction included)
+unless --hold-joints clamps them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+from .core.config import ConfigError
+from .linearize import add_arm_arguments, load_arm
+
+
+def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4):
+    """{payload: (len(elbow), count) Hz} of the first `count` flexible modes along θ2 = elbow (rad)."""
+    from .core.chain import ChainModel
+    from .core.linear import frequencies
+
+    out = {}
+    for mp in payloads:
+        m = model if mp is None else ChainModel(replace(model.params, payload_mass=float(mp)).validated())
+        rows = []
+        for th2 in elbow:
+            th = list(theta)
+            if len(th) > 1:
+                th[1] = float(th2)
+            f = frequencies(m, th, spin, hold).frequencies_hz[:count]
+            rows.append(np.pad(f, (0, count - f.size), constant_values=np.nan))
+        out[mp] = np.array(rows)
+    return out
+
+
+def _plot(path, model, theta, sp, elbow, table, count) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    styles = ("-", "--", ":", "-.")
+    for j, (mp, f) in enumerate(table.items()):
+        label = "payload as configured" if mp is None else f"payload {mp:g} kg"
+        for k in range(count):
+            ax1.plot(np.degrees(elbow), f[:, k], styles[j % 4], color=f"C{k}", marker="." if elbow.size > 1 else "o",
+                     label=f"mode {k + 1}, {label}")
+    ax1.set_xlabel("elbow angle θ2 [deg]")
+    ax1.set_ylabel("frequency [Hz]")
+    ax1.set_yscale("log")
+    ax1.set_title("flexible modes along the elbow sweep")
+    ax1.legend(fontsize=7)
+    Q0 = np.concatenate([theta, np.zeros(model.n_dof - len(theta))])
+    base = model.centerline(Q0, 31)
+    reach = float(np.hypot(*base[-1])) or 1.0
+    ax2.plot(base[:, 0], base[:, 1], "k-", lw=3, alpha=0.3, label="undeformed")
+    for k in range(min(count, sp.shapes.shape[1])):
+        # drawn linearly scaled so that the largest displacement of the centre line is 10 % of the reach
+        probe = 1e-6 / np.abs(sp.shapes[:, k]).max()
+        d = np.abs(model.centerline(Q0 + probe * sp.shapes[:, k], 31) - base).max()
+        c = model.centerline(Q0 + probe * (0.1 * reach / d) * sp.shapes[:, k], 31)
+        ax2.plot(c[:, 0], c[:, 1], label=f"mode {k + 1}: {sp.frequencies_hz[k]:.3g} Hz ({sp.kind[k]})")
+    ax2.set_aspect("equal")
+    ax2.set_title("mode shapes (largest displacement 10 % of reach)")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="frequencies", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog=__doc__.split("\n\n", 1)[1])
+    add_arm_arguments(p)
+    p.add_argument("--json", action="store_true", help="print the modes at the one configuration as JSON, only")
+    p.add_argument("--elbow", default="-180:180:25", metavar="FROM:TO:COUNT",
+                   help="elbow sweep, degrees (default -180:180:25; write --elbow=-90:90:13 when FROM is negative)")
+    p.add_argument("--payload", default=None, metavar="KG,…",
+                   help="payload masses of the sweep, kg (default: the configuration's)")
+    p.add_argument("--count", type=int, default=4, help="modes in the sweep and the plot (default 4)")
+    p.add_argument("--plot", default=None, help="PNG of the sweep and the mode shapes")
+    a = p.parse_args(argv)
+    from .core.linear import frequencies
+
+    try:
+        model, theta, _ = load_arm(a)
+        sp = frequencies(model, theta, a.spin, a.hold_joints)
+        if a.json:
+            print(json.dumps(sp.as_dict()))
+            return 0
+        try:
+            lo, hi, n = a.elbow.split(":")
+            elbow = np.radians(np.linspace(float(lo), float(hi), int(n)))
+        except ValueError:
+            raise ConfigError(f"--elbow: write FROM:TO:COUNT in degrees, got {a.elbow!r}") from None
+        try:
+            payloads = [None] if a.payload is None else [float(x) for x in a.payload.split(",")]
+        except ValueError:
+            raise ConfigError(f"--payload: write masses in kg separated by commas, got {a.payload!r}") from None
+        if any(mp is not None and mp < 0 for mp in payloads):
+            raise ConfigError(f"--payload: masses must be >= 0 kg, got {a.payload!r}")
+        if a.count < 1:
+            raise ConfigError(f"--count: must be >= 1, got {a.count}")
+    except (ConfigError, ValueError, OSError) as exc:
+        print(f"frequencies: {exc}", file=sys.stderr)
+        return 2
+    held = "joints held" if a.hold_joints else "joints free"
+    print(f"flexible modes at theta = {theta} rad, spin {a.spin:g} rad/s, {held} "
+          f"({sp.rigid} rigid-body modes at 0 Hz not listed)")
+    print(f"{'mode':>4}  {'Hz':>12}  {'damping':>8}  kind")
+    for k, (f, z, kind) in enumerate(zip(sp.frequencies_hz, sp.damping_ratio, sp.kind)):
+        print(f"{k + 1:>4}  {f:>12.5g}  {z:>8.4f}  {kind}")
+    table = None
+    if len(theta) > 1 or a.payload is not None:
+        if len(theta) == 1:
+            elbow = np.zeros(1)
+        table = sweep(model, theta, elbow, payloads, a.spin, a.hold_joints, a.count)
+        for mp, f in table.items():
+            print(f"\nsweep of θ2 ({'payload as configured' if mp is None else f'payload {mp:g} kg'}), Hz:")
+            print(f"{'θ2 deg':>7}  " + "  ".join(f"{'mode ' + str(k + 1):>10}" for k in range(a.count)))
+            for th2, row in zip(elbow, f):
+                print(f"{np.degrees(th2):>7.1f}  " + "  ".join(f"{x:>10.4g}" for x in row))
+    if a.plot:
+        _plot(a.plot, model, np.asarray(theta, dtype=float), sp, elbow if table else np.zeros(1),
+              table or sweep(model, theta, np.zeros(1), payloads, a.spin, a.hold_joints, a.count), a.count)
+        print(f"\nwrote {a.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
