@@ -80,8 +80,8 @@
     servo_kp: [20.0, 10.0]       # N m/rad per joint
     servo_kd: [4.0, 1.0]         # N m s/rad per joint
     servo_feedforward: true      # add rigid-body inverse-dynamics torques to the servo
-    effort_limit: [10.0, 5.0]    # N m per joint, |τ| clamp of torque commands and the servo (0 = none); room for the
-                                 # example controllers (docs/control.md: peaks 2–4 N m at joint 1)
+    effort_limit: [10.0, 5.0]    # N m per joint, |τ| clamp of torque commands and the servo (0 = none); the arm is
+                                 # soft: 1 N m at joint 1 bends link 1 by ~75 mm at rest (docs/linear.md)
     frame_id: world              # frame of pose, acceleration and markers; root link of the URDF
     description_segments: 10     # rigid segments per link in the URDF (`describe`) and deflection_joint_states
     divergence_limit: 0.5        # tip deflection / link length beyond which the state is a fault

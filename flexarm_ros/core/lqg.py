@@ -58,6 +58,7 @@ class LQGDesign:
     K: np.ndarray            #: (N, 2(N + r)) LQR gain
     L: np.ndarray            #: (2(N + r), n_meas) Kalman gain (current estimator)
     use_tip: bool
+    M_rigid: np.ndarray      #: (N, N) joint-space inertia at the target, kg m² (feed-forward of a move)
 
     @property
     def closed_loop_poles(self) -> np.ndarray:
@@ -127,16 +128,18 @@ def design(model: ChainModel, target, dt: float, modes: int = 2, use_tip: bool =
     S = solve_discrete_are(Ad.T, Cm.T, Wn, V)
     L = S @ Cm.T @ np.linalg.inv(Cm @ S @ Cm.T + V)
     return LQGDesign(dt, np.asarray(target, dtype=float), pt.tau, T, np.sqrt(omega2) / (2 * np.pi),
-                     Ad, Bd, Cm, K, L, use_tip)
+                     Ad, Bd, Cm, K, L, use_tip, M[:N, :N].copy())
 
 
 class LQGController:
     """The design's control law, one call per sample (plain numpy; the ROS node wraps it)."""
 
-    def __init__(self, d: LQGDesign, effort_limit=None):
+    def __init__(self, d: LQGDesign, effort_limit=None, move_time: float = 0.0):
         """effort_limit (N,), N m: the actuator clamp (0 or None: none); the estimator predicts with the
-        clamped torque, as the arm receives it."""
+        clamped torque, as the arm receives it. move_time > 0, s: track a minimum-jerk move from the
+        first measured θ to the target over that time (with its rigid feed-forward) instead of a step."""
         self.d = d
+        self.move_time = float(move_time)
         lim = np.zeros(d.target.size) if effort_limit is None else np.asarray(effort_limit, dtype=float)
         self.limit = np.where(lim > 0, lim, np.inf)
         m = d.T.shape[1]
@@ -150,14 +153,42 @@ class LQGController:
         if theta is not None:
             self.x_pred[: len(theta)] = theta
         self.started = theta is not None
+        self.theta_start = None if theta is None else np.array(theta, dtype=float)
+        self.t_start = None
 
-    def __call__(self, theta, theta_dot, tip=None) -> np.ndarray:
-        """τ (N,), N m, for the measurement at this sample: θ, θ̇ (N,) and v_tip (N,) m if designed with it."""
+    def reference(self, t: float):
+        """(x_r, τ_ff): the reference state and its rigid feed-forward torque at t, s (see move_time)."""
+        N = self.d.target.size
+        m = self.d.T.shape[1]
+        T = self.move_time
+        if T <= 0 or self.t_start is None:
+            return self.x_ref, self.d.tau_ref
+        s, sd, sdd = min_jerk((t - self.t_start) / T)
+        move = self.d.target - self.theta_start
+        x = self.x_ref.copy()
+        x[:N] = self.theta_start + s * move
+        x[m:m + N] = sd / T * move
+        return x, self.d.tau_ref + self.d.M_rigid @ (sdd / T**2 * move)
+
+    def __call__(self, theta, theta_dot, tip=None, t: float = 0.0) -> np.ndarray:
+        """τ (N,), N m, for the measurement at this sample (t, s): θ, θ̇ (N,) and v_tip (N,) m if designed with it."""
         d = self.d
         if not self.started:
             self.reset(theta)
+        if self.t_start is None:
+            self.t_start = t
         y = np.concatenate([theta, theta_dot] + ([tip] if d.use_tip else []))
         x = self.x_pred + d.L @ (y - d.Cm @ self.x_pred)
-        tau = np.clip(d.tau_ref - d.K @ (x - self.x_ref), -self.limit, self.limit)
+        x_r, tau_ff = self.reference(t)
+        tau = np.clip(tau_ff - d.K @ (x - x_r), -self.limit, self.limit)
         self.x_pred = self.x_ref + d.Ad @ (x - self.x_ref) + d.Bd @ (tau - d.tau_ref)
         return tau
+
+
+def min_jerk(s: float) -> tuple[float, float, float]:
+    """Minimum-jerk profile 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clamped) and its first two s-derivatives."""
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
