@@ -183,3 +183,18 @@ def test_frequencies_json_for_scripts_and_linearize_file(tmp_path, capsys):
     assert freq_cmd.main(["--set", "link9.length=1", "--json"]) == 2
     assert freq_cmd.main(["--set", "link1.lenght=1", "--json"]) == 2
     assert "link1.lenght" in capsys.readouterr().err
+
+
+def test_a_free_joint_link_has_the_pinned_free_beam_frequencies():
+    # a link on a frictionless joint without hub inertia is a pinned-free beam: tan β = tanh β. The clamped
+    # shapes represent a pinned mode only in the limit (docs/linear.md): 4.5e-4 / 4 % for the first two at
+    # the default 2 modes, converged at 8
+    beta = np.array([brentq(lambda b: np.tan(b) - np.tanh(b), (k + 1) * np.pi, (k + 1.4) * np.pi) for k in range(2)])
+    for modes, rtol in ((8, 1e-5), (2, (1e-3, 0.1))):
+        lp = LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9, modes=modes)
+        sp = frequencies(ChainModel(ChainParams(links=(lp,))), [0.0])
+        scale = np.sqrt(lp.youngs_modulus * lp.inertia / (lp.density * lp.area * lp.length**4))
+        bending = np.array([f for f, k in zip(sp.frequencies_hz, sp.kind) if k == "bending"][:2])
+        err = np.abs(bending / (beta**2 * scale / (2 * np.pi)) - 1)
+        assert np.all(err < rtol), (modes, err)
+        assert sp.rigid == 2
