@@ -33,6 +33,7 @@
       damping_ratio: 0.0           # modal damping ratio of each clamped-link mode, - (paper: 0)
       hub_mass: 0.0                # kg (on the base: no effect)
       hub_inertia: 0.1             # kg m², Jh1
+      tip_inertia: 0.0             # kg m², rotary inertia at the link tip, turns with its tip section (next motor's stator)
       joint_friction: 0.0          # N m s/rad, viscous joint friction
     link2:
       length: 0.5                  # l, m
@@ -50,6 +51,7 @@
       damping_ratio: 0.0           # modal damping ratio of each clamped-link mode, - (paper: 0)
       hub_mass: 1.0                # kg, mh2 (the motor of joint 2)
       hub_inertia: 0.1             # kg m², Jh2
+      tip_inertia: 0.0             # kg m², rotary inertia at the link tip, turns with its tip section (next motor's stator)
       joint_friction: 0.0          # N m s/rad, viscous joint friction
     # --- simulator (not the arm) ---
     joint_names: [joint1, joint2]     # one per link, base to tip

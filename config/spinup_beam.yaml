@@ -23,6 +23,7 @@
       damping_ratio: 0.0           # modal damping ratio of each clamped-link mode, - (paper: 0)
       hub_mass: 0.0                # kg, motor mass at the link root
       hub_inertia: 0.0             # kg m², rotor inertia at the joint
+      tip_inertia: 0.0             # kg m², rotary inertia at the link tip, turns with its tip section (next motor's stator)
       joint_friction: 0.0          # N m s/rad, viscous joint friction
     # --- simulator (not the arm) ---
     joint_names: [joint1]     # one per link, base to tip

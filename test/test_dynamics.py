@@ -154,7 +154,8 @@ def test_fixed_step_energy_error_converges_at_second_order():
 
 
 def test_energy_conserved_with_gravity_payload_and_hubs():
-    links = tuple(LinkParams(**{**lk.__dict__, "hub_mass": 3.0, "hub_inertia": 0.2}) for lk in thin_links(modes=2))
+    links = tuple(LinkParams(**{**lk.__dict__, "hub_mass": 3.0, "hub_inertia": 0.2, "tip_inertia": 0.1})
+                  for lk in thin_links(modes=2))
     m = ChainModel(ChainParams(links=links, gravity=9.81, payload_mass=1.0, payload_inertia=0.05))
     Q0 = np.zeros(m.n_dof)
     Q0[:2] = [0.3, -0.5]

@@ -30,7 +30,7 @@ def chain(n_links, theory, stiff, basis, extras):
     inertias = (1.5e-7, 8.218e-9, 4e-9)
     kw = dict(theory=theory, basis=basis, modes=3 if basis == "eigen" else 2)
     if extras:
-        kw.update(hub_mass=1.5, hub_inertia=0.05, damping_ratio=0.02, joint_friction=0.3)
+        kw.update(hub_mass=1.5, hub_inertia=0.05, tip_inertia=0.03, damping_ratio=0.02, joint_friction=0.3)
     links = tuple(LinkParams(length=lengths[i], area=areas[i], inertia=inertias[i], **kw) for i in range(n_links))
     return ChainParams(links=links, stiffening=stiff, gravity=9.81 if extras else 0.0,
                        payload_mass=2.0 if extras else 0.0, payload_inertia=0.1 if extras else 0.0)

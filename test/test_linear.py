@@ -198,3 +198,11 @@ def test_a_free_joint_link_has_the_pinned_free_beam_frequencies():
         err = np.abs(bending / (beta**2 * scale / (2 * np.pi)) - 1)
         assert np.all(err < rtol), (modes, err)
         assert sp.rigid == 2
+
+
+def test_a_tip_inertia_is_the_same_body_as_the_payload_inertia_on_the_last_link():
+    lp = LinkParams(length=1.0, area=1e-4, inertia=1e-10)
+    a = frequencies(ChainModel(ChainParams(links=(lp,), payload_inertia=0.01)), [0.0], hold_joints=True)
+    b = frequencies(ChainModel(ChainParams(links=(LinkParams(**{**lp.__dict__, "tip_inertia": 0.01}),))), [0.0],
+                    hold_joints=True)
+    np.testing.assert_allclose(b.frequencies_hz, a.frequencies_hz, rtol=1e-12)

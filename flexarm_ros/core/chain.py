@@ -135,6 +135,9 @@ class ChainModel:
                 if lk.params.rotary_inertia == "complete":
                     b += a
                 self.M_rot += (b * lk.rot_w[:, None]).T @ b
+        for i, lk in enumerate(self.links):  # tip bodies turn with the tip section, α_i + ζ_i
+            r = self.alpha_rows[i] + self.slope_rows[i]
+            self.M_rot += lk.params.tip_inertia * np.outer(r, r)
         tip_row = self.alpha_rows[-1] + self.slope_rows[-1]
         self.tip_angle_row = tip_row
         self.M_rot += params.payload_inertia * np.outer(tip_row, tip_row)

@@ -73,6 +73,8 @@ class LinkParams:
     damping_ratio: float = 0.0       #: modal damping ratio of every clamped-link mode
     hub_mass: float = 0.0            #: kg, point mass at the link root (the motor)
     hub_inertia: float = 0.0         #: kg m², rotor inertia, turns with the link frame
+    tip_inertia: float = 0.0         #: kg m², rotary inertia at the tip, turns with the tip section (the next
+                                     #: joint's motor stator, a fixture); the last link's payload_inertia adds to it
     joint_friction: float = 0.0      #: viscous joint friction, N m s/rad
 
     def validated(self, name: str = "link") -> "LinkParams":
@@ -89,7 +91,7 @@ class LinkParams:
         if isinstance(self.modes, bool) or not isinstance(self.modes, int) or not 1 <= self.modes <= 12:
             raise ConfigError(f"{name}.modes: must be an integer from 1 to 12, got {self.modes!r}")
         _check_number(f"{name}.damping_ratio", self.damping_ratio, low=0.0, high=1.0)
-        for f in ("hub_mass", "hub_inertia", "joint_friction"):
+        for f in ("hub_mass", "hub_inertia", "tip_inertia", "joint_friction"):
             _check_number(f"{name}.{f}", getattr(self, f), low=0.0)
         return self
 

@@ -65,3 +65,58 @@ class DirectReader:
                     handler(data, *got)
                     n += 1
         return n
+
+
+def _spin(executor) -> None:
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        executor.spin()
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+
+
+def run_controller(node_class, name: str, args=None) -> int:
+    """Run a controller node whose state topics a DirectReader (``node.reader``) serves.
+
+    The main thread waits on the reader and hands each sample to its callback; an executor in a
+    second thread serves parameters and services. A ValueError from the constructor is a
+    configuration error: printed, exit 1.
+    """
+    import signal
+    import sys
+    import threading
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from .dds import ensure_loopback
+
+    ensure_loopback()
+    rclpy.init(args=args)
+    try:
+        node = node_class()
+    except ValueError as exc:
+        print(f"{name}: configuration error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
+    spinner.start()
+    try:
+        while rclpy.ok():
+            node.reader.wait(0.1)
+            node.reader.take_all(lambda callback, msg, _info: callback(msg))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:  # rclpy taking a message while the context shuts down (Ctrl-C from a launch file)
+        if rclpy.ok():
+            raise
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        rclpy.try_shutdown()
+        spinner.join(5.0)
+        executor.shutdown()
+        node.destroy_node()
+    return 0

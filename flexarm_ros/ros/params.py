@@ -50,6 +50,8 @@ LINK_SPECS = {
     "damping_ratio": Spec("damping_ratio", 0.0, "modal damping ratio of every clamped-link mode", 0.0, 1.0),
     "hub_mass": Spec("hub_mass", 0.0, "motor mass at the link root, kg", 0.0, 1e4),
     "hub_inertia": Spec("hub_inertia", 0.0, "rotor inertia at the joint, kg m²", 0.0, 1e4),
+    "tip_inertia": Spec("tip_inertia", 0.0, "rotary inertia at the link tip (the next motor's stator), kg m²",
+                        0.0, 1e4),
     "joint_friction": Spec("joint_friction", 0.0, "viscous joint friction, N m s/rad", 0.0, 1e6),
 }
 assert set(LINK_SPECS) == set(LINK_FIELDS)

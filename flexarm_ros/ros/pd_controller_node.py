@@ -14,20 +14,15 @@ tip deflection.
 """
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 
 import numpy as np
 
 from ..core.trajectories import paper_maneuver
-from .dds import ensure_loopback
-from .direct import DirectReader, NeverExecuted
+from .direct import DirectReader, NeverExecuted, run_controller
 
-import rclpy  # noqa: E402
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -127,42 +122,8 @@ class PDController(Node):
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
 
 
-def _spin(executor) -> None:
-    try:
-        executor.spin()
-    except (ExternalShutdownException, KeyboardInterrupt):
-        pass
-
-
 def main(args=None) -> int:
-    ensure_loopback()
-    rclpy.init(args=args)
-    try:
-        node = PDController()
-    except ValueError as exc:
-        print(f"pd_controller: configuration error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
-    spinner.start()
-    try:
-        while rclpy.ok():
-            node.reader.wait(0.1)
-            node.reader.take_all(lambda callback, msg, _info: callback(msg))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy taking a message while the context shuts down (Ctrl-C from a launch file)
-        if rclpy.ok():
-            raise
-    finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        rclpy.try_shutdown()
-        spinner.join(5.0)
-        executor.shutdown()
-        node.destroy_node()
-    return 0
+    return run_controller(PDController, "pd_controller", args)
 
 
 if __name__ == "__main__":
