@@ -8,16 +8,21 @@ Design (all at the target configuration θ*, at rest):
    blockdiag(I, Φ). The modes left out are far above the loop's bandwidth (their spill-over
    is checked in the closed loop, not assumed).
 2. Discretise x = [p, ṗ] with a zero-order hold at the controller period dt (expm).
-3. LQR (scipy.linalg.solve_discrete_are) with Bryson weights: joint error θ_max, modal
-   energy ½(η̇² + ω²η²) weighted so that a modal tip deflection v_max costs as much as
-   θ_max, joint rates free, torques τ_max.
+3. LQR (scipy.linalg.solve_discrete_are) with Bryson weights on outputs: joint error
+   θ_max, tip deflection v_max, tip-deflection rate v̇_max (the vibration), torques τ_max.
 4. Kalman current estimator (dual DARE) from y = [θ, θ̇, v_tip]: sensor noise σ_θ, σ_θ̇,
    σ_v; process noise an input-torque disturbance σ_τ on every joint and a small one on
    every mode. The simulator's sensors are exact; the noise levels are a design choice that
    sets the estimator's speed (and its tolerance of real sensors, see docs/control.md).
 
+5. A move (:func:`plan_move`): the feed-forward torque u_ff(t), smooth (a sine series that
+   starts and ends at zero) and of least Σ u̇², that brings the reduced model from rest at
+   θ₀ to rest at θ* in exactly T seconds — every kept mode included, so the reference ends
+   without vibration — and the state x_r(t) it produces. The loop tracks it; the LQR only
+   corrects what the model did not predict.
+
 Law, per sample k (the command answers the state it was computed from):
-    x̂ₖ = x̂ₖ⁻ + L (yₖ − Cₘ x̂ₖ⁻),   τₖ = sat(τ* − K (x̂ₖ − x*)),   x̂ₖ₊₁⁻ = A_d x̂ₖ + B_d (τₖ − τ*)
+    x̂ₖ = x̂ₖ⁻ + L (yₖ − Cₘ x̂ₖ⁻),   τₖ = sat(u_ff,k − K (x̂ₖ − x_r,k)),   x̂ₖ₊₁⁻ = A_d x̂ₖ + B_d (τₖ − τ*)
 with sat the actuator's clamp (the estimator must predict with the torque the arm gets).
 
 scipy rather than python-control: the design needs expm and two DAREs, which scipy has;
@@ -36,11 +41,13 @@ from .linear import operating_point
 
 @dataclass(frozen=True)
 class LQGWeights:
-    theta_max: float = 0.01        #: rad, joint error that costs as much as …
-    tip_max: float = 1e-3          #: m, … a modal tip deflection of this size …
-    tau_max: tuple = (50.0, 5.0)   #: N m, … and these torques (one per joint)
+    """Bryson's rule: each output at its 'max' costs as much as each torque at its tau_max."""
+    theta_max: float = 0.01        #: rad, joint error
+    tip_max: float = 0.01          #: m, tip deflection v(L)
+    tip_rate_max: float = 0.3      #: m/s, tip-deflection rate (what damps the vibration)
+    tau_max: tuple = (20.0,)       #: N m, one per joint (one value: every joint)
     sigma_theta: float = 1e-5      #: rad, encoder noise assumed by the estimator
-    sigma_theta_dot: float = 1e-3  #: rad/s
+    sigma_theta_dot: float = 0.1   #: rad/s: large, the hub rate carries the unmodelled modes
     sigma_tip: float = 1e-5        #: m, tip-deflection sensor noise
     sigma_tau: float = 1.0         #: N m, input disturbance (process noise) per joint
 
@@ -57,23 +64,25 @@ class LQGDesign:
     Cm: np.ndarray           #: (3N or 2N, 2(N + r)) measurement rows [θ, θ̇, v_tip]
     K: np.ndarray            #: (N, 2(N + r)) LQR gain
     L: np.ndarray            #: (2(N + r), n_meas) Kalman gain (current estimator)
+    L_joints: np.ndarray     #: (2(N + r), 2N) the gain for a sample without tip measurements
     use_tip: bool
-    M_rigid: np.ndarray      #: (N, N) joint-space inertia at the target, kg m² (feed-forward of a move)
 
     @property
     def closed_loop_poles(self) -> np.ndarray:
         return np.linalg.eigvals(self.Ad - self.Bd @ self.K)
 
 
-def design(model: ChainModel, target, dt: float, modes: int = 2, use_tip: bool = True,
+def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool = True,
            weights: LQGWeights = LQGWeights()) -> LQGDesign:
     """LQG design for `model` holding `target` (N,) rad, sampled every dt s, keeping `modes` bending modes."""
     lay = model.layout
     N, n = lay.n_joints, model.n_dof
     if not dt > 0:
         raise ValueError(f"dt: must be > 0 s, got {dt}")
-    if len(weights.tau_max) != N:
-        raise ValueError(f"tau_max: need {N} values (one per joint), got {len(weights.tau_max)}")
+    tau_max = np.broadcast_to(np.asarray(weights.tau_max, dtype=float), (N,)) if len(weights.tau_max) in (1, N) \
+        else None
+    if tau_max is None or not np.all(tau_max > 0):
+        raise ValueError(f"tau_max: need {N} positive values (one per joint) or one, got {list(weights.tau_max)}")
     pt = operating_point(model, target)
     M, _ = model.dynamics(pt.Q, pt.Qd)
     el = lay.elastic
@@ -112,13 +121,14 @@ def design(model: ChainModel, target, dt: float, modes: int = 2, use_tip: bool =
 
     w = weights
     omega2 = w2[bending]
-    tip_per_eta = np.abs(tipT[:, N:]).max(axis=0)  # m of tip deflection per unit η
-    Qx = np.zeros((2 * m, 2 * m))
-    Qx[:N, :N] = np.eye(N) / w.theta_max**2
-    eta_w = tip_per_eta**2 / w.tip_max**2      # cost of η through its tip deflection …
-    Qx[N:m, N:m] = np.diag(eta_w)
-    Qx[m + N:, m + N:] = np.diag(eta_w / omega2)  # … and the same modal energy as velocity
-    R = np.diag(1.0 / np.asarray(w.tau_max, dtype=float) ** 2)
+    # Bryson weights on outputs: joint error, tip deflection and tip-deflection rate (the vibration)
+    Cy = np.vstack([np.hstack([np.eye(N, m), np.zeros((N, m))]), np.hstack([tipT, np.zeros((N, m))]),
+                    np.hstack([np.zeros((N, m)), tipT])])
+    qy = np.concatenate([np.full(N, 1 / w.theta_max**2), np.full(N, 1 / w.tip_max**2),
+                         np.full(N, 1 / w.tip_rate_max**2)])
+    Qx = Cy.T @ (qy[:, None] * Cy)
+    Qx += 1e-9 * np.abs(Qx).max() * np.eye(2 * m)  # positive definite: every state weighs a little
+    R = np.diag(1.0 / tau_max**2)
     P = solve_discrete_are(Ad, Bd, Qx, R)
     K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
@@ -127,8 +137,11 @@ def design(model: ChainModel, target, dt: float, modes: int = 2, use_tip: bool =
     V = np.diag(np.square(sig))
     S = solve_discrete_are(Ad.T, Cm.T, Wn, V)
     L = S @ Cm.T @ np.linalg.inv(Cm @ S @ Cm.T + V)
+    Cj, Vj = Cm[: 2 * N], V[: 2 * N, : 2 * N]
+    Sj = solve_discrete_are(Ad.T, Cj.T, Wn, Vj)
+    L_joints = Sj @ Cj.T @ np.linalg.inv(Cj @ Sj @ Cj.T + Vj)
     return LQGDesign(dt, np.asarray(target, dtype=float), pt.tau, T, np.sqrt(omega2) / (2 * np.pi),
-                     Ad, Bd, Cm, K, L, use_tip, M[:N, :N].copy())
+                     Ad, Bd, Cm, K, L, L_joints, use_tip)
 
 
 class LQGController:
@@ -136,8 +149,8 @@ class LQGController:
 
     def __init__(self, d: LQGDesign, effort_limit=None, move_time: float = 0.0):
         """effort_limit (N,), N m: the actuator clamp (0 or None: none); the estimator predicts with the
-        clamped torque, as the arm receives it. move_time > 0, s: track a minimum-jerk move from the
-        first measured θ to the target over that time (with its rigid feed-forward) instead of a step."""
+        clamped torque, as the arm receives it. move_time > 0, s: track a planned move (plan_move) from
+        the first measured θ to the target in that time instead of a step."""
         self.d = d
         self.move_time = float(move_time)
         lim = np.zeros(d.target.size) if effort_limit is None else np.asarray(effort_limit, dtype=float)
@@ -155,40 +168,82 @@ class LQGController:
         self.started = theta is not None
         self.theta_start = None if theta is None else np.array(theta, dtype=float)
         self.t_start = None
+        self.plan = None
 
     def reference(self, t: float):
-        """(x_r, τ_ff): the reference state and its rigid feed-forward torque at t, s (see move_time)."""
-        N = self.d.target.size
-        m = self.d.T.shape[1]
-        T = self.move_time
-        if T <= 0 or self.t_start is None:
+        """(x_r, u_ff): the reference state and feed-forward torque at t, s (after the move: the target)."""
+        if self.plan is None or self.t_start is None:
             return self.x_ref, self.d.tau_ref
-        s, sd, sdd = min_jerk((t - self.t_start) / T)
-        move = self.d.target - self.theta_start
-        x = self.x_ref.copy()
-        x[:N] = self.theta_start + s * move
-        x[m:m + N] = sd / T * move
-        return x, self.d.tau_ref + self.d.M_rigid @ (sdd / T**2 * move)
+        k = int(round((t - self.t_start) / self.d.dt))
+        if k >= self.plan.u.shape[0] or k < 0:
+            return self.x_ref, self.d.tau_ref
+        return self.plan.x[k], self.plan.u[k]
 
     def __call__(self, theta, theta_dot, tip=None, t: float = 0.0) -> np.ndarray:
-        """τ (N,), N m, for the measurement at this sample (t, s): θ, θ̇ (N,) and v_tip (N,) m if designed with it."""
+        """τ (N,), N m, for the measurement at sample time t, s: θ, θ̇ (N,), and v_tip (N,) m or None when
+        this sample has no tip measurement (the estimator then corrects with the joints alone)."""
         d = self.d
         if not self.started:
             self.reset(theta)
         if self.t_start is None:
             self.t_start = t
-        y = np.concatenate([theta, theta_dot] + ([tip] if d.use_tip else []))
-        x = self.x_pred + d.L @ (y - d.Cm @ self.x_pred)
+            if self.move_time > 0:
+                self.plan = plan_move(d, self.theta_start, self.move_time)
+        if d.use_tip and tip is not None:
+            y = np.concatenate([theta, theta_dot, tip])
+            x = self.x_pred + d.L @ (y - d.Cm @ self.x_pred)
+        else:  # a sample without tip measurements (sensor_rate below the loop rate): joints only
+            y = np.concatenate([theta, theta_dot])
+            x = self.x_pred + d.L_joints @ (y - d.Cm[: y.size] @ self.x_pred)
         x_r, tau_ff = self.reference(t)
         tau = np.clip(tau_ff - d.K @ (x - x_r), -self.limit, self.limit)
         self.x_pred = self.x_ref + d.Ad @ (x - self.x_ref) + d.Bd @ (tau - d.tau_ref)
         return tau
 
 
-def min_jerk(s: float) -> tuple[float, float, float]:
-    """Minimum-jerk profile 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clamped) and its first two s-derivatives."""
-    if s >= 1.0:
-        return 1.0, 0.0, 0.0
-    if s <= 0.0:
-        return 0.0, 0.0, 0.0
-    return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
+@dataclass
+class Move:
+    u: np.ndarray   #: (K, N) N m, feed-forward torque per sample
+    x: np.ndarray   #: (K, 2(N + r)) reference state per sample (reduced coordinates)
+
+
+def plan_move(d: LQGDesign, theta_start, duration: float, n_basis: int = 16) -> Move:
+    """The smooth feed-forward that takes the design's reduced model from rest at θ_start to rest at the target.
+
+    u_j(t) = τ*_j + Σ_i c_ij sin(iπt/T) (zero at both ends), c of least Σ u̇² subject to
+    x(T) = x* exactly (a KKT system; n_basis ≥ the reduced model's order per joint).
+    """
+    N = d.target.size
+    n = d.Ad.shape[0]
+    K = int(round(duration / d.dt))
+    if K < 2:
+        raise ValueError(f"move_time: must be at least 2 controller periods, got {duration} s")
+    n_basis = max(n_basis, n)
+    t = np.arange(K) * d.dt
+    phi = np.sin(np.outer(t, np.arange(1, n_basis + 1)) * np.pi / (K * d.dt))       # (K, n_basis)
+    dphi = np.diff(phi, axis=0, prepend=0.0)
+    # final state x_K = Ad^K x0 + Σ_k Ad^(K−1−k) Bd u_k: the impulse responses once, backwards
+    imp = np.empty((K, n, N))
+    M = d.Bd.copy()
+    for k in range(K - 1, -1, -1):
+        imp[k] = M
+        M = d.Ad @ M
+    AdK = np.linalg.matrix_power(d.Ad, K)
+    G = np.einsum("knj,ki->nji", imp, phi).reshape(n, N * n_basis)
+    x0 = np.zeros(n)
+    x0[:N] = np.asarray(theta_start, dtype=float) - d.target  # deviations from the target at rest
+    rhs = -AdK @ x0
+    H = np.kron(np.eye(N), dphi.T @ dphi)
+    H += 1e-12 * np.trace(H) / H.shape[0] * np.eye(H.shape[0])
+    kkt = np.block([[H, G.T], [G, np.zeros((n, n))]])
+    sol = np.linalg.lstsq(kkt, np.concatenate([np.zeros(N * n_basis), rhs]), rcond=None)[0]
+    c = sol[: N * n_basis].reshape(N, n_basis)
+    du = phi @ c.T                                                                   # (K, N)
+    xs = np.empty((K, n))
+    x = x0.copy()
+    x_ref = np.zeros(n)
+    x_ref[:N] = d.target
+    for k in range(K):
+        xs[k] = x + x_ref
+        x = d.Ad @ x + d.Bd @ du[k]
+    return Move(u=d.tau_ref + du, x=xs)
