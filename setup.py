@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "sim = flexarm_ros.sim:main",
             "pd_controller = flexarm_ros.pd_controller:main",
+            "lqr_controller = flexarm_ros.lqr_controller:main",
             "offline = flexarm_ros.offline:main",
             "figures = flexarm_ros.figures:main",
             "describe = flexarm_ros.describe:main",

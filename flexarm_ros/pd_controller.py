@@ -10,21 +10,9 @@ time, and in lockstep each state gets exactly one answer). Parameters (-p name:=
 
 
 def main(args=None) -> int:
-    argv = sys.argv[1:] if args is None else list(args)
-    ours = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
-    if "-h" in ours or "--help" in ours:
-        from .ros.pd_controller_node import PARAMETERS
+    from .controller_cli import main as run
 
-        print(USAGE)
-        print("| parameter | default | description |\n|---|---|---|")
-        for name, default, text in PARAMETERS:
-            print(f"| `{name}` | `{default}` | {text} |")
-        print("| `use_sim_time` | `false` | rclpy's: the node's clock follows /clock (the controller itself "
-              "uses the stamps of the states it answers either way) |")
-        return 0
-    from .ros.pd_controller_node import main as run
-
-    return run(args)
+    return run(USAGE, "flexarm_ros.ros.pd_controller_node", args)
 
 
 if __name__ == "__main__":

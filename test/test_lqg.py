@@ -22,6 +22,18 @@ def test_design_keeps_the_lowest_clamped_modes_and_is_stable_with_its_estimators
         assert np.abs(np.linalg.eigvals(d.Ad - L @ rows @ d.Ad)).max() < 1.0
 
 
+@pytest.mark.parametrize("config, target, tau_max", [("config/spinup_beam.yaml", [0.5], (20.0,)),
+                                                     ("config/thin_arm.yaml", [2.0, 0.5], (50.0, 5.0))])
+def test_the_law_closed_around_every_mode_of_the_simulator_is_stable(config, target, tau_max):
+    from flexarm_ros.core.linear import linearize
+
+    m = ChainModel(load_yaml(config).with_links(damping_ratio=0.01))
+    d = lqg.design(m, np.array(target), 1e-3, weights=lqg.LQGWeights(tau_max=tau_max))
+    z = lqg.closed_loop_with(d, linearize(m, target))
+    assert z.size == 2 * m.n_dof + d.Ad.shape[0]
+    assert np.abs(z).max() < 1.0  # the modes left out (and the axial ones) do not go unstable
+
+
 def test_a_planned_move_brings_the_reduced_model_to_rest_at_the_target():
     m = ChainModel(ChainParams(links=thin_links(damping_ratio=0.01)))
     target = np.array([1.0, 0.5])

@@ -4,7 +4,7 @@ modal model, with a Kalman current estimator fed by the joints and the tip defle
 Design (all at the target configuration θ*, at rest):
 
 1. Reduce: p = [θ (N), η (r)] with e = Φ η, Φ the r lowest *clamped-joint* bending modes of
-   the elastic part (M_ee, K_ee), mass-normalised; M_r = Tᵀ M T, K_r, C_r likewise, T =
+   the elastic part (M_ee, K_ee), each scaled to 1 m of tip deflection (η in metres); M_r = Tᵀ M T, K_r, C_r likewise, T =
    blockdiag(I, Φ). The modes left out are far above the loop's bandwidth (their spill-over
    is checked in the closed loop, not assumed).
 2. Discretise x = [p, ṗ] with a zero-order hold at the controller period dt (expm).
@@ -50,6 +50,8 @@ class LQGWeights:
     sigma_theta_dot: float = 0.1   #: rad/s: large, the hub rate carries the unmodelled modes
     sigma_tip: float = 1e-5        #: m, tip-deflection sensor noise
     sigma_tau: float = 1.0         #: N m, input disturbance (process noise) per joint
+    design_damping: float = 0.005  #: modal damping ratio the design assumes at least (the model may have less)
+    sigma_state: float = 1e-4      #: m or rad per sample, process noise on every state (the model's own error)
 
 
 @dataclass
@@ -99,11 +101,20 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
         if len(bending) == modes:
             break
     Phi = Phi[:, bending]
+    # η in metres of tip deflection (the largest over the links): every state of the reduced model is then
+    # rad or m of similar size, which keeps both Riccati equations well conditioned
+    tip_of = np.abs(model.tip_deflection_rows[:, el] @ Phi).max(axis=0)
+    Phi = Phi / np.where(tip_of > 0, tip_of, 1.0)
     T = np.zeros((n, N + len(bending)))
     T[:N, :N] = np.eye(N)
     T[el, N:] = Phi
     Mr, Kr, Cr = T.T @ M @ T, T.T @ model.K @ T, T.T @ model.C @ T
     m = N + len(bending)
+    # a design floor on the modal damping: an undamped model puts the Riccati equations' eigenvalues on
+    # the unit circle (ill-conditioned); real links are never undamped
+    mk = np.diag(Mr)[N:]
+    zeta_now = np.diag(Cr)[N:] / (2.0 * np.sqrt(w2[bending]) * mk)
+    Cr[N:, N:] += np.diag(2.0 * np.maximum(0.0, weights.design_damping - zeta_now) * np.sqrt(w2[bending]) * mk)
     A = np.zeros((2 * m, 2 * m))
     A[:m, m:] = np.eye(m)
     A[m:, :m] = -np.linalg.solve(Mr, Kr)
@@ -132,7 +143,7 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
     P = solve_discrete_are(Ad, Bd, Qx, R)
     K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
-    Wn = Bd @ Bd.T * w.sigma_tau**2 + np.eye(2 * m) * 1e-12
+    Wn = Bd @ Bd.T * w.sigma_tau**2 + np.eye(2 * m) * w.sigma_state**2
     sig = [w.sigma_theta] * N + [w.sigma_theta_dot] * N + ([w.sigma_tip] * N if use_tip else [])
     V = np.diag(np.square(sig))
     S = solve_discrete_are(Ad.T, Cm.T, Wn, V)
@@ -247,3 +258,28 @@ def plan_move(d: LQGDesign, theta_start, duration: float, n_basis: int = 16) -> 
         xs[k] = x + x_ref
         x = d.Ad @ x + d.Bd @ du[k]
     return Move(u=d.tau_ref + du, x=xs)
+
+
+def closed_loop_with(d: LQGDesign, lin) -> np.ndarray:
+    """Eigenvalues (z-plane) of the design's LQG law closed around a full linear model of the arm.
+
+    lin: core.linear.LinearModel of the plant (every mode the simulator has, not only the kept
+    ones), zero-order held at d.dt. All |z| < 1 means no spill-over instability from the modes
+    the design left out or from a plant that differs from the design model.
+    """
+    N = d.target.size
+    n = lin.A.shape[0]
+    if lin.B.shape[1] != N:
+        raise ValueError("lin: needs the joints free (hold_joints=False) and one input per joint")
+    E = expm(np.block([[lin.A, lin.B], [np.zeros((N, n + N))]]) * d.dt)
+    Ap, Bp = E[:n, :n], E[:n, n:]
+    names = lin.output_names
+    pos = [k for k, s in enumerate(names) if s.endswith(".position")]
+    vel = [k for k, s in enumerate(names) if s.endswith(".velocity")]
+    tip = [k for k, s in enumerate(names) if s.endswith(".tip_deflection")]
+    Cp = lin.C[pos + vel + (tip if d.use_tip else [])]
+    nc = d.Ad.shape[0]
+    G = np.eye(nc) - d.L @ d.Cm        # x̂ = G x̂⁻ + L y
+    F = d.Ad - d.Bd @ d.K              # x̂⁻' = F x̂  (deviations; u = −K x̂)
+    return np.linalg.eigvals(np.block([[Ap - Bp @ d.K @ d.L @ Cp, -Bp @ d.K @ G],
+                                       [F @ d.L @ Cp, F @ G]]))

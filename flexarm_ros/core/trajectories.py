@@ -58,6 +58,27 @@ def paper_maneuver(n_joints: int, Ts: float = 15.0, omega_s: float = 1.0,
     return motion
 
 
+def min_jerk_move(theta0, target, duration: float):
+    """Rest-to-rest minimum-jerk move θ0 → target (rad) in `duration` s: motion(t) → (θ, θ̇, θ̈) per joint.
+
+    θ = θ0 + (target − θ0)(10s³ − 15s⁴ + 6s⁵), s = t/duration clamped to [0, 1].
+    """
+    theta0 = np.asarray(theta0, dtype=float)
+    move = np.asarray(target, dtype=float) - theta0
+    T = float(duration)
+    if not T > 0:
+        raise ValueError(f"duration: must be > 0 s, got {duration}")
+
+    def motion(t: float):
+        s = min(max(t / T, 0.0), 1.0)
+        p = s**3 * (10 - 15 * s + 6 * s * s)
+        v = 30 * s * s * (1 - s) ** 2 / T
+        a = 60 * s * (1 - s) * (1 - 2 * s) / T**2
+        return theta0 + p * move, v * move, a * move
+
+    return motion
+
+
 def spinup_maneuver(n_joints: int, Ts: float = 15.0, omega_s: float = 1.0):
     """Joint 1 follows the spin-up law (the one-link benchmark); other joints stay at 0."""
 

@@ -67,6 +67,29 @@ class DirectReader:
         return n
 
 
+class CommandLink:
+    """Whether the sim's command subscription has been discovered for a controller's publisher.
+
+    A controller that answers each state once must not spend that answer before the sim can hear
+    it: the sim waiting in lockstep republishes its state (every 0.1 s), and a first answer
+    published before discovery matched the sim's subscription is lost — both would then wait
+    for ever. ready() turns true once the graph shows `sim_node` subscribed to the topic.
+    """
+
+    def __init__(self, node, publisher, sim_node: str):
+        self.node = node
+        self.topic = publisher.topic_name
+        self.ns, _, self.name = sim_node.rpartition("/")
+        self.ns = self.ns or "/"
+        self._ready = False
+
+    def ready(self) -> bool:
+        if not self._ready:
+            self._ready = any(i.node_name == self.name and i.node_namespace == self.ns
+                              for i in self.node.get_subscriptions_info_by_topic(self.topic))
+        return self._ready
+
+
 def _spin(executor) -> None:
     from rclpy.executors import ExternalShutdownException
 
@@ -79,8 +102,8 @@ def _spin(executor) -> None:
 def run_controller(node_class, name: str, args=None) -> int:
     """Run a controller node whose state topics a DirectReader (``node.reader``) serves.
 
-    The main thread waits on the reader and hands each sample to its callback; an executor in a
-    second thread serves parameters and services. A ValueError from the constructor is a
+    The main thread waits on the reader and hands each sample to its callback (then calls
+    ``node.on_idle()`` if it has one); an executor in a second thread serves parameters and services. A ValueError from the constructor is a
     configuration error: printed, exit 1.
     """
     import signal
@@ -105,9 +128,12 @@ def run_controller(node_class, name: str, args=None) -> int:
     spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
     spinner.start()
     try:
+        idle = getattr(node, "on_idle", None)
         while rclpy.ok():
             node.reader.wait(0.1)
             node.reader.take_all(lambda callback, msg, _info: callback(msg))
+            if idle is not None:
+                idle()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy taking a message while the context shuts down (Ctrl-C from a launch file)

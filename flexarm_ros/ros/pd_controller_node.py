@@ -6,7 +6,7 @@ joint-state sample (so it runs at the simulator's rate, in sim time):
 
     τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) − K_tip · v̇_tip / L
 
-``mode: target`` holds ``target`` (rad); ``mode: paper`` tracks the paper's
+``mode: target`` holds ``target`` (rad; after a minimum-jerk move of ``move_time`` s when that is > 0); ``mode: paper`` tracks the paper's
 manoeuvre (joint 1 deploys θ0 → 0, joint 2 spins up to ω_s over T_s) as a
 reference trajectory, starting at the first joint state received. The tip
 term (off by default) damps link vibration with the rate of the measured
@@ -18,8 +18,8 @@ import sys
 
 import numpy as np
 
-from ..core.trajectories import paper_maneuver
-from .direct import DirectReader, NeverExecuted, run_controller
+from ..core.trajectories import min_jerk_move, paper_maneuver
+from .direct import CommandLink, DirectReader, NeverExecuted, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
@@ -33,6 +33,7 @@ PARAMETERS = (
     ("joint_names", ["joint1", "joint2"], "joints, in the simulator's order"),
     ("mode", "target", "target (hold `target`) or paper (track the paper's manoeuvre)"),
     ("target", [0.0, 0.0], "joint targets, rad"),
+    ("move_time", 0.0, "mode target: s of a minimum-jerk move from the first state to the target (0: a step)"),
     ("kp", [2000.0, 200.0], "proportional gains, N m/rad"),
     ("kd", [400.0, 40.0], "derivative gains, N m s/rad"),
     ("k_tip", [0.0, 0.0], "tip-deflection-rate gains, N m s (0: off)"),
@@ -56,6 +57,9 @@ class PDController(Node):
         if self.mode not in ("target", "paper"):
             raise ValueError(f"mode: must be target or paper, got {self.mode!r}")
         self.target = np.array(p["target"], dtype=float)
+        self.move_time = float(p["move_time"])
+        if self.move_time < 0:
+            raise ValueError(f"move_time: must be >= 0 s, got {self.move_time}")
         self.kp = np.array(p["kp"], dtype=float)
         self.kd = np.array(p["kd"], dtype=float)
         self.k_tip = np.array(p["k_tip"], dtype=float)
@@ -68,6 +72,7 @@ class PDController(Node):
             if len(getattr(self, name)) != N:
                 raise ValueError(f"{name}: need {N} values (one per joint)")
         self.pub = self.create_publisher(Float64MultiArray, f"{sim}/effort_commands", 10)
+        self.link = CommandLink(self, self.pub, sim)
         # the state topics are read by the main thread directly (direct.py: a fraction of an executor's
         # cost per message, which is most of a lockstep round trip); the executor serves the parameters
         group = NeverExecuted()
@@ -104,8 +109,8 @@ class PDController(Node):
         # republishes the same state every 0.1 s; answering each copy would put a second, late answer
         # to that state in the lockstep queue, where it could be taken for the answer to the next one
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec, tuple(th), tuple(thd))
-        if key == self._answered:
-            return
+        if key == self._answered or not self.link.ready():
+            return  # answered already, or the sim could not hear the answer yet (it republishes the state)
         self._answered = key
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if self.t0 is None:
@@ -113,9 +118,13 @@ class PDController(Node):
             if self.mode == "paper":
                 self.motion = paper_maneuver(len(idx), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
                 self.theta0 = th.copy()
+            elif self.move_time > 0:
+                self.motion = min_jerk_move(th, self.target, self.move_time)
         if self.mode == "paper":
             th_d, thd_d, _ = self.motion(t - self.t0)
             th_d = th_d + np.r_[0.0, self.theta0[1:]]
+        elif self.motion is not None:
+            th_d, thd_d, _ = self.motion(t - self.t0)
         else:
             th_d, thd_d = self.target, np.zeros_like(self.target)
         tau = self.kp * (th_d - th) + self.kd * (thd_d - thd) - self.k_tip * self.tip_rate / self.link_lengths

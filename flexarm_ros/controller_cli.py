@@ -1,0 +1,21 @@
+"""The command line of the example controllers: --help prints usage and the parameter table, else the node runs."""
+from __future__ import annotations
+
+import importlib
+import sys
+
+
+def main(usage: str, node_module: str, args=None) -> int:
+    """usage: the text before the table; node_module: the ROS node module (PARAMETERS and main)."""
+    argv = sys.argv[1:] if args is None else list(args)
+    ours = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in ours or "--help" in ours:
+        parameters = importlib.import_module(node_module).PARAMETERS  # rclpy loads only with the node
+        print(usage)
+        print("| parameter | default | description |\n|---|---|---|")
+        for name, default, text in parameters:
+            print(f"| `{name}` | `{default}` | {text} |")
+        print("| `use_sim_time` | `false` | rclpy's: the node's clock follows /clock (the controller itself "
+              "uses the stamps of the states it answers either way) |")
+        return 0
+    return importlib.import_module(node_module).main(args)
