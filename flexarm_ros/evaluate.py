@@ -50,7 +50,7 @@ METRICS = {
     "residual_tip_peak": "m, peak |v(L)| after settling, worst link",
     "peak_root_moment": "N m, peak |root bending moment| over the run, worst link",
     "peak_torque": "N m, peak |joint effort| over the run (disturbance pulses included), worst joint",
-    "faults": "count of /diagnostics samples at ERROR",
+    "faults": "count of /diagnostics samples at ERROR (at least 1 when the run ended at a fault)",
     "lockstep_timeouts": "count, from the sim's last /diagnostics",
 }
 
@@ -276,6 +276,8 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     theta0 = scenario.initial_positions
     metrics = run_metrics(cols, data, scenario.target, theta0 if theta0 is not None else None, scenario.tolerance)
     metrics["faults"], metrics["lockstep_timeouts"] = diagnostics_of(bag)
+    if "]: fault: " in sim_log.read_text():  # the run ended at the fault, maybe before /diagnostics said so
+        metrics["faults"] = max(metrics["faults"], 1)
     failed = check(metrics, maxima or {}, minima or {})
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
              f"target {target_text}")
@@ -286,8 +288,9 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
 
 
 def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool, domain_id: int) -> None:
-    """Until the sim logs that it reached end_time (lockstep: at exactly t_end), with a progress bar of
-    simulation time read from /clock by a node of our own."""
+    """Until the sim logs that it reached end_time (lockstep: at exactly t_end) or a fault (it then holds
+    its last state for ever: the run ends there, the fault counted in the metrics), with a progress bar
+    of simulation time read from /clock by a node of our own."""
     from .ros.dds import ensure_loopback
 
     ensure_loopback()
@@ -308,7 +311,7 @@ def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool, domain_id: in
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
-        while "end_time reached" not in sim_log.read_text():
+        while not any(mark in (text := sim_log.read_text()) for mark in ("end_time reached", "]: fault: ")):
             executor.spin_once(timeout_sec=0.1)
             if bar is not None:
                 bar.n = min(now[0], t_end)
@@ -319,7 +322,7 @@ def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool, domain_id: in
                 raise RuntimeError(f"the controller exited with {ctl.returncode} at t = {now[0]:.3f} s "
                                    "(its log: controller.log)")
         if bar is not None:
-            bar.n = t_end
+            bar.n = t_end if "end_time reached" in text else min(now[0], t_end)
             bar.refresh()
         time.sleep(0.3)  # the recorder holds samples 0.2 s to order them
     finally:

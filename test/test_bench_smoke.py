@@ -21,6 +21,7 @@ CASES = {
     "bench_lockstep_sweep": (["bench/bench_lockstep.py", "--sweep-delay", "--max", "1", "--sim-seconds", "0.3"],
                              "| command_delay_steps |"),
     "soak_node": (["bench/soak_node.py", "--minutes", "0.05"], "samples lost"),
+    "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"], "ratios PD / LQR"),
 }
 
 

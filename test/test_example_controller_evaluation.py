@@ -61,3 +61,14 @@ def test_the_metrics_against_a_closed_form_response():
     assert m["rise_time"] == pytest.approx(t[k90] - t[k10], abs=1e-12)
     # 2 % settling: the last time the envelope-bounded response leaves the band
     assert abs(th[t >= m["settling_time"]] - 1).max() <= 0.02 < abs(th[t < m["settling_time"]][-1] - 1)
+
+
+def test_a_run_that_faults_ends_there_and_counts_the_fault(tmp_path):
+    """An unstable controller (negative stiffness): the sim faults on divergence and holds; evaluate ends the
+    run at the fault instead of waiting for an end_time the sim will never reach."""
+    unstable = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p target:='{{target}}' "
+                "-p kp:='[-50.0, -5.0]' -p kd:='[0.0, 0.0]'")
+    result = evaluate(Scenario(target=[0.6, -0.8], duration=20.0), unstable,
+                      config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path, maxima={"faults": 0})
+    assert result.metrics["faults"] >= 1
+    assert result.failed and result.failed[0].startswith("faults = ")

@@ -94,3 +94,23 @@ def test_lqg_move_on_the_nonlinear_beam_ends_with_a_fraction_of_the_pd_vibration
     vib_lq, vib_pd = np.abs(lq[after, 2]).max(), np.abs(pdr[after, 2]).max()
     assert abs(lq[-1, 1] - 0.5) < 5e-3
     assert vib_lq < 0.1 * vib_pd, (vib_lq, vib_pd)
+
+
+def test_periodic_gains_for_tips_every_tenth_sample_keep_the_loop_stable():
+    # the law with the periodic gains, closed around its own model over whole periods: the monodromy
+    # (one period's transition) has spectral radius < 1; switching two steady-state gains would not be optimal
+    m = ChainModel(load_yaml("config/spinup_beam.yaml").with_links(damping_ratio=0.01))
+    d = lqg.design(m, np.array([0.5]), 1e-3, tip_every=10)
+    assert len(d.L_phase) == 10
+    n = d.Ad.shape[0]
+    Phi = np.eye(2 * n)
+    for k in range(10):
+        C = d.Cm if k == 0 else d.Cm[:2]
+        L = d.L_phase[k]
+        G = np.eye(n) - L @ C
+        F = d.Ad - d.Bd @ d.K
+        step = np.block([[d.Ad - d.Bd @ d.K @ L @ C, -d.Bd @ d.K @ G], [F @ L @ C, F @ G]])
+        Phi = step @ Phi
+    assert np.abs(np.linalg.eigvals(Phi)).max() < 1.0
+    with pytest.raises(ValueError, match="tip_every"):
+        lqg.design(m, np.array([0.5]), 1e-3, tip_every=0)

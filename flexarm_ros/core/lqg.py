@@ -67,6 +67,7 @@ class LQGDesign:
     K: np.ndarray            #: (N, 2(N + r)) LQR gain
     L: np.ndarray            #: (2(N + r), n_meas) Kalman gain (current estimator)
     L_joints: np.ndarray     #: (2(N + r), 2N) the gain for a sample without tip measurements
+    L_phase: list            #: tip_every > 1: the periodic Kalman gains, [0] at a tip sample, [k] k samples after
     use_tip: bool
 
     @property
@@ -75,8 +76,15 @@ class LQGDesign:
 
 
 def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool = True,
-           weights: LQGWeights = LQGWeights()) -> LQGDesign:
-    """LQG design for `model` holding `target` (N,) rad, sampled every dt s, keeping `modes` bending modes."""
+           weights: LQGWeights = LQGWeights(), tip_every: int = 1) -> LQGDesign:
+    """LQG design for `model` holding `target` (N,) rad, sampled every dt s, keeping `modes` bending modes.
+
+    tip_every: the tip deflections arrive every tip_every-th sample (sensor_rate = publish_rate/tip_every);
+    the estimator then uses the periodic steady-state Kalman gains of that schedule (switching between
+    two steady-state gains instead can be unstable: measured, a divergence at 100 Hz tips).
+    """
+    if isinstance(tip_every, bool) or not isinstance(tip_every, int) or tip_every < 1:
+        raise ValueError(f"tip_every: must be an integer >= 1, got {tip_every!r}")
     lay = model.layout
     N, n = lay.n_joints, model.n_dof
     if not dt > 0:
@@ -151,8 +159,22 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
     Cj, Vj = Cm[: 2 * N], V[: 2 * N, : 2 * N]
     Sj = solve_discrete_are(Ad.T, Cj.T, Wn, Vj)
     L_joints = Sj @ Cj.T @ np.linalg.inv(Cj @ Sj @ Cj.T + Vj)
+    L_phase = [L]
+    if use_tip and tip_every > 1:  # the Riccati recursion over the schedule, run to its periodic limit
+        P = Sj
+        for _ in range(2000):
+            gains = []
+            for k in range(tip_every):
+                C, Vk = (Cm, V) if k == 0 else (Cj, Vj)
+                G = P @ C.T @ np.linalg.inv(C @ P @ C.T + Vk)
+                gains.append(G)
+                P = Ad @ (P - G @ C @ P) @ Ad.T + Wn
+                P = 0.5 * (P + P.T)
+            if len(L_phase) == tip_every and max(np.abs(g - h).max() for g, h in zip(gains, L_phase)) < 1e-12:
+                break
+            L_phase = gains
     return LQGDesign(dt, np.asarray(target, dtype=float), pt.tau, T, np.sqrt(omega2) / (2 * np.pi),
-                     Ad, Bd, Cm, K, L, L_joints, use_tip)
+                     Ad, Bd, Cm, K, L, L_joints, L_phase, use_tip)
 
 
 class LQGController:
@@ -180,6 +202,7 @@ class LQGController:
         self.theta_start = None if theta is None else np.array(theta, dtype=float)
         self.t_start = None
         self.plan = None
+        self.since_tip = 10**9  #: samples since the last tip measurement
 
     def reference(self, t: float):
         """(x_r, u_ff): the reference state and feed-forward torque at t, s (after the move: the target)."""
@@ -201,11 +224,14 @@ class LQGController:
             if self.move_time > 0:
                 self.plan = plan_move(d, self.theta_start, self.move_time)
         if d.use_tip and tip is not None:
+            self.since_tip = 0
             y = np.concatenate([theta, theta_dot, tip])
-            x = self.x_pred + d.L @ (y - d.Cm @ self.x_pred)
+            x = self.x_pred + d.L_phase[0] @ (y - d.Cm @ self.x_pred)
         else:  # a sample without tip measurements (sensor_rate below the loop rate): joints only
+            self.since_tip += 1
+            gain = d.L_phase[self.since_tip] if self.since_tip < len(d.L_phase) else d.L_joints
             y = np.concatenate([theta, theta_dot])
-            x = self.x_pred + d.L_joints @ (y - d.Cm[: y.size] @ self.x_pred)
+            x = self.x_pred + gain @ (y - d.Cm[: y.size] @ self.x_pred)
         x_r, tau_ff = self.reference(t)
         tau = np.clip(tau_ff - d.K @ (x - x_r), -self.limit, self.limit)
         self.x_pred = self.x_ref + d.Ad @ (x - self.x_ref) + d.Bd @ (tau - d.tau_ref)

@@ -83,9 +83,12 @@ class LQRController(Node):
                                  tau_max=tuple(p["tau_max"]), sigma_theta=p["sigma_theta"],
                                  sigma_theta_dot=p["sigma_theta_dot"], sigma_tip=p["sigma_tip"],
                                  sigma_tau=p["sigma_tau"], sigma_state=p["sigma_state"], design_damping=p["design_damping"])
+        every = rate / self.sensor_rate
+        if abs(every - round(every)) > 1e-9 or round(every) < 1:
+            raise ValueError(f"sensor_rate: must divide publish_rate ({rate:g} Hz), got {self.sensor_rate:g} Hz")
         t0 = time.perf_counter()
         self.design = lqg.design(model, target, 1.0 / rate, modes=int(p["modes"]), use_tip=bool(p["use_tip"]),
-                                 weights=weights)
+                                 weights=weights, tip_every=int(round(every)))
         self.law = lqg.LQGController(self.design, limit, move_time=p["move_time"])
         poles = np.abs(np.log(self.design.closed_loop_poles)) * rate
         self.get_logger().info(
