@@ -67,6 +67,27 @@ class DirectReader:
         return n
 
 
+def declare_all(node, parameters) -> dict:
+    """Declare (name, default, description) triples on `node`; their values by name."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    return {name: node.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+            for name, default, text in parameters}
+
+
+def joint_sample(node, msg, joint_names):
+    """(θ, θ̇) of `joint_names` from a JointState (θ̇ zero when it has no velocities), or None (warned)."""
+    import numpy as np
+
+    try:
+        idx = [list(msg.name).index(n) for n in joint_names]
+    except ValueError:
+        node.get_logger().warning("joint_states without the configured joints", throttle_duration_sec=2.0)
+        return None
+    th = np.array(msg.position)[idx]
+    return th, (np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx)))
+
+
 class CommandLink:
     """Whether the sim's command subscription has been discovered for a controller's publisher.
 

@@ -19,10 +19,9 @@ import numpy as np
 from ..core import lqg
 from ..core.chain import ChainModel
 from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
-from .direct import CommandLink, DirectReader, NeverExecuted, run_controller
+from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -56,8 +55,7 @@ PARAMETERS = (
 class LQRController(Node):
     def __init__(self, **kwargs):
         super().__init__("lqr_controller", **kwargs)
-        p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
-             for name, default, text in PARAMETERS}
+        p = declare_all(self, PARAMETERS)
         if not p["config"]:
             raise ValueError("config: give the arm's parameter file, e.g. -p config:=config/spinup_beam.yaml")
         try:
@@ -126,13 +124,10 @@ class LQRController(Node):
         self._try_pending()
 
     def _on_state(self, msg) -> None:
-        try:
-            idx = [list(msg.name).index(n) for n in self.joint_names]
-        except ValueError:
-            self.get_logger().warning("joint_states without the configured joints", throttle_duration_sec=2.0)
+        sample = joint_sample(self, msg, self.joint_names)
+        if sample is None:
             return
-        th = np.array(msg.position)[idx]
-        thd = np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx))
+        th, thd = sample
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         key = (ns, tuple(th), tuple(thd))
         if key == self._answered or (self.pending is not None and self.pending[0] == ns) or not self.link.ready():

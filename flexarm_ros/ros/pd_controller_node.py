@@ -19,10 +19,9 @@ import sys
 import numpy as np
 
 from ..core.trajectories import min_jerk_move, paper_maneuver
-from .direct import CommandLink, DirectReader, NeverExecuted, run_controller
+from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -49,8 +48,7 @@ class PDController(Node):
     def __init__(self, **kwargs):
         super().__init__("pd_controller", **kwargs)
 
-        p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
-             for name, default, text in PARAMETERS}
+        p = declare_all(self, PARAMETERS)
         self.joint_names = list(p["joint_names"])
         N = len(self.joint_names)
         self.mode = p["mode"]
@@ -98,13 +96,10 @@ class PDController(Node):
         self.tip[i], self._tip_t[i] = msg.point.y, t
 
     def _on_state(self, msg) -> None:
-        try:
-            idx = [list(msg.name).index(n) for n in self.joint_names]
-        except ValueError:
-            self.get_logger().warning("joint_states without the configured joints", throttle_duration_sec=2.0)
+        sample = joint_sample(self, msg, self.joint_names)
+        if sample is None:
             return
-        th = np.array(msg.position)[idx]
-        thd = np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx))
+        th, thd = sample
         # one answer per state: a paused sim, or one waiting in lockstep for its first command,
         # republishes the same state every 0.1 s; answering each copy would put a second, late answer
         # to that state in the lockstep queue, where it could be taken for the answer to the next one
@@ -116,7 +111,7 @@ class PDController(Node):
         if self.t0 is None:
             self.t0 = t
             if self.mode == "paper":
-                self.motion = paper_maneuver(len(idx), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
+                self.motion = paper_maneuver(len(th), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
                 self.theta0 = th.copy()
             elif self.move_time > 0:
                 self.motion = min_jerk_move(th, self.target, self.move_time)
