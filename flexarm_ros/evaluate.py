@@ -40,6 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.config import assignments
+
 #: metrics (name → what), in the order printed; per-joint / per-link ones are the worst over joints / links
 METRICS = {
     "rise_time": "s, 10 % → 90 % of the move, slowest joint",
@@ -363,12 +365,7 @@ def main(argv=None) -> int:
 
     try:
         maxima, minima = _limits(a.max), _limits(a.min)
-        extra = {}
-        for item in a.set:
-            name, eq, value = item.partition("=")
-            if not eq:
-                raise ValueError(f"--set {item!r}: write NAME=VALUE")
-            extra[name] = yaml.safe_load(value)
+        extra = assignments(a.set)
         target = yaml.safe_load(a.target) if a.target else None
         if a.scenario:
             sc = Scenario.from_yaml(a.scenario, target=target, duration=a.duration, tolerance=a.tolerance)

@@ -17,7 +17,7 @@ import argparse
 import sys
 from typing import Any
 
-from .core.config import ConfigError, chain_from_mapping, parameters_from_yaml
+from .core.config import ConfigError, assignments, chain_from_mapping, parameters_from_yaml
 
 
 def add_arm_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,11 +40,7 @@ def load_arm(args) -> tuple[Any, list, dict]:
     from .offline import default_config
 
     params = parameters_from_yaml(args.config or default_config())
-    for item in args.set:
-        name, eq, value = item.partition("=")
-        if not eq:
-            raise ConfigError(f"--set {item!r}: write NAME=VALUE")
-        value = yaml.safe_load(value)
+    for name, value in assignments(args.set).items():
         head, dot, field = name.partition(".")
         if dot:
             links = params.get("links", ["link1", "link2"])

@@ -1,11 +1,11 @@
 """Clamped-link and rotating-link spectra (MODEL_NOTES §3)."""
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
 
 from flexarm_ros.core import modes
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import ChainParams, LinkParams
+from flexarm_ros.core.linear import linearize
 from flexarm_ros.core.link import LinkModel
 
 from conftest import thin_links
@@ -41,29 +41,13 @@ def test_clamped_timoshenko_spectrum_contains_exact_frequencies(slenderness):
 
 
 def rotating_frequencies(gamma: float, stiffening: bool, n: int = 5):
-    """In-plane frequencies λ/√(EI/ρAL⁴) of a link spinning at γ, linearised about its steady state."""
+    """In-plane frequencies λ/√(EI/ρAL⁴) of a link spinning at γ, linearised about its steady state
+    (core/linear.py: the joint held spinning, the centrifugal deflection solved, finite-difference Jacobians)."""
     lp = LinkParams(**BEAM, modes=n)
     m = ChainModel(ChainParams(links=(lp,), stiffening=stiffening))
     scale = np.sqrt(lp.youngs_modulus * lp.inertia / (lp.density * lp.area * lp.length**4))
-    Om = gamma * scale
-    ne = m.n_dof - 1
-
-    def F(e, ed):
-        M, h = m.dynamics(np.concatenate([[0.0], e]), np.concatenate([[Om], ed]))
-        return M[1:, 1:], h[1:]
-
-    z = np.zeros(ne)
-    e0 = fsolve(lambda e: F(e, z)[1], z, xtol=1e-14)
-    Me = F(e0, z)[0]
-    K, G = np.zeros((ne, ne)), np.zeros((ne, ne))
-    eps = 1e-7
-    for j in range(ne):
-        d = np.zeros(ne)
-        d[j] = eps
-        K[:, j] = (F(e0 + d, z)[1] - F(e0 - d, z)[1]) / (2 * eps)
-        G[:, j] = (F(e0, d)[1] - F(e0, -d)[1]) / (2 * eps)
-    A = np.block([[np.zeros((ne, ne)), np.eye(ne)], [-np.linalg.solve(Me, K), -np.linalg.solve(Me, G)]])
-    ev = np.linalg.eigvals(A)
+    lin = linearize(m, [0.0], spin=gamma * scale, hold_joints=True)
+    ev = np.linalg.eigvals(lin.A)
     return np.sort(np.abs(ev.imag[ev.imag > 1e-9])) / scale, ev.real.max() / scale
 
 

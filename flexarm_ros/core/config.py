@@ -186,6 +186,19 @@ def parameters_from_yaml(path: str) -> dict[str, Any]:
     return dict(doc)
 
 
+def assignments(items, option: str = "--set") -> dict[str, Any]:
+    """NAME=VALUE strings (a command line's repeated option) → {NAME: value}, each value read as YAML."""
+    import yaml
+
+    out = {}
+    for item in items or []:
+        name, eq, value = item.partition("=")
+        if not eq or not name:
+            raise ConfigError(f"{option} {item!r}: write NAME=VALUE")
+        out[name] = yaml.safe_load(value)
+    return out
+
+
 def load_yaml(path: str) -> ChainParams:
     """ChainParams of a YAML parameter file (see module docstring)."""
     return chain_from_mapping(parameters_from_yaml(path))

@@ -110,6 +110,33 @@ class LinearModel:
         return spectrum(self)
 
 
+def first_order(M: np.ndarray, K: np.ndarray, C: np.ndarray, Bq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of M q̈ + C q̇ + K q = Bq u as x = [q, q̇]: A = [[0, I], [−M⁻¹K, −M⁻¹C]], B = [[0], [M⁻¹Bq]]."""
+    m = M.shape[0]
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.eye(m)
+    A[m:, :m] = -np.linalg.solve(M, K)
+    A[m:, m:] = -np.linalg.solve(M, C)
+    B = np.zeros((2 * m, Bq.shape[1]))
+    B[m:] = np.linalg.solve(M, Bq)
+    return A, B
+
+
+def strain_energies(model: ChainModel, Q: np.ndarray) -> tuple[float, float]:
+    """(axial, bending) parts of Qᵀ K Q (J·2) for a shape on Q: stretch coordinates vs the rest.
+
+    K has no stretch–bending coupling (config: the strain energy is exactly quadratic, per field),
+    so the two add up to QᵀKQ; a mode is 'axial' when the first is the larger.
+    """
+    axial = bending = 0.0
+    for i, lk in enumerate(model.links):
+        e = Q[model.layout.link(i)]
+        s, rest = lk.sl_s, slice(lk.n_s, lk.n_e)
+        axial += e[s] @ lk.K[s, s] @ e[s]
+        bending += e[rest] @ lk.K[rest, rest] @ e[rest]
+    return float(axial), float(bending)
+
+
 def _names(model: ChainModel, joint_names=None, link_names=None):
     N = model.layout.n_joints
     joints = list(joint_names or [f"joint{i + 1}" for i in range(N)])
@@ -241,18 +268,9 @@ def linearize(model: ChainModel, theta, spin: float = 0.0, hold_joints: bool = F
     C, onames, z0 = _output_rows(model, point, links, joints)
     keep = np.arange(n) if not hold_joints else np.arange(N, n)
     m = keep.size
-    Mk = M[np.ix_(keep, keep)]
-    A = np.zeros((2 * m, 2 * m))
-    A[:m, m:] = np.eye(m)
-    A[m:, :m] = -np.linalg.solve(Mk, Kq[np.ix_(keep, keep)])
-    A[m:, m:] = -np.linalg.solve(Mk, Cq[np.ix_(keep, keep)])
-    if hold_joints:
-        B = np.zeros((2 * m, 0))
-        inputs = []
-    else:
-        B = np.zeros((2 * m, N))
-        B[m:] = np.linalg.solve(Mk, model.B)
-        inputs = [f"tau{i + 1}" for i in range(N)]
+    sub = np.ix_(keep, keep)
+    A, B = first_order(M[sub], Kq[sub], Cq[sub], np.zeros((m, 0)) if hold_joints else model.B)
+    inputs = [] if hold_joints else [f"tau{i + 1}" for i in range(N)]
     cols = np.concatenate([keep, n + keep])
     C = C[:, cols]
     names = [qnames[k] for k in keep]
@@ -286,13 +304,7 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
         shape[keep] = v.real
         tipv = np.abs(model.tip_deflection_rows @ shape).max()
         shapes[:, c] = shape / (tipv if tipv > 0 else np.abs(shape).max())
-        axial = bending = 0.0
-        for i, lk in enumerate(model.links):
-            e = shape[model.layout.link(i)]
-            Ke = lk.K
-            axial += e[lk.sl_s] @ Ke[lk.sl_s, lk.sl_s] @ e[lk.sl_s]
-            rest = slice(lk.n_s, lk.n_e)
-            bending += e[rest] @ Ke[rest, rest] @ e[rest]
+        axial, bending = strain_energies(model, shape)
         # an elastic mode stores its energy as strain: sᵀKs ≈ ω² sᵀMs (equal without gyroscopic terms)
         kinetic = abs(lam[k]) ** 2 * (shape @ M @ shape)
         kinds.append("joint" if axial + bending < 0.1 * kinetic else "axial" if axial > bending else "bending")

@@ -36,7 +36,7 @@ import numpy as np
 from scipy.linalg import eigh, expm, solve_discrete_are
 
 from .chain import ChainModel
-from .linear import operating_point
+from .linear import first_order, operating_point, strain_energies
 
 
 @dataclass(frozen=True)
@@ -102,9 +102,8 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
     for k in range(w2.size):
         e = np.zeros(n)
         e[el] = Phi[:, k]
-        ax = sum(e[lay.link(i)][lk.sl_s] @ lk.K[lk.sl_s, lk.sl_s] @ e[lay.link(i)][lk.sl_s]
-                 for i, lk in enumerate(model.links))
-        if ax < 0.5 * w2[k]:
+        axial, flexural = strain_energies(model, e)
+        if axial < flexural:
             bending.append(k)
         if len(bending) == modes:
             break
@@ -123,26 +122,18 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
     mk = np.diag(Mr)[N:]
     zeta_now = np.diag(Cr)[N:] / (2.0 * np.sqrt(w2[bending]) * mk)
     Cr[N:, N:] += np.diag(2.0 * np.maximum(0.0, weights.design_damping - zeta_now) * np.sqrt(w2[bending]) * mk)
-    A = np.zeros((2 * m, 2 * m))
-    A[:m, m:] = np.eye(m)
-    A[m:, :m] = -np.linalg.solve(Mr, Kr)
-    A[m:, m:] = -np.linalg.solve(Mr, Cr)
-    B = np.zeros((2 * m, N))
-    B[m:] = np.linalg.solve(Mr, T.T @ model.B)
-    E = expm(np.block([[A, B], [np.zeros((N, 2 * m + N))]]) * dt)
-    Ad, Bd = E[:2 * m, :2 * m], E[:2 * m, 2 * m:]
+    Ad, Bd = zoh(*first_order(Mr, Kr, Cr, T.T @ model.B), dt)
 
     tipT = model.tip_deflection_rows @ T        # (N, m)
-    rows = [np.hstack([np.eye(N, m), np.zeros((N, m))]), np.hstack([np.zeros((N, m)), np.eye(N, m)])]
-    if use_tip:
-        rows.append(np.hstack([tipT, np.zeros((N, m))]))
-    Cm = np.vstack(rows)
+    zero = np.zeros((N, m))
+    theta_rows, rate_rows = np.hstack([np.eye(N, m), zero]), np.hstack([zero, np.eye(N, m)])
+    tip_rows, tip_rate_rows = np.hstack([tipT, zero]), np.hstack([zero, tipT])
+    Cm = np.vstack([theta_rows, rate_rows] + ([tip_rows] if use_tip else []))
 
     w = weights
     omega2 = w2[bending]
     # Bryson weights on outputs: joint error, tip deflection and tip-deflection rate (the vibration)
-    Cy = np.vstack([np.hstack([np.eye(N, m), np.zeros((N, m))]), np.hstack([tipT, np.zeros((N, m))]),
-                    np.hstack([np.zeros((N, m)), tipT])])
+    Cy = np.vstack([theta_rows, tip_rows, tip_rate_rows])
     qy = np.concatenate([np.full(N, 1 / w.theta_max**2), np.full(N, 1 / w.tip_max**2),
                          np.full(N, 1 / w.tip_rate_max**2)])
     Qx = Cy.T @ (qy[:, None] * Cy)
@@ -238,6 +229,13 @@ class LQGController:
         return tau
 
 
+def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A_d, B_d) of ẋ = Ax + Bu with u held over each period dt, s (one expm of the augmented matrix)."""
+    n, k = B.shape
+    E = expm(np.block([[A, B], [np.zeros((k, n + k))]]) * dt)
+    return E[:n, :n], E[:n, n:]
+
+
 @dataclass
 class Move:
     u: np.ndarray   #: (K, N) N m, feed-forward torque per sample
@@ -297,8 +295,7 @@ def closed_loop_with(d: LQGDesign, lin) -> np.ndarray:
     n = lin.A.shape[0]
     if lin.B.shape[1] != N:
         raise ValueError("lin: needs the joints free (hold_joints=False) and one input per joint")
-    E = expm(np.block([[lin.A, lin.B], [np.zeros((N, n + N))]]) * d.dt)
-    Ap, Bp = E[:n, :n], E[:n, n:]
+    Ap, Bp = zoh(lin.A, lin.B, d.dt)
     names = lin.output_names
     pos = [k for k, s in enumerate(names) if s.endswith(".position")]
     vel = [k for k, s in enumerate(names) if s.endswith(".velocity")]
