@@ -138,6 +138,11 @@ class ChainModel:
         for i, lk in enumerate(self.links):  # tip bodies turn with the tip section, α_i + ζ_i
             r = self.alpha_rows[i] + self.slope_rows[i]
             self.M_rot += lk.params.tip_inertia * np.outer(r, r)
+        for i, (Jm, Kg) in enumerate(params.rotors):  # geared rotors: ω = ω_stator + K_g θ̇_i
+            r = self.alpha_rows[i - 1] + self.slope_rows[i - 1] if i else np.zeros(nd)
+            r = r.copy()
+            r[i] += Kg
+            self.M_rot += Jm * np.outer(r, r)
         tip_row = self.alpha_rows[-1] + self.slope_rows[-1]
         self.tip_angle_row = tip_row
         self.M_rot += params.payload_inertia * np.outer(tip_row, tip_row)

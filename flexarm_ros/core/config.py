@@ -113,6 +113,11 @@ class ChainParams:
     gravity: float = 0.0             #: m/s², acts along −Y of the world frame (0: horizontal plane)
     payload_mass: float = 0.0        #: kg, point mass at the tip of the last link
     payload_inertia: float = 0.0     #: kg m², turns with the tip cross-section of the last link
+    #: motor rotors behind gears, one (J_m kg m², K_g) per joint or none: the rotor of joint i sits on the
+    #: stator (the tip section of link i−1, or the base) and turns at ω_stator + K_g θ̇_i, so it adds
+    #: ½ J_m (ω_stator + K_g θ̇_i)² (K_g² J_m on the joint, and its gyroscopic coupling); the sim fills
+    #: it from the motor parameters (actuators.py)
+    rotors: tuple = ()
 
     def validated(self) -> "ChainParams":
         if not isinstance(self.links, tuple) or len(self.links) < 1:
@@ -126,6 +131,13 @@ class ChainParams:
         _check_number("gravity", self.gravity, low=0.0)
         _check_number("payload_mass", self.payload_mass, low=0.0)
         _check_number("payload_inertia", self.payload_inertia, low=0.0)
+        if self.rotors and len(self.rotors) != len(self.links):
+            raise ConfigError(f"rotors: need {len(self.links)} (J_m, K_g) pairs (one per joint), got {len(self.rotors)}")
+        for k, pair in enumerate(self.rotors):
+            if len(pair) != 2:
+                raise ConfigError(f"rotors[{k}]: need (J_m, K_g), got {pair!r}")
+            _check_number(f"rotors[{k}].J_m", pair[0], low=0.0)
+            _check_number(f"rotors[{k}].K_g", pair[1], low=0.0)
         return self
 
     def with_links(self, **changes: Any) -> "ChainParams":

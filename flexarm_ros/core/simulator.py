@@ -9,7 +9,15 @@ state, and arbitrates the commands in force:
   the last point the joints stay prescribed at rest there), or through a joint
   servo τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇);
 * ``position``    – position set-points through the same servo (a
-  JointState command with positions).
+  JointState command with positions);
+* ``voltage``     – armature voltages held until replaced (every joint has a DC motor).
+
+Actuators (actuators.py; off by default): torque and voltage commands go through
+the joint's drive (lag, DC motor and gearbox, Coulomb friction); the built-in
+servo and prescribed motion are ideal drives (only the Coulomb friction acts on
+the servo, as an external torque). Sensors (sensors.py; off by default): after
+every step the modelled sensors sample what is due; :attr:`readings` holds what
+they report, the state stays exact.
 
 Watchdog (simulation time): it arms at the first command (an idle arm that
 nobody has commanded is idle, not in warning); when no command has arrived
@@ -31,8 +39,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .actuators import ActuatorParams, Actuators
 from .chain import ChainModel, Outputs
 from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState
+from .sensors import SensorSuite
 from .trajectories import JointTrajectory, PreparedTrajectory
 
 INFO, WARN, ERROR = "info", "warn", "error"
@@ -60,13 +70,17 @@ class SimSettings:
     #: to the commanded torque while t_start ≤ t < t_end (in servo modes to the drive's feed-forward, inside
     #: its clamp); an external disturbance for controller tests; /joint_states effort includes it
     disturbance: tuple = ()
+    actuators: ActuatorParams | None = None  #: the joints' drives (None: ideal torque sources)
+    sensors: dict = field(default_factory=dict)  #: {sensor name: NoiseParams} (empty: exact readings)
+    sensor_every: dict = field(default_factory=dict)  #: {sensor name: steps between samples}
+    seed: int = 0                     #: seed of every sensor's random stream
 
 
 @dataclass
 class Status:
     state: str = "running"            #: running | paused | fault
     fault: str = ""
-    mode: str = "torque"              #: torque | trajectory | position
+    mode: str = "torque"              #: torque | trajectory | position | voltage
     watchdog_armed: bool = False      #: a command has arrived since start / reset
     watchdog_tripped: bool = False
     steps: int = 0
@@ -97,6 +111,14 @@ class Simulator:
         self.kp = np.asarray(settings.kp, dtype=float)
         self.kd = np.asarray(settings.kd, dtype=float)
         self.set_effort_limit(settings.effort_limit)
+        act = settings.actuators
+        if act is not None and act.active:
+            M0 = model.mass_matrix(np.zeros(model.n_dof))
+            self.actuators: Actuators | None = Actuators(act, settings.dt, 1.0 / np.diag(np.linalg.inv(M0))[:N])
+        else:
+            self.actuators = None
+        self.sensors = (SensorSuite(settings.sensors, N, settings.dt, settings.sensor_every, settings.seed)
+                        if any(p.active for p in settings.sensors.values()) else None)
         self.disturbance = [(float(a), float(b), np.asarray(tau, dtype=float)) for a, b, tau in settings.disturbance]
         for k, (a, b, tau) in enumerate(self.disturbance):
             if tau.shape != (N,) or not b > a:
@@ -125,8 +147,19 @@ class Simulator:
         self.setpoint: np.ndarray | None = None
         self.last_setpoint = Q0[: self.N].copy()  #: base of partial position commands
         self.hold_position: np.ndarray | None = None
+        self.voltage_cmd = np.zeros(self.N)
         self.stepper.last_outputs = None
         self._outputs: Outputs | None = None
+        if self.actuators is not None:
+            self.actuators.reset()
+        if self.sensors is not None:
+            self.sensors.reset()
+            self.sensors.after_step(0, self.state.Q, self.state.Qd, lambda: self.outputs)
+
+    @property
+    def readings(self):
+        """What the modelled sensors report (sensors.Readings), or None when every reading is exact."""
+        return None if self.sensors is None else self.sensors.readings
 
     @property
     def t(self) -> float:
@@ -144,6 +177,16 @@ class Simulator:
         self.trajectory = self.pending = None
         self.setpoint = None
         self._commanded("torque")
+
+    def command_voltage(self, voltage: np.ndarray) -> None:
+        """Armature voltages (N,), V, held until the next command (or the watchdog: zero volts or hold)."""
+        self._accepting()
+        if self.actuators is None or not self.actuators.motor.all():
+            raise CommandRefused("voltage commands need a DC motor at every joint (motor.torque_constant > 0)")
+        self.voltage_cmd = np.asarray(voltage, dtype=float).copy()
+        self.trajectory = self.pending = None
+        self.setpoint = None
+        self._commanded("voltage")
 
     def command_position(self, theta: np.ndarray, tau_ff: np.ndarray | None = None) -> None:
         """Servo set-points θ (N,) rad, with optional feed-forward torques (N,) N m."""
@@ -210,6 +253,8 @@ class Simulator:
     def _servo(self, theta_d, theta_d_dot, theta_d_ddot, tau_extra=None) -> Servo:
         """The servo toward (θ_d, θ̇_d), with rigid feed-forward for θ̈_d; solved implicitly by the stepper."""
         ff = np.zeros(self.N) if tau_extra is None else np.asarray(tau_extra, dtype=float)
+        if self.actuators is not None:  # the servo is an ideal drive; the joint's Coulomb friction still acts
+            ff = ff + self.actuators.friction(self.state.Qd[: self.N])
         if self.settings.feedforward and theta_d_ddot is not None:
             ff = ff + self.rigid_feedforward(theta_d, theta_d_dot, theta_d_ddot)
         return Servo(np.asarray(theta_d, dtype=float), np.asarray(theta_d_dot, dtype=float), ff, self.kp, self.kd,
@@ -259,7 +304,7 @@ class Simulator:
                                 self.tau_cmd if pulse is None else self.tau_cmd + pulse)
         else:
             timeout = s.command_timeout
-            if (timeout > 0 and self.status.mode == "torque" and self.status.watchdog_armed
+            if (timeout > 0 and self.status.mode in ("torque", "voltage") and self.status.watchdog_armed
                     and not self.status.watchdog_tripped and t1 - self.last_command_time > timeout):
                 self.status.watchdog_tripped = True
                 self.status.events.append((WARN, f"no command for {timeout:g} s: "
@@ -273,7 +318,13 @@ class Simulator:
             else:
                 tau = self.tau_cmd
         if tau is not None:
-            tau = np.minimum(np.maximum(tau, -self._clip), self._clip)
+            act = self.actuators
+            if act is None:
+                tau = np.minimum(np.maximum(tau, -self._clip), self._clip)
+            elif self.status.mode == "voltage":
+                tau = act.torque(st.Qd[: self.N], voltage=tau if self.status.watchdog_tripped else self.voltage_cmd)
+            else:
+                tau = act.torque(st.Qd[: self.N], tau_cmd=np.minimum(np.maximum(tau, -self._clip), self._clip))
             if pulse is not None:  # external: not the motor's, so not within its limit
                 tau = tau + pulse
         try:  # on a fault the stepper leaves st at the last valid state
@@ -285,6 +336,8 @@ class Simulator:
             return False
         self.status.steps += 1
         self._outputs = None  # built on first use (the node reads them at sensor_rate only)
+        if self.sensors is not None:
+            self.sensors.after_step(self.status.steps, st.Q, st.Qd, lambda: self.outputs)
         return True
 
     @property

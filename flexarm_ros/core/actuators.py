@@ -1,0 +1,168 @@
+"""Actuator models: what stands between a commanded torque (or voltage) and the torque at the joint.
+
+Per joint, in the order a drive applies them::
+
+    τ_cmd ──(effort_limit)──► current-mode drive ─┐
+                                                  ├─► DC motor + gearbox ──► lag ──► + friction ──► τ at the joint
+    V_cmd ──(voltage_limit)───────────────────────┘
+
+DC motor with gearbox (on when ``torque_constant`` > 0), Quanser's SRV02 model:
+
+    τ_m = η_g η_m K_g k_t (V − k_m K_g θ̇) / R_m          (N m at the output)
+
+    R_m  armature resistance, Ω        k_t  torque constant, N m/A     k_m  back-EMF constant, V s/rad
+    K_g  gear ratio (motor turns per joint turn)   η_m, η_g  motor and gear efficiencies
+    θ̇    joint rate, rad/s             V    armature voltage, clamped to ±voltage_limit (0: no limit)
+
+so the stall torque is η_g η_m K_g k_t V/R_m, the no-load speed V/(k_m K_g) and the back-EMF
+k_m K_g θ̇. A voltage command drives it directly. A torque command goes through a current-mode
+drive: the voltage that would give τ_cmd at the present rate, V = R_m τ_cmd/(η_g η_m K_g k_t) +
+k_m K_g θ̇, clamped to ±voltage_limit, so torque commands work as before until the voltage
+saturates (the motor's torque–speed line). The rotor inertia J_m reflected through the gear
+(K_g² J_m on the joint, with the stator's rotation: ChainParams.rotors) is part of the model's
+mass matrix, not of this module.
+
+First-order lag (``torque_bandwidth`` f_c > 0, Hz): the delivered torque follows the drive's
+torque with time constant 1/(2π f_c), discretised exactly over a step (it also stands for the
+armature's L/R).
+
+Coulomb friction at the output (``coulomb_friction`` τ_c, N m): −τ_c sat(θ̇/ω_s), linear within
+±ω_s = ``coulomb_velocity`` so that the explicit evaluation over a step cannot chatter; ω_s is
+raised at construction to the least value that keeps τ_c/ω_s · dt / J below ½ (J: the joint's
+effective inertia), and the value used is reported. Viscous friction at the output is the
+link's ``joint_friction`` (in the model, implicit).
+
+Everything is evaluated at the start of a step and held over it (a digital drive's zero-order
+hold); the state is the lag's torque (N,).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from .config import ConfigError
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """Every joint's drive; each field holds one value per joint. The defaults are an ideal torque source."""
+
+    torque_bandwidth: tuple = (0.0,)      #: f_c of the torque lag, Hz (0: none)
+    resistance: tuple = (1.0,)            #: R_m, Ω
+    torque_constant: tuple = (0.0,)       #: k_t, N m/A (0: no motor, an ideal torque source)
+    back_emf_constant: tuple = (0.0,)     #: k_m, V s/rad
+    gear_ratio: tuple = (1.0,)            #: K_g, motor turns per joint turn
+    motor_efficiency: tuple = (1.0,)      #: η_m
+    gear_efficiency: tuple = (1.0,)       #: η_g
+    rotor_inertia: tuple = (0.0,)         #: J_m, kg m², motor side (K_g² J_m at the joint)
+    voltage_limit: tuple = (0.0,)         #: |V| limit, V (0: none)
+    coulomb_friction: tuple = (0.0,)      #: τ_c at the output, N m
+    coulomb_velocity: tuple = (0.01,)     #: ω_s, rad/s, width of the linear zone of the Coulomb law
+
+    @staticmethod
+    def make(n_joints: int, **values) -> "ActuatorParams":
+        """Drives of n_joints joints: a scalar value is repeated per joint, fields not given are the defaults."""
+        out = {}
+        for f in fields(ActuatorParams):
+            v = values.pop(f.name, f.default[0])
+            out[f.name] = tuple(float(x) for x in np.broadcast_to(np.asarray(v, dtype=float), (n_joints,)))
+        if values:
+            raise ConfigError(f"actuator.{sorted(values)[0]}: unknown actuator parameter")
+        return ActuatorParams(**out)
+
+    def motors(self) -> np.ndarray:
+        return np.asarray(self.torque_constant) > 0
+
+    @property
+    def active(self) -> bool:
+        return bool(any(self.torque_bandwidth) or any(self.torque_constant) or any(self.coulomb_friction))
+
+    def validated(self, n_joints: int, prefix: str = "actuator") -> "ActuatorParams":
+        """ConfigError naming `<prefix>.<field>[k]` unless every field has n_joints valid values."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if len(v) != n_joints:
+                raise ConfigError(f"{prefix}.{f.name}: need {n_joints} values (one per joint), got {len(v)}")
+            for k, x in enumerate(v):
+                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0:
+                    raise ConfigError(f"{prefix}.{f.name}[{k}]: must be a finite number >= 0, got {x!r}")
+        for k in np.flatnonzero(self.motors()):
+            for name in ("resistance", "gear_ratio", "motor_efficiency", "gear_efficiency", "coulomb_velocity"):
+                if not getattr(self, name)[k] > 0:
+                    raise ConfigError(f"{prefix}.{name}[{k}]: must be > 0 for a motor (torque_constant > 0)")
+            for name in ("motor_efficiency", "gear_efficiency"):
+                if getattr(self, name)[k] > 1:
+                    raise ConfigError(f"{prefix}.{name}[{k}]: an efficiency is at most 1, got {getattr(self, name)[k]}")
+        for k, (tc, ws) in enumerate(zip(self.coulomb_friction, self.coulomb_velocity)):
+            if tc > 0 and not ws > 0:
+                raise ConfigError(f"{prefix}.coulomb_velocity[{k}]: must be > 0 with coulomb_friction")
+        return self
+
+
+class Actuators:
+    """The drives of every joint: constant coefficients, and the lag's state (reset with the run).
+
+    inertia: (N,) kg m², each joint's effective inertia 1/(M⁻¹)_jj (the stability bound of the
+    explicit friction law); dt: s.
+    """
+
+    def __init__(self, params: ActuatorParams, dt: float, inertia):
+        N = len(params.torque_constant)
+        self.params = params.validated(N)
+        self.N, self.dt = N, dt
+        p = {f.name: np.asarray(getattr(params, f.name), dtype=float) for f in fields(params)}
+        self.motor = params.motors()
+        #: torque per volt at the output, N m/V (η_g η_m K_g k_t / R_m), and back-EMF damping, N m s/rad
+        self.gain = np.where(self.motor, p["gear_efficiency"] * p["motor_efficiency"] * p["gear_ratio"]
+                             * p["torque_constant"] / p["resistance"], 0.0)
+        self.emf = p["back_emf_constant"] * p["gear_ratio"]  #: V per rad/s of the joint
+        self.v_limit = np.where(p["voltage_limit"] > 0, p["voltage_limit"], np.inf)
+        fc = p["torque_bandwidth"]
+        self.lag = fc > 0
+        self.lag_alpha = np.where(self.lag, -np.expm1(-2 * math.pi * fc * dt), 1.0)  # exact ZOH of the lag
+        self.tau_c = p["coulomb_friction"]
+        J = np.asarray(inertia, dtype=float)
+        #: the Coulomb law's linear zone actually used (raised where explicit stepping would chatter)
+        self.omega_s = np.where(self.tau_c > 0, np.maximum(p["coulomb_velocity"], 2.0 * self.tau_c * dt / J), 1.0)
+        self.raised = [k for k in range(N) if self.tau_c[k] > 0 and self.omega_s[k] > p["coulomb_velocity"][k]]
+        self.active = params.active
+        self.reset()
+
+    def reset(self) -> None:
+        self.tau_lag = np.zeros(self.N)  #: N m, the lag's output (the torque delivered last step)
+
+    def stall_torque(self, voltage) -> np.ndarray:
+        """Output torque at rest for a voltage (N,), N m (motor joints; 0 elsewhere)."""
+        return self.gain * np.clip(voltage, -self.v_limit, self.v_limit)
+
+    def no_load_speed(self, voltage) -> np.ndarray:
+        """Joint rate at which the motor gives no torque, rad/s: V/(k_m K_g)."""
+        return np.clip(voltage, -self.v_limit, self.v_limit) / np.where(self.emf > 0, self.emf, np.nan)
+
+    def drive_torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
+        """The drive's torque before lag and friction (N,), N m, for a torque or a voltage command."""
+        if voltage is None:
+            if not self.motor.any():
+                return np.asarray(tau_cmd, dtype=float)
+            g = np.where(self.motor, self.gain, 1.0)
+            voltage = tau_cmd / g + self.emf * theta_dot  # the current-mode drive's voltage
+            tau_motor = self.gain * (np.clip(voltage, -self.v_limit, self.v_limit) - self.emf * theta_dot)
+            return np.where(self.motor, tau_motor, tau_cmd)
+        v = np.clip(voltage, -self.v_limit, self.v_limit)
+        return np.where(self.motor, self.gain * (v - self.emf * theta_dot), 0.0)
+
+    def friction(self, theta_dot) -> np.ndarray:
+        """Coulomb friction torque at the output (N,), N m (zero where there is none)."""
+        if not self.tau_c.any():
+            return np.zeros(self.N)
+        return -self.tau_c * np.clip(theta_dot / self.omega_s, -1.0, 1.0)
+
+    def torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
+        """The joint torque (N,), N m, held over the coming step; advances the lag."""
+        tau = self.drive_torque(theta_dot, tau_cmd, voltage)
+        if self.lag.any():
+            self.tau_lag = self.tau_lag + self.lag_alpha * (tau - self.tau_lag)
+            tau = np.where(self.lag, self.tau_lag, tau)
+        return tau + self.friction(theta_dot)

@@ -1,0 +1,176 @@
+"""Actuator models (core/actuators.py) against closed forms: DC motor, current-mode drive, lag, friction, rotors.
+
+The arm is the Quanser rotary flexible link's servo (SRV02: R_m 2.6 Ω, k_t = k_m 7.68e-3, K_g 70,
+η_m 0.69, η_g 0.9), driving one steel strip; for the rigid-body closed forms the strip is made
+1e4 times stiffer, so that its first mode (> 300 Hz) is far above every time constant checked.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_ros.core.actuators import ActuatorParams, Actuators
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, ConfigError, LinkParams
+from flexarm_ros.core.simulator import CommandRefused, SimSettings, Simulator
+
+from conftest import thick_links
+
+SRV02 = dict(resistance=2.6, torque_constant=7.68e-3, back_emf_constant=7.68e-3, gear_ratio=70.0,
+             motor_efficiency=0.69, gear_efficiency=0.9)
+GAIN = 0.9 * 0.69 * 70 * 7.68e-3 / 2.6   # N m per V at the output
+EMF = 7.68e-3 * 70                        # V per rad/s of the joint
+
+
+def strip(stiff=1.0, **kw):
+    return LinkParams(length=0.419, density=7850.0, area=20.83e-3 * 0.8128e-3, inertia=9.32e-13,
+                      youngs_modulus=200e9 * stiff, hub_inertia=0.00228, **kw)
+
+
+def sim_of(link, act=None, **kw):
+    model = ChainModel(ChainParams(links=(link,)))
+    return Simulator(model, SimSettings(kp=(1.0,), kd=(0.1,), command_timeout=0.0,
+                                        actuators=act, **kw))
+
+
+def rigid_inertia(link):
+    return link.hub_inertia + link.density * link.area * link.length ** 3 / 3
+
+
+def test_stall_torque_no_load_speed_and_back_emf_are_the_closed_forms():
+    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=10.0), 0.001, [0.005])
+    assert a.stall_torque([5.0])[0] == pytest.approx(GAIN * 5.0, rel=1e-14)
+    assert a.stall_torque([50.0])[0] == pytest.approx(GAIN * 10.0, rel=1e-14)  # clamped to the limit
+    w0 = a.no_load_speed([5.0])[0]
+    assert w0 == pytest.approx(5.0 / EMF, rel=1e-14)
+    assert a.torque([w0], voltage=[5.0])[0] == pytest.approx(0.0, abs=1e-15)  # back-EMF equals V
+    # the torque–speed line: linear from stall torque to zero at the no-load speed
+    for frac in (0.25, 0.5, 0.9):
+        assert a.torque([frac * w0], voltage=[5.0])[0] == pytest.approx((1 - frac) * GAIN * 5.0, rel=1e-12)
+
+
+def test_a_voltage_step_spins_the_arm_up_to_the_closed_form_speed_with_the_motor_time_constant():
+    link = strip(stiff=1e4, joint_friction=0.015)
+    sim = sim_of(link, ActuatorParams.make(1, **SRV02))
+    b = 0.015 + GAIN * EMF                      # viscous + back-EMF damping, N m s/rad
+    J = rigid_inertia(link)
+    T, w_inf = J / b, GAIN * 5.0 / b
+    sim.command_voltage(np.array([5.0]))
+    n_T = round(T / sim.settings.dt)
+    speeds = []
+    for k in range(1, 10 * n_T + 1):
+        sim.update()
+        if k in (n_T, 10 * n_T):
+            speeds.append(sim.state.Qd[0])
+    # first-order response ω(t) = ω∞(1 − e^{−t/T}): the step's ZOH and the strip's residual
+    # flexibility are well under 1 % at T ≈ 50 ms
+    assert speeds[0] == pytest.approx(w_inf * (1 - math.exp(-n_T * sim.settings.dt / T)), rel=1e-2)
+    assert speeds[1] == pytest.approx(w_inf, rel=1e-3)
+    assert sim.state.tau[0] == pytest.approx(0.015 * w_inf, rel=2e-3)  # delivered torque = friction at speed
+
+
+def test_an_ideal_motor_driven_by_voltage_is_the_same_run_as_its_torques():
+    link = strip(damping_ratio=0.02)
+    ideal = ActuatorParams.make(1, resistance=1.3, torque_constant=0.05, back_emf_constant=0.05, gear_ratio=10.0)
+    vsim = sim_of(link, ideal)
+    volts = 3.0 * np.sin(np.linspace(0, 6, 800))
+    taus = []
+    for v in volts:
+        vsim.command_voltage(np.array([v]))
+        vsim.update()
+        taus.append(vsim.state.tau.copy())
+    tsim = sim_of(link)  # no actuator model: the recorded torques, applied directly
+    for tau in taus:
+        tsim.command_torque(tau)
+        tsim.update()
+    np.testing.assert_allclose(tsim.state.Q, vsim.state.Q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tsim.state.Qd, vsim.state.Qd, rtol=0, atol=1e-12)
+
+
+def test_the_current_mode_drive_delivers_torque_commands_until_the_voltage_saturates():
+    link = strip(damping_ratio=0.02)
+    free = sim_of(link, ActuatorParams.make(1, **SRV02))  # motor, no voltage limit: torques land exactly
+    plain = sim_of(link)
+    for k in range(500):
+        tau = np.array([0.05 * math.sin(0.02 * k)])
+        free.command_torque(tau)
+        plain.command_torque(tau)
+        free.update()
+        plain.update()
+    np.testing.assert_allclose(free.state.Q, plain.state.Q, rtol=0, atol=1e-12)
+    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=6.0), 0.001, [0.005])
+    for w in (0.0, 2.0, 8.0):  # at speed w the most torque is GAIN (V_max − EMF w)
+        assert a.torque([w], tau_cmd=[10.0])[0] == pytest.approx(GAIN * (6.0 - EMF * w), rel=1e-12)
+        assert a.torque([w], tau_cmd=[1e-3])[0] == pytest.approx(1e-3, rel=1e-12)
+
+
+def test_the_torque_lag_is_the_exact_first_order_step_response():
+    fc, dt = 20.0, 0.001
+    a = Actuators(ActuatorParams.make(1, torque_bandwidth=fc), dt, [0.01])
+    out = [a.torque([0.0], tau_cmd=[2.0])[0] for _ in range(100)]
+    n = np.arange(1, 101)
+    np.testing.assert_allclose(out, 2.0 * -np.expm1(-2 * math.pi * fc * dt * n), rtol=1e-12)
+
+
+def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time():
+    link = strip(stiff=1e4)
+    tau_c = 0.02
+    ws = 0.02  # rad/s: above 2 τ_c dt / J = 0.0175 (hub alone, the strip's modes free), so kept as given
+    sim = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=ws))
+    J = rigid_inertia(link)
+    w0 = 3.0
+    sim.state.Qd[0] = w0  # spinning at w0 (the stiff strip's modes start at rest)
+    t_stop = J * (w0 - ws) / tau_c  # until the linear zone
+    w = []
+    sim.command_torque(np.zeros(1))
+    while sim.state.Qd[0] > ws and len(w) < 10 * t_stop / sim.settings.dt:
+        sim.update()
+        w.append(sim.state.Qd[0])
+    # constant deceleration τ_c/J (measured between 0.2 s and 0.6 s, away from the ends)
+    assert (w[199] - w[599]) / 0.4 == pytest.approx(tau_c / J, rel=1e-4)
+    # in the linear zone at J (w0 − ω_s)/τ_c, to a step
+    assert abs(len(w) * sim.settings.dt - t_stop) <= 1.5 * sim.settings.dt
+    for _ in range(200):  # and stays there, decaying (no chatter)
+        sim.update()
+        assert abs(sim.state.Qd[0]) < ws
+    assert abs(sim.state.Qd[0]) < 1e-4  # the undamped strip's residual vibration
+    assert sim.actuators.omega_s[0] == ws and not sim.actuators.raised
+    # a linear zone too narrow for the step is widened, and said
+    narrow = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=1e-3))
+    assert narrow.actuators.raised == [0]
+    assert narrow.actuators.omega_s[0] == pytest.approx(2 * tau_c * 1e-3 / 0.0022851, rel=1e-3)
+
+
+def test_geared_rotors_add_their_reflected_inertia_with_the_stator_rotation():
+    Jm, Kg = 3e-6, 50.0
+    base = ChainModel(ChainParams(links=thick_links()))
+    geared = ChainModel(ChainParams(links=thick_links(), rotors=((Jm, Kg), (Jm, Kg))))
+    Q = np.zeros(base.n_dof)
+    Q[0] = 0.3
+    dM = geared.mass_matrix(Q) - base.mass_matrix(Q)
+    # joint 1's rotor: J_m (K_g θ̇1)²; joint 2's: J_m (θ̇1 + ζ̇1 + K_g θ̇2)²
+    assert dM[0, 0] == pytest.approx(Jm * Kg ** 2 + Jm, rel=1e-12)
+    assert dM[1, 1] == pytest.approx(Jm * Kg ** 2, rel=1e-12)
+    assert dM[0, 1] == pytest.approx(Jm * Kg, rel=1e-12)
+    # and energy is still conserved in free motion (the rotors' terms are part of T)
+    sim = Simulator(geared, SimSettings(kp=(1.0, 1.0), kd=(0.1, 0.1), command_timeout=0.0, rho_inf=1.0,
+                                        max_iterations=20, dt=2e-4))
+    sim.state.Qd[:2] = (1.0, -2.0)
+    E0 = geared.energy(sim.state.Q, sim.state.Qd)
+    for _ in range(2000):
+        sim.update()
+    assert geared.energy(sim.state.Q, sim.state.Qd) == pytest.approx(E0, rel=1e-4)
+
+
+def test_actuator_errors_name_the_field_and_voltage_needs_a_motor():
+    with pytest.raises(ConfigError, match=r"actuator.resistance\[0\]: must be > 0 for a motor"):
+        ActuatorParams.make(1, torque_constant=0.1, resistance=0.0).validated(1)
+    with pytest.raises(ConfigError, match=r"actuator.gear_efficiency\[1\]: an efficiency is at most 1"):
+        ActuatorParams.make(2, torque_constant=0.1, gear_efficiency=(1.0, 1.5)).validated(2)
+    with pytest.raises(ConfigError, match="actuator.torque_bandwidth: need 2 values"):
+        ActuatorParams.make(1).validated(2)
+    with pytest.raises(ConfigError, match="actuator.inductance: unknown"):
+        ActuatorParams.make(1, inductance=1.0)
+    sim = sim_of(strip())
+    with pytest.raises(CommandRefused, match="voltage commands need a DC motor"):
+        sim.command_voltage(np.array([1.0]))

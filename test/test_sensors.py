@@ -1,0 +1,167 @@
+"""Sensor models (core/sensors.py) against their definitions: statistics, quantisation, latency, drift, seeds.
+
+Statistical bounds: a mean of n samples of standard deviation σ is off by 4σ/√n at most (a failure
+rate of 6e-5 per check); a sample standard deviation by 4σ/√(2n); a sample variance by 4·√(2/n) of
+itself. Every stream is seeded, so each check passes or fails the same way every run.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, ConfigError
+from flexarm_ros.core.sensors import NoiseParams, Sensor, check_noise
+from flexarm_ros.core.simulator import SimSettings, Simulator
+
+from conftest import thick_links
+
+
+def sensor(n=1, every=1, sample_dt=0.001, seed=1, **kw):
+    return Sensor("s", NoiseParams.make(1, **kw), n, np.zeros(n, dtype=int), sample_dt, every,
+                  np.random.Generator(np.random.PCG64(seed)))
+
+
+def readings(s, xs, every=1):
+    """Feed exact values xs[k] (step k) through the capture / sample cycle; the samples' readings."""
+    out = []
+    for k, x in enumerate(xs):
+        if k == 0:
+            s.initial = np.atleast_1d(np.asarray(x, dtype=float))
+        if s.captures_at(k):
+            s.capture(np.atleast_1d(x))
+        if k % every == 0:
+            out.append(s.sample(k).copy())
+    return np.array(out)
+
+
+def test_white_noise_has_its_mean_and_standard_deviation():
+    n = 20000
+    y = readings(sensor(mean=0.1, stddev=0.5), np.zeros(n))[:, 0]
+    assert abs(y.mean() - 0.1) < 4 * 0.5 / math.sqrt(n)
+    assert abs(y.std(ddof=1) - 0.5) < 4 * 0.5 / math.sqrt(2 * n)
+    # white: neighbouring samples uncorrelated
+    assert abs(np.corrcoef(y[:-1], y[1:])[0, 1]) < 4 / math.sqrt(n)
+
+
+def test_bias_is_constant_in_a_run_and_drawn_per_run():
+    s = sensor(bias_mean=0.2, bias_stddev=0.05)
+    runs = []
+    for _ in range(4000):
+        y = readings(s, np.zeros(5))[:, 0]
+        assert np.all(y == y[0])  # no white noise, no drift: the bias alone, constant
+        runs.append(y[0])
+        s.reset()
+    runs = np.array(runs)
+    n = len(runs)
+    assert abs(runs.mean() - 0.2) < 4 * 0.05 / math.sqrt(n)
+    assert abs(runs.std(ddof=1) - 0.05) < 4 * 0.05 / math.sqrt(2 * n)
+
+
+def test_quantisation_is_exact():
+    x = np.linspace(-1.0, 1.0, 2001) + 1e-4 * np.sin(np.arange(2001))
+    y = readings(sensor(type="gaussian_quantized", precision=0.01), x)[:, 0]
+    np.testing.assert_array_equal(y, np.round(x / 0.01) * 0.01)
+    assert np.max(np.abs(y - x)) <= 0.005 + 1e-15
+    # type gaussian ignores the precision (SDF), as none does
+    np.testing.assert_array_equal(readings(sensor(type="gaussian", precision=0.01, stddev=0.0), x)[:, 0], x)
+
+
+def test_encoder_counts_whole_counts_of_a_revolution():
+    counts = 4096
+    x = np.linspace(-7.0, 7.0, 5001)
+    y = readings(sensor(type="none", counts_per_revolution=counts), x)[:, 0]
+    step = 2 * math.pi / counts
+    np.testing.assert_allclose(y / step, np.round(y / step), atol=1e-9)
+    np.testing.assert_array_equal(y, np.round(x / step) * step)
+    assert len(np.unique(y)) == len(np.unique(np.round(x / step)))
+
+
+@pytest.mark.parametrize("latency, every", [(7, 1), (7, 5), (20, 10), (3, 10)])
+def test_latency_is_exact_in_steps(latency, every):
+    x = np.arange(200.0)  # the exact value at step k is k
+    y = readings(sensor(type="none", latency_steps=latency, every=every), x, every)[:, 0]
+    k = np.arange(0, 200, every)
+    expected = np.where(k >= latency, k - latency, 0.0)  # before `latency` steps: the initial state
+    np.testing.assert_array_equal(y, expected)
+
+
+def test_bias_drift_variance_grows_as_a_random_walk_then_settles():
+    channels, dt = 4000, 0.01
+    sigma_b = 0.3
+
+    def variance_after(tau, samples):
+        s = sensor(n=channels, sample_dt=dt, dynamic_bias_stddev=sigma_b, dynamic_bias_correlation_time=tau)
+        y = readings(s, np.zeros((samples + 1, channels)))
+        return y[-1].var(ddof=1)
+
+    bound = 4 * math.sqrt(2 / channels)
+    # τ ≫ t: Var β(t) = σ_b² τ/2 (1 − e^{−2t/τ}) ≈ σ_b² t, doubling with t
+    tau = 1000.0
+    for samples in (100, 400):
+        t = samples * dt
+        exact = sigma_b ** 2 * tau / 2 * -math.expm1(-2 * t / tau)
+        assert abs(variance_after(tau, samples) / exact - 1) < bound
+        assert abs(exact / (sigma_b ** 2 * t) - 1) < 1e-2
+    # t ≫ τ: stationary at σ_b² τ/2
+    tau = 0.05
+    assert abs(variance_after(tau, 300) / (sigma_b ** 2 * tau / 2) - 1) < bound
+
+
+def suite_sim(seed=7, **kw):
+    n = 2
+    sensors = {"joint_position": NoiseParams.make(n, stddev=1e-3, bias_stddev=1e-3, counts_per_revolution=4096.0),
+               "joint_velocity": NoiseParams.make(n, stddev=1e-2, latency_steps=2),
+               "tip_deflection": NoiseParams.make(n, type="gaussian_quantized", stddev=1e-5, precision=1e-6),
+               "root_wrench": NoiseParams.make(n, stddev=1e-3, dynamic_bias_stddev=1e-3,
+                                               dynamic_bias_correlation_time=1.0),
+               "tip_acceleration": NoiseParams.make(1, stddev=0.1),
+               "end_effector_pose": NoiseParams.make(1, stddev=1e-4, latency_steps=5)}
+    every = {"joint_position": 1, "joint_velocity": 1, "tip_deflection": 10, "root_wrench": 10,
+             "tip_acceleration": 10, "end_effector_pose": 10}
+    settings = SimSettings(kp=(20.0, 2.0), kd=(0.4, 0.04), sensors=sensors, sensor_every=every, seed=seed, **kw)
+    return Simulator(ChainModel(ChainParams(links=thick_links())), settings)
+
+
+def run(sim, steps=300):
+    sim.command_torque(np.array([0.05, -0.01]))
+    log = []
+    for _ in range(steps):
+        sim.update()
+        r = sim.readings
+        log.append(np.concatenate([r.joint_position, r.joint_velocity, r.tip_deflection.ravel(),
+                                   r.root_wrench.ravel(), np.nan_to_num(r.tip_acceleration), r.end_effector_pose]))
+    return np.array(log)
+
+
+def test_a_seed_reproduces_every_reading_bit_for_bit_and_the_physics_is_untouched():
+    a, b, c = suite_sim(seed=7), suite_sim(seed=7), suite_sim(seed=8)
+    la, lb, lc = run(a), run(b), run(c)
+    np.testing.assert_array_equal(la, lb)
+    assert np.any(la != lc)
+    # after a reset the same seed goes on with its stream: a new bias, not a replay
+    a.reset()
+    assert np.any(run(a) != lb)
+    # the state is exact: the same as a simulator without sensors
+    plain = Simulator(ChainModel(ChainParams(links=thick_links())), SimSettings(kp=(20.0, 2.0), kd=(0.4, 0.04)))
+    assert plain.readings is None
+    plain.command_torque(np.array([0.05, -0.01]))
+    for _ in range(300):
+        plain.update()
+    np.testing.assert_array_equal(plain.state.Q, b.state.Q)
+    # the readings are the state plus what the models add: near it, not equal to it
+    r = b.readings
+    assert 0 < np.max(np.abs(r.joint_position - b.state.Q[:2])) < 0.02
+
+
+def test_sensor_configuration_errors_name_the_field():
+    with pytest.raises(ConfigError, match=r"sensors.joint_position.stddev\[1\]: must be >= 0"):
+        check_noise("joint_position", NoiseParams.make(2, stddev=(0.1, -1.0)), 2)
+    with pytest.raises(ConfigError, match="sensors.tip_deflection.mean: need 2 values"):
+        check_noise("tip_deflection", NoiseParams.make(3), 2)
+    with pytest.raises(ConfigError, match="sensors.root_wrench.type: must be one of"):
+        check_noise("root_wrench", NoiseParams.make(2, type="uniform"), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_velocity.counts_per_revolution: only the joint encoders"):
+        check_noise("joint_velocity", NoiseParams.make(2, counts_per_revolution=100.0), 2)
+    with pytest.raises(ConfigError, match="sensors.end_effector_pose.latency_steps"):
+        check_noise("end_effector_pose", NoiseParams.make(1, latency_steps=-1), 2)
