@@ -173,7 +173,24 @@ def chain_from_mapping(data: Mapping[str, Any]) -> ChainParams:
         link.validated(name)
         links.append(link)
     chain_kw = {k: data[k] for k in CHAIN_FIELDS if k in data}
-    return ChainParams(links=tuple(links), **chain_kw).validated()
+    return ChainParams(links=tuple(links), rotors=rotors_from(data, len(links)), **chain_kw).validated()
+
+
+def rotors_from(data: Mapping[str, Any], n_joints: int) -> tuple:
+    """((J_m, K_g), …) of the motors' geared rotors from the actuator parameters (flat `actuator.rotor_inertia`
+    or an `actuator:` block); () when none has a rotor inertia."""
+    block = data.get("actuator") if isinstance(data.get("actuator"), Mapping) else {}
+
+    def get(name, default):
+        v = data.get(f"actuator.{name}", block.get(name, default))
+        return [float(x) for x in v] if isinstance(v, (list, tuple)) else [float(v)] * n_joints
+
+    Jm, Kg = get("rotor_inertia", 0.0), get("gear_ratio", 1.0)
+    if not any(Jm):
+        return ()
+    if len(Jm) != n_joints or len(Kg) != n_joints:
+        raise ConfigError(f"actuator.rotor_inertia, actuator.gear_ratio: need {n_joints} values (one per joint)")
+    return tuple(zip(Jm, Kg))
 
 
 def parameters_from_yaml(path: str) -> dict[str, Any]:

@@ -11,7 +11,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..core.actuators import ActuatorParams
 from ..core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping
+from ..core.sensors import NOISE_FIELDS, NOISE_TYPES, PER_JOINT, SENSORS, NoiseParams, check_noise
 from ..core.simulator import SimSettings
 
 
@@ -107,6 +109,69 @@ SIM_PARAMETERS = (
          "~/deflection_joint_states", 1, 200),
     Spec("divergence_limit", 0.5, "a tip deflection above this fraction of the link length is a fault", 1e-3, 10.0),
 )
+
+#: sensors.<sensor>.<field>: SDF <noise> names (sensors.py has the formulas)
+NOISE_DOC = {
+    "type": "none (exact), gaussian (noise, bias, drift) or gaussian_quantized (and rounded to precision), as "
+            "SDF's <noise type>; latency_steps and counts_per_revolution act whatever the type",
+    "mean": "mean of the white noise, {unit}",
+    "stddev": "standard deviation of the white noise, {unit}",
+    "bias_mean": "mean of the constant bias drawn per run, {unit}",
+    "bias_stddev": "standard deviation of the constant bias drawn per run, {unit}",
+    "dynamic_bias_stddev": "intensity σ_b of the bias drift (Gauss–Markov; Var grows as σ_b² t, settles at "
+                           "σ_b² τ/2), {unit}/√s",
+    "dynamic_bias_correlation_time": "correlation time τ of the bias drift, s (0: no drift)",
+    "precision": "quantisation step (type gaussian_quantized), {unit} (0: none)",
+    "counts_per_revolution": "encoder resolution: readings in whole counts of 2π/counts rad (0: exact)",
+    "latency_steps": "the reading describes the state this many integration steps before its stamp",
+}
+
+
+def sensor_specs() -> tuple:
+    out = []
+    for name, (channels, unit) in SENSORS.items():
+        per = name in PER_JOINT
+        for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
+            if f == "counts_per_revolution" and name != "joint_position":
+                continue
+            full = f"sensors.{name}.{f}"
+            doc = f"{name} ({channels}): " + NOISE_DOC[f].format(unit=unit)
+            if f == "type":
+                out.append(Spec(full, "none", doc, choices=NOISE_TYPES))
+            elif f == "latency_steps":
+                out.append(Spec(full, 0, doc, 0, 100000))
+            else:
+                low = -1e9 if f in ("mean", "bias_mean") else 0.0
+                out.append(Spec(full, 0.0, doc, low, 1e9, per_joint=per))
+    return tuple(out)
+
+
+ACTUATOR_DOC = {
+    "torque_bandwidth": ("first-order lag of the delivered torque (and the armature's L/R), Hz (0: none)", 0.0, 1e6),
+    "resistance": ("DC motor: armature resistance R_m, Ω", 1e-6, 1e6),
+    "torque_constant": ("DC motor: torque constant k_t, N m/A (0: no motor, an ideal torque source)", 0.0, 1e3),
+    "back_emf_constant": ("DC motor: back-EMF constant k_m, V s/rad", 0.0, 1e3),
+    "gear_ratio": ("DC motor: gear ratio K_g, motor turns per joint turn", 1e-3, 1e5),
+    "motor_efficiency": ("DC motor: efficiency η_m", 1e-3, 1.0),
+    "gear_efficiency": ("DC motor: gearbox efficiency η_g", 1e-3, 1.0),
+    "rotor_inertia": ("rotor inertia J_m on the motor side, kg m² (K_g² J_m at the joint, in the mass matrix)",
+                      0.0, 1e3),
+    "voltage_limit": ("DC motor: |V| limit of the amplifier, V (0: none); torque commands saturate on it", 0.0, 1e5),
+    "coulomb_friction": ("Coulomb friction at the joint, N m (viscous: <link>.joint_friction)", 0.0, 1e6),
+    "coulomb_velocity": ("width of the Coulomb law's linear zone, rad/s (raised, with a warning, to what the step "
+                         "needs)", 1e-9, 1e3),
+}
+ACTUATOR_SPECS = tuple(Spec(f"actuator.{f}", ActuatorParams.__dataclass_fields__[f].default[0], doc, lo, hi,
+                            per_joint=True) for f, (doc, lo, hi) in ACTUATOR_DOC.items())
+assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
+
+SIM_PARAMETERS = SIM_PARAMETERS + (
+    Spec("seed", 0, "seed of the sensor models' random streams (the same seed: the same readings; in lockstep "
+         "bit for bit)", 0, 2 ** 31 - 1),
+    Spec("publish_ground_truth", True, "while any sensor model is on, publish the exact values too, under "
+         "~/ground_truth/ (joint_states, <link>/tip_deflection, <link>/root_wrench, end_effector_pose, "
+         "tip_acceleration)"),
+) + ACTUATOR_SPECS + sensor_specs()
 SPEC = {s.name: s for s in SIM_PARAMETERS}
 
 
@@ -143,7 +208,8 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
     """(ChainParams, SimSettings, node-level settings) from flat parameter values; ConfigError names the field."""
     links = list(values["links"])
     data: dict[str, Any] = {"links": links}
-    for k in ("stiffening", "gravity", "payload_mass", "payload_inertia"):
+    for k in ("stiffening", "gravity", "payload_mass", "payload_inertia", "actuator.rotor_inertia",
+              "actuator.gear_ratio"):
         data[k] = values[k]
     for name in links:
         data[name] = {f: values[f"{name}.{f}"] for f in LINK_FIELDS}
@@ -165,7 +231,12 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                            trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
                            kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
                            effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"],
-                           disturbance=disturbance_pulses(values.get("disturbance") or [], N))
+                           disturbance=disturbance_pulses(values.get("disturbance") or [], N),
+                           actuators=ActuatorParams(**{f: tuple(float(x) for x in values[f"actuator.{f}"])
+                                                       for f in ActuatorParams.__dataclass_fields__}).validated(N),
+                           sensors=sensor_models(values, N), seed=values["seed"],
+                           sensor_every={name: every["joint_states"] if name in ("joint_position", "joint_velocity")
+                                         else every["sensors"] for name in SENSORS})
     every["lockstep"] = every["joint_states"]
     if values["lockstep_period"] > 0:
         period = values["lockstep_period"]
@@ -179,8 +250,26 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
             **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
                                       "real_time_factor", "thread_priority", "publish_clock", "start_paused",
                                       "frame_id", "lockstep", "lockstep_timeout", "lockstep_timeout_action",
-                                      "command_delay_steps", "end_time")}}
+                                      "command_delay_steps", "end_time", "publish_ground_truth")}}
     return chain, settings, node
+
+
+def sensor_models(values: dict[str, Any], n_joints: int) -> dict:
+    """{sensor: NoiseParams} of the active sensor models; ConfigError names `sensors.<sensor>.<field>`."""
+    out = {}
+    for name in SENSORS:
+        def get(f):
+            v = values.get(f"sensors.{name}.{f}", 0.0)
+            return tuple(float(x) for x in v) if name in PER_JOINT else (float(v),)
+
+        fields = {f: get(f) for f in NOISE_FIELDS if f != "counts_per_revolution" or name == "joint_position"}
+        if name != "joint_position":
+            fields["counts_per_revolution"] = (0.0,) * len(fields["mean"])
+        p = check_noise(name, NoiseParams(type=values[f"sensors.{name}.type"],
+                                          latency_steps=values[f"sensors.{name}.latency_steps"], **fields), n_joints)
+        if p.active:
+            out[name] = p
+    return out
 
 
 def disturbance_pulses(flat, n_joints: int) -> tuple:
@@ -219,11 +308,7 @@ def values_from_file(path: str | None, overrides: dict[str, Any] | None = None) 
 
     given: dict[str, Any] = {}
     if path:
-        for k, v in parameters_from_yaml(path).items():
-            if isinstance(v, dict):  # a link block: link1: {length: ...}
-                given.update({f"{k}.{f}": fv for f, fv in v.items()})
-            else:
-                given[k] = v
+        given.update(flat_parameters(parameters_from_yaml(path)))
     given.update(overrides or {})
     links = list(given.get("links", SPEC["links"].default))
     N = len(links)
@@ -245,6 +330,18 @@ def values_from_file(path: str | None, overrides: dict[str, Any] | None = None) 
     return values
 
 
+def flat_parameters(tree: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested parameter blocks (link1: {length: …}, sensors: {joint_position: {stddev: …}}) as dotted names,
+    as ROS reads a parameter file."""
+    out: dict[str, Any] = {}
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            out.update(flat_parameters(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def markdown_table() -> str:
     rows = ["| parameter | type | default | range / choices | read-only | description |",
             "|---|---|---|---|---|---|"]
@@ -256,9 +353,19 @@ def markdown_table() -> str:
                     f"| `{default}` | {rng} | {'yes' if s.read_only else 'no'} | {s.description} |")
 
     for s in SIM_PARAMETERS:
-        row(s.name, s)
+        if not s.name.startswith("sensors."):
+            row(s.name, s)
     for f, s in LINK_SPECS.items():
         row(f"<link>.{f}", s)
+    rows += ["", "Sensor models (off by default), `sensors.<sensor>.<field>` for each sensor: "
+             + "; ".join(f"`{n}` ({c}, {u})" for n, (c, u) in SENSORS.items())
+             + f". The {', '.join(PER_JOINT)} fields take one value per joint, the others one value.", "",
+             "| field | type | default | range / choices | description |", "|---|---|---|---|---|"]
+    for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
+        s = SPEC[f"sensors.joint_position.{f}"]
+        rng = " / ".join(s.choices) if s.choices else f"[{s.low:g}, {s.high:g}]"
+        rows.append(f"| `{f}` | {type(s.default).__name__} | `{s.default}` | {rng} | "
+                    f"{NOISE_DOC[f].format(unit='sensor unit')}{' (joint_position only)' if f == 'counts_per_revolution' else ''} |")
     return "\n".join(rows)
 
 

@@ -6,6 +6,7 @@ Groups (rates in Hz of simulation time, each a whole number of steps):
     ~/<link>/tip_deflection,        sensor_rate    (the flexible-arm sensors)
     ~/<link>/root_wrench,
     ~/end_effector_pose, ~/tip_acceleration
+    ~/ground_truth/...              the same rates  (exact values, while sensor models are on)
     ~/deflection_joint_states       sensor_rate    (actuated + passive deflection joints, for
                                                     robot_state_publisher / TF of the bent arm)
     ~/markers                       marker_rate
@@ -59,41 +60,25 @@ def set_stamp(msg_stamp, t: float) -> None:
     msg_stamp.nanosec = ns % 1_000_000_000
 
 
-class SimPublishers:
-    """Publishers and their message objects; :meth:`publish` is called after every step."""
+class SensorTopics:
+    """joint_states and the flexible-arm sensor topics under one prefix ("" or "~/ground_truth/").
 
-    def __init__(self, node, model, joint_names, link_names, frame_id: str, every: dict, publish_clock: bool,
-                 description=None):
-        self.model = model
+    Messages are built once and their fields updated in place; a topic is published only while it
+    has a subscriber (the caller decides with :meth:`wanted`).
+    """
+
+    def __init__(self, create, prefix: str, joint_names, link_names, frame_id: str):
         self.N = len(joint_names)
-        self.link_names = list(link_names)
-        self.frame_id = frame_id
-        self.every = every  #: steps between publications per group: joint_states, sensors, markers (0: off)
-        def create(msg_type, topic):
-            # no QoS event handlers: each would be a waitable that wakes the executor (measured: the
-            # default ones cost the executor thread ~20 % of a core at 1 kHz); reliable
-            return node.create_publisher(msg_type, topic, DEPTH,
-                                         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-
-        self.pub_js = create(JointState, "joint_states")
-        self.pub_tip = [create(PointStamped, f"~/{n}/tip_deflection") for n in link_names]
-        self.pub_root = [create(WrenchStamped, f"~/{n}/root_wrench") for n in link_names]
-        self.pub_pose = create(PoseStamped, "~/end_effector_pose")
-        self.pub_acc = create(AccelStamped, "~/tip_acceleration")
-        self.pub_markers = create(MarkerArray, "~/markers")
-        self.pub_diag = create(DiagnosticArray, "/diagnostics")
-        self.pub_clock = create(Clock, "/clock") if publish_clock else None
-        self.description = description
-        self.pub_defl = create(JointState, "~/deflection_joint_states") if description is not None else None
-        #: the sensor_rate group; each is published only while it has a subscriber
-        self.sensor_pubs = self.pub_tip + self.pub_root + [self.pub_pose, self.pub_acc] + \
-            ([self.pub_defl] if self.pub_defl is not None else [])
-
+        js_topic = "joint_states" if not prefix else f"{prefix}joint_states"
+        self.pub_js = create(JointState, js_topic)
+        self.pub_tip = [create(PointStamped, f"{prefix or '~/'}{n}/tip_deflection") for n in link_names]
+        self.pub_root = [create(WrenchStamped, f"{prefix or '~/'}{n}/root_wrench") for n in link_names]
+        self.pub_pose = create(PoseStamped, f"{prefix or '~/'}end_effector_pose")
+        self.pub_acc = create(AccelStamped, f"{prefix or '~/'}tip_acceleration")
+        self.sensor_pubs = self.pub_tip + self.pub_root + [self.pub_pose, self.pub_acc]
         self.js = JointState()
         self.js.name = list(joint_names)
-        self.clock = Clock()
-        self.tip = []
-        self.root = []
+        self.tip, self.root = [], []
         for n in link_names:
             p = PointStamped()
             p.header.frame_id = n
@@ -105,39 +90,22 @@ class SimPublishers:
         self.pose.header.frame_id = frame_id
         self.acc = AccelStamped()
         self.acc.header.frame_id = frame_id
-        if description is not None:
-            self.defl = JointState()
-            self.defl.name = list(description.joint_names)
 
-    # ------------------------------------------------------------------
-    def publish(self, sim, force: bool = False) -> None:
-        """Publish the groups due at the simulator's step count (all of them if force)."""
-        every = self.every
-        steps = sim.status.steps
-        st = sim.state
-        N = self.N
-        # order: the sensors, then joint_states, then /clock last, so that a controller woken by the
-        # clock (use_sim_time timers) or by joint_states finds the state of that step already there
-        if force or steps % every["sensors"] == 0:
-            wanted = {pub for pub in self.sensor_pubs if pub.get_subscription_count()}
-            if wanted:  # sim.outputs is assembled on first use: only when somebody listens
-                self._publish_sensors(sim.outputs, st.Q, wanted)
-        if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
-            self.publish_markers(st.t, st.Q)
-        if force or steps % every["joint_states"] == 0:
-            if self.pub_js.get_subscription_count():
-                js = self.js
-                set_stamp(js.header.stamp, st.t)
-                js.position = st.Q[:N].tolist()
-                js.velocity = st.Qd[:N].tolist()
-                js.effort = st.tau.tolist()
-                self.pub_js.publish(js)
-            if self.pub_clock is not None and self.pub_clock.get_subscription_count():
-                set_stamp(self.clock.clock, st.t)
-                self.pub_clock.publish(self.clock)
+    def wanted(self) -> set:
+        return {pub for pub in self.sensor_pubs if pub.get_subscription_count()}
 
-    def _publish_sensors(self, out, Q, wanted) -> None:
-        t = out.t
+    def publish_joints(self, t: float, position, velocity, effort) -> None:
+        if self.pub_js.get_subscription_count():
+            js = self.js
+            set_stamp(js.header.stamp, t)
+            js.position = position.tolist()
+            js.velocity = velocity.tolist()
+            js.effort = effort.tolist()
+            self.pub_js.publish(js)
+
+    def publish_sensors(self, t: float, out, wanted) -> None:
+        """out: anything with Outputs' sensor attributes (tip_u, tip_v, root_*, tip_position, tip_angle,
+        tip_acceleration)."""
         for i in range(self.N):
             if self.pub_tip[i] in wanted:
                 p = self.tip[i]
@@ -168,11 +136,95 @@ class SimPublishers:
                 acc.accel.linear.x = float(a[0])
                 acc.accel.linear.y = float(a[1])
             self.pub_acc.publish(acc)
-        if self.pub_defl in wanted:
-            d = self.defl
-            set_stamp(d.header.stamp, t)
-            d.position = self.description.joint_positions(Q).tolist()
-            self.pub_defl.publish(d)
+
+
+class Measured:
+    """The sensor attributes of Outputs, with the modelled sensors' readings in place of the exact values."""
+
+    def __init__(self, out, r):
+        self.tip_u, self.tip_v = (r.tip_deflection[:, 0], r.tip_deflection[:, 1]) if r.tip_deflection is not None \
+            else (out.tip_u, out.tip_v)
+        self.root_axial, self.root_shear, self.root_moment = (r.root_wrench.T if r.root_wrench is not None else
+                                                              (out.root_axial, out.root_shear, out.root_moment))
+        if r.end_effector_pose is not None:
+            self.tip_position, self.tip_angle = r.end_effector_pose[:2], float(r.end_effector_pose[2])
+        else:
+            self.tip_position, self.tip_angle = out.tip_position, out.tip_angle
+        self.tip_acceleration = r.tip_acceleration if r.tip_acceleration is not None else out.tip_acceleration
+
+
+class SimPublishers:
+    """Publishers and their message objects; :meth:`publish` is called after every step.
+
+    With sensor models on (sim.readings is not None), joint_states and the sensor topics carry the
+    readings, and ~/ground_truth/ the exact values (publish_ground_truth); joint_states' effort, the
+    deflection joints and the markers stay exact.
+    """
+
+    def __init__(self, node, model, joint_names, link_names, frame_id: str, every: dict, publish_clock: bool,
+                 description=None, ground_truth: bool = False):
+        self.model = model
+        self.N = len(joint_names)
+        self.link_names = list(link_names)
+        self.frame_id = frame_id
+        self.every = every  #: steps between publications per group: joint_states, sensors, markers (0: off)
+        def create(msg_type, topic):
+            # no QoS event handlers: each would be a waitable that wakes the executor (measured: the
+            # default ones cost the executor thread ~20 % of a core at 1 kHz); reliable
+            return node.create_publisher(msg_type, topic, DEPTH,
+                                         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+        self.main = SensorTopics(create, "", joint_names, link_names, frame_id)
+        self.truth = SensorTopics(create, "~/ground_truth/", joint_names, link_names, frame_id) \
+            if ground_truth else None
+        self.pub_markers = create(MarkerArray, "~/markers")
+        self.pub_diag = create(DiagnosticArray, "/diagnostics")
+        self.pub_clock = create(Clock, "/clock") if publish_clock else None
+        self.description = description
+        self.pub_defl = create(JointState, "~/deflection_joint_states") if description is not None else None
+        self.clock = Clock()
+        if description is not None:
+            self.defl = JointState()
+            self.defl.name = list(description.joint_names)
+
+    # ------------------------------------------------------------------
+    def publish(self, sim, force: bool = False) -> None:
+        """Publish the groups due at the simulator's step count (all of them if force)."""
+        every = self.every
+        steps = sim.status.steps
+        st = sim.state
+        N = self.N
+        r = sim.readings
+        # order: the sensors, then joint_states, then /clock last, so that a controller woken by the
+        # clock (use_sim_time timers) or by joint_states finds the state of that step already there
+        if force or steps % every["sensors"] == 0:
+            wanted = self.main.wanted()
+            truth = self.truth.wanted() if self.truth is not None else ()
+            defl = self.pub_defl is not None and self.pub_defl.get_subscription_count()
+            if wanted or truth or defl:  # sim.outputs is assembled on first use: only when somebody listens
+                out = sim.outputs
+                if wanted:
+                    self.main.publish_sensors(st.t, out if r is None else Measured(out, r), wanted)
+                if truth:
+                    self.truth.publish_sensors(st.t, out, truth)
+                if defl:
+                    d = self.defl
+                    set_stamp(d.header.stamp, st.t)
+                    d.position = self.description.joint_positions(st.Q).tolist()
+                    self.pub_defl.publish(d)
+        if every["markers"] and (force or steps % every["markers"] == 0) and self.pub_markers.get_subscription_count():
+            self.publish_markers(st.t, st.Q)
+        if force or steps % every["joint_states"] == 0:
+            if r is None:
+                self.main.publish_joints(st.t, st.Q[:N], st.Qd[:N], st.tau)
+            else:
+                self.main.publish_joints(st.t, st.Q[:N] if r.joint_position is None else r.joint_position,
+                                         st.Qd[:N] if r.joint_velocity is None else r.joint_velocity, st.tau)
+                if self.truth is not None:
+                    self.truth.publish_joints(st.t, st.Q[:N], st.Qd[:N], st.tau)
+            if self.pub_clock is not None and self.pub_clock.get_subscription_count():
+                set_stamp(self.clock.clock, st.t)
+                self.pub_clock.publish(self.clock)
 
     def publish_markers(self, t: float, Q: np.ndarray) -> None:
         pts = self.model.centerline(Q, 21)

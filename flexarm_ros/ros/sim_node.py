@@ -20,13 +20,16 @@ Topics (names relative to the node; remap as usual)::
     in   ~/effort_commands   std_msgs/Float64MultiArray    torques, configured joint order
     in   ~/joint_trajectory  trajectory_msgs/JointTrajectory
     in   ~/joint_commands    sensor_msgs/JointState        position and/or effort by name
-    out  joint_states        sensor_msgs/JointState        θ, θ̇, τ at publish_rate (+ /clock)
+    in   ~/voltage_commands  std_msgs/Float64MultiArray    armature voltages, V (actuator.torque_constant > 0)
+    out  joint_states        sensor_msgs/JointState        θ, θ̇ (as the sensor models read them), τ at publish_rate
+                                                           (+ /clock)
     out  ~/deflection_joint_states  sensor_msgs/JointState  actuated + passive segment joints (URDF), sensor_rate
     out  ~/<link>/tip_deflection  geometry_msgs/PointStamped  x = u(L) axial, y = v(L) transverse, m (sensor_rate)
     out  ~/<link>/root_wrench     geometry_msgs/WrenchStamped force.x axial, force.y shear (N), torque.z moment (N m)
     out  ~/end_effector_pose      geometry_msgs/PoseStamped   world frame, deflection included
     out  ~/tip_acceleration       geometry_msgs/AccelStamped  world frame, m/s²
     out  ~/markers                visualization_msgs/MarkerArray  deformed arm
+    out  ~/ground_truth/...  the exact joint_states and sensor topics, while a sensor model is on
     out  /clock, /diagnostics
     srv  ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool), ~/step (std_srvs/Trigger)
 """
@@ -120,11 +123,19 @@ class SimNode(Node):
         self.description = ArmDescription(self.model, self.link_names, self.joint_names,
                                           segments=values["description_segments"], root=cfg["frame_id"])
         self.pubs = SimPublishers(self, self.model, self.joint_names, self.link_names, cfg["frame_id"], cfg["every"],
-                                  cfg["publish_clock"], self.description)
+                                  cfg["publish_clock"], self.description,
+                                  ground_truth=self.sim.sensors is not None and cfg["publish_ground_truth"])
+        if self.sim.actuators is not None and self.sim.actuators.raised:
+            a = self.sim.actuators
+            self.get_logger().warning(
+                "actuator.coulomb_velocity raised to " + ", ".join(
+                    f"{a.omega_s[k]:.3g} rad/s at {self.joint_names[k]}" for k in a.raised)
+                + f": a narrower linear zone would make the friction chatter at dt = {settings.dt:g} s")
 
         commands = ((Float64MultiArray, "~/effort_commands", self._parse_effort),
                     (JointTrajectory, "~/joint_trajectory", self._parse_trajectory),
-                    (JointState, "~/joint_commands", self._parse_joint_command))
+                    (JointState, "~/joint_commands", self._parse_joint_command),
+                    (Float64MultiArray, "~/voltage_commands", self._parse_voltage))
         if cfg["lockstep"]:  # the stepping thread reads them itself; the executor never sees them
             group = NeverExecuted()
             self.inbox = CommandInbox(self.context, [
@@ -307,6 +318,14 @@ class SimNode(Node):
             self._reject("effort_commands", exc)
             return None
         return None, lambda sim: sim.command_torque(tau), "effort_commands"
+
+    def _parse_voltage(self, msg):
+        try:
+            volts = cmd.parse_effort(msg, self.joint_names)
+        except cmd.CommandError as exc:
+            self._reject("voltage_commands", exc)
+            return None
+        return None, lambda sim: sim.command_voltage(volts), "voltage_commands"
 
     def _parse_joint_command(self, msg):
         try:
