@@ -26,11 +26,11 @@ MOTOR = {"actuator.resistance": [2.6, 2.6], "actuator.torque_constant": [7.68e-3
          "actuator.voltage_limit": [5.0, 5.0]}
 
 
-def lockstep_run(probe, params, topic="effort_commands", command=torque, t_end=0.3):
+def lockstep_run(probe, params, topic="effort_commands", command=torque, t_end=0.3, params_file=THICK):
     """Answer every state of a lockstep run with command(step); ({stamp: reading}, {stamp: truth}, sim)."""
     truth = []
     probe.create_subscription(JointState, "/flexarm_sim/ground_truth/joint_states", truth.append, 10000)
-    proc = SimProcess(params_file=THICK, params={**LOCK, "end_time": t_end, **params})
+    proc = SimProcess(params_file=params_file, params={**LOCK, "end_time": t_end, **params})
     try:
         probe.wait_for_sim(proc)
         pub = probe.publisher(Float64MultiArray, f"/flexarm_sim/{topic}")
@@ -131,3 +131,24 @@ def test_a_bad_sensor_or_actuator_parameter_stops_the_start_with_its_name(param,
     proc = SimProcess(params={param: value})
     assert proc.proc.wait(WAIT) == 1
     assert message in proc.output()
+
+
+def test_the_rotary_flexible_link_preset_runs_on_voltages_with_its_encoder(probe):
+    """The Quanser preset as the node reads it: motor on, encoder counts; the truth equals the core's run."""
+    from flexarm_ros.ros.params import build_configuration, values_from_file
+
+    preset = THICK.parent / "quanser_rotary_flexible_link.yaml"
+    got, truth, _ = lockstep_run(probe, {"sensors.joint_position.latency_steps": 0}, topic="voltage_commands",
+                                 command=lambda k: [6.0 * math.sin(k / 50.0)], t_end=0.25, params_file=preset)
+    # the run's overrides (LOCK's link2.* name no link here: the node ignores them, as ROS does)
+    overrides = {k: v for k, v in {**LOCK, "end_time": 0.25}.items() if not k.startswith("link2.")}
+    chain, settings, _ = build_configuration(values_from_file(str(preset), overrides))
+    sim = Simulator(ChainModel(chain), settings)
+    step = 2 * math.pi / 4096
+    for k in range(250):
+        sim.command_voltage(np.array([6.0 * math.sin(k / 50.0)]))
+        sim.update()
+        stamp = (k + 1) * 1_000_000
+        np.testing.assert_allclose(truth[stamp].position, sim.state.Q[:1], atol=1e-12, rtol=0)
+        assert got[stamp].position[0] == round(sim.state.Q[0] / step) * step
+    assert abs(sim.state.Q[0]) > 10 * step  # it moved by more than the encoder's resolution

@@ -1,0 +1,58 @@
+"""The shipped lab-arm presets load as the node reads them, and their first modes are what docs/lab_arms.md
+says (each test prints its first frequencies: `pytest -s test/test_presets.py`)."""
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import load_yaml
+from flexarm_ros.core.linear import frequencies
+from flexarm_ros.core.simulator import Simulator
+from flexarm_ros.ros.params import build_configuration, values_from_file
+from conftest import ROOT
+
+PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link", "deluca_siciliano_two_link")
+
+
+def node_configuration(name):
+    return build_configuration(values_from_file(str(ROOT / "config" / f"{name}.yaml")))
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_each_preset_loads_as_the_node_reads_it_and_prints_its_first_modes(name):
+    chain, settings, node = node_configuration(name)
+    assert chain == load_yaml(str(ROOT / "config" / f"{name}.yaml"))  # the offline tools read the same arm
+    text = (ROOT / "config" / f"{name}.yaml").read_text()
+    assert f"ros2 run flexarm_ros sim --ros-args --params-file config/{name}.yaml" in text
+    model = ChainModel(chain)
+    sim = Simulator(model, settings)
+    for _ in range(50):
+        assert sim.update()
+    theta = [0.0] * len(chain.links)
+    held = frequencies(model, theta, hold_joints=True).frequencies_hz
+    free = frequencies(model, theta).frequencies_hz
+    print(f"\n{name}: first modes, joints held {held[:3].round(4)} Hz, joints free {free[:3].round(4)} Hz")
+    assert 0.1 < held[0] < free[0] < 100.0
+
+
+def test_the_rotary_link_held_is_a_clamped_strip_and_19_percent_above_the_measured_mode():
+    chain, settings, _ = node_configuration("quanser_rotary_flexible_link")
+    lk = chain.links[0]
+    f1 = frequencies(ChainModel(chain), [0.0], hold_joints=True).frequencies_hz[0]
+    beta = 1.875104068711961  # cos β cosh β = −1
+    closed = beta ** 2 / (2 * math.pi) * math.sqrt(lk.youngs_modulus * lk.inertia /
+                                                     (lk.density * lk.area * lk.length ** 4))
+    assert f1 == pytest.approx(closed, rel=1e-4)
+    assert lk.mass == pytest.approx(0.065, rel=1e-3)  # the quoted link mass
+    print(f"\nrotary flexible link, hub held: {f1:.3f} Hz; measured 2.94 Hz: {f1 / 2.94 - 1:+.1%}")
+    assert 1.15 < f1 / 2.94 < 1.25  # the documented gap (docs/lab_arms.md: a perfectly rigid clamp)
+    # the SRV02 at the preset's 10 V: stall torque η_g η_m K_g k_t V / R_m
+    a = Simulator(ChainModel(chain), settings).actuators
+    assert a.stall_torque(np.array([10.0]))[0] == pytest.approx(0.9 * 0.69 * 70 * 7.68e-3 * 10 / 2.6, rel=1e-12)
+
+
+def test_the_2dof_arm_counts_its_encoders_through_the_gears():
+    _, settings, _ = node_configuration("quanser_2dof_serial_flexible_link")
+    counts = settings.sensors["joint_position"].counts_per_revolution
+    np.testing.assert_allclose(2 * math.pi / np.array(counts), [1.534e-5, 3.07e-5], rtol=2e-3)
