@@ -11,6 +11,7 @@ from conftest import ROOT
 
 CASES = {
     "bench_kernel": (["bench/bench_kernel.py", "--steps", "20"], "µs"),
+    "bench_models": (["bench/bench_models.py", "--steps", "50", "--repeat", "1"], "| models | µs per step |"),
     "bench_core": (["bench/bench_core.py", "--t-end", "0.2", "--cases", "thin", "--no-reference"], "|"),
     "bench_node": (["bench/bench_node.py", "--seconds", "1"], "joint states received"),
     "bench_record": (["bench/bench_record.py", "--seconds", "0.5", "--repeat", "1", "--recorders", "drain"], "| `record`"),

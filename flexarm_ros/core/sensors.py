@@ -118,9 +118,12 @@ class Sensor:
         self.drift_sd = np.where(drift, np.sqrt(-sigma_b ** 2 * np.where(drift, tau, 1.0) / 2
                                                  * np.expm1(-2 * sample_dt / np.where(drift, tau, 1.0))), 0.0)
         self.has_drift = bool(drift.any())
-        self.precision = arr("precision") if params.type == "gaussian_quantized" else np.zeros(n_channels)
+        precision = arr("precision") if params.type == "gaussian_quantized" else np.zeros(n_channels)
         counts = arr("counts_per_revolution")
-        self.count = np.where(counts > 0, 2 * math.pi / np.where(counts > 0, counts, 1.0), 0.0)
+        count = np.where(counts > 0, 2 * math.pi / np.where(counts > 0, counts, 1.0), 0.0)
+        #: quantisation steps to apply in turn: (step per channel with 1 where none, channels quantised or None: all)
+        self.quanta = [(np.where(q > 0, q, 1.0), None if (q > 0).all() else q > 0) for q in (precision, count)
+                       if q.any()]
         self.white = bool(self.stddev.any())
         self.latency = int(params.latency_steps)
         self.reset()
@@ -129,6 +132,8 @@ class Sensor:
         """A new run: a new bias, no drift, an empty delay line (the random stream goes on)."""
         self.bias = self.bias_mean + self.bias_stddev * self.rng.standard_normal(self.n) \
             if self.bias_stddev.any() else self.bias_mean.copy()
+        self.offset = self.mean + self.bias  #: constant over the run
+        self.has_offset = bool(self.offset.any())
         self.beta = np.zeros(self.n)
         self.line: deque = deque()
         self.initial: np.ndarray | None = None  #: what the sensor reads before `latency` steps have passed
@@ -142,16 +147,17 @@ class Sensor:
 
     def sample(self, step: int) -> np.ndarray:
         """The reading of the sample due at `step` (a multiple of every), from the captured value."""
-        x = self.line.popleft() if step >= self.latency else self.initial
-        y = x + self.mean + self.bias
+        y = self.line.popleft() if step >= self.latency else self.initial.copy()
+        if self.has_offset:
+            y += self.offset
         if self.white:
-            y = y + self.stddev * self.rng.standard_normal(self.n)
+            y += self.stddev * self.rng.standard_normal(self.n)
         if self.has_drift:
-            y = y + self.beta
+            y += self.beta
             self.beta = self.phi * self.beta + self.drift_sd * self.rng.standard_normal(self.n)
-        for step_size in (self.precision, self.count):
-            if step_size.any():
-                y = np.where(step_size > 0, np.round(y / np.where(step_size > 0, step_size, 1.0)) * step_size, y)
+        for q, mask in self.quanta:
+            r = np.round(y / q) * q
+            y = r if mask is None else np.where(mask, r, y)
         return y
 
 
@@ -175,9 +181,13 @@ def exact_values(name: str, Q: np.ndarray, Qd: np.ndarray, out, N: int) -> np.nd
     if name == "joint_velocity":
         return Qd[:N]
     if name == "tip_deflection":
-        return np.column_stack((out.tip_u, out.tip_v)).ravel()
+        x = np.empty(2 * N)
+        x[0::2], x[1::2] = out.tip_u, out.tip_v
+        return x
     if name == "root_wrench":
-        return np.column_stack((out.root_axial, out.root_shear, out.root_moment)).ravel()
+        x = np.empty(3 * N)
+        x[0::3], x[1::3], x[2::3] = out.root_axial, out.root_shear, out.root_moment
+        return x
     if name == "tip_acceleration":
         return np.asarray(out.tip_acceleration, dtype=float)
     return np.array([out.tip_position[0], out.tip_position[1], out.tip_angle])
