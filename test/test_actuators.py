@@ -174,3 +174,18 @@ def test_actuator_errors_name_the_field_and_voltage_needs_a_motor():
     sim = sim_of(strip())
     with pytest.raises(CommandRefused, match="voltage commands need a DC motor"):
         sim.command_voltage(np.array([1.0]))
+
+
+def test_the_watchdog_zeroes_the_voltage_and_the_motor_brakes_on_its_back_emf():
+    link = strip(stiff=1e4, joint_friction=0.015)
+    sim = Simulator(ChainModel(ChainParams(links=(link,))),
+                    SimSettings(kp=(1.0,), kd=(0.1,), command_timeout=0.05, actuators=ActuatorParams.make(1, **SRV02)))
+    sim.command_voltage(np.array([5.0]))
+    for _ in range(45):
+        sim.update()
+    assert sim.status.mode == "voltage" and not sim.status.watchdog_tripped
+    while not sim.status.watchdog_tripped:
+        w = sim.state.Qd[0]
+        sim.update()
+    assert sim.state.tau[0] == pytest.approx(-GAIN * EMF * w, rel=1e-12)  # zero volts: the back-EMF brakes
+    assert any("no command for 0.05 s: zero volts" in text for _, text in sim.status.events)

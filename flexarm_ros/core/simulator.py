@@ -307,8 +307,9 @@ class Simulator:
             if (timeout > 0 and self.status.mode in ("torque", "voltage") and self.status.watchdog_armed
                     and not self.status.watchdog_tripped and t1 - self.last_command_time > timeout):
                 self.status.watchdog_tripped = True
+                zero = "zero volts" if self.status.mode == "voltage" else "zero torque"
                 self.status.events.append((WARN, f"no command for {timeout:g} s: "
-                                           + ("zero torque" if s.timeout_action == "zero" else "holding position")))
+                                           + (zero if s.timeout_action == "zero" else "holding position")))
                 if s.timeout_action == "hold":
                     self.hold_position = st.Q[: self.N].copy()
             if self.status.watchdog_tripped and self.hold_position is not None:
