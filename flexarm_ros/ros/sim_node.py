@@ -165,10 +165,24 @@ class SimNode(Node):
             f"{'stiffened' if chain.stiffening else 'un-stiffened'}; "
             f"{', '.join(lk.basis for lk in chain.links)}), {self.model.n_dof} dof, dt = {settings.dt:g} s, "
             f"{'compiled' if self.model.compiled else 'numpy'} step, "
+            + self._models_text()
             + (f"lockstep every {cfg['every']['lockstep']} step(s), command delay {cfg['command_delay_steps']} "
                f"step(s): waiting for the first command" if cfg["lockstep"] else
                f"real_time_factor = {cfg['real_time_factor']:g}"
                f"{' (as fast as possible)' if not cfg['real_time_factor'] else ''}"))
+
+    def _models_text(self) -> str:
+        """What the start-up line says of the sensor and actuator models ('' when both are off)."""
+        parts = []
+        if self.sim.sensors is not None:
+            parts.append(f"sensor models on {', '.join(self.sim.sensors.sensors)} (seed "
+                         f"{self.sim.settings.seed}{'; exact values on ~/ground_truth/' if self.pubs.truth else ''})")
+        a = self.sim.actuators
+        if a is not None:
+            kinds = [("DC motor" if a.motor[k] else "") + (" lag" if a.lag[k] else "")
+                     + (" Coulomb" if a.tau_c[k] > 0 else "") for k in range(self.N)]
+            parts.append("actuators " + ", ".join(f"{n}: {k.strip() or 'ideal'}" for n, k in zip(self.joint_names, kinds)))
+        return "".join(p + ", " for p in parts)
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self) -> dict:
