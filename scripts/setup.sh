@@ -8,11 +8,23 @@ if [ ! -x "$_root/.venv/bin/python" ]; then
   "$_py" -m venv "$_root/.venv"
 fi
 _stamp="$_root/.venv/.flexarm_requirements"
-if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/constraints.txt"); then
-  "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" -c "$_root/constraints.txt"
-  cat "$_root/requirements.txt" "$_root/constraints.txt" > "$_stamp"
+if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); then
+  "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" \
+      -r "$_root/requirements-interfaces.txt" -c "$_root/constraints.txt"
+  cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt" > "$_stamp"
   # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
   PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel || true
+fi
+# control_msgs and simulation_interfaces are not wheels: built once from interfaces/ into a cache shared by
+# every checkout on this machine (scripts/build_interfaces.py; nothing is built where a ROS install has them)
+_ifaces="$("$_root/.venv/bin/python" "$_root/scripts/build_interfaces.py")" || {
+  echo "scripts/setup.sh: building control_msgs / simulation_interfaces failed (see above); the sim runs" \
+       "without its FollowJointTrajectory action and simulation_interfaces services" >&2; _ifaces=""; }
+if [ -n "$_ifaces" ]; then
+  case ":${PYTHONPATH:-}:" in *":$_ifaces/lib/python3.11/site-packages:"*) ;; *)
+    export PYTHONPATH="$_ifaces/lib/python3.11/site-packages${PYTHONPATH:+:$PYTHONPATH}" ;; esac
+  case ":${LD_LIBRARY_PATH:-}:" in *":$_ifaces/lib:"*) ;; *)
+    export LD_LIBRARY_PATH="$_ifaces/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" ;; esac
 fi
 # DDS stays on loopback (hard rule of these machines). ROS_DOMAIN_ID, unless set: one per checkout,
 # the same in every shell (a sim in one terminal and its controller in another find each other;
@@ -24,4 +36,4 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf %s "$_root" | cksum | cut -d' ' -f1) % 100 + 1 ))}"
 export PYTHONPATH="$_root${PYTHONPATH:+:$PYTHONPATH}"
 export PATH="$_root/.venv/bin:$PATH"
-unset _root _py _stamp
+unset _root _py _stamp _ifaces
