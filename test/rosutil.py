@@ -21,6 +21,12 @@ ROOT = Path(__file__).resolve().parents[1]
 EVENT_CAP = 300.0
 
 
+def with_root() -> str:
+    """PYTHONPATH for a child process: this checkout first, then what set-up added (the interface packages)."""
+    rest = os.environ.get("PYTHONPATH", "")
+    return str(ROOT) + (os.pathsep + rest if rest else "")
+
+
 def stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
@@ -49,7 +55,7 @@ class SimProcess:
         self.log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"flexarm_sim_{os.getpid()}_{time.time_ns()}.log",
                         "w+")
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
-                                     env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}, cwd=str(ROOT))
+                                     env={**os.environ, "PYTHONPATH": with_root(), **(env or {})}, cwd=str(ROOT))
         SimProcess.running.append(self)
 
     @classmethod

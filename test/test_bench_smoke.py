@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from conftest import ROOT
+from rosutil import with_root
 
 CASES = {
     "bench_kernel": (["bench/bench_kernel.py", "--steps", "20"], "µs"),
@@ -30,7 +31,7 @@ CASES = {
 def test_bench_script_runs(name):
     args, needle = CASES[name]
     res = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900,
-                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+                         env={**os.environ, "PYTHONPATH": with_root()})
     assert res.returncode == 0, f"{name} exited {res.returncode}:\n{res.stdout[-2000:]}\n{res.stderr[-3000:]}"
     assert needle in res.stdout, res.stdout[-2000:]
 

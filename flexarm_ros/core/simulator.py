@@ -143,6 +143,7 @@ class Simulator:
         self.tau_cmd = np.zeros(self.N)
         self.last_command_time = 0.0
         self.trajectory: JointTrajectory | None = None
+        self.trajectory_source: PreparedTrajectory | None = None  #: what the trajectory in force was built from
         self.pending: tuple[float, PreparedTrajectory] | None = None
         self.setpoint: np.ndarray | None = None
         self.last_setpoint = Q0[: self.N].copy()  #: base of partial position commands
@@ -237,6 +238,7 @@ class Simulator:
         self.pending = None
         st = self.state
         self.trajectory = prepared.start(self.t, st.Q[: self.N], st.Qd[: self.N])
+        self.trajectory_source = prepared
         self.setpoint = None
         self._commanded("trajectory")
 

@@ -166,6 +166,20 @@ ACTUATOR_SPECS = tuple(Spec(f"actuator.{f}", ActuatorParams.__dataclass_fields__
 assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
 
 SIM_PARAMETERS = SIM_PARAMETERS + (
+    Spec("action_monitor_rate", 20.0, "FollowJointTrajectory: feedback and goal-status rate, Hz of wall time "
+         "(JTC's action_monitor_rate)", 0.1, 1000.0),
+    Spec("allow_partial_joints_goal", False, "FollowJointTrajectory: accept goals naming some joints only (the "
+         "others hold their position)"),
+    Spec("allow_nonzero_velocity_at_trajectory_end", False, "FollowJointTrajectory: accept a last point that is "
+         "not at rest"),
+    Spec("constraints.trajectory", 0.0, "FollowJointTrajectory: default path position tolerance per joint, rad "
+         "(0: not enforced; a goal's path_tolerance overrides it)", 0.0, 1e3, per_joint=True),
+    Spec("constraints.goal", 0.0, "FollowJointTrajectory: default goal position tolerance per joint, rad (0: not "
+         "enforced)", 0.0, 1e3, per_joint=True),
+    Spec("constraints.stopped_velocity_tolerance", 0.01, "FollowJointTrajectory: joint speed below which the arm "
+         "counts as stopped at the goal, rad/s (JTC's default 0.01; the tip may still vibrate)", 0.0, 1e3),
+    Spec("constraints.goal_time", 0.0, "FollowJointTrajectory: default time past the end to meet the goal "
+         "tolerances, s (0: wait for ever)", 0.0, 1e6),
     Spec("seed", 0, "seed of the sensor models' random streams (the same seed: the same readings; in lockstep "
          "bit for bit)", 0, 2 ** 31 - 1),
     Spec("publish_ground_truth", True, "while any sensor model is on, publish the exact values too, under "
@@ -250,7 +264,10 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
             **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
                                       "real_time_factor", "thread_priority", "publish_clock", "start_paused",
                                       "frame_id", "lockstep", "lockstep_timeout", "lockstep_timeout_action",
-                                      "command_delay_steps", "end_time", "publish_ground_truth")}}
+                                      "command_delay_steps", "end_time", "publish_ground_truth", "action_monitor_rate",
+                                      "allow_partial_joints_goal", "allow_nonzero_velocity_at_trajectory_end",
+                                      "constraints.trajectory", "constraints.goal",
+                                      "constraints.stopped_velocity_tolerance", "constraints.goal_time")}}
     return chain, settings, node
 
 

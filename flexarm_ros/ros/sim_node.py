@@ -145,6 +145,7 @@ class SimNode(Node):
             self.inbox = None
             for typ, topic, parse in commands:
                 self.create_subscription(typ, topic, self._guard(self._applying(parse)), COMMAND_DEPTH)
+        self.action = self._trajectory_action(cfg)
         self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
         self.create_service(SetBool, "~/pause", self._guard_srv(self._srv_pause))
         self.create_service(Trigger, "~/step", self._guard_srv(self._srv_step))
@@ -170,6 +171,34 @@ class SimNode(Node):
                f"step(s): waiting for the first command" if cfg["lockstep"] else
                f"real_time_factor = {cfg['real_time_factor']:g}"
                f"{' (as fast as possible)' if not cfg['real_time_factor'] else ''}"))
+
+    def _trajectory_action(self, cfg):
+        """The FollowJointTrajectory server, where control_msgs is importable (None, with a warning, else)."""
+        try:
+            from .trajectory_action import TrajectoryActionServer
+        except ImportError as exc:
+            self.get_logger().warning(f"no ~/follow_joint_trajectory: control_msgs is not importable ({exc}); "
+                                      "scripts/setup.sh builds it, a ROS install has ros-jazzy-control-msgs")
+            return None
+        from ..core.goals import Tolerances
+
+        defaults = Tolerances.defaults(self.N, np.asarray(cfg["constraints.trajectory"]),
+                                       np.asarray(cfg["constraints.goal"]),
+                                       cfg["constraints.stopped_velocity_tolerance"], cfg["constraints.goal_time"])
+        return TrajectoryActionServer(self, cfg["action_monitor_rate"], defaults, cfg["allow_partial_joints_goal"],
+                                      cfg["allow_nonzero_velocity_at_trajectory_end"])
+
+    def _guard_goal(self, fn):
+        """A goal callback: an unexpected exception rejects the goal (and is counted), never ends the executor."""
+        from rclpy.action import GoalResponse
+
+        def guarded(goal):
+            try:
+                return fn(goal)
+            except Exception as exc:  # noqa: BLE001
+                self._callback_failed(fn.__name__, exc)
+                return GoalResponse.REJECT
+        return guarded
 
     def _models_text(self) -> str:
         """What the start-up line says of the sensor and actuator models ('' when both are off)."""
@@ -371,6 +400,8 @@ class SimNode(Node):
     # ------------------------------------------------------------------ services
     def _srv_reset(self, request, response):
         with self.lock:
+            if self.action is not None:
+                self.action.end_active_locked("reset to the initial state (~/reset)")
             self.sim.reset()
             self._ended = False
             if self.cfg["start_paused"]:
@@ -406,6 +437,8 @@ class SimNode(Node):
                 response.message = bounded(f"not paused (state: {self.sim.status.state})")
                 return response
             stepped = self.sim.single_step()
+            if stepped and self.action is not None:
+                self.action.after_step_locked(True)
             if stepped:
                 if self.gate is not None:  # the controller answers this state when the run resumes
                     self._open_gate_locked(self.gate)
@@ -443,7 +476,11 @@ class SimNode(Node):
             if stepped:
                 if open_gate is not None:
                     self._open_gate_locked(open_gate)
+                if self.action is not None:
+                    self.action.after_step_locked(self.sim.status.steps % self.cfg["every"]["joint_states"] == 0)
                 self.pubs.publish(self.sim)
+            elif self.action is not None and self.action.active is not None and self.sim.status.state == "fault":
+                self.action.end_active_locked(f"fault: {self.sim.status.fault}; call ~/reset")
             t = self.sim.t
         if self.sim.status.events:
             self.drain_events()
