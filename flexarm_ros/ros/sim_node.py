@@ -146,6 +146,7 @@ class SimNode(Node):
             for typ, topic, parse in commands:
                 self.create_subscription(typ, topic, self._guard(self._applying(parse)), COMMAND_DEPTH)
         self.action = self._trajectory_action(cfg)
+        self.sim_interfaces = self._simulation_interfaces()
         self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
         self.create_service(SetBool, "~/pause", self._guard_srv(self._srv_pause))
         self.create_service(Trigger, "~/step", self._guard_srv(self._srv_step))
@@ -187,6 +188,16 @@ class SimNode(Node):
                                        cfg["constraints.stopped_velocity_tolerance"], cfg["constraints.goal_time"])
         return TrajectoryActionServer(self, cfg["action_monitor_rate"], defaults, cfg["allow_partial_joints_goal"],
                                       cfg["allow_nonzero_velocity_at_trajectory_end"])
+
+    def _simulation_interfaces(self):
+        """The simulation_interfaces services, where the package is importable (None, with a warning, else)."""
+        try:
+            from .sim_interfaces import SimulationInterfaces
+        except ImportError as exc:
+            self.get_logger().warning(f"no simulation_interfaces services: the package is not importable ({exc}); "
+                                      "scripts/setup.sh builds it, a ROS install has ros-jazzy-simulation-interfaces")
+            return None
+        return SimulationInterfaces(self)
 
     def _guard_goal(self, fn):
         """A goal callback: an unexpected exception rejects the goal (and is counted), never ends the executor."""
@@ -399,12 +410,20 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ services
     def _srv_reset(self, request, response):
+        self.reset_locked_and_publish()
+        response.success = True
+        response.message = "reset to the initial state"
+        return response
+
+    def reset_locked_and_publish(self, paused: bool | None = None) -> None:
+        """Back to the initial state, every held command and a running goal ended; paused if `paused`
+        (None: as start_paused says); the state published at once."""
         with self.lock:
             if self.action is not None:
                 self.action.end_active_locked("reset to the initial state (~/reset)")
             self.sim.reset()
             self._ended = False
-            if self.cfg["start_paused"]:
+            if paused or (paused is None and self.cfg["start_paused"]):
                 self.sim.pause(True)
             self.loop.reanchor = True
             if self.gate is not None:
@@ -412,9 +431,6 @@ class SimNode(Node):
                 self._open_gate_locked(self.gate)
             self._publish_locked(force=True)
         self.get_logger().info("reset to the initial state")
-        response.success = True
-        response.message = "reset to the initial state"
-        return response
 
     def _srv_pause(self, request, response):
         with self.lock:
@@ -424,6 +440,8 @@ class SimNode(Node):
                 return response
             self.sim.pause(request.data)
             self.loop.reanchor = True
+        if self.sim_interfaces is not None:
+            self.sim_interfaces.stopped = False
         if self.gate is not None:
             self.gate.poke()
         response.success = True
