@@ -98,7 +98,7 @@ def test_power_balance_holds_at_random_states(theory, stiff):
         Qd[2:] = rng.normal(0, 1e-2, m.n_dof - 2)
         tau = rng.normal(0, 20, 2)
         Qdd = m.forward(Q, Qd, tau)
-        eps = 1e-7
+        eps = 1e-5  # central differences: truncation ~eps² (5e-8 here), round-off ~|E|·1e-16/eps
         dE = (m.energy(Q + eps * Qd, Qd + eps * Qdd) - m.energy(Q - eps * Qd, Qd - eps * Qdd)) / (2 * eps)
         power = Qd[:2] @ tau - Qd @ m.C @ Qd
         scale = np.abs(Qd[:2] * tau).sum() + abs(Qd @ m.C @ Qd) + 1.0
