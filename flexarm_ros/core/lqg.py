@@ -75,6 +75,25 @@ class LQGDesign:
         return np.linalg.eigvals(self.Ad - self.Bd @ self.K)
 
 
+
+def dare(A, B, Q, R) -> np.ndarray:
+    """The stabilising solution of the discrete algebraic Riccati equation (scipy's QZ method).
+
+    scipy balances the pencil first; on some machines' LAPACK the balanced pencil of these lightly
+    damped models fails to reorder ("too far from generalized Schur form": seen for the thin arm
+    at 2 modes); unbalanced it solves to a residual of 1e-10. The residual is checked either way.
+    """
+    try:
+        P = solve_discrete_are(A, B, Q, R)
+    except ValueError:
+        P = solve_discrete_are(A, B, Q, R, balanced=False)
+    BtP = B.T @ P
+    res = A.T @ P @ A - P - (A.T @ P @ B) @ np.linalg.solve(R + BtP @ B, BtP @ A) + Q
+    if not np.abs(res).max() <= 1e-6 * max(1.0, np.abs(P).max()):
+        raise ValueError(f"the Riccati equation did not solve (relative residual {np.abs(res).max() / np.abs(P).max():.1e})")
+    return P
+
+
 def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool = True,
            weights: LQGWeights = LQGWeights(), tip_every: int = 1) -> LQGDesign:
     """LQG design for `model` holding `target` (N,) rad, sampled every dt s, keeping `modes` bending modes.
@@ -139,16 +158,16 @@ def design(model: ChainModel, target, dt: float, modes: int = 4, use_tip: bool =
     Qx = Cy.T @ (qy[:, None] * Cy)
     Qx += 1e-9 * np.abs(Qx).max() * np.eye(2 * m)  # positive definite: every state weighs a little
     R = np.diag(1.0 / tau_max**2)
-    P = solve_discrete_are(Ad, Bd, Qx, R)
+    P = dare(Ad, Bd, Qx, R)
     K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
     Wn = Bd @ Bd.T * w.sigma_tau**2 + np.eye(2 * m) * w.sigma_state**2
     sig = [w.sigma_theta] * N + [w.sigma_theta_dot] * N + ([w.sigma_tip] * N if use_tip else [])
     V = np.diag(np.square(sig))
-    S = solve_discrete_are(Ad.T, Cm.T, Wn, V)
+    S = dare(Ad.T, Cm.T, Wn, V)
     L = S @ Cm.T @ np.linalg.inv(Cm @ S @ Cm.T + V)
     Cj, Vj = Cm[: 2 * N], V[: 2 * N, : 2 * N]
-    Sj = solve_discrete_are(Ad.T, Cj.T, Wn, Vj)
+    Sj = dare(Ad.T, Cj.T, Wn, Vj)
     L_joints = Sj @ Cj.T @ np.linalg.inv(Cj @ Sj @ Cj.T + Vj)
     L_phase = [L]
     if use_tip and tip_every > 1:  # the Riccati recursion over the schedule, run to its periodic limit

@@ -25,6 +25,7 @@ The bag's metadata.yaml is what ``ros2 bag info`` / ``play``, Foxglove and PlotJ
 from __future__ import annotations
 
 import heapq
+import importlib
 import itertools
 import signal
 import struct
@@ -50,8 +51,6 @@ HOLD_NS = 200_000_000
 
 def get_message(typ: str):
     """The Python class of a ROS type name, e.g. 'sensor_msgs/msg/JointState'."""
-    import importlib
-
     pkg, sub, name = typ.split("/")
     return getattr(importlib.import_module(f"{pkg}.{sub}"), name)
 
@@ -62,11 +61,32 @@ def sim_topics(names_and_types, wanted: set[str] | None) -> dict[str, str]:
     for name, types in names_and_types:
         if wanted is not None:
             keep = name in wanted
-        else:
-            keep = name.startswith("/flexarm_sim/") or name in ("/joint_states", "/clock", "/diagnostics")
+        else:  # hidden topics (an action's /_action/...) are left out, as `ros2 bag record -a` does
+            keep = (name.startswith("/flexarm_sim/") or name in ("/joint_states", "/clock", "/diagnostics")) and \
+                not any(part.startswith("_") for part in name.split("/"))
         if keep:
             found[name] = types[0]
     return found
+
+
+def register_type(typestore, typ: str) -> bool:
+    """Teach the bag's typestore a message type it lacks (control_msgs, simulation_interfaces) from the
+    package's installed .msg definition; False if the definition is not found."""
+    if typ in typestore.fielddefs:
+        return True
+    pkg, kind, name = typ.split("/")
+    try:
+        mod = importlib.import_module(pkg)
+    except ImportError:
+        return False
+    # <prefix>/lib/python3.x/site-packages/<pkg>/__init__.py → <prefix>/share/<pkg>/<kind>/<name>.msg
+    path = Path(mod.__file__).resolve().parents[4] / "share" / pkg / kind / f"{name}.msg"
+    if not path.exists():
+        return False
+    from rosbags.typesys import get_types_from_msg
+
+    typestore.register(get_types_from_msg(path.read_text(), typ))
+    return True
 
 
 def subscription_qos(offered) -> QoSProfile:
@@ -134,6 +154,9 @@ class Recorder(Node):
         self.subs = []  #: (topic, connection, subscription)
         published = []
         for name, typ in sorted(found.items()):
+            if not register_type(self.typestore, typ):
+                self.get_logger().warning(f"{name}: type {typ} has no definition here; not recorded")
+                continue
             offered = [info.qos_profile for info in self.get_publishers_info_by_topic(name)]
             conn = writer.add_connection(name, typ, typestore=self.typestore,
                                          offered_qos_profiles=[bag_qos(q) for q in offered])
