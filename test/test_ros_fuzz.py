@@ -184,3 +184,121 @@ def test_fuzz_the_command_topics_services_and_parameters():
     assert "Traceback" not in out and "Logger severity" not in out
     assert rss1 < rss0 + 100.0, (rss0, rss1)
     print(f"fuzz: {sent} messages ({bad_sent} malformed) in {elapsed:.0f} s, RSS {rss0:.0f} → {rss1:.0f} MB")
+
+
+def random_goal(rng):
+    """A FollowJointTrajectory goal from a fuzzed trajectory, with fuzzed tolerances: (goal, malformed?)."""
+    from control_msgs.action import FollowJointTrajectory
+    from control_msgs.msg import JointTolerance
+
+    traj, bad = trajectory(rng)
+    if rng.random() < 0.4:  # a clean goal: a storm of valid goals preempting each other
+        traj = JointTrajectory(joint_names=JOINTS, points=[JointTrajectoryPoint(
+            positions=[float(rng.normal(1.5, 0.3)), float(rng.normal(0, 0.3))],
+            time_from_start=Duration(sec=0, nanosec=int(rng.integers(50, 900)) * 1_000_000))])
+        bad = False
+    g = FollowJointTrajectory.Goal(trajectory=traj)
+    # stamped at t = 1 s: in the past or not depending on the resets before it, so not counted either way
+    past = traj.header.stamp.sec == 1
+    for field in ("path_tolerance", "goal_tolerance"):
+        for _ in range(int(rng.choice([0, 0, 1, 2]))):
+            name = str(rng.choice(JOINTS + ["wrist"]))
+            tol = JointTolerance(name=name, position=value(rng), velocity=float(rng.choice([0.0, -1.0, 0.1])))
+            getattr(g, field).append(tol)
+            p = tol.position
+            bad |= name not in JOINTS or not (p > 0 or p == 0 or p == -1.0)
+    if rng.random() < 0.05:
+        g.multi_dof_trajectory.joint_names = ["base"]
+        bad = True
+    g.goal_time_tolerance = Duration(sec=int(rng.choice([0, 0, 1])), nanosec=0)
+    return g, (None if past and not bad else bad)
+
+
+def test_fuzz_the_trajectory_action_and_the_simulation_interfaces():
+    """Malformed goals, goal storms, cancel storms (a known crash of joint_trajectory_controller), preemption
+    during a fault, and random simulation_interfaces calls: every goal ends, the node keeps serving."""
+    from action_msgs.msg import GoalStatus
+    from action_msgs.srv import CancelGoal
+    from control_msgs.action import FollowJointTrajectory
+    from rclpy.action import ActionClient
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from simulation_interfaces.msg import SimulationState
+    from simulation_interfaces.srv import (GetSimulationState, ResetSimulation, SetSimulationState,
+                                           StepSimulation)
+
+    rng = np.random.default_rng(20261217)
+    probe = Probe("flexarm_fuzz_action")
+    proc = SimProcess(params_file=ROOT / "config" / "thin_arm.yaml",
+                      params={"diagnostics_rate": 10.0, "command_timeout": 0.0})
+    handles, results = [], []
+    try:
+        probe.wait_for_sim(proc)
+        # the client's response readers deep enough for its own storm (the default keeps the last 10)
+        deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        ac = ActionClient(probe, FollowJointTrajectory, "/flexarm_sim/follow_joint_trajectory",
+                          goal_service_qos_profile=deep, result_service_qos_profile=deep,
+                          cancel_service_qos_profile=deep)
+        assert ac.wait_for_server(timeout_sec=300)
+        probe.spin_until(lambda: probe.states and probe.states[-1].header.stamp.sec >= 2, 300, "t > 2 s")
+        effort = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        accepted_bad = 0
+        for batch in range(8):
+            futures = []
+            for _ in range(25):  # a storm: goals faster than any trajectory ends
+                g, bad = random_goal(rng)
+                futures.append((ac.send_goal_async(g), bad))
+                probe.drain(max_callbacks=20)
+            probe.spin_until(lambda: all(f.done() for f, _ in futures), 300, f"goal responses (batch {batch})")
+            for f, bad in futures:
+                h = f.result()
+                accepted_bad += bool(bad) and h.accepted
+                if h.accepted:
+                    handles.append(h)
+                    results.append(h.get_result_async())
+            # a cancel storm: every handle of the batch several times, and the cancel-everything request
+            for h in handles[-25:] * 3:
+                h.cancel_goal_async()
+            probe.call(CancelGoal, "follow_joint_trajectory/_action/cancel_goal", CancelGoal.Request())
+            if batch % 3 == 1:  # preemption during a fault: an absurd torque blows the state up, goals follow
+                probe.send(effort, Float64MultiArray(data=[1e300, -1e300]))
+                for _ in range(5):
+                    ac.send_goal_async(random_goal(rng)[0])
+            for _ in range(4):
+                which = rng.choice(["get", "set", "step", "reset"])
+                if which == "get":
+                    probe.call(GetSimulationState, "get_simulation_state", GetSimulationState.Request())
+                elif which == "set":
+                    probe.call(SetSimulationState, "set_simulation_state", SetSimulationState.Request(
+                        state=SimulationState(state=int(rng.choice([0, 1, 2, 3, 4, 5, 200])))))
+                elif which == "step":
+                    probe.call(StepSimulation, "step_simulation",
+                               StepSimulation.Request(steps=int(rng.choice([0, 1, 50, 10_001, 2 ** 63]))))
+                else:
+                    probe.call(ResetSimulation, "reset_simulation",
+                               ResetSimulation.Request(scope=int(rng.choice([0, 1, 2, 3, 4, 255, 77]))))
+            assert proc.alive(), proc.output()[-3000:]
+        probe.call(ResetSimulation, "reset_simulation", ResetSimulation.Request(scope=255))
+        probe.call(SetSimulationState, "set_simulation_state",
+                   SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PLAYING)))
+        # every accepted goal ends (a result, never a goal left hanging)
+        probe.spin_until(lambda: all(r.done() for r in results), 300, "a result for every accepted goal")
+        terminal = {GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED, GoalStatus.STATUS_CANCELED}
+        assert all(r.result().status in terminal for r in results)
+        # and a valid goal still succeeds
+        from control_msgs.action import FollowJointTrajectory as F
+        g = F.Goal()
+        g.trajectory.joint_names = JOINTS
+        g.trajectory.points = [JointTrajectoryPoint(positions=[1.0, 0.2], time_from_start=Duration(sec=1))]
+        f = ac.send_goal_async(g)
+        probe.spin_until(f.done, 300, "the final goal's response")
+        r = f.result().get_result_async()
+        probe.spin_until(r.done, 300, "the final goal's result")
+        assert r.result().status == GoalStatus.STATUS_SUCCEEDED
+    finally:
+        out = proc.output()
+        proc.stop()
+        probe.destroy_node()
+    assert accepted_bad == 0
+    assert len(results) >= 40  # 52 with this seed (goals stamped in the past vary with the resets)
+    assert "Traceback" not in out and "Logger severity" not in out and "(the node keeps serving)" not in out
+    print(f"fuzz action: {len(results)} goals accepted, every one ended")

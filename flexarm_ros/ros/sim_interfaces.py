@@ -30,6 +30,9 @@ SCOPES = (ResetSimulation.Request.SCOPE_DEFAULT, ResetSimulation.Request.SCOPE_A
           ResetSimulation.Request.SCOPE_TIME | ResetSimulation.Request.SCOPE_STATE)
 #: steps of a SimulateSteps goal per executor turn (feedback between chunks; other callbacks run)
 CHUNK = 100
+#: most steps one StepSimulation call takes (it holds the executor while it steps: ~0.1-0.5 s here);
+#: more go through the SimulateSteps action, which steps in chunks and can be canceled
+MAX_SERVICE_STEPS = 10_000
 
 
 def result(code: int, text: str = "") -> Result:
@@ -142,6 +145,11 @@ class SimulationInterfaces:
         return done, (f"fault after {done} steps: {fault}" if fault else "")
 
     def _step(self, request, response):
+        if request.steps > MAX_SERVICE_STEPS:
+            response.result = result(Result.RESULT_OPERATION_FAILED,
+                                     f"steps: {request.steps} is more than the {MAX_SERVICE_STEPS} one call takes; "
+                                     "use the ~/simulate_steps action")
+            return response
         done, why = self._steps(int(request.steps))
         response.result = result(Result.RESULT_OK if not why else Result.RESULT_OPERATION_FAILED, why)
         return response

@@ -29,6 +29,7 @@ import numpy as np
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTrajectoryControllerState
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -37,6 +38,10 @@ from ..core.simulator import CommandRefused
 from ..core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from .publishers import set_stamp
+
+
+#: queue depth of the action's goal, cancel and result services
+REQUEST_DEPTH = 1000
 
 
 class GoalRejected(ValueError):
@@ -117,9 +122,14 @@ class TrajectoryActionServer:
         self.active: ActiveGoal | None = None
         self.ended: list[ActiveGoal] = []
         self.goals: dict[bytes, ActiveGoal] = {}
+        # service queues deeper than the default 10: a storm of requests faster than the executor takes
+        # them would otherwise lose the oldest (a client waiting for ever for its goal's response)
+        deep = QoSProfile(depth=REQUEST_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.server = ActionServer(node, FollowJointTrajectory, "~/follow_joint_trajectory",
                                    execute_callback=self._execute, goal_callback=node._guard_goal(self._on_goal),
-                                   handle_accepted_callback=self._on_accepted, cancel_callback=self._on_cancel)
+                                   handle_accepted_callback=self._on_accepted, cancel_callback=self._on_cancel,
+                                   goal_service_qos_profile=deep, result_service_qos_profile=deep,
+                                   cancel_service_qos_profile=deep)
         self.pub_state = node.create_publisher(JointTrajectoryControllerState, "~/controller_state", 10)
         self.state_msg = JointTrajectoryControllerState(joint_names=list(node.joint_names))
         self.timer = node.create_timer(1.0 / monitor_rate, self._on_timer_guarded)
