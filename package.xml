@@ -19,6 +19,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>             <!-- FollowJointTrajectory, ~/controller_state -->
+  <exec_depend>simulation_interfaces</exec_depend>    <!-- the standard simulator services -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -54,7 +54,7 @@ def cache_root() -> Path:
 
 def key(source: Path) -> str:
     h = hashlib.sha256()
-    for f in sorted(p for p in source.rglob("*") if p.is_file()):
+    for f in sorted(p for p in source.rglob("*") if p.is_file() and p.name != "COLCON_IGNORE"):
         h.update(str(f.relative_to(source)).encode())
         h.update(f.read_bytes())
     h.update((ROOT / "requirements-interfaces.txt").read_bytes())
@@ -92,7 +92,10 @@ def build(source: Path, prefix: Path, log) -> float:
     work = Path(tempfile.mkdtemp(prefix="flexarm_interfaces_"))
     t0 = time.monotonic()
     try:
-        cmd = [str(venv / "bin" / "colcon"), "--log-base", str(work / "log"), "build", "--base-paths", str(source),
+        # each package directory as a base path: interfaces/ itself carries a COLCON_IGNORE, so that a ROS
+        # workspace holding this repository never builds them over the system's packages
+        packages = sorted(str(p.parent) for p in source.glob("*/package.xml"))
+        cmd = [str(venv / "bin" / "colcon"), "--log-base", str(work / "log"), "build", "--base-paths", *packages,
                "--build-base", str(work / "build"), "--install-base", str(prefix), "--merge-install",
                "--event-handlers", "console_direct-", "--cmake-args", "-G", "Ninja", "-DBUILD_TESTING=OFF",
                "-DCMAKE_BUILD_TYPE=Release", f"-DPython3_EXECUTABLE={sys.executable}"]
