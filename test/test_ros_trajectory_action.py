@@ -208,3 +208,4 @@ def test_reset_a_fault_and_another_command_end_a_running_goal_with_the_reason(ar
     assert probe.call(Trigger, "reset", Trigger.Request()).success
     h = client.send(goal([(0.3, [1.2, 0.0])]))  # after the reset the server takes goals again
     assert client.result(h)[0] == GoalStatus.STATUS_SUCCEEDED
+

@@ -53,6 +53,10 @@ def set_fifo_priority(priority: int, setter=None) -> tuple[bool, str]:
     return True, f"stepping thread at SCHED_FIFO priority {priority}"
 
 
+#: the lockstep state while a FollowJointTrajectory goal steps the run
+FOLLOWING = "following a FollowJointTrajectory goal"
+
+
 class PacedLoop:
     IDLE_PERIOD = 0.1  #: s, republishing period while paused or in fault
     SLIP_LAG = 0.1     #: s behind the deadline at which the loop re-anchors
@@ -195,6 +199,11 @@ class PacedLoop:
                 self.stopping.wait(0.002)
                 continue
             steps = sim.status.steps
+            if steps % every == 0 and answered != steps and node.following_goal():
+                answered = steps  # an action goal is the command in force: it answers every wait point
+                gate.state = FOLLOWING
+            elif gate.state == FOLLOWING:
+                gate.state = "waiting for the first command" if gate.first else "stepping"
             if steps % every == 0 and answered != steps:
                 if gate.opened_step != steps:  # start, reset, resume after ~/step: announce this state
                     node.open_wait_point(gate)

@@ -199,6 +199,10 @@ class SimNode(Node):
             return None
         return SimulationInterfaces(self)
 
+    def following_goal(self) -> bool:
+        """Lockstep: is a FollowJointTrajectory goal in force (then the run steps without a controller)?"""
+        return self.action is not None and self.action.active is not None
+
     def _guard_goal(self, fn):
         """A goal callback: an unexpected exception rejects the goal (and is counted), never ends the executor."""
         from rclpy.action import GoalResponse

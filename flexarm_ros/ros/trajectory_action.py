@@ -22,6 +22,10 @@ Semantics (each tested over DDS in test_ros_trajectory_action.py):
   goal_time_tolerance → ABORTED, GOAL_TOLERANCE_VIOLATED, holding;
 * a fault, ~/reset or a command on another topic ends a running goal: ABORTED, INVALID_GOAL, with
   the reason (JTC has no code for them).
+
+Lockstep: a running goal answers every wait point itself (the sim steps as fast as it can while the
+goal runs, then waits for a controller again); a goal accepted while the run waits starts at the
+state it waits at, so a goal sent to a waiting lockstep sim gives the same run every time.
 """
 from __future__ import annotations
 
@@ -176,6 +180,8 @@ class TrajectoryActionServer:
                 self.ended.append(a)
         self.goals[bytes(handle.goal_id.uuid)] = a
         self.accepted += 1
+        if node.gate is not None:  # lockstep: a waiting run starts stepping on the goal
+            node.gate.poke()
         handle.execute()
 
     def _preempt_locked(self) -> None:
