@@ -128,6 +128,10 @@ class Actuators:
         self.omega_s = np.where(self.tau_c > 0, np.maximum(p["coulomb_velocity"], 2.0 * self.tau_c * dt / J), 1.0)
         self.raised = [k for k in range(N) if self.tau_c[k] > 0 and self.omega_s[k] > p["coulomb_velocity"][k]]
         self.active = params.active
+        # per-step constants: which parts act, and the current-mode drive's torque per volt (1 without a motor)
+        self.any_motor, self.any_lag, self.any_friction = bool(self.motor.any()), bool(self.lag.any()), \
+            bool(self.tau_c.any())
+        self.drive_gain = np.where(self.motor, self.gain, 1.0)
         self.reset()
 
     def reset(self) -> None:
@@ -144,10 +148,9 @@ class Actuators:
     def drive_torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
         """The drive's torque before lag and friction (N,), N m, for a torque or a voltage command."""
         if voltage is None:
-            if not self.motor.any():
+            if not self.any_motor:
                 return np.asarray(tau_cmd, dtype=float)
-            g = np.where(self.motor, self.gain, 1.0)
-            voltage = tau_cmd / g + self.emf * theta_dot  # the current-mode drive's voltage
+            voltage = tau_cmd / self.drive_gain + self.emf * theta_dot  # the current-mode drive's voltage
             tau_motor = self.gain * (np.clip(voltage, -self.v_limit, self.v_limit) - self.emf * theta_dot)
             return np.where(self.motor, tau_motor, tau_cmd)
         v = np.clip(voltage, -self.v_limit, self.v_limit)
@@ -155,14 +158,14 @@ class Actuators:
 
     def friction(self, theta_dot) -> np.ndarray:
         """Coulomb friction torque at the output (N,), N m (zero where there is none)."""
-        if not self.tau_c.any():
+        if not self.any_friction:
             return np.zeros(self.N)
         return -self.tau_c * np.clip(theta_dot / self.omega_s, -1.0, 1.0)
 
     def torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
         """The joint torque (N,), N m, held over the coming step; advances the lag."""
         tau = self.drive_torque(theta_dot, tau_cmd, voltage)
-        if self.lag.any():
+        if self.any_lag:
             self.tau_lag = self.tau_lag + self.lag_alpha * (tau - self.tau_lag)
             tau = np.where(self.lag, self.tau_lag, tau)
         return tau + self.friction(theta_dot)

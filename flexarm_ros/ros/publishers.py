@@ -69,12 +69,12 @@ class SensorTopics:
 
     def __init__(self, create, prefix: str, joint_names, link_names, frame_id: str):
         self.N = len(joint_names)
-        js_topic = "joint_states" if not prefix else f"{prefix}joint_states"
-        self.pub_js = create(JointState, js_topic)
-        self.pub_tip = [create(PointStamped, f"{prefix or '~/'}{n}/tip_deflection") for n in link_names]
-        self.pub_root = [create(WrenchStamped, f"{prefix or '~/'}{n}/root_wrench") for n in link_names]
-        self.pub_pose = create(PoseStamped, f"{prefix or '~/'}end_effector_pose")
-        self.pub_acc = create(AccelStamped, f"{prefix or '~/'}tip_acceleration")
+        self.pub_js = create(JointState, f"{prefix}joint_states")  # "joint_states" itself is not private
+        own = prefix or "~/"
+        self.pub_tip = [create(PointStamped, f"{own}{n}/tip_deflection") for n in link_names]
+        self.pub_root = [create(WrenchStamped, f"{own}{n}/root_wrench") for n in link_names]
+        self.pub_pose = create(PoseStamped, f"{own}end_effector_pose")
+        self.pub_acc = create(AccelStamped, f"{own}tip_acceleration")
         self.sensor_pubs = self.pub_tip + self.pub_root + [self.pub_pose, self.pub_acc]
         self.js = JointState()
         self.js.name = list(joint_names)

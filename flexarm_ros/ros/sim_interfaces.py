@@ -90,20 +90,13 @@ class SimulationInterfaces:
         fault = note.startswith("in fault")
         if target == current and not fault:
             response.result = result(SetSimulationState.Response.ALREADY_IN_TARGET_STATE, "already in that state")
-        elif target == SimulationState.STATE_PLAYING:
+        elif target == SimulationState.STATE_PAUSED and current == SimulationState.STATE_STOPPED:
+            response.result = result(SetSimulationState.Response.INCORRECT_TRANSITION, "stopped: play or step it first")
+        elif target in (SimulationState.STATE_PLAYING, SimulationState.STATE_PAUSED):
             if fault:
                 response.result = result(SetSimulationState.Response.STATE_TRANSITION_ERROR, note)
             else:
-                self._pause(False)
-                response.result = result(Result.RESULT_OK)
-        elif target == SimulationState.STATE_PAUSED:
-            if current == SimulationState.STATE_STOPPED:
-                response.result = result(SetSimulationState.Response.INCORRECT_TRANSITION,
-                                         "stopped: play or step it first")
-            elif fault:
-                response.result = result(SetSimulationState.Response.STATE_TRANSITION_ERROR, note)
-            else:
-                self._pause(True)
+                self.node.set_paused(target == SimulationState.STATE_PAUSED)
                 response.result = result(Result.RESULT_OK)
         elif target == SimulationState.STATE_STOPPED:
             self.node.reset_locked_and_publish(paused=True)
@@ -113,15 +106,6 @@ class SimulationInterfaces:
             response.result = result(Result.RESULT_FEATURE_UNSUPPORTED,
                                      f"state {target}: this simulator plays, pauses and stops only")
         return response
-
-    def _pause(self, paused: bool) -> None:
-        node = self.node
-        with node.lock:
-            node.sim.pause(paused)
-            node.loop.reanchor = True
-        if node.gate is not None:
-            node.gate.poke()
-        self.stopped = False
 
     def _steps(self, n: int) -> tuple[int, str]:
         """Up to n steps while paused: (steps taken, '' or why it stopped)."""
@@ -134,11 +118,7 @@ class SimulationInterfaces:
                 if not node.sim.single_step():
                     break
                 done += 1
-                if node.action is not None:
-                    node.action.after_step_locked(True)
-                if node.gate is not None:
-                    node._open_gate_locked(node.gate)
-                node.pubs.publish(node.sim)
+                node.stepped_locked(node.gate)
             fault = node.sim.status.fault if node.sim.status.state == "fault" else ""
         node.drain_events()
         self.stopped = False

@@ -140,11 +140,11 @@ class SimNode(Node):
             group = NeverExecuted()
             self.inbox = CommandInbox(self.context, [
                 (self.create_subscription(typ, topic, lambda _msg: None, COMMAND_DEPTH, callback_group=group),
-                 self._guard_parse(parse)) for typ, topic, parse in commands])
+                 self._guarded(parse)) for typ, topic, parse in commands])
         else:
             self.inbox = None
             for typ, topic, parse in commands:
-                self.create_subscription(typ, topic, self._guard(self._applying(parse)), COMMAND_DEPTH)
+                self.create_subscription(typ, topic, self._guarded(self._applying(parse)), COMMAND_DEPTH)
         self.action = self._trajectory_action(cfg)
         self.sim_interfaces = self._simulation_interfaces()
         self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
@@ -202,18 +202,6 @@ class SimNode(Node):
     def following_goal(self) -> bool:
         """Lockstep: is a FollowJointTrajectory goal in force (then the run steps without a controller)?"""
         return self.action is not None and self.action.active is not None
-
-    def _guard_goal(self, fn):
-        """A goal callback: an unexpected exception rejects the goal (and is counted), never ends the executor."""
-        from rclpy.action import GoalResponse
-
-        def guarded(goal):
-            try:
-                return fn(goal)
-            except Exception as exc:  # noqa: BLE001
-                self._callback_failed(fn.__name__, exc)
-                return GoalResponse.REJECT
-        return guarded
 
     def _models_text(self) -> str:
         """What the start-up line says of the sensor and actuator models ('' when both are off)."""
@@ -308,22 +296,16 @@ class SimNode(Node):
         self.callback_errors += 1
         self.get_logger().error(bounded(f"{where}: {exc!r} (the node keeps serving)"), throttle_duration_sec=1.0)
 
-    def _guard(self, fn):
-        def guarded(msg):
+    def _guarded(self, fn, fallback=None, where: str | None = None):
+        """fn(*args), or `fallback` once an unexpected exception is counted and logged: a callback (a
+        subscription, a timer, a goal callback, a parser run by the stepping thread) must never end the
+        executor or the loop."""
+        def guarded(*args):
             try:
-                fn(msg)
-            except Exception as exc:  # noqa: BLE001 - a callback must never end the executor
-                self._callback_failed(fn.__name__, exc)
-        return guarded
-
-    def _guard_parse(self, parse):
-        """A parser run by the stepping thread: an unexpected exception is counted, never ends the loop."""
-        def guarded(msg):
-            try:
-                return parse(msg)
+                return fn(*args)
             except Exception as exc:  # noqa: BLE001
-                self._callback_failed(parse.__name__, exc)
-                return None
+                self._callback_failed(where or fn.__name__, exc)
+                return fallback
         return guarded
 
     def _guard_srv(self, fn, parameter_service: str | None = None):
@@ -437,20 +419,23 @@ class SimNode(Node):
         self.get_logger().info("reset to the initial state")
 
     def _srv_pause(self, request, response):
+        refused = self.set_paused(request.data)
+        response.success = not refused
+        response.message = refused or ("paused" if request.data else "running")
+        return response
+
+    def set_paused(self, paused: bool) -> str:
+        """Pause or resume (~/pause, set_simulation_state); '' or why not (a fault)."""
         with self.lock:
             if self.sim.status.state == "fault":
-                response.success = False
-                response.message = bounded(f"in fault ({self.sim.status.fault}); call ~/reset")
-                return response
-            self.sim.pause(request.data)
+                return bounded(f"in fault ({self.sim.status.fault}); call ~/reset")
+            self.sim.pause(paused)
             self.loop.reanchor = True
         if self.sim_interfaces is not None:
             self.sim_interfaces.stopped = False
         if self.gate is not None:
             self.gate.poke()
-        response.success = True
-        response.message = "paused" if request.data else "running"
-        return response
+        return ""
 
     def _srv_step(self, request, response):
         with self.lock:
@@ -459,12 +444,8 @@ class SimNode(Node):
                 response.message = bounded(f"not paused (state: {self.sim.status.state})")
                 return response
             stepped = self.sim.single_step()
-            if stepped and self.action is not None:
-                self.action.after_step_locked(True)
-            if stepped:
-                if self.gate is not None:  # the controller answers this state when the run resumes
-                    self._open_gate_locked(self.gate)
-                self._publish_locked(force=True)
+            if stepped:  # a lockstep controller answers this state when the run resumes
+                self.stepped_locked(self.gate, force=True)
             response.success = stepped
             response.message = f"t = {self.sim.t:.6f} s" if stepped else bounded(self.sim.status.fault)
         self.drain_events()
@@ -496,17 +477,22 @@ class SimNode(Node):
         with self.lock:
             stepped = self.sim.update()
             if stepped:
-                if open_gate is not None:
-                    self._open_gate_locked(open_gate)
-                if self.action is not None:
-                    self.action.after_step_locked(self.sim.status.steps % self.cfg["every"]["joint_states"] == 0)
-                self.pubs.publish(self.sim)
+                self.stepped_locked(open_gate)
             elif self.action is not None and self.action.active is not None and self.sim.status.state == "fault":
                 self.action.end_active_locked(f"fault: {self.sim.status.fault}; call ~/reset")
             t = self.sim.t
         if self.sim.status.events:
             self.drain_events()
         return stepped, t
+
+    def stepped_locked(self, open_gate: LockstepGate | None, force: bool = False) -> None:
+        """After a step (the lock held): a lockstep wait point if asked, the running goal checked, the
+        groups due published (every group if force)."""
+        if open_gate is not None:
+            self._open_gate_locked(open_gate)
+        if self.action is not None:
+            self.action.after_step_locked(force or self.sim.status.steps % self.cfg["every"]["joint_states"] == 0)
+        self.pubs.publish(self.sim, force=force)
 
     def publish_now(self) -> None:
         with self.lock:

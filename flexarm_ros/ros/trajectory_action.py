@@ -130,13 +130,14 @@ class TrajectoryActionServer:
         # them would otherwise lose the oldest (a client waiting for ever for its goal's response)
         deep = QoSProfile(depth=REQUEST_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.server = ActionServer(node, FollowJointTrajectory, "~/follow_joint_trajectory",
-                                   execute_callback=self._execute, goal_callback=node._guard_goal(self._on_goal),
+                                   execute_callback=self._execute, goal_callback=node._guarded(self._on_goal, GoalResponse.REJECT),
                                    handle_accepted_callback=self._on_accepted, cancel_callback=self._on_cancel,
                                    goal_service_qos_profile=deep, result_service_qos_profile=deep,
                                    cancel_service_qos_profile=deep)
         self.pub_state = node.create_publisher(JointTrajectoryControllerState, "~/controller_state", 10)
         self.state_msg = JointTrajectoryControllerState(joint_names=list(node.joint_names))
-        self.timer = node.create_timer(1.0 / monitor_rate, self._on_timer_guarded)
+        self.timer = node.create_timer(1.0 / monitor_rate,
+                                       node._guarded(self._on_timer, where="follow_joint_trajectory monitor"))
         self.accepted = self.rejected = 0
 
     # ------------------------------------------------------------------ executor: goals
@@ -214,12 +215,6 @@ class TrajectoryActionServer:
             handle.abort()
         return result
 
-    def _on_timer_guarded(self) -> None:
-        try:
-            self._on_timer()
-        except Exception as exc:  # noqa: BLE001 - a timer must never end the executor
-            self.node._callback_failed("follow_joint_trajectory monitor", exc)
-
     def _on_timer(self) -> None:
         """Hand ended goals to their coroutines; publish the running goal's feedback (executor thread)."""
         with self.node.lock:
@@ -257,8 +252,18 @@ class TrajectoryActionServer:
         """Check the running goal at the state just reached; publish ~/controller_state when due."""
         sim = self.node.sim
         traj = sim.trajectory
+        st = sim.state
+        N = self.node.N
+        sampled = []
+
+        def sample():
+            """(desired, actual): (3, N) each, position / velocity / acceleration; evaluated once per step."""
+            if not sampled:
+                sampled.append((np.array(traj(st.t)), np.array([st.Q[:N], st.Qd[:N], st.Qdd[:N]])))
+            return sampled[0]
+
         if publish_state and traj is not None and self.pub_state.get_subscription_count():
-            self._publish_state(sim, traj)
+            self._publish_state(st, *sample())
         a = self.active
         if a is None:
             return
@@ -270,10 +275,7 @@ class TrajectoryActionServer:
         if traj is None or sim.trajectory_source is not a.prepared:
             self.end_active_locked(f"the trajectory was replaced by a {sim.status.mode} command")
             return
-        N = self.node.N
-        st = sim.state
-        desired = np.array(traj(st.t))
-        actual = np.array([st.Q[:N], st.Qd[:N], st.Qdd[:N]])
+        desired, actual = sample()
         a.feedback = (st.t, desired, actual)
         outcome = a.monitor.update(st.t, desired, actual)
         if outcome is not None:
@@ -282,16 +284,11 @@ class TrajectoryActionServer:
             if outcome.status == "aborted":
                 self._hold_locked()
 
-    def _publish_state(self, sim, traj) -> None:
-        st = sim.state
-        N = self.node.N
+    def _publish_state(self, st, desired, actual) -> None:
         m = self.state_msg
         set_stamp(m.header.stamp, st.t)
-        desired = traj(st.t)
-        actual = (st.Q[:N], st.Qd[:N], st.Qdd[:N])
-        for point, values in ((m.reference, desired), (m.feedback, actual),
-                              (m.error, [d - x for d, x in zip(desired, actual)])):
-            point.positions, point.velocities, point.accelerations = (np.asarray(v).tolist() for v in values)
+        for point, values in ((m.reference, desired), (m.feedback, actual), (m.error, desired - actual)):
+            point.positions, point.velocities, point.accelerations = (v.tolist() for v in values)
         m.output.effort = st.tau.tolist()
         m.speed_scaling_factor = 1.0
         self.pub_state.publish(m)
