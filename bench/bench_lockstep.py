@@ -5,11 +5,15 @@ trip, where the time goes, and the loop delay the README recipe tolerates.
     python bench/bench_lockstep.py --sweep-delay [--max 64]       # largest command_delay_steps that still settles
 
 Throughput: the sim (thick arm, 1 % damping, lockstep, 1 kHz) and pd_controller (the README recipe)
-as two processes; a listener here records each /joint_states arrival. Printed per run: steps per
-wall second, the step-to-step period at the listener (p50 / p99: one round trip, sim → controller →
-sim), and the sim's own split from /diagnostics: stepping + publishing (loop_busy_s) against waiting
-for the answer (lockstep_wait_s: DDS both ways and the controller's computation); then the floor:
-the round trip of a bare message between two Python processes on the same DDS profile.
+as two processes, nothing else on the loop: every figure comes from the sim's /diagnostics (10 Hz).
+Printed per run: steps per wall second (the step count between two /diagnostics samples against
+their arrival times), the round trip as the sim measures it (p50 / p99 of the last 1 000: from the
+gate's opening, before the state is published, to the answer taken), and the sim's split:
+stepping + publishing (loop_busy_s) against waiting for the answer (lockstep_wait_s: DDS both ways
+and the controller's computation); then the floor: the round trip of a bare message between two
+Python processes on the same DDS profile. --listener adds a third process on the loop, a
+subscriber to every /joint_states sample (as a recorder is), and prints the step period it sees:
+what an observer costs on a 2-core machine.
 
 Sweep: the recipe with command_delay_steps d (each answer applied d steps after the state it
 answers), 10 s of simulation time (--sim-seconds); d doubles until two in a row fail, then the gap is bisected;
@@ -53,18 +57,23 @@ from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 
 class Listener(Node):
-    def __init__(self):
+    """The sim's /diagnostics with their arrival times; with joint_states, every /joint_states arrival too."""
+
+    def __init__(self, joint_states: bool = False):
         super().__init__("flexarm_bench_lockstep")
         self.arrivals: list = []
         self.diag: dict = {}
-        self.create_subscription(JointState, "/joint_states", self._js, 10000)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
+        self.diags: list = []  #: (arrival s, the key values) of every /diagnostics sample
+        if joint_states:
+            self.create_subscription(JointState, "/joint_states", self._js, 10000)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 100)
 
     def _js(self, m, info):
         self.arrivals.append((info["received_timestamp"] * 1e-9, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
 
-    def _diag(self, m):
+    def _diag(self, m, info):
         self.diag = {kv.key: kv.value for kv in m.status[0].values}
+        self.diags.append((info["received_timestamp"] * 1e-9, self.diag))
 
 
 def echo() -> None:
@@ -126,38 +135,41 @@ def floor(n_trips: int = 2000) -> tuple[float, float]:
 
 
 def throughput(node: Listener, seconds: float) -> dict:
-    node.arrivals, node.diag = [], {}
+    node.arrivals, node.diag, node.diags = [], {}, []
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
                      params={**SIM_PARAMS, "lockstep": True, "end_time": seconds, "diagnostics_rate": 10.0})
     pd = None
     try:
-        while not node.arrivals:
+        while not node.diag:
             time.sleep(0.05)
         pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
-        while not node.arrivals or node.arrivals[-1][1] < seconds - 1e-9:
-            time.sleep(0.05)
-        while node.diag.get("state") != "paused":
+        while not (node.diag.get("state") == "paused" and int(node.diag.get("steps", 0)) > 0):
             time.sleep(0.05)
         diag = dict(node.diag)
     finally:
         if pd is not None:
             pd.stop()
         sim.stop()
-    run = [a for a in node.arrivals if a[1] > 0]
-    seen, uniq = set(), []
-    for a in run:
-        if a[1] not in seen:
-            seen.add(a[1])
-            uniq.append(a)
-    # skip the first 0.2 s of simulation time (the controller's first callbacks, caches)
-    steady = [a for a in uniq if a[1] >= 0.2]
-    wall = np.array([a[0] for a in steady])
-    period = np.diff(wall) * 1e3
     steps = int(diag["steps"])
-    return {"steps_per_s": (len(steady) - 1) / (wall[-1] - wall[0]), "p50": np.percentile(period, 50),
-            "p99": np.percentile(period, 99), "busy_ms": 1e3 * float(diag["loop_busy_s"]) / steps,
-            "wait_ms": 1e3 * float(diag["lockstep_wait_s"]) / steps, "steps": steps,
-            "timeouts": diag["lockstep_timeouts"], "stale": diag["lockstep_stale_commands"]}
+    # the steady part of the run: from the first sample past 0.2 s of simulation time (the controller's
+    # first callbacks, caches) to the last one still running
+    running = [(t, int(d["steps"])) for t, d in node.diags if d.get("state") == "running" and int(d["steps"]) > 200]
+    if len(running) < 2:  # a run too short for two samples (a smoke run): up to the first paused one
+        running = [(t, int(d["steps"])) for t, d in node.diags if int(d["steps"]) > 0][:len(running) + 2]
+    (t0, s0), (t1, s1) = (running[0], running[-1]) if running else ((0.0, 0), (0.0, 0))
+    r = {"steps_per_s": (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
+         "rt50": float(diag["lockstep_round_trip_ms_p50"]), "rt99": float(diag["lockstep_round_trip_ms_p99"]),
+         "busy_ms": 1e3 * float(diag["loop_busy_s"]) / steps, "wait_ms": 1e3 * float(diag["lockstep_wait_s"]) / steps,
+         "steps": steps, "timeouts": diag["lockstep_timeouts"], "stale": diag["lockstep_stale_commands"]}
+    if node.arrivals:  # --listener: the step period it saw
+        seen, steady = set(), []
+        for a in node.arrivals:
+            if a[1] >= 0.2 and a[1] not in seen:
+                seen.add(a[1])
+                steady.append(a[0])
+        period = np.diff(steady) * 1e3
+        r["period"] = f"{np.percentile(period, 50):.3f} / {np.percentile(period, 99):.3f} ms"
+    return r
 
 
 def sweep(watch: Watch, d_max: int, end: float) -> None:
@@ -195,6 +207,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per throughput run")
     p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--listener", action="store_true",
+                   help="throughput: a third process on the loop, subscribed to every /joint_states sample")
     p.add_argument("--sweep-delay", action="store_true")
     p.add_argument("--max", type=int, default=64, help="sweep: largest command_delay_steps tried")
     p.add_argument("--sim-seconds", type=float, default=10.0, help="sweep: simulated seconds per trial")
@@ -204,7 +218,7 @@ def main() -> None:
         return echo()
     print(machine(), flush=True)
     rclpy.init()
-    node = Watch() if a.sweep_delay else Listener()
+    node = Watch() if a.sweep_delay else Listener(joint_states=a.listener)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spinner = spin_in_thread(ex)
@@ -213,14 +227,17 @@ def main() -> None:
             sweep(node, a.max, a.sim_seconds)
             return
         print(f"thick arm, 1 % damping, lockstep at every 1 ms step, pd_controller in another process, "
-              f"{a.seconds:g} s of simulation time per run")
-        print("| run | closed-loop steps per wall s | step period at the listener p50 / p99 | "
-              "sim: stepping + publishing per step | sim: waiting for the answer per step | timeouts / stale |")
-        print("|---|---|---|---|---|---|")
+              f"{a.seconds:g} s of simulation time per run"
+              + (", a listener on every /joint_states sample" if a.listener else ", nothing else on the loop"))
+        extra = " step period at the listener p50 / p99 |" if a.listener else ""
+        print("| run | closed-loop steps per wall s | round trip (sim) p50 / p99 | sim: stepping + publishing per step "
+              f"| sim: waiting for the answer per step | timeouts / stale |{extra}")
+        print("|---|---|---|---|---|---|" + ("---|" if a.listener else ""))
         for k in range(a.runs):
             r = throughput(node, a.seconds)
-            print(f"| {k + 1} | {r['steps_per_s']:.0f} | {r['p50']:.3f} / {r['p99']:.3f} ms | {r['busy_ms']:.3f} ms | "
-                  f"{r['wait_ms']:.3f} ms | {r['timeouts']} / {r['stale']} |", flush=True)
+            print(f"| {k + 1} | {r['steps_per_s']:.0f} | {r['rt50']:.3f} / {r['rt99']:.3f} ms | {r['busy_ms']:.3f} ms | "
+                  f"{r['wait_ms']:.3f} ms | {r['timeouts']} / {r['stale']} |" + (f" {r['period']} |" if a.listener else ""),
+                  flush=True)
         f50, f99 = floor(500 if a.seconds < 1 else 2000)
         print(f"\nfloor: a bare message's round trip between two Python processes (same DDS profile, no executor, "
               f"nothing computed) p50 / p99 {f50:.3f} / {f99:.3f} ms = at most {1e3 / f50:.0f} round trips per s")

@@ -90,3 +90,29 @@ def test_reset_clears_held_and_delayed_commands_and_waits_for_a_first_command_ag
     assert gate.due(100) == []
     assert gate.take(0.0)[0] == gate.POKE        # the wait in progress ends at once
     assert gate.take(0.0)[0] == gate.IDLE        # b went with the reset
+
+
+def test_round_trips_are_timed_from_the_opening_to_the_answer_and_not_for_the_first_command():
+    """/diagnostics' lockstep_round_trip_ms_p50/p99: wall time from open() to the answer taken, the last
+    ROUND_TRIPS of them; the wait for a first command (any length) is not one."""
+    wall = [0]
+    gate = LockstepGate(ScriptedInbox(), clock=lambda: wall[0])
+    assert all(x != x for x in gate.round_trip_ms())  # nan before any round trip
+    gate.open(1_000_000, 1)
+    wall[0] = 10_000_000_000  # the first command, 10 s later: not a round trip
+    gate.offer(1_000_000, wall[0], "first", "t")
+    assert gate.take(1.0)[0] == gate.ANSWER and gate.n_round_trips == 0
+    for k in range(2, 2 + gate.ROUND_TRIPS + 10):
+        gate.open(k * 1_000_000, k)
+        # 1 ms round trips, and ten of 5 ms, the oldest of which fall out of the window
+        wall[0] += 5_000_000 if k < 12 else 1_000_000
+        gate.offer(k * 1_000_000, wall[0], k, "t")
+        assert gate.take(1.0)[1] == k
+    assert gate.n_round_trips == gate.ROUND_TRIPS + 10
+    assert gate.round_trip_ms() == pytest.approx((1.0, 1.0))
+    for k in range(3000, 3020):  # 2 % of the window slow: the p99 shows them, the p50 does not
+        gate.open(k * 1_000_000, k)
+        wall[0] += 7_000_000
+        gate.offer(k * 1_000_000, wall[0], k, "t")
+        gate.take(1.0)
+    assert gate.round_trip_ms() == pytest.approx((1.0, 7.0))

@@ -29,6 +29,8 @@ import threading
 import time
 from collections import deque
 
+import numpy as np
+
 from .direct import DirectReader
 
 
@@ -41,6 +43,7 @@ class LockstepGate:
     ends a poll early.
     """
     ANSWER, TIMEOUT, IDLE, POKE = "answer", "timeout", "idle", "poke"
+    ROUND_TRIPS = 1000
 
     def __init__(self, inbox, delay_steps: int = 0, clock=time.time_ns):
         self.inbox = inbox
@@ -60,6 +63,10 @@ class LockstepGate:
         self.timeouts = 0
         self.burst = 0  #: timeouts since the last answer
         self.wait_s = 0.0  #: wall time spent waiting for answers (not for the first command)
+        #: the last ROUND_TRIPS round trips (ns of wall time from the gate's opening, before the state is
+        #: published, to its answer taken): what the controller's loop costs, as the sim sees it
+        self.round_trips = np.zeros(self.ROUND_TRIPS, dtype=np.int64)
+        self.n_round_trips = 0
         self.state = "waiting for the first command"
 
     # any thread ------------------------------------------------------------------------------------
@@ -103,6 +110,9 @@ class LockstepGate:
                 stamp_ns, received_ns, apply, topic = self.queue.popleft()
                 if self._fresh(stamp_ns, received_ns):
                     self.answers += 1
+                    if not self.first:  # the wait for a first command is not a round trip
+                        self.round_trips[self.n_round_trips % self.ROUND_TRIPS] = self.clock() - self.opened_ns
+                        self.n_round_trips += 1
                     self.first = False
                     self.state = "stepping"
                     return apply, topic
@@ -137,6 +147,15 @@ class LockstepGate:
         finally:
             if not waiting_for_first:
                 self.wait_s += time.monotonic() - t0
+
+    def round_trip_ms(self) -> tuple[float, float]:
+        """(p50, p99) of the last ROUND_TRIPS round trips, ms (nan before the second answer)."""
+        with self.lock:
+            rt = self.round_trips[:min(self.n_round_trips, self.ROUND_TRIPS)].copy()
+        if rt.size == 0:
+            return float("nan"), float("nan")
+        p50, p99 = np.percentile(rt, [50, 99]) * 1e-6
+        return float(p50), float(p99)
 
     def schedule(self, step: int, apply, topic: str) -> None:
         """The answer to the state of `step`: applied before the simulator leaves step + delay_steps."""

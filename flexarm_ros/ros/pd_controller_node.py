@@ -1,7 +1,7 @@
 """`pd_controller`: an example joint-space PD controller in the loop with `sim`.
 
-Subscribes ``joint_states`` (and each link's ``tip_deflection`` when tip feedback
-is on), publishes torques to the simulator's ``effort_commands`` at every
+Subscribes ``joint_states`` (and each link's ``tip_deflection`` only when tip feedback
+is on, a non-zero ``k_tip``), publishes torques to the simulator's ``effort_commands`` at every
 joint-state sample (so it runs at the simulator's rate, in sim time):
 
     τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) − K_tip · v̇_tip / L
@@ -79,7 +79,9 @@ class PDController(Node):
         self.tip = np.zeros(N)
         self.tip_rate = np.zeros(N)
         self._tip_t = [None] * N
-        for i, ln in enumerate(self.link_names):
+        # tip feedback off: no tip subscriptions, so the sim does not assemble and publish the tip topics
+        # at every step for nobody (two samples per step each way: a third of a lockstep round trip)
+        for i, ln in enumerate(self.link_names if np.any(self.k_tip != 0) else ()):
             cb = (lambda m, i=i: self._on_tip(i, m))
             subs.append((self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection", cb, 10,
                                                   callback_group=group), cb))

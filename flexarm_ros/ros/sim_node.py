@@ -568,10 +568,12 @@ class SimNode(Node):
               "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
         if self.gate is not None:
             g = self.gate
+            rt50, rt99 = g.round_trip_ms()
             kv["target_real_time_factor"] = "lockstep"
             kv.update({"lockstep_state": g.state, "lockstep_answers": str(g.answers),
                        "lockstep_timeouts": str(g.timeouts), "lockstep_stale_commands": str(g.stale),
-                       "lockstep_wait_s": f"{g.wait_s:.3f}", "command_delay_steps": str(g.delay_steps)})
+                       "lockstep_wait_s": f"{g.wait_s:.3f}", "command_delay_steps": str(g.delay_steps),
+                       "lockstep_round_trip_ms_p50": f"{rt50:.3f}", "lockstep_round_trip_ms_p99": f"{rt99:.3f}"})
         return level, msg, kv, t
 
     def publish_diagnostics(self) -> None:
