@@ -8,7 +8,8 @@
 A scenario (a YAML file, --scenario, and/or the options): initial joint angles, a target, a
 duration in simulation time, torque disturbance pulses, a payload, extra sim parameters. The
 controller is a command line that starts your node (or `ros2 launch your_pkg your.launch.xml`);
-``{target}`` in it is replaced by the scenario's target. The run: the sim in lockstep (so the
+``{target}`` in it is replaced by the scenario's target (``{reference_topic}`` by the topic of its reference
+trajectory, when it has one: see Scenario). The run: the sim in lockstep (so the
 verdict is the same on every machine) with ``end_time`` = the duration, `record` writing every
 topic of the sim to ``<out>/bag``, then the controller; when the simulation time reaches the
 duration everything is stopped, ``<out>/run.png`` drawn and ``<out>/metrics.json`` written; the
@@ -52,6 +53,8 @@ METRICS = {
     "residual_tip_peak": "m, peak |v(L)| after settling, worst link",
     "peak_root_moment": "N m, peak |root bending moment| over the run, worst link",
     "peak_torque": "N m, peak |joint effort| over the run (disturbance pulses included), worst joint",
+    "tracking_rms": "rad, RMS of θ − θ_ref while the scenario's trajectory runs (nan without one), worst joint",
+    "tracking_peak": "rad, peak |θ − θ_ref| while the scenario's trajectory runs (nan without one), worst joint",
     "faults": "count of /diagnostics samples at ERROR (at least 1 when the run ended at a fault)",
     "lockstep_timeouts": "count, from the sim's last /diagnostics",
 }
@@ -59,8 +62,17 @@ METRICS = {
 
 @dataclass
 class Scenario:
-    """What to run: all times in simulation time (s), angles rad, torques N m."""
-    target: list
+    """What to run: all times in simulation time (s), angles rad, torques N m.
+
+    A trajectory to track instead of a step to a target: ``trajectory`` is a list of points
+    ``{time_from_start: s, positions: [rad, ...], velocities: [rad/s, ...] (optional)}``, as a
+    trajectory_msgs/JointTrajectory's; the initial state is its first point and time counts from the
+    start of the run (t = 0), joint_trajectory_controller's rule. evaluate publishes it (reliable,
+    transient local, header stamp 0) on ``reference_topic`` before it starts the controller, whose
+    command line gets ``{reference_topic}`` replaced; target defaults to its last point, and the
+    tracking metrics compare the run with it.
+    """
+    target: list | None = None  #: None: the trajectory's last point
     duration: float = 10.0
     initial_positions: list | None = None  #: None: the configuration's
     tolerance: float = 5e-3  #: rad, for settling
@@ -68,6 +80,66 @@ class Scenario:
     payload_mass: float | None = None
     payload_inertia: float | None = None
     sim_params: dict = field(default_factory=dict)  #: extra sim parameters (name: value)
+    trajectory: list = field(default_factory=list)  #: [{time_from_start, positions, velocities?}, ...]
+    joint_names: list | None = None  #: of the reference trajectory; None: joint1 … jointN
+    reference_topic: str = "/flexarm_eval/reference_trajectory"
+
+    def __post_init__(self):
+        if self.trajectory:
+            times, P, V = self.reference_points()
+            if self.target is None:
+                self.target = [float(x) for x in P[-1]]
+        elif self.target is None:
+            raise ValueError("target: required (or a trajectory to track)")
+
+    def reference_points(self):
+        """(times (K,) s, positions (K, N) rad, velocities (K, N) rad/s or None) of the trajectory, validated."""
+        from .core.trajectories import PreparedTrajectory, TrajectoryError
+
+        times, P, V = [], [], []
+        for k, pt in enumerate(self.trajectory):
+            if not isinstance(pt, dict) or "time_from_start" not in pt or "positions" not in pt:
+                raise ValueError(f"trajectory[{k}]: need time_from_start and positions")
+            unknown = set(pt) - {"time_from_start", "positions", "velocities"}
+            if unknown:
+                raise ValueError(f"trajectory[{k}]: unknown key {sorted(unknown)[0]!r}")
+            times.append(pt["time_from_start"])
+            P.append(pt["positions"])
+            V.append(pt.get("velocities"))
+        if any(v is None for v in V) and not all(v is None for v in V):
+            raise ValueError("trajectory: velocities on every point or on none")
+        try:
+            times = np.asarray(times, dtype=float)
+            P = np.asarray(P, dtype=float)
+            V = None if V[0] is None else np.asarray(V, dtype=float)
+            PreparedTrajectory(times, P, V)
+        except (TrajectoryError, ValueError) as exc:
+            raise ValueError(f"trajectory: {exc}") from None
+        return times, P, V
+
+    def reference(self, theta0, theta_dot0):
+        """The trajectory as the controller tracks it from the initial state (core.trajectories.JointTrajectory)."""
+        from .core.trajectories import from_waypoints
+
+        times, P, V = self.reference_points()
+        return from_waypoints(0.0, theta0, theta_dot0, times, P, V)
+
+    def reference_message(self):
+        """The trajectory as a trajectory_msgs/JointTrajectory (header stamp 0: from the first state)."""
+        from builtin_interfaces.msg import Duration
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+        times, P, V = self.reference_points()
+        msg = JointTrajectory()
+        msg.joint_names = list(self.joint_names or [f"joint{i + 1}" for i in range(P.shape[1])])
+        for k, tk in enumerate(times):
+            ns = int(round(tk * 1e9))
+            pt = JointTrajectoryPoint(positions=P[k].tolist(),
+                                      time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9))
+            if V is not None:
+                pt.velocities = V[k].tolist()
+            msg.points.append(pt)
+        return msg
 
     @classmethod
     def from_yaml(cls, path: str, **overrides) -> "Scenario":
@@ -110,8 +182,11 @@ class Result:
 
 
 # ---------------------------------------------------------------------------------------------- metrics
-def run_metrics(cols: list[str], data: np.ndarray, target, theta0, tolerance: float) -> dict:
-    """The metrics of METRICS (but faults and timeouts) from a run's columns (records.read_run)."""
+def run_metrics(cols: list[str], data: np.ndarray, target, theta0, tolerance: float, reference=None) -> dict:
+    """The metrics of METRICS (but faults and timeouts) from a run's columns (records.read_run).
+
+    reference: a callable t → (θ_ref, θ̇_ref, θ̈_ref) with t0 / t1 (core.trajectories.JointTrajectory), or
+    None; the tracking metrics cover the samples with t0 ≤ t ≤ t1."""
     t = data[:, 0]
     keep = np.r_[True, np.diff(t) > 0]  # a paused sim republishes its last state: one row per step
     t, data = t[keep], data[keep]
@@ -147,7 +222,14 @@ def run_metrics(cols: list[str], data: np.ndarray, target, theta0, tolerance: fl
     res_peak = max(float(np.nanmax(np.abs(v[after]))) if np.isfinite(v[after]).any() else math.nan for v in tips)
     peak_m = max(float(np.nanmax(np.abs(m))) if np.isfinite(m).any() else math.nan for m in moments)
     tau = np.column_stack([data[:, cols.index(f"tau{i + 1}")] for i in range(N)])
-    return {"rise_time": rise, "settling_time": settling, "overshoot": over, "steady_state_error": sse,
+    track_rms = track_peak = math.nan
+    if reference is not None:
+        during = (t >= reference.t0) & (t <= reference.t1)
+        if during.any():
+            dev = theta[during] - np.array([reference(tk)[0] for tk in t[during]])
+            track_rms = float(np.max(np.sqrt(np.mean(dev ** 2, axis=0))))
+            track_peak = float(np.max(np.abs(dev)))
+    return {"tracking_rms": track_rms, "tracking_peak": track_peak, "rise_time": rise, "settling_time": settling, "overshoot": over, "steady_state_error": sse,
             "residual_tip_rms": res_rms, "residual_tip_peak": res_peak, "peak_root_moment": peak_m,
             "peak_torque": float(np.max(np.abs(tau)))}
 
@@ -253,10 +335,11 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         cmd += ["-p", f"{k}:={_ros_value(v)}"]
     sim_log, rec_log, ctl_log = out / "sim.log", out / "record.log", out / "controller.log"
     target_text = "[" + ", ".join(repr(float(x)) for x in scenario.target) + "]"
-    ctl_cmd = controller.replace("{target}", target_text)
+    ctl_cmd = controller.replace("{target}", target_text).replace("{reference_topic}", scenario.reference_topic)
     sim = rec = ctl = None
     stopped: list = []
     t_end = float(scenario.duration)
+    observer = None
     try:
         # each child in its own process group: Ctrl-C of a launch file reaches all it started
         sim = subprocess.Popen(cmd, stdout=sim_log.open("w"), stderr=subprocess.STDOUT, env=env,
@@ -265,18 +348,27 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag), "--discover", "10"],
                                stdout=rec_log.open("w"), stderr=subprocess.STDOUT, env=env, start_new_session=True)
         _wait_line(rec_log, "recording", rec, start_timeout)
+        observer = _Observer(int(env["ROS_DOMAIN_ID"]),
+                             (scenario.reference_topic, scenario.reference_message()) if scenario.trajectory else None)
         ctl = subprocess.Popen(ctl_cmd, shell=True, stdout=ctl_log.open("w"), stderr=subprocess.STDOUT, env=env,
                                start_new_session=True)
-        _follow(sim_log, sim, ctl, t_end, progress, int(env["ROS_DOMAIN_ID"]))
+        observer.follow(sim_log, sim, ctl, t_end, progress)
     finally:
         for proc, name in ((ctl, "controller"), (rec, "record"), (sim, "sim")):
             _stop(proc, name, stopped)
+        if observer is not None:
+            observer.close()
     from .plot import plot_run
     from .records import read_run
 
     cols, data = read_run(str(bag))
     theta0 = scenario.initial_positions
-    metrics = run_metrics(cols, data, scenario.target, theta0 if theta0 is not None else None, scenario.tolerance)
+    N = len(scenario.target)
+    reference = scenario.reference(data[0, cols.index("theta1"):cols.index("theta1") + N],
+                                   data[0, cols.index("theta_dot1"):cols.index("theta_dot1") + N]) \
+        if scenario.trajectory else None
+    metrics = run_metrics(cols, data, scenario.target, theta0 if theta0 is not None else None, scenario.tolerance,
+                          reference)
     metrics["faults"], metrics["lockstep_timeouts"] = diagnostics_of(bag)
     if "]: fault: " in sim_log.read_text():  # the run ended at the fault, maybe before /diagnostics said so
         metrics["faults"] = max(metrics["faults"], 1)
@@ -289,50 +381,68 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     return Result(metrics, failed, out)
 
 
-def _follow(sim_log: Path, sim, ctl, t_end: float, progress: bool, domain_id: int) -> None:
-    """Until the sim logs that it reached end_time (lockstep: at exactly t_end) or a fault (it then holds
-    its last state for ever: the run ends there, the fault counted in the metrics), with a progress bar
-    of simulation time read from /clock by a node of our own."""
-    from .ros.dds import ensure_loopback
+class _Observer:
+    """evaluate's own node (on the run's domain): the scenario's reference trajectory published (reliable,
+    transient local) before the controller starts, and /clock for the progress bar."""
 
-    ensure_loopback()
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rosgraph_msgs.msg import Clock
+    def __init__(self, domain_id: int, reference=None):
+        from .ros.dds import ensure_loopback
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    node = rclpy.create_node("flexarm_evaluate", context=context)
-    now = [0.0]
-    node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), 10)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+        ensure_loopback()
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile
+        from rosgraph_msgs.msg import Clock
 
-        bar = tqdm(total=t_end, unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}]")
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        while not any(mark in (text := sim_log.read_text()) for mark in ("end_time reached", "]: fault: ")):
-            executor.spin_once(timeout_sec=0.1)
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node("flexarm_evaluate", context=self.context)
+        self.now = 0.0
+        self.node.create_subscription(Clock, "/clock", self._clock, 10)
+        if reference is not None:
+            topic, msg = reference
+            pub = self.node.create_publisher(type(msg), topic, QoSProfile(depth=1,
+                                                                          durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            pub.publish(msg)  # kept by the publisher for a controller that subscribes later
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def _clock(self, m) -> None:
+        self.now = m.clock.sec + m.clock.nanosec * 1e-9
+
+    def follow(self, sim_log: Path, sim, ctl, t_end: float, progress: bool) -> None:
+        """Until the sim logs that it reached end_time (lockstep: at exactly t_end) or a fault (it then holds
+        its last state for ever: the run ends there, the fault counted in the metrics), with a progress bar
+        of simulation time read from /clock."""
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=t_end, unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}]")
+        try:
+            while not any(mark in (text := sim_log.read_text()) for mark in ("end_time reached", "]: fault: ")):
+                self.executor.spin_once(timeout_sec=0.1)
+                if bar is not None:
+                    bar.n = min(self.now, t_end)
+                    bar.refresh()
+                if sim.poll() is not None:
+                    raise RuntimeError(f"the sim exited with {sim.returncode}:\n{sim_log.read_text()[-2000:]}")
+                if ctl.poll() is not None and ctl.returncode != 0:
+                    raise RuntimeError(f"the controller exited with {ctl.returncode} at t = {self.now:.3f} s "
+                                       "(its log: controller.log)")
             if bar is not None:
-                bar.n = min(now[0], t_end)
+                bar.n = t_end if "end_time reached" in text else min(self.now, t_end)
                 bar.refresh()
-            if sim.poll() is not None:
-                raise RuntimeError(f"the sim exited with {sim.returncode}:\n{sim_log.read_text()[-2000:]}")
-            if ctl.poll() is not None and ctl.returncode != 0:
-                raise RuntimeError(f"the controller exited with {ctl.returncode} at t = {now[0]:.3f} s "
-                                   "(its log: controller.log)")
-        if bar is not None:
-            bar.n = t_end if "end_time reached" in text else min(now[0], t_end)
-            bar.refresh()
-        time.sleep(0.3)  # the recorder holds samples 0.2 s to order them
-    finally:
-        if bar is not None:
-            bar.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+            time.sleep(0.3)  # the recorder holds samples 0.2 s to order them
+        finally:
+            if bar is not None:
+                bar.close()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
 
 
 def _limits(items) -> dict:

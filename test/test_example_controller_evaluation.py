@@ -16,6 +16,11 @@ from conftest import ROOT
 #: your controller; {target} is replaced by the scenario's target
 CONTROLLER = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p target:='{{target}}' "
               "-p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'")
+#: the same controller tracking the scenario's reference trajectory ({reference_topic} replaced)
+TRACKING = CONTROLLER + " -p reference_topic:={reference_topic}"
+#: a move in 2 s through a via point, cubic (velocities given), from the initial state [0, 0]
+TRAJECTORY = [{"time_from_start": 1.0, "positions": [0.3, -0.4], "velocities": [0.45, -0.6]},
+              {"time_from_start": 2.0, "positions": [0.6, -0.8], "velocities": [0.0, 0.0]}]
 
 
 def test_the_pd_example_settles_on_the_thick_arm(tmp_path):
@@ -72,3 +77,55 @@ def test_a_run_that_faults_ends_there_and_counts_the_fault(tmp_path):
                       config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path, maxima={"faults": 0})
     assert result.metrics["faults"] >= 1
     assert result.failed and result.failed[0].startswith("faults = ")
+
+
+def test_a_trajectory_scenario_is_tracked_and_the_tracking_metrics_tell_tracking_from_a_step(tmp_path):
+    """The reference goes to the controller on {reference_topic} (latched, before it starts); tracking it
+    keeps θ near θ_ref, a step to the same final point does not: the metrics must tell them apart."""
+    def run(controller, out):
+        sc = Scenario(trajectory=TRAJECTORY, duration=4.0,
+                      sim_params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01})
+        assert sc.target == [0.6, -0.8]  # the last point
+        return evaluate(sc, controller, config=str(ROOT / "config" / "thick_arm.yaml"), out=out,
+                        maxima={"tracking_peak": 0.1, "faults": 0, "lockstep_timeouts": 0}).metrics
+
+    tracked = run(TRACKING, tmp_path / "tracked")
+    stepped = run(CONTROLLER, tmp_path / "stepped")
+    assert tracked["tracking_rms"] < 0.05 and tracked["tracking_peak"] < 0.1, tracked
+    assert stepped["tracking_peak"] > 5 * tracked["tracking_peak"], (tracked, stepped)
+    assert tracked["steady_state_error"] < 5e-3
+
+
+def test_tracking_metrics_against_a_known_deviation():
+    """θ = θ_ref + 0.01 sin(2π t) on [0, 2] s (whole periods): RMS 0.01/√2, peak 0.01; nan without a reference."""
+    import numpy as np
+
+    from flexarm_ros.records import columns
+
+    sc = Scenario(trajectory=TRAJECTORY, duration=3.0)
+    ref = sc.reference(np.zeros(2), np.zeros(2))
+    t = np.arange(0.0, 3.0, 1e-4)
+    cols = columns(2)
+    data = np.zeros((t.size, len(cols)))
+    data[:, 0] = t
+    for k, tk in enumerate(t):
+        data[k, 1:3] = ref(tk)[0] + 0.01 * np.sin(2 * np.pi * tk) * (tk <= 2.0) * np.array([1.0, 0.5])
+    m = run_metrics(cols, data, sc.target, [0.0, 0.0], 5e-3, ref)
+    assert m["tracking_rms"] == pytest.approx(0.01 / math.sqrt(2), rel=1e-3)
+    assert m["tracking_peak"] == pytest.approx(0.01, rel=1e-6)
+    assert math.isnan(run_metrics(cols, data, sc.target, [0.0, 0.0], 5e-3)["tracking_rms"])
+
+
+@pytest.mark.parametrize("trajectory, field", [
+    ([{"positions": [0.1, 0.2]}], "trajectory[0]"),
+    ([{"time_from_start": 1.0, "positions": [0.1, 0.2], "speed": 1}], "trajectory[0]: unknown key 'speed'"),
+    ([{"time_from_start": 1.0, "positions": [0.1, 0.2]}, {"time_from_start": 0.5, "positions": [0.1, 0.2]}],
+     "trajectory: points.time_from_start"),
+    ([{"time_from_start": 1.0, "positions": [0.1, 0.2], "velocities": [0.0, 0.0]},
+      {"time_from_start": 2.0, "positions": [0.1, 0.2]}], "trajectory: velocities on every point"),
+])
+def test_a_bad_trajectory_is_refused_naming_the_field(trajectory, field):
+    with pytest.raises(ValueError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        Scenario(trajectory=trajectory)
+    with pytest.raises(ValueError, match="target: required"):
+        Scenario()

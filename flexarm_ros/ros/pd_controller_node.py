@@ -6,7 +6,10 @@ joint-state sample (so it runs at the simulator's rate, in sim time):
 
     τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) − K_tip · v̇_tip / L
 
-``mode: target`` holds ``target`` (rad; after a minimum-jerk move of ``move_time`` s when that is > 0); ``mode: paper`` tracks the paper's
+``mode: target`` holds ``target`` (rad; after a minimum-jerk move of ``move_time`` s when that is > 0), or,
+with ``reference_topic`` set, tracks the trajectory_msgs/JointTrajectory received there (the state at
+which it arrives is its first point, as joint_trajectory_controller; it answers no state before the
+first one arrives, so a lockstep run waits for it); ``mode: paper`` tracks the paper's
 manoeuvre (joint 1 deploys θ0 → 0, joint 2 spins up to ω_s over T_s) as a
 reference trajectory, starting at the first joint state received. The tip
 term (off by default) damps link vibration with the rate of the measured
@@ -18,13 +21,16 @@ import sys
 
 import numpy as np
 
-from ..core.trajectories import min_jerk_move, paper_maneuver
+from ..core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
+from .commands import CommandError, parse_trajectory
 from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
 
 #: (name, default, description) of every parameter (the defaults are for two joints)
@@ -41,6 +47,8 @@ PARAMETERS = (
     ("Ts", 15.0, "paper manoeuvre time, s"),
     ("omega_s", 1.0, "paper manoeuvre spin rate, rad/s"),
     ("sim_node", "/flexarm_sim", "the simulator node whose topics to use"),
+    ("reference_topic", "", "mode target: a trajectory_msgs/JointTrajectory topic to track (reliable, transient "
+                            "local: a reference published before the controller starts is received); empty: hold target"),
 )
 
 
@@ -85,6 +93,15 @@ class PDController(Node):
             cb = (lambda m, i=i: self._on_tip(i, m))
             subs.append((self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection", cb, 10,
                                                   callback_group=group), cb))
+        self.reference = None  #: core.trajectories.JointTrajectory in force (absolute simulation time)
+        self.pending = None  #: (start stamp s or None, PreparedTrajectory) received, started at the next state
+        self.reference_topic = p["reference_topic"]
+        if self.reference_topic:
+            if self.mode != "target":
+                raise ValueError("reference_topic: only with mode target")
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            subs.append((self.create_subscription(JointTrajectory, self.reference_topic, self._on_reference, latched,
+                                                  callback_group=group), self._on_reference))
         self.reader = DirectReader(self.context, subs)
         self._answered = None  #: (stamp, θ, θ̇) of the last state answered
         self.t0 = None
@@ -97,10 +114,22 @@ class PDController(Node):
             self.tip_rate[i] = (msg.point.y - self.tip[i]) / (t - self._tip_t[i])
         self.tip[i], self._tip_t[i] = msg.point.y, t
 
+    def _on_reference(self, msg) -> None:
+        try:
+            stamp, times, P, V, A = parse_trajectory(msg, self.joint_names)
+            prepared = PreparedTrajectory(times, P, V, A)
+        except (CommandError, TrajectoryError) as exc:
+            self.get_logger().error(f"{self.reference_topic}: trajectory refused: {exc}")
+            return
+        self.pending = (stamp, prepared)
+        self.get_logger().info(f"{self.reference_topic}: tracking {len(times)} points over {times[-1]:g} s")
+
     def _on_state(self, msg) -> None:
         sample = joint_sample(self, msg, self.joint_names)
         if sample is None:
             return
+        if self.reference_topic and self.reference is None and self.pending is None:
+            return  # no reference yet: no answer (a lockstep sim waits; it republishes its state)
         th, thd = sample
         # one answer per state: a paused sim, or one waiting in lockstep for its first command,
         # republishes the same state every 0.1 s; answering each copy would put a second, late answer
@@ -110,6 +139,10 @@ class PDController(Node):
             return  # answered already, or the sim could not hear the answer yet (it republishes the state)
         self._answered = key
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if self.pending is not None:  # a new reference starts from this state (stamp 0: now)
+            stamp, prepared = self.pending
+            self.pending = None
+            self.reference = prepared.start(t if stamp is None else stamp, th, thd)
         if self.t0 is None:
             self.t0 = t
             if self.mode == "paper":
@@ -120,6 +153,8 @@ class PDController(Node):
         if self.mode == "paper":
             th_d, thd_d, _ = self.motion(t - self.t0)
             th_d = th_d + np.r_[0.0, self.theta0[1:]]
+        elif self.reference is not None:
+            th_d, thd_d, _ = self.reference(t)
         elif self.motion is not None:
             th_d, thd_d, _ = self.motion(t - self.t0)
         else:
