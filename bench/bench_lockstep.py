@@ -11,7 +11,9 @@ their arrival times), the round trip as the sim measures it (p50 / p99 of the la
 gate's opening, before the state is published, to the answer taken), and the sim's split:
 stepping + publishing (loop_busy_s) against waiting for the answer (lockstep_wait_s: DDS both ways
 and the controller's computation); then the floor: the round trip of a bare message between two
-Python processes on the same DDS profile. --listener adds a third process on the loop, a
+Python processes on the same DDS profile. --tip-feedback has pd_controller read the two tip
+topics too (as it did at every step before it subscribed them only with tip feedback on).
+--listener adds a third process on the loop, a
 subscriber to every /joint_states sample (as a recorder is), and prints the step period it sees:
 what an observer costs on a 2-core machine.
 
@@ -134,7 +136,7 @@ def floor(n_trips: int = 2000) -> tuple[float, float]:
     return float(np.percentile(rt, 50)), float(np.percentile(rt, 99))
 
 
-def throughput(node: Listener, seconds: float) -> dict:
+def throughput(node: Listener, seconds: float, pd_params: dict = PD_PARAMS) -> dict:
     node.arrivals, node.diag, node.diags = [], {}, []
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
                      params={**SIM_PARAMS, "lockstep": True, "end_time": seconds, "diagnostics_rate": 10.0})
@@ -142,7 +144,7 @@ def throughput(node: Listener, seconds: float) -> dict:
     try:
         while not node.diag:
             time.sleep(0.05)
-        pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
+        pd = SimProcess(params=pd_params, module="flexarm_ros.pd_controller")
         while not (node.diag.get("state") == "paused" and int(node.diag.get("steps", 0)) > 0):
             time.sleep(0.05)
         diag = dict(node.diag)
@@ -207,6 +209,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per throughput run")
     p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--tip-feedback", action="store_true",
+                   help="throughput: pd_controller with tip feedback on (k_tip 1e-12: the tip topics subscribed, "
+                        "published by the sim and read at every step, their effect nil)")
     p.add_argument("--listener", action="store_true",
                    help="throughput: a third process on the loop, subscribed to every /joint_states sample")
     p.add_argument("--sweep-delay", action="store_true")
@@ -228,13 +233,14 @@ def main() -> None:
             return
         print(f"thick arm, 1 % damping, lockstep at every 1 ms step, pd_controller in another process, "
               f"{a.seconds:g} s of simulation time per run"
-              + (", a listener on every /joint_states sample" if a.listener else ", nothing else on the loop"))
+              + (", a listener on every /joint_states sample" if a.listener else ", nothing else on the loop")
+              + (", pd_controller reading the tip topics (k_tip 1e-12)" if a.tip_feedback else ""))
         extra = " step period at the listener p50 / p99 |" if a.listener else ""
         print("| run | closed-loop steps per wall s | round trip (sim) p50 / p99 | sim: stepping + publishing per step "
               f"| sim: waiting for the answer per step | timeouts / stale |{extra}")
         print("|---|---|---|---|---|---|" + ("---|" if a.listener else ""))
         for k in range(a.runs):
-            r = throughput(node, a.seconds)
+            r = throughput(node, a.seconds, {**PD_PARAMS, "k_tip": [1e-12, 1e-12]} if a.tip_feedback else PD_PARAMS)
             print(f"| {k + 1} | {r['steps_per_s']:.0f} | {r['rt50']:.3f} / {r['rt99']:.3f} ms | {r['busy_ms']:.3f} ms | "
                   f"{r['wait_ms']:.3f} ms | {r['timeouts']} / {r['stale']} |" + (f" {r['period']} |" if a.listener else ""),
                   flush=True)
