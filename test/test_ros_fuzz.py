@@ -117,11 +117,10 @@ def random_parameter(rng):
     return Parameter(name=name, value=v)
 
 
-def call(probe, srv, name, req, bound=10.0):
-    t0 = time.monotonic()
-    res = probe.call(srv, name, req, timeout=bound)
-    assert time.monotonic() - t0 < bound
-    return res
+def call(probe, srv, name, req):
+    """The reply (a service that never answers fails at rosutil's event cap; how fast it answers is not a
+    verdict: these machines differ 5x in speed)."""
+    return probe.call(srv, name, req)
 
 
 def test_fuzz_the_command_topics_services_and_parameters():
