@@ -1,4 +1,6 @@
-# An evaluate scenario (not a sim parameter file): the thick arm tracks a 2 s move through a via point.
+# An evaluate scenario (not a sim parameter file): the thick arm tracks a 2 s move through a via point,
+# from its configured initial state [pi/2, 0]. rise_time and overshoot still describe the move from the
+# initial state to the target, whatever the path (here the via point lies beyond the target on joint 1).
 #   python -m flexarm_ros.evaluate --config config/thick_arm.yaml --scenario config/scenario_via_point.yaml \
 #       --controller "python -m flexarm_ros.pd_controller --ros-args -p reference_topic:={reference_topic} -p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'" \
 #       --out eval_via --max tracking_peak=0.1

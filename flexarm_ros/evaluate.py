@@ -373,8 +373,12 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     if "]: fault: " in sim_log.read_text():  # the run ended at the fault, maybe before /diagnostics said so
         metrics["faults"] = max(metrics["faults"], 1)
     failed = check(metrics, maxima or {}, minima or {})
+    ref_curve = None
+    if reference is not None:
+        t_ref = np.linspace(0.0, min(float(data[-1, 0]), reference.t1 + 0.5), 400)
+        ref_curve = (t_ref, np.array([reference(tk)[0] for tk in t_ref]))
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
-             f"target {target_text}")
+             + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve)
     (out / "metrics.json").write_text(json.dumps({"scenario": asdict(scenario), "controller": ctl_cmd,
                                                   "config": config, "metrics": metrics, "failed": failed},
                                                  indent=2, default=str))

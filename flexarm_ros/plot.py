@@ -15,7 +15,10 @@ import sys
 import numpy as np
 
 
-def plot_run(cols: list[str], data: np.ndarray, out: str, title: str = "") -> None:
+def plot_run(cols: list[str], data: np.ndarray, out: str, title: str = "", reference=None) -> None:
+    """The run's angles, torques, tip deflections and root moments against simulation time, to a PNG.
+
+    reference: (t (K,) s, θ_ref (K, N) rad) drawn dotted on the angle panel (evaluate's trajectory)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -32,6 +35,9 @@ def plot_run(cols: list[str], data: np.ndarray, out: str, title: str = "") -> No
             if b:
                 ax.plot(t, data[:, cols.index(f"{b}{i + 1}")], "--", lw=1.0, color=line.get_color(),
                         label=f"{b}{i + 1}")
+        if a == "theta" and reference is not None:
+            for i in range(N):
+                ax.plot(reference[0], reference[1][:, i], ":", lw=1.6, color="k", label=f"θ_ref{i + 1}")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="best")

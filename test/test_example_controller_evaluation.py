@@ -18,7 +18,7 @@ CONTROLLER = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p targ
               "-p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'")
 #: the same controller tracking the scenario's reference trajectory ({reference_topic} replaced)
 TRACKING = CONTROLLER + " -p reference_topic:={reference_topic}"
-#: a move in 2 s through a via point, cubic (velocities given), from the initial state [0, 0]
+#: a move in 2 s through a via point, cubic (velocities given), from the configuration's initial state
 TRAJECTORY = [{"time_from_start": 1.0, "positions": [0.3, -0.4], "velocities": [0.45, -0.6]},
               {"time_from_start": 2.0, "positions": [0.6, -0.8], "velocities": [0.0, 0.0]}]
 
