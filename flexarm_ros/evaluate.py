@@ -239,12 +239,14 @@ def diagnostics_of(bag: Path) -> tuple[int, int]:
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
+    from .records import deserialized
+
     ts = get_typestore(Stores.ROS2_JAZZY)
     errors, timeouts = 0, 0
     with Reader(bag) as r:
         conns = [c for c in r.connections if c.topic == "/diagnostics"]
-        for conn, _, raw in r.messages(connections=conns):
-            st = ts.deserialize_cdr(raw, conn.msgtype).status[0]
+        for k, (conn, _, raw) in enumerate(r.messages(connections=conns)):
+            st = deserialized(ts, raw, conn, k, bag).status[0]
             level = st.level if isinstance(st.level, int) else ord(st.level)
             errors += level == 2
             kv = {v.key: v.value for v in st.values}

@@ -87,6 +87,16 @@ def write_bag(path: str, cols: list[str], data: np.ndarray, link_names, joint_na
     return written
 
 
+def deserialized(ts, raw: bytes, conn, index: int, path):
+    """ts.deserialize_cdr(raw, conn.msgtype), or a ValueError naming the bag, topic, type, sample and size
+    (a sample that does not decode as its connection's type is a broken recording, said as such)."""
+    try:
+        return ts.deserialize_cdr(raw, conn.msgtype)
+    except Exception as exc:  # noqa: BLE001 - rosbags raises several kinds for bytes of another type
+        raise ValueError(f"{path}: sample {index} on {conn.topic} ({len(raw)} bytes) does not decode as "
+                         f"{conn.msgtype}: {type(exc).__name__}: {exc}") from exc
+
+
 def read_bag(path: str) -> tuple[list[str], np.ndarray]:
     """A bag of a run (live or offline) back to the CSV columns, one row per /joint_states sample.
 
@@ -98,8 +108,8 @@ def read_bag(path: str) -> tuple[list[str], np.ndarray]:
     ts = _typestore()
     js, per_topic = [], {}
     with Reader(Path(path)) as r:
-        for conn, _, raw in r.messages():
-            msg = ts.deserialize_cdr(raw, conn.msgtype)
+        for k, (conn, _, raw) in enumerate(r.messages()):
+            msg = deserialized(ts, raw, conn, k, path)
             if conn.topic == "/joint_states":
                 t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 js.append((t, list(msg.name), np.asarray(msg.position), np.asarray(msg.velocity),

@@ -129,3 +129,24 @@ def test_a_bad_trajectory_is_refused_naming_the_field(trajectory, field):
         Scenario(trajectory=trajectory)
     with pytest.raises(ValueError, match="target: required"):
         Scenario()
+
+
+def test_a_sample_that_does_not_decode_as_its_type_is_named(tmp_path):
+    """A broken recording (bytes of another type on a connection) is a ValueError naming the bag, the topic,
+    the type and the sample, not a bare deserialiser error."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from flexarm_ros.evaluate import diagnostics_of
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    bag = tmp_path / "bag"
+    w = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+    w.open()
+    conn = w.add_connection("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", typestore=ts)
+    point = ts.types["geometry_msgs/msg/Point"](x=1.0, y=2.0, z=3.0)
+    w.write(conn, 1, ts.serialize_cdr(point, "geometry_msgs/msg/Point"))
+    w.close()
+    with pytest.raises(ValueError, match=r"sample 0 on /diagnostics \(28 bytes\) does not decode as "
+                                         r"diagnostic_msgs/msg/DiagnosticArray"):
+        diagnostics_of(bag)
