@@ -206,3 +206,86 @@ def test_a_tip_inertia_is_the_same_body_as_the_payload_inertia_on_the_last_link(
     b = frequencies(ChainModel(ChainParams(links=(LinkParams(**{**lp.__dict__, "tip_inertia": 0.01}),))), [0.0],
                     hold_joints=True)
     np.testing.assert_allclose(b.frequencies_hz, a.frequencies_hz, rtol=1e-12)
+
+
+def _rotary_preset():
+    from flexarm_ros.core.actuators import ActuatorParams
+    from flexarm_ros.core.config import chain_from_mapping, parameters_from_yaml
+
+    params = parameters_from_yaml("config/quanser_rotary_flexible_link.yaml")
+    chain = chain_from_mapping(params)
+    return ChainModel(chain), chain, ActuatorParams.from_mapping(params, 1)
+
+
+def test_the_voltage_model_spins_at_the_motors_steady_speed():
+    """Quanser rotary link on volts (with_drives): a constant V ends in a steady spin at which the motor's
+    torque g (V − e ω) balances the joint's viscous friction b ω: ω = g V / (g e + b), the no-load speed
+    V/e lowered by friction; the elastic states come to rest."""
+    from scipy.linalg import expm
+
+    from flexarm_ros.core.actuators import Actuators
+    from flexarm_ros.core.linear import with_drives
+
+    m, chain, drives = _rotary_preset()
+    lin = with_drives(linearize(m, [0.0]), drives, "voltage")
+    assert lin.input_names == ["volts1"] and lin.A.shape == (2 * m.n_dof,) * 2
+    act = Actuators(drives, 1e-3, [1.0])
+    g, e, b = act.gain[0], act.emf[0], chain.links[0].joint_friction
+    assert g * e == pytest.approx(0.069, rel=1e-3)  # the SRV02 manual's back-EMF damping (the preset's comment)
+    # x(T) = ∫0^T e^{A s} ds B V via the augmented exponential, T ≫ the slowest time constant
+    slow = min(-lam.real for lam in np.linalg.eigvals(lin.A) if lam.real < -1e-9)
+    T = 40.0 / slow
+    n2 = lin.A.shape[0]
+    aug = np.zeros((n2 + 1, n2 + 1))
+    aug[:n2, :n2], aug[:n2, n2:] = lin.A * T, lin.B * T
+    x = expm(aug)[:n2, n2] * 1.0  # V = 1 V
+    omega = x[n2 // 2]
+    assert omega == pytest.approx(g / (g * e + b), rel=1e-9)
+    assert np.abs(x[n2 // 2 + 1:]).max() < 1e-9 * abs(omega)  # elastic rates at rest
+    # the torque model with the same drives (current mode, no lag) is the plain one
+    plain = linearize(m, [0.0])
+    assert with_drives(plain, drives, "torque") is plain
+
+
+def test_the_drive_models_follow_the_nonlinear_arm_with_its_actuators():
+    """A small voltage pulse on the rotary link (motor + a 20 Hz torque lag), linear (with_drives) against the
+    nonlinear arm driven through core.actuators' own drive law and the lag's ODE: within 1e-3 of the peak."""
+    from dataclasses import replace
+
+    from flexarm_ros.core.actuators import Actuators
+    from flexarm_ros.core.linear import with_drives
+
+    m, chain, drives = _rotary_preset()
+    drives = replace(drives, torque_bandwidth=(20.0,))
+    lin = with_drives(linearize(m, [0.0]), drives, "voltage")
+    assert lin.state_names[-1] == "tau1_lag"
+    act = Actuators(drives, 1e-3, [1.0])
+    wc = 2 * np.pi * 20.0
+    n = m.n_dof
+    V = lambda t: np.array([0.05 if t < 0.05 else 0.0])
+
+    def f(t, y):  # y = [Q, Q̇, τ_L]
+        d = act.drive_torque(y[n:n + 1], voltage=V(t))
+        return np.concatenate([y[n:2 * n], m.forward(y[:n], y[n:2 * n], y[2 * n:]), wc * (d - y[2 * n:])])
+
+    def fl(t, x):
+        return lin.A @ x + lin.B @ V(t)
+
+    t_eval = np.linspace(0, 0.6, 301)
+    y0 = np.zeros(2 * n + 1)
+    y0[:n] = lin.point.Q
+    nl, li, yl = [], [], np.zeros(2 * n + 1)
+    for a, b in ((0.0, 0.05), (0.05, 0.6)):
+        te = t_eval[(t_eval >= a) & (t_eval <= b)]
+        s = solve_ivp(f, (a, b), y0, t_eval=te, method="Radau", rtol=1e-10, atol=1e-13)
+        sl = solve_ivp(fl, (a, b), yl, t_eval=te, method="Radau", rtol=1e-10, atol=1e-13)
+        y0, yl = s.y[:, -1], sl.y[:, -1]
+        nl.append(s.y)
+        li.append(sl.y)
+    nl, li = np.hstack(nl), np.hstack(li)
+    tip_nl = np.array([m.outputs(0.0, y[:n], y[n:2 * n]).tip_v[0] for y in nl.T]) - lin.z0[
+        lin.output_names.index("link1.tip_deflection")]
+    tip_li = lin.C[lin.output_names.index("link1.tip_deflection")] @ li
+    theta_nl, theta_li = nl[0] - lin.point.Q[0], li[0]
+    for a_nl, a_li in ((tip_nl, tip_li), (theta_nl, theta_li)):
+        assert np.abs(a_nl - a_li).max() <= 1e-3 * np.abs(a_li).max()

@@ -72,6 +72,18 @@ class ActuatorParams:
             raise ConfigError(f"actuator.{sorted(values)[0]}: unknown actuator parameter")
         return ActuatorParams(**out)
 
+    @staticmethod
+    def from_mapping(data, n_joints: int) -> "ActuatorParams":
+        """The drives of a parameter file's mapping: flat ``actuator.<field>`` keys or an ``actuator:``
+        block (a scalar is repeated per joint); validated, errors naming ``actuator.<field>``."""
+        block = data.get("actuator") if isinstance(data.get("actuator"), dict) else {}
+        values = {k[len("actuator."):]: v for k, v in data.items() if k.startswith("actuator.")}
+        values = {**block, **values}
+        for name, v in values.items():
+            if isinstance(v, (list, tuple)) and len(v) != n_joints:
+                raise ConfigError(f"actuator.{name}: need {n_joints} values (one per joint), got {len(v)}")
+        return ActuatorParams.make(n_joints, **values).validated(n_joints)
+
     def motors(self) -> np.ndarray:
         return np.asarray(self.torque_constant) > 0
 

@@ -317,3 +317,55 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
 def frequencies(model: ChainModel, theta, spin: float = 0.0, hold_joints: bool = False) -> Spectrum:
     """Flexible modes at joint angles θ (rad), joint-1 spin (rad/s); hold_joints clamps every joint."""
     return spectrum(linearize(model, theta, spin, hold_joints))
+
+
+def with_drives(lin: LinearModel, drives, inputs: str = "torque") -> LinearModel:
+    """The model with the joints' drives (core.actuators.ActuatorParams) in front of its torque inputs.
+
+    inputs "torque": what ``~/effort_commands`` drives — the current-mode drive makes a motor joint's
+    torque the commanded one (exact while the voltage stays inside its limit), so only the torque lag
+    τ̇_L = ω_c (τ_cmd − τ_L) (ω_c = 2π·torque_bandwidth) is added, one state ``tau<i>_lag`` per lagged
+    joint. inputs "voltage": what ``~/voltage_commands`` drives — a motor joint's input is its voltage
+    (``volts<i>``) and its torque g (V − e θ̇) with g = η_g η_m K_g k_t / R_m (N m/V) and e = K_g k_m
+    (V s/rad): the back-EMF damping g·e enters A; joints without a motor keep their torque input.
+    Left out, being nonlinear: the voltage limit and Coulomb friction (the rotors' inertia is in the
+    model already, ChainParams.rotors). Returns lin itself when there is nothing to add.
+    """
+    if inputs not in ("torque", "voltage"):
+        raise ValueError(f"inputs: torque or voltage, got {inputs!r}")
+    if lin.hold_joints or lin.B.shape[1] == 0:
+        return lin
+    from .actuators import Actuators
+
+    N = lin.B.shape[1]
+    act = Actuators(drives, dt=1e-3, inertia=np.ones(N))  # the coefficients only (dt, inertia: unused here)
+    motor = act.motor if inputs == "voltage" else np.zeros(N, dtype=bool)
+    lagged = np.flatnonzero(act.lag)
+    if not motor.any() and lagged.size == 0:
+        return lin
+    n2 = lin.A.shape[0]
+    # the joint rates θ̇_i: the first N velocity states (joints come first in Q; not with hold_joints)
+    half = n2 // 2
+    theta_dot = np.zeros((N, n2))
+    theta_dot[np.arange(N), half + np.arange(N)] = 1.0
+    # drive torque d = G u − E y: G (N, N) per input, E (N, n2) the back-EMF rows
+    G = np.diag(np.where(motor, act.gain, 1.0))
+    E = (np.where(motor, act.gain * act.emf, 0.0)[:, None]) * theta_dot
+    k = lagged.size
+    A = np.zeros((n2 + k, n2 + k))
+    B = np.zeros((n2 + k, N))
+    direct = np.setdiff1d(np.arange(N), lagged)  # joints whose torque is the drive torque itself
+    Bd = lin.B[:, direct]
+    A[:n2, :n2] = lin.A - Bd @ E[direct]
+    B[:n2, :] = Bd @ G[direct]
+    if k:
+        wc = 2 * np.pi * np.asarray(drives.torque_bandwidth, dtype=float)[lagged]
+        A[:n2, n2:] = lin.B[:, lagged]                      # the lagged torque drives the arm
+        A[n2:, n2:] = -np.diag(wc)
+        A[n2:, :n2] = -wc[:, None] * E[lagged]               # τ̇_L = ω_c (G u − E y − τ_L)
+        B[n2:, :] = wc[:, None] * G[lagged]
+    C = np.hstack([lin.C, np.zeros((lin.C.shape[0], k))])
+    names = [f"volts{i + 1}" if motor[i] else lin.input_names[i] for i in range(N)]
+    states = lin.state_names + [f"{lin.input_names[i]}_lag" for i in lagged]
+    return LinearModel(A, B, C, np.zeros((C.shape[0], N)), states, names, lin.output_names, lin.point, lin.z0,
+                       lin.method, lin.hold_joints, lin.model)
