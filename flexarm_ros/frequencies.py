@@ -8,7 +8,8 @@ Prints the modes at one configuration (--at, default the configuration's initial
 for each payload mass (--payload). --plot draws the sweep and the mode shapes at the configuration.
 --json prints only {"frequencies_hz": [...], "damping_ratio": [...], ...} at the one configuration
 (flexible modes, ascending), for scripts. Joints are free (hub inertias, joint friction included)
-unless --hold-joints clamps them.
+unless --hold-joints clamps them. --input voltage: the motor joints driven by a voltage source (their
+back-EMF damps the hub; see linearize); default torque, as ~/effort_commands drives them.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from .core.config import ConfigError
 from .linearize import add_arm_arguments, load_arm
 
 
-def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4):
+def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):
     """{payload: (len(elbow), count) Hz} of the first `count` flexible modes along θ2 = elbow (rad)."""
     from .core.chain import ChainModel
     from .core.linear import frequencies
@@ -36,7 +37,7 @@ def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4):
             th = list(theta)
             if len(th) > 1:
                 th[1] = float(th2)
-            f = frequencies(m, th, spin, hold).frequencies_hz[:count]
+            f = frequencies(m, th, spin, hold, drives, inputs).frequencies_hz[:count]
             rows.append(np.pad(f, (0, count - f.size), constant_values=np.nan))
         out[mp] = np.array(rows)
     return out
@@ -89,12 +90,18 @@ def main(argv=None) -> int:
                    help="payload masses of the sweep, kg (default: the configuration's)")
     p.add_argument("--count", type=int, default=4, help="modes in the sweep and the plot (default 4)")
     p.add_argument("--plot", default=None, help="PNG of the sweep and the mode shapes")
+    p.add_argument("--input", choices=("torque", "voltage"), default="torque",
+                   help="torque (default) or voltage: the motor joints on a voltage source (back-EMF damping)")
     a = p.parse_args(argv)
+    from .core.actuators import ActuatorParams
     from .core.linear import frequencies
 
     try:
-        model, theta, _ = load_arm(a)
-        sp = frequencies(model, theta, a.spin, a.hold_joints)
+        model, theta, params = load_arm(a)
+        drives = ActuatorParams.from_mapping(params, len(theta))
+        if a.input == "voltage" and not drives.motors().any():
+            raise ConfigError("--input voltage: no joint has a motor (actuator.torque_constant > 0)")
+        sp = frequencies(model, theta, a.spin, a.hold_joints, drives, a.input)
         if a.json:
             print(json.dumps(sp.as_dict()))
             return 0
@@ -114,7 +121,7 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError, OSError) as exc:
         print(f"frequencies: {exc}", file=sys.stderr)
         return 2
-    held = "joints held" if a.hold_joints else "joints free"
+    held = "joints held" if a.hold_joints else "joints free" + (", motors on volts" if a.input == "voltage" else "")
     print(f"flexible modes at theta = {theta} rad, spin {a.spin:g} rad/s, {held} "
           f"({sp.rigid} rigid-body modes at 0 Hz not listed)")
     print(f"{'mode':>4}  {'Hz':>12}  {'damping':>8}  kind")
@@ -124,7 +131,7 @@ def main(argv=None) -> int:
     if len(theta) > 1 or a.payload is not None:
         if len(theta) == 1:
             elbow = np.zeros(1)
-        table = sweep(model, theta, elbow, payloads, a.spin, a.hold_joints, a.count)
+        table = sweep(model, theta, elbow, payloads, a.spin, a.hold_joints, a.count, drives, a.input)
         for mp, f in table.items():
             print(f"\nsweep of θ2 ({'payload as configured' if mp is None else f'payload {mp:g} kg'}), Hz:")
             print(f"{'θ2 deg':>7}  " + "  ".join(f"{'mode ' + str(k + 1):>10}" for k in range(a.count)))
@@ -132,7 +139,8 @@ def main(argv=None) -> int:
                 print(f"{np.degrees(th2):>7.1f}  " + "  ".join(f"{x:>10.4g}" for x in row))
     if a.plot:
         _plot(a.plot, model, np.asarray(theta, dtype=float), sp, elbow if table else np.zeros(1),
-              table or sweep(model, theta, np.zeros(1), payloads, a.spin, a.hold_joints, a.count), a.count)
+              table or sweep(model, theta, np.zeros(1), payloads, a.spin, a.hold_joints, a.count, drives, a.input),
+              a.count)
         print(f"\nwrote {a.plot}")
     return 0
 

@@ -289,3 +289,9 @@ def test_the_drive_models_follow_the_nonlinear_arm_with_its_actuators():
     theta_nl, theta_li = nl[0] - lin.point.Q[0], li[0]
     for a_nl, a_li in ((tip_nl, tip_li), (theta_nl, theta_li)):
         assert np.abs(a_nl - a_li).max() <= 1e-3 * np.abs(a_li).max()
+    # the lag state follows the Q̇ part: the spectrum reads the Q part of each mode, the same modes as the
+    # frequencies API finds with the drives
+    sp = lin.spectrum()
+    assert sp.kind[0] == "bending" and sp.frequencies_hz.size == len(sp.kind) > 0
+    from flexarm_ros.core.linear import frequencies
+    assert np.allclose(frequencies(m, [0.0], drives=drives, inputs="voltage").frequencies_hz, sp.frequencies_hz)

@@ -291,9 +291,9 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
     rigid = int(np.sum(np.abs(lam) < rigid_tol * big))
     osc = np.flatnonzero(lam.imag > rigid_tol * big)
     osc = osc[np.argsort(np.abs(lam[osc]))]
-    m = lin.A.shape[0] // 2
     n, N = model.n_dof, model.layout.n_joints
     keep = np.arange(N, n) if lin.hold_joints else np.arange(n)
+    m = keep.size  # the Q part of a state (drive states, with_drives, follow the Q̇ part)
     shapes = np.zeros((n, osc.size))
     kinds = []
     M = model.dynamics(lin.point.Q, lin.point.Qd)[0]
@@ -314,9 +314,12 @@ def spectrum(lin: LinearModel, rigid_tol: float = 1e-6) -> Spectrum:
     return Spectrum(w / (2 * np.pi), zeta, kinds, shapes, rigid)
 
 
-def frequencies(model: ChainModel, theta, spin: float = 0.0, hold_joints: bool = False) -> Spectrum:
-    """Flexible modes at joint angles θ (rad), joint-1 spin (rad/s); hold_joints clamps every joint."""
-    return spectrum(linearize(model, theta, spin, hold_joints))
+def frequencies(model: ChainModel, theta, spin: float = 0.0, hold_joints: bool = False, drives=None,
+                inputs: str = "torque") -> Spectrum:
+    """Flexible modes at joint angles θ (rad), joint-1 spin (rad/s); hold_joints clamps every joint;
+    drives (core.actuators.ActuatorParams) and inputs as :func:`with_drives` (None: ideal torque sources)."""
+    lin = linearize(model, theta, spin, hold_joints)
+    return spectrum(lin if drives is None else with_drives(lin, drives, inputs))
 
 
 def with_drives(lin: LinearModel, drives, inputs: str = "torque") -> LinearModel:
