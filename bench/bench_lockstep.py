@@ -155,9 +155,11 @@ def throughput(node: Listener, seconds: float, pd_params: dict = PD_PARAMS) -> d
     steps = int(diag["steps"])
     # the steady part of the run: from the first sample past 0.2 s of simulation time (the controller's
     # first callbacks, caches) to the last one still running
-    running = [(t, int(d["steps"])) for t, d in node.diags if d.get("state") == "running" and int(d["steps"]) > 200]
-    if len(running) < 2:  # a run too short for two samples (a smoke run): up to the first paused one
-        running = [(t, int(d["steps"])) for t, d in node.diags if int(d["steps"]) > 0][:len(running) + 2]
+    samples = [(t, int(d["steps"]), d.get("state")) for t, d in node.diags]
+    running = [(t, s) for t, s, state in samples if state == "running" and s > 200]
+    if len(running) < 2:  # a run too short for two steady samples (a smoke run): its first step to its end
+        end = next(i for i, (_, s, state) in enumerate(samples) if state == "paused" and s > 0)
+        running = [(t, s) for t, s, _ in samples[:end + 1] if s > 0]
     (t0, s0), (t1, s1) = (running[0], running[-1]) if running else ((0.0, 0), (0.0, 0))
     r = {"steps_per_s": (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
          "rt50": float(diag["lockstep_round_trip_ms_p50"]), "rt99": float(diag["lockstep_round_trip_ms_p99"]),

@@ -237,11 +237,10 @@ def run_metrics(cols: list[str], data: np.ndarray, target, theta0, tolerance: fl
 def diagnostics_of(bag: Path) -> tuple[int, int]:
     """(samples at ERROR, last lockstep_timeouts) from the /diagnostics of a bag."""
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
 
-    from .records import deserialized
+    from .records import _typestore, deserialized
 
-    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts = _typestore()
     errors, timeouts = 0, 0
     with Reader(bag) as r:
         conns = [c for c in r.connections if c.topic == "/diagnostics"]

@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.config import ConfigError
-from .linearize import add_arm_arguments, load_arm
+from .linearize import add_arm_arguments, load_arm, load_drives
 
 
 def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):
@@ -93,14 +93,11 @@ def main(argv=None) -> int:
     p.add_argument("--input", choices=("torque", "voltage"), default="torque",
                    help="torque (default) or voltage: the motor joints on a voltage source (back-EMF damping)")
     a = p.parse_args(argv)
-    from .core.actuators import ActuatorParams
     from .core.linear import frequencies
 
     try:
         model, theta, params = load_arm(a)
-        drives = ActuatorParams.from_mapping(params, len(theta))
-        if a.input == "voltage" and not drives.motors().any():
-            raise ConfigError("--input voltage: no joint has a motor (actuator.torque_constant > 0)")
+        drives = load_drives(params, len(theta), a.input)
         sp = frequencies(model, theta, a.spin, a.hold_joints, drives, a.input)
         if a.json:
             print(json.dumps(sp.as_dict()))

@@ -69,6 +69,17 @@ def load_arm(args) -> tuple[Any, list, dict]:
     return ChainModel(chain), [float(x) for x in theta], params
 
 
+def load_drives(params: dict, n_joints: int, inputs: str):
+    """The joints' drives (core.actuators.ActuatorParams) of a parameter file, for --input `inputs`;
+    ConfigError when voltage inputs are asked of an arm without a motor."""
+    from .core.actuators import ActuatorParams
+
+    drives = ActuatorParams.from_mapping(params, n_joints)
+    if inputs == "voltage" and not drives.motors().any():
+        raise ConfigError("--input voltage: no joint has a motor (actuator.torque_constant > 0)")
+    return drives
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="linearize", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -80,7 +91,6 @@ def main(argv=None) -> int:
     p.add_argument("--input", choices=("torque", "voltage"), default="torque",
                    help="torque (~/effort_commands, default) or voltage (~/voltage_commands: the motor joints' volts)")
     a = p.parse_args(argv)
-    from .core.actuators import ActuatorParams
     from .core.linear import linearize, with_drives
 
     try:
@@ -89,10 +99,7 @@ def main(argv=None) -> int:
         model, theta, params = load_arm(a)
         lin = linearize(model, theta, a.spin, a.hold_joints, a.method,
                         joint_names=params.get("joint_names"), link_names=params.get("links"))
-        drives = ActuatorParams.from_mapping(params, len(theta))
-        if a.input == "voltage" and not drives.motors().any():
-            raise ConfigError("--input voltage: no joint has a motor (actuator.torque_constant > 0)")
-        lin = with_drives(lin, drives, a.input)
+        lin = with_drives(lin, load_drives(params, len(theta), a.input), a.input)
         lin.save(a.out)
     except (ConfigError, ValueError, OSError) as exc:
         print(f"linearize: {exc}", file=sys.stderr)

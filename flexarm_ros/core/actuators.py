@@ -42,7 +42,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .config import ConfigError
+from .config import ConfigError, actuator_values
 
 
 @dataclass(frozen=True)
@@ -76,9 +76,7 @@ class ActuatorParams:
     def from_mapping(data, n_joints: int) -> "ActuatorParams":
         """The drives of a parameter file's mapping: flat ``actuator.<field>`` keys or an ``actuator:``
         block (a scalar is repeated per joint); validated, errors naming ``actuator.<field>``."""
-        block = data.get("actuator") if isinstance(data.get("actuator"), dict) else {}
-        values = {k[len("actuator."):]: v for k, v in data.items() if k.startswith("actuator.")}
-        values = {**block, **values}
+        values = actuator_values(data)
         for name, v in values.items():
             if isinstance(v, (list, tuple)) and len(v) != n_joints:
                 raise ConfigError(f"actuator.{name}: need {n_joints} values (one per joint), got {len(v)}")

@@ -176,13 +176,20 @@ def chain_from_mapping(data: Mapping[str, Any]) -> ChainParams:
     return ChainParams(links=tuple(links), rotors=rotors_from(data, len(links)), **chain_kw).validated()
 
 
+def actuator_values(data: Mapping[str, Any]) -> dict[str, Any]:
+    """The actuator parameters of a parameter mapping by field name: an ``actuator:`` block, with flat
+    ``actuator.<field>`` keys taking precedence (values as written: scalars or per-joint lists)."""
+    block = data.get("actuator") if isinstance(data.get("actuator"), Mapping) else {}
+    return {**block, **{k[len("actuator."):]: v for k, v in data.items() if k.startswith("actuator.")}}
+
+
 def rotors_from(data: Mapping[str, Any], n_joints: int) -> tuple:
     """((J_m, K_g), …) of the motors' geared rotors from the actuator parameters (flat `actuator.rotor_inertia`
     or an `actuator:` block); () when none has a rotor inertia."""
-    block = data.get("actuator") if isinstance(data.get("actuator"), Mapping) else {}
+    values = actuator_values(data)
 
     def get(name, default):
-        v = data.get(f"actuator.{name}", block.get(name, default))
+        v = values.get(name, default)
         return [float(x) for x in v] if isinstance(v, (list, tuple)) else [float(v)] * n_joints
 
     Jm, Kg = get("rotor_inertia", 0.0), get("gear_ratio", 1.0)
