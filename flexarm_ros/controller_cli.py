@@ -7,8 +7,13 @@ import sys
 
 def main(usage: str, node_module: str, args=None) -> int:
     """usage: the text before the table; node_module: the ROS node module (PARAMETERS and main)."""
+    from .ros_argv import refuse_unknown, split
+
     argv = sys.argv[1:] if args is None else list(args)
-    ours = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    code = refuse_unknown(usage.split()[1], usage, argv)
+    if code is not None:
+        return code
+    ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
         parameters = importlib.import_module(node_module).PARAMETERS  # rclpy loads only with the node
         print(usage)

@@ -10,8 +10,13 @@ run time (ros2 param set /flexarm_sim servo_kp "[300.0, 30.0]"):
 
 
 def main(args=None) -> int:
+    from .ros_argv import refuse_unknown, split
+
     argv = sys.argv[1:] if args is None else list(args)
-    ours = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    code = refuse_unknown("sim", USAGE, argv)
+    if code is not None:
+        return code
+    ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
         from .ros.params import markdown_table
 

@@ -1,25 +1,35 @@
 #!/usr/bin/env bash
 # Create .venv with the pinned dependencies (idempotent) and export the loopback DDS
 # environment. Source it (`. scripts/setup.sh`) or let run_sim.sh / run_tests.sh do it.
-set -e
+# Sourced into the user's shell: it never changes the caller's shell options (no `set -e`, which would
+# close the terminal at the next failing command); a failed step returns 1 with a message instead.
 _root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 _py="${PYTHON:-python3}"
+_flexarm_setup_ok=1
 if [ ! -x "$_root/.venv/bin/python" ]; then
-  "$_py" -m venv "$_root/.venv"
+  "$_py" -m venv "$_root/.venv" || { echo "scripts/setup.sh: '$_py -m venv $_root/.venv' failed" \
+      "(Debian/Ubuntu: apt install python3-venv; or set PYTHON to a Python 3.11 with venv)" >&2; _flexarm_setup_ok=0; }
 fi
 _stamp="$_root/.venv/.flexarm_requirements"
-if [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); then
-  "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" \
-      -r "$_root/requirements-interfaces.txt" -c "$_root/constraints.txt"
+if [ "$_flexarm_setup_ok" = 1 ] && { [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); }; then
+  if ! "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" \
+      -r "$_root/requirements-interfaces.txt" -c "$_root/constraints.txt"; then
+    echo "scripts/setup.sh: installing the pinned requirements into $_root/.venv failed (see above)" >&2
+    _flexarm_setup_ok=0
+  fi
+fi
+if [ "$_flexarm_setup_ok" = 1 ] && { [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); }; then
   cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt" > "$_stamp"
   # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
   PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel || true
 fi
 # control_msgs and simulation_interfaces are not wheels: built once from interfaces/ into a cache shared by
 # every checkout on this machine (scripts/build_interfaces.py; nothing is built where a ROS install has them)
-_ifaces="$("$_root/.venv/bin/python" "$_root/scripts/build_interfaces.py")" || {
+_ifaces=""
+if [ "$_flexarm_setup_ok" = 1 ] && ! _ifaces="$("$_root/.venv/bin/python" "$_root/scripts/build_interfaces.py")"; then
   echo "scripts/setup.sh: building control_msgs / simulation_interfaces failed (see above); the sim runs" \
-       "without its FollowJointTrajectory action and simulation_interfaces services" >&2; _ifaces=""; }
+       "without its FollowJointTrajectory action and simulation_interfaces services" >&2; _ifaces=""
+fi
 if [ -n "$_ifaces" ]; then
   case ":${PYTHONPATH:-}:" in *":$_ifaces/lib/python3.11/site-packages:"*) ;; *)
     export PYTHONPATH="$_ifaces/lib/python3.11/site-packages${PYTHONPATH:+:$PYTHONPATH}" ;; esac
@@ -37,3 +47,8 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf %s "$_root" | cksum | cut -d
 export PYTHONPATH="$_root${PYTHONPATH:+:$PYTHONPATH}"
 export PATH="$_root/.venv/bin:$PATH"
 unset _root _py _stamp _ifaces
+if [ "$_flexarm_setup_ok" != 1 ]; then
+  unset _flexarm_setup_ok
+  return 1 2>/dev/null || exit 1  # sourced: back to the caller's shell with status 1; run: exit 1
+fi
+unset _flexarm_setup_ok

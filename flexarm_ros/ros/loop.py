@@ -120,6 +120,7 @@ class PacedLoop:
                 node.get_logger().info(text)
             else:
                 node.get_logger().warning(text)
+        node.get_logger().info(node.running_text())
         if self.gate is not None:
             self._run_lockstep()
             return
@@ -208,6 +209,7 @@ class PacedLoop:
                 if gate.opened_step != steps:  # start, reset, resume after ~/step: announce this state
                     node.open_wait_point(gate)
                     next_idle = perf() + self.IDLE_PERIOD
+                was_first = gate.first
                 kind, apply, topic = gate.take(self.IDLE_PERIOD if gate.first else self.lockstep_timeout)
                 if kind == gate.POKE:
                     continue
@@ -215,6 +217,9 @@ class PacedLoop:
                     node.publish_now()
                     continue
                 if kind == gate.ANSWER:
+                    if was_first:
+                        log.info(f"lockstep: first command on {topic} at t = {sim.t:.6f} s: stepping"
+                                 + (f" until end_time = {self.end_time:g} s" if self.end_time else ""))
                     if gate.burst:
                         log.info(f"lockstep: the controller answers again after {gate.burst} timeouts")
                         gate.burst = 0

@@ -455,6 +455,25 @@ class SimNode(Node):
     def start(self) -> None:
         self.loop.start()
 
+    def running_text(self) -> str:
+        """The line logged once the stepping starts: mode, rates and the topics a controller uses."""
+        cfg, dt = self.cfg, self.sim.settings.dt
+        me = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
+        rtf = cfg["real_time_factor"]
+        if cfg["lockstep"]:
+            mode = (f"lockstep (the run waits for an answer to every state on /joint_states, "
+                    f"every {cfg['every']['lockstep'] * dt:g} s of simulation time)")
+        elif rtf:
+            mode = f"real time x{rtf:g}"
+        else:
+            mode = "as fast as possible (real_time_factor 0)"
+        drive = (f"{me}/voltage_commands (V)" if self.sim.actuators is not None and any(self.sim.actuators.motor)
+                 else f"{me}/effort_commands (N m)")
+        return (f"running: {mode}, dt = {dt:g} s, /joint_states at {cfg['publish_rate']:g} Hz, sensors at "
+                f"{cfg['sensor_rate']:g} Hz (simulation time); commands: {drive} in the order "
+                f"[{', '.join(self.joint_names)}], or {me}/joint_trajectory, {me}/follow_joint_trajectory; "
+                f"flex: {me}/<link>/tip_deflection for {', '.join(self.link_names)}; `sim --help` lists the parameters")
+
     def stop(self) -> None:
         self.loop.stop()
 
