@@ -119,6 +119,12 @@ def error(v: np.ndarray, dt: float, ref: np.ndarray) -> float:
 
 
 def main() -> None:
+    # MuJoCo writes its warnings ("simulation is unstable" at the large steps tried here) to
+    # MUJOCO_LOG.TXT in the working directory: keep them out of the checkout
+    import os
+    import tempfile
+
+    os.chdir(tempfile.mkdtemp(prefix="bench_peers_"))
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="fewer configurations")
     a = p.parse_args()

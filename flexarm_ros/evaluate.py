@@ -380,10 +380,31 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         ref_curve = (t_ref, np.array([reference(tk)[0] for tk in t_ref]))
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
              + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve)
-    (out / "metrics.json").write_text(json.dumps({"scenario": asdict(scenario), "controller": ctl_cmd,
-                                                  "config": config, "metrics": metrics, "failed": failed},
-                                                 indent=2, default=str))
+    write_metrics(out / "metrics.json", {"scenario": asdict(scenario), "controller": ctl_cmd, "config": config,
+                                         "metrics": metrics, "failed": failed})
     return Result(metrics, failed, out)
+
+
+def strict_json(value):
+    """value with every non-finite float replaced by None (JSON has no NaN or Infinity: a strict parser,
+    e.g. JavaScript's JSON.parse, refuses the bare tokens Python writes by default)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    return value
+
+
+def write_metrics(path: Path, document: dict) -> None:
+    """metrics.json: strict JSON. A metric that does not apply (NaN: tracking_* without a trajectory) or
+    was never reached (inf: settling_time, rise_time) is null there; ``nonfinite`` says which was which."""
+    metrics = document.get("metrics", {})
+    nonfinite = {k: ("inf" if v > 0 else "-inf") if math.isinf(v) else "nan"
+                 for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)}
+    path.write_text(json.dumps(strict_json({**document, "nonfinite": nonfinite}), indent=2, default=str,
+                               allow_nan=False))
 
 
 class _Observer:

@@ -51,6 +51,11 @@ def run_all(t_end: float, quiet: bool, paper_basis: bool = False):
     return runs
 
 
+def rounded(x: float, digits: int = 4) -> float:
+    """x to `digits` significant digits."""
+    return float(f"{float(x):.{digits - 1}e}")
+
+
 def plot(runs, out: Path) -> dict:
     import matplotlib
 
@@ -65,8 +70,10 @@ def plot(runs, out: Path) -> dict:
             cols, data, info = runs[case, label]
             j = cols.index(col)
             ax.plot(data[:, 0], data[:, j], ls, label=label, lw=1.4)
+            # 4 significant digits (as printed): the tracked summary.json does not change with the last
+            # digits a machine's floating point gives
             summary.setdefault(f"fig{fig}", {})[label] = {
-                "peak_abs": float(np.abs(data[:, j]).max()), "final": float(data[-1, j]),
+                "quantity": ylabel, "peak_abs": rounded(np.abs(data[:, j]).max()), "final": rounded(data[-1, j]),
                 "fault": info["fault"]}
         ax.set_xlabel("t [s]")
         ax.set_ylabel(ylabel)
@@ -90,7 +97,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     summary = plot(run_all(args.t_end, args.quiet, args.paper_basis), Path(args.out))
     for fig, rows in summary.items():
-        print(fig, ", ".join(f"{k}: {v['peak_abs']:.4g}" for k, v in rows.items()))
+        quantity = next(iter(rows.values()))["quantity"]
+        print(f"{fig}: peak |{quantity.replace(' [', '| [', 1)}: "
+              + ", ".join(f"{k} {v['peak_abs']:.4g}" for k, v in rows.items()))
     return 0
 
 

@@ -169,4 +169,6 @@ def read_run(path: str) -> tuple[list[str], np.ndarray]:
         return read_csv(path)
     if p.suffix == ".mcap" and p.is_file() and (p.parent / "metadata.yaml").exists():
         p = p.parent
+    elif p.suffix == ".mcap" and not p.exists() and (p.with_suffix("") / "metadata.yaml").exists():
+        p = p.with_suffix("")  # `offline --out run.mcap` wrote the bag directory run/: the name given there
     return read_bag(str(p))

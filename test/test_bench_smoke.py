@@ -41,6 +41,7 @@ def test_bench_peers_runs_where_mujoco_is_installed():
     res = subprocess.run([sys.executable, "bench/bench_peers.py", "--quick"], cwd=ROOT, capture_output=True,
                          text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
+    assert not (ROOT / "MUJOCO_LOG.TXT").exists(), "MuJoCo's warning log was written into the checkout"
 
 
 def test_controller_recording_script_draws_the_figure(tmp_path):

@@ -4,6 +4,7 @@
 so the metrics are the same on every machine and a threshold is a real verdict, not a race. The run
 leaves a bag, a plot and metrics.json in the output directory for when a threshold fails.
 """
+import json
 import math
 import sys
 
@@ -31,7 +32,10 @@ def test_the_pd_example_settles_on_the_thick_arm(tmp_path):
     assert result.failed == [], (result.failed, result.metrics)
     m = result.metrics
     assert m["steady_state_error"] < 5e-3 and m["peak_torque"] > 0.5  # it moved, and arrived
-    assert (tmp_path / "run.png").stat().st_size > 10_000 and (tmp_path / "metrics.json").exists()
+    assert (tmp_path / "run.png").stat().st_size > 10_000
+    doc = json.loads((tmp_path / "metrics.json").read_text(), parse_constant=lambda c: pytest.fail(f"bare {c}"))
+    assert doc["metrics"]["tracking_rms"] is None and doc["nonfinite"]["tracking_rms"] == "nan"  # no trajectory
+    assert doc["metrics"]["settling_time"] == pytest.approx(m["settling_time"])
 
 
 def test_a_torque_pulse_shows_in_the_metrics_and_a_threshold_can_fail(tmp_path):

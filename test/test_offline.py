@@ -48,3 +48,36 @@ def test_figures_writes_the_eight_paper_figures(tmp_path):
         png = tmp_path / f"fig{k}.png"
         assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "summary.json").exists()
+
+
+def test_an_offline_bag_is_plotted_by_the_name_it_was_written_with(tmp_path):
+    """`offline --out thin.mcap` writes the bag directory thin/; `plot thin.mcap` and `plot thin` both draw it."""
+    from flexarm_ros import plot
+
+    assert offline.main(["--t-end", "0.2", "--quiet", "--no-estimate", "--out", str(tmp_path / "thin.mcap")]) == 0
+    assert (tmp_path / "thin" / "metadata.yaml").exists()
+    for name in ("thin.mcap", "thin"):
+        png = tmp_path / f"{name}.png"
+        assert plot.main([str(tmp_path / name), "--out", str(png)]) == 0
+        assert png.read_bytes()[:4] == b"\x89PNG"
+    assert plot.main([str(tmp_path / "other.mcap"), "--out", str(tmp_path / "x.png")]) == 1  # still refused
+
+
+def test_metrics_json_is_strict_json(tmp_path):
+    """NaN (a metric that does not apply) and inf (never settled) are null, said in `nonfinite`."""
+    import json
+    import math
+
+    from flexarm_ros.evaluate import write_metrics
+
+    path = tmp_path / "metrics.json"
+    write_metrics(path, {"metrics": {"tracking_rms": math.nan, "settling_time": math.inf, "overshoot": 0.25},
+                         "failed": []})
+    text = path.read_text()
+
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+
+    doc = json.loads(text, parse_constant=refuse)
+    assert doc["metrics"] == {"tracking_rms": None, "settling_time": None, "overshoot": 0.25}
+    assert doc["nonfinite"] == {"tracking_rms": "nan", "settling_time": "inf"}
