@@ -1,6 +1,6 @@
 """The model-based controller against the PD, on the same scenario, in lockstep (evaluate).
 
-    python bench/controller_design.py                        # the docs' figures (8 s of simulation, ~1 min each)
+    python bench/controller_design.py                        # the docs' figures (12 s of simulation, ~1 min each)
     python bench/controller_design.py --figure docs/figures/lqr_vs_pd.png
 
 Scenario (defaults): config/spinup_beam.yaml — one 8 m aluminium link on a free joint, first

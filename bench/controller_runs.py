@@ -101,8 +101,9 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
         if watch.settled_at is None:
             th, _ = watch.last
             return False, f"not at the target at t = {end:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
-        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time; "
-                      f"{end / wall:.2f}x real time)"), final
+        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time, first within 5e-3 rad "
+                      f"and at rest, |θ̇| < 1e-2 rad/s: later than evaluate's settling_time, which asks "
+                      f"only that the angles stay in the band; {end / wall:.2f}x real time)"), final
     finally:
         if pd is not None:
             pd.stop()

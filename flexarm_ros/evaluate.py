@@ -46,7 +46,8 @@ from .core.config import assignments
 #: metrics (name → what), in the order printed; per-joint / per-link ones are the worst over joints / links
 METRICS = {
     "rise_time": "s, 10 % → 90 % of the move, slowest joint",
-    "settling_time": "s, from which every joint stays within tolerance of the target (inf: never)",
+    "settling_time": "s, from which every joint angle stays within tolerance of the target, whatever its rate "
+                     "(inf: never; bench/controller_runs.py's 'at the target' also asks |θ̇| < 1e-2 rad/s)",
     "overshoot": "fraction of the move beyond the target, worst joint",
     "steady_state_error": "rad, |θ − target| averaged over the last 10 % of the run, worst joint",
     "residual_tip_rms": "m, RMS tip deflection v(L) after settling (the last 25 % if never settled), worst link",

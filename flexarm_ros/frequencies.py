@@ -119,7 +119,8 @@ def main(argv=None) -> int:
         print(f"frequencies: {exc}", file=sys.stderr)
         return 2
     held = "joints held" if a.hold_joints else "joints free" + (", motors on volts" if a.input == "voltage" else "")
-    print(f"flexible modes at theta = {theta} rad, spin {a.spin:g} rad/s, {held} "
+    print(f"flexible modes at theta = {theta} rad, spin {a.spin:g} rad/s, {held}, payload "
+          f"{model.params.payload_mass:g} kg (the configuration's; --payload sweeps others) "
           f"({sp.rigid} rigid-body modes at 0 Hz not listed)")
     print(f"{'mode':>4}  {'Hz':>12}  {'damping':>8}  kind")
     for k, (f, z, kind) in enumerate(zip(sp.frequencies_hz, sp.damping_ratio, sp.kind)):
@@ -130,7 +131,8 @@ def main(argv=None) -> int:
             elbow = np.zeros(1)
         table = sweep(model, theta, elbow, payloads, a.spin, a.hold_joints, a.count, drives, a.input)
         for mp, f in table.items():
-            print(f"\nsweep of θ2 ({'payload as configured' if mp is None else f'payload {mp:g} kg'}), Hz:")
+            print(f"\nsweep of θ2 (payload {model.params.payload_mass if mp is None else mp:g} kg"
+                  f"{' as configured' if mp is None else ''}), Hz:")
             print(f"{'θ2 deg':>7}  " + "  ".join(f"{'mode ' + str(k + 1):>10}" for k in range(a.count)))
             for th2, row in zip(elbow, f):
                 print(f"{np.degrees(th2):>7.1f}  " + "  ".join(f"{x:>10.4g}" for x in row))

@@ -62,3 +62,35 @@ def test_what_the_readme_writes_is_not_tracked(path):
     for p in probe:
         res = subprocess.run(["git", "check-ignore", "-q", p], cwd=ROOT)
         assert res.returncode == 0, f"{p} (written by a README command) is not in .gitignore"
+
+
+def bench_usage_defaults(path):
+    """{flag: value} of the `[--flag VALUE]` a benchmark's docstring shows on its usage lines."""
+    text = path.read_text(encoding="utf-8")
+    doc = text.split('"""', 2)[1]
+    usage = [ln for ln in doc.splitlines() if ln.strip().startswith(("python bench/", "[-"))]
+    return {m.group(1): m.group(2) for ln in usage for m in re.finditer(r"\[(--[\w-]+)[ =]([^\]\s]+)\]", ln)}
+
+
+def parser_default(text, flag):
+    m = re.search(r'add_argument\(\s*"' + re.escape(flag) + r'"[^)]*?default=([^,)\n]+)', text, re.S)
+    return None if m is None else m.group(1).strip()
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "bench").glob("*.py")), ids=lambda p: p.name)
+def test_a_benchmarks_docstring_shows_its_parsers_defaults(path):
+    """`[--seconds 10]` in a usage line is the parser's default (a value that is only an example, such as
+    a list of choices, is not a number and is not compared); "N s of simulation" is checked the same way."""
+    text = path.read_text(encoding="utf-8")
+    for flag, shown in bench_usage_defaults(path).items():
+        default = parser_default(text, flag)
+        assert default is not None, f"{path.name}: the docstring shows {flag}, the parser has no default for it"
+        try:
+            shown_v, default_v = float(shown), float(default)
+        except ValueError:
+            continue
+        assert shown_v == default_v, f"{path.name}: the docstring says {flag} {shown}, the parser's default is {default}"
+    m = re.search(r"\((\d+(?:\.\d+)?) s of simulation", text.split('"""', 2)[1])
+    if m:
+        durations = re.findall(r'add_argument\(\s*"--(?:duration|seconds|t-end)"[^)]*?default=([\d.]+)', text, re.S)
+        assert durations and float(m.group(1)) in map(float, durations), (path.name, m.group(0), durations)
