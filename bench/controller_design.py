@@ -94,18 +94,32 @@ def main(argv=None) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), dpi=110, sharex=True)
+        # linear axes throughout (a symlog axis made the sinusoidal vibration look square): the tip
+        # deflection over the whole run, and again from 1 s after the move in mm, where the residual is
+        fig, axes = plt.subplots(4, 1, figsize=(7.5, 9.5), dpi=110, sharex=True)
+        after = a.move_time + 1.0
         for name, (cols, data) in runs.items():
             t = data[:, 0]
             axes[0].plot(t, data[:, cols.index("theta1")], label=name)
             axes[1].plot(t, data[:, cols.index("tip_v1")], label=name)
-            axes[2].plot(t, data[:, cols.index("tau1")], label=name)
-        axes[0].axhline(a.target, color="k", lw=0.6, ls=":")
-        for ax, label in zip(axes, ("θ1 [rad]", "tip deflection v(L) [m]", "τ1 [N m]")):
+            late = t >= after
+            axes[2].plot(t[late], 1e3 * data[late, cols.index("tip_v1")], label=name)
+            axes[3].plot(t, data[:, cols.index("tau1")], label=name)
+        # the zoom is scaled to the smaller residual, so that both show; the larger one is clipped, its peak said
+        peaks = {name: float(np.abs(data[data[:, 0] >= after, cols.index("tip_v1")]).max())
+                 for name, (cols, data) in runs.items()}
+        lim = 1.6e3 * min(peaks.values())
+        axes[2].set_ylim(-lim, lim)
+        clipped = [f"{name}: peak {1e3 * v:.3g} mm, clipped" for name, v in peaks.items() if 1e3 * v > lim]
+        if clipped:
+            axes[2].text(0.01, 0.04, "; ".join(clipped), transform=axes[2].transAxes, fontsize=7)
+        axes[0].axhline(a.target, color="k", lw=0.8, ls="--", label="target")
+        axes[1].axvspan(after, t[-1], color="0.9", zorder=0, label="zoomed below")
+        labels = ("θ1 [rad]", "tip deflection v(L) [m]", f"v(L) from t = {after:g} s [mm]", "τ1 [N m]")
+        for ax, label in zip(axes, labels):
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=8)
-        axes[1].set_yscale("symlog", linthresh=1e-3)
+            ax.legend(fontsize=8, loc="upper right")
         axes[-1].set_xlabel("t [s] (simulation time, lockstep)")
         axes[0].set_title(f"{Path(a.config).name}: 0 → {a.target} rad in {a.move_time} s, PD vs LQG")
         fig.tight_layout()

@@ -9,4 +9,4 @@ dir="$(mktemp -d)/controller_run"
 python -m flexarm_ros.evaluate --config config/thick_arm.yaml --target "[0.6, -0.8]" --duration "${2:-6}" \
     --set link1.damping_ratio=0.01 --set link2.damping_ratio=0.01 --out "$dir" \
     --controller "python -m flexarm_ros.pd_controller --ros-args -p target:='{target}' -p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'"
-python -m flexarm_ros.plot "$dir/bag" --out "$out" --title "thick arm, PD to [0.6, -0.8] rad in lockstep (evaluate)"
+cp "$dir/run.png" "$out"   # evaluate's own plot: angles with the target, rates, torques, flex

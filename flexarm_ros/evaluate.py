@@ -14,7 +14,8 @@ verdict is the same on every machine) with ``end_time`` = the duration, `record`
 topic of the sim to ``<out>/bag``, then the controller; when the simulation time reaches the
 duration everything is stopped, ``<out>/run.png`` drawn and ``<out>/metrics.json`` written; the
 metrics are printed as a table. Exit 0, or 1 when a metric misses a ``--max`` / ``--min``
-threshold (each named), or 2 when the run itself failed (no start, a controller that exited).
+threshold (each named; ``faults`` ≤ 0 is one by default: a run that ended at a fault fails unless
+``--max faults=N`` says otherwise), or 2 when the run itself failed (no start, a controller that exited).
 
 Every process runs on a ROS_DOMAIN_ID of its own (derived from this process), on loopback: a sim
 you have running elsewhere is neither disturbed nor heard.
@@ -237,20 +238,12 @@ def run_metrics(cols: list[str], data: np.ndarray, target, theta0, tolerance: fl
 
 def diagnostics_of(bag: Path) -> tuple[int, int]:
     """(samples at ERROR, last lockstep_timeouts) from the /diagnostics of a bag."""
-    from rosbags.rosbag2 import Reader
+    from .records import diagnostics
 
-    from .records import _typestore, deserialized
-
-    ts = _typestore()
     errors, timeouts = 0, 0
-    with Reader(bag) as r:
-        conns = [c for c in r.connections if c.topic == "/diagnostics"]
-        for k, (conn, _, raw) in enumerate(r.messages(connections=conns)):
-            st = deserialized(ts, raw, conn, k, bag).status[0]
-            level = st.level if isinstance(st.level, int) else ord(st.level)
-            errors += level == 2
-            kv = {v.key: v.value for v in st.values}
-            timeouts = int(kv.get("lockstep_timeouts", timeouts))
+    for _, level, kv in diagnostics(bag):
+        errors += level == 2
+        timeouts = int(kv.get("lockstep_timeouts", timeouts))
     return errors, timeouts
 
 
@@ -374,13 +367,17 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     metrics["faults"], metrics["lockstep_timeouts"] = diagnostics_of(bag)
     if "]: fault: " in sim_log.read_text():  # the run ended at the fault, maybe before /diagnostics said so
         metrics["faults"] = max(metrics["faults"], 1)
-    failed = check(metrics, maxima or {}, minima or {})
+    # a run that ended at a fault fails unless the caller set its own faults threshold
+    failed = check(metrics, {"faults": 0, **(maxima or {})}, minima or {})
     ref_curve = None
     if reference is not None:
         t_ref = np.linspace(0.0, min(float(data[-1, 0]), reference.t1 + 0.5), 400)
         ref_curve = (t_ref, np.array([reference(tk)[0] for tk in t_ref]))
+    from .records import fault_time
+
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
-             + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve)
+             + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve,
+             target=scenario.target, fault_time=fault_time(str(bag)))
     write_metrics(out / "metrics.json", {"scenario": asdict(scenario), "controller": ctl_cmd, "config": config,
                                          "metrics": metrics, "failed": failed})
     return Result(metrics, failed, out)

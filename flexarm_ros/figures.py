@@ -51,6 +51,27 @@ def run_all(t_end: float, quiet: bool, paper_basis: bool = False):
     return runs
 
 
+#: figures whose fast oscillation (the thick arm's first modes, tens of Hz) a 20 s axis draws as a solid band:
+#: an inset shows ZOOM_WINDOW s of it near the end, where the four models' phases can be told apart
+ZOOMED = (8, 9)
+ZOOM_WINDOW = 0.1
+
+
+def _zoom(zoom, ax, runs, case, col, ylabel, t_end: float) -> None:
+    """ZOOM_WINDOW s near the end of the run on the axes `zoom`, the window shaded on `ax`."""
+    t1 = 0.95 * t_end
+    t0 = t1 - ZOOM_WINDOW
+    for _, _, label, ls in MODELS:
+        cols, data, _ = runs[case, label]
+        keep = (data[:, 0] >= t0) & (data[:, 0] <= t1)
+        zoom.plot(data[keep, 0], data[keep, cols.index(col)], ls, lw=1.3, marker=".", ms=3)
+    ax.axvspan(t0, t1, color="k", alpha=0.25, zorder=3)
+    zoom.set_title(f"zoom: t = {t0:.2f} … {t1:.2f} s (shaded above), one marker per output sample", fontsize=8)
+    zoom.set_xlabel("t [s]")
+    zoom.set_ylabel(ylabel, fontsize=8)
+    zoom.grid(True, alpha=0.3)
+
+
 def rounded(x: float, digits: int = 4) -> float:
     """x to `digits` significant digits."""
     return float(f"{float(x):.{digits - 1}e}")
@@ -65,7 +86,10 @@ def plot(runs, out: Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     summary = {}
     for fig, case, col, ylabel, title in FIGS:
-        f, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+        if fig in ZOOMED:
+            f, (ax, zoom) = plt.subplots(2, 1, figsize=(6.4, 6.0), dpi=110, height_ratios=(2, 1))
+        else:
+            f, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
         for _, _, label, ls in MODELS:
             cols, data, info = runs[case, label]
             j = cols.index(col)
@@ -75,6 +99,8 @@ def plot(runs, out: Path) -> dict:
             summary.setdefault(f"fig{fig}", {})[label] = {
                 "quantity": ylabel, "peak_abs": rounded(np.abs(data[:, j]).max()), "final": rounded(data[-1, j]),
                 "fault": info["fault"]}
+        if fig in ZOOMED:
+            _zoom(zoom, ax, runs, case, col, ylabel, t_end=float(runs[case, MODELS[0][2]][1][-1, 0]))
         ax.set_xlabel("t [s]")
         ax.set_ylabel(ylabel)
         ax.set_title(f"Fig. {fig}: {title}")

@@ -49,18 +49,31 @@ def _plot(path, model, theta, sp, elbow, table, count) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import LogLocator, ScalarFormatter
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
     styles = ("-", "--", ":", "-.")
+    # colour = mode, line style = payload: two short legends instead of one entry per (mode, payload)
     for j, (mp, f) in enumerate(table.items()):
-        label = "payload as configured" if mp is None else f"payload {mp:g} kg"
         for k in range(count):
-            ax1.plot(np.degrees(elbow), f[:, k], styles[j % 4], color=f"C{k}", marker="." if elbow.size > 1 else "o",
-                     label=f"mode {k + 1}, {label}")
+            ax1.plot(np.degrees(elbow), f[:, k], styles[j % 4], color=f"C{k}", marker="." if elbow.size > 1 else "o")
     ax1.set_xlabel("elbow angle θ2 [deg]")
-    ax1.set_ylabel("frequency [Hz]")
+    ax1.set_ylabel("frequency [Hz] (log scale)")
     ax1.set_yscale("log")
+    ax1.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax1.yaxis.set_major_formatter(ScalarFormatter())
+    ax1.yaxis.set_minor_formatter(plt.NullFormatter())
+    ax1.grid(True, which="major", alpha=0.3)
     ax1.set_title("flexible modes along the elbow sweep")
-    ax1.legend(fontsize=7)
+    modes = [Line2D([], [], color=f"C{k}", lw=2) for k in range(count)]
+    first = ax1.legend(modes, [f"mode {k + 1}" for k in range(count)], fontsize=7, loc="upper left",
+                       bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, title="mode", title_fontsize=7)
+    ax1.add_artist(first)
+    loads = [Line2D([], [], color="k", ls=styles[j % 4]) for j in range(len(table))]
+    ax1.legend(loads, [f"{model.params.payload_mass:g} kg (configured)" if mp is None else f"{mp:g} kg"
+                       for mp in table], fontsize=7, loc="lower left", bbox_to_anchor=(1.01, 0.0),
+               borderaxespad=0.0, title="payload", title_fontsize=7)
     Q0 = np.concatenate([theta, np.zeros(model.n_dof - len(theta))])
     base = model.centerline(Q0, 31)
     reach = float(np.hypot(*base[-1])) or 1.0
@@ -72,8 +85,12 @@ def _plot(path, model, theta, sp, elbow, table, count) -> None:
         c = model.centerline(Q0 + probe * (0.1 * reach / d) * sp.shapes[:, k], 31)
         ax2.plot(c[:, 0], c[:, 1], label=f"mode {k + 1}: {sp.frequencies_hz[k]:.3g} Hz ({sp.kind[k]})")
     ax2.set_aspect("equal")
-    ax2.set_title("mode shapes (largest displacement 10 % of reach)")
-    ax2.legend(fontsize=7)
+    ax2.set_xlabel("x [m] (base frame)")
+    ax2.set_ylabel("y [m]")
+    ax2.grid(True, alpha=0.3)
+    ax2.set_title(f"mode shapes at θ = [{', '.join(f'{x:.3g}' for x in theta)}] rad\n"
+                  "(scaled: largest displacement 10 % of reach)", fontsize=10)
+    ax2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 

@@ -156,6 +156,46 @@ def columns(N: int) -> list[str]:
     return cols + ["tip_x", "tip_y"]
 
 
+def diagnostics(path) -> list[tuple[float, int, dict]]:
+    """[(stamp s of simulation time, level 0 OK / 1 WARN / 2 ERROR, {key: value})] of a bag's /diagnostics
+    (the sim's status, first entry of each array), in order."""
+    from rosbags.rosbag2 import Reader
+
+    ts = _typestore()
+    out = []
+    with Reader(Path(path)) as r:
+        conns = [c for c in r.connections if c.topic == "/diagnostics"]
+        if not conns:  # (rosbags reads every topic for an empty list)
+            return out
+        for k, (conn, _, raw) in enumerate(r.messages(connections=conns)):
+            msg = deserialized(ts, raw, conn, k, path)
+            st = msg.status[0]
+            level = st.level if isinstance(st.level, int) else ord(st.level)
+            out.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, level,
+                        {v.key: v.value for v in st.values}))
+    return out
+
+
+def fault_time(path: str) -> float | None:
+    """Simulation time s of a recorded run's first /diagnostics at ERROR (a fault); None for none, or a CSV."""
+    p = _bag_path(path)
+    if p is None:
+        return None
+    return next((t for t, level, _ in diagnostics(p) if level == 2), None)
+
+
+def _bag_path(path: str) -> Path | None:
+    """The bag directory a run's path names (see read_run); None for a CSV."""
+    p = Path(path)
+    if p.suffix == ".csv":
+        return None
+    if p.suffix == ".mcap" and p.is_file() and (p.parent / "metadata.yaml").exists():
+        return p.parent
+    if p.suffix == ".mcap" and not p.exists() and (p.with_suffix("") / "metadata.yaml").exists():
+        return p.with_suffix("")  # `offline --out run.mcap` wrote the bag directory run/: the name given there
+    return p
+
+
 def read_csv(path: str) -> tuple[list[str], np.ndarray]:
     with open(path, newline="", encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
@@ -164,11 +204,5 @@ def read_csv(path: str) -> tuple[list[str], np.ndarray]:
 
 def read_run(path: str) -> tuple[list[str], np.ndarray]:
     """A CSV file, or a rosbag2 directory / .mcap file (its directory), as (columns, data)."""
-    p = Path(path)
-    if p.suffix == ".csv":
-        return read_csv(path)
-    if p.suffix == ".mcap" and p.is_file() and (p.parent / "metadata.yaml").exists():
-        p = p.parent
-    elif p.suffix == ".mcap" and not p.exists() and (p.with_suffix("") / "metadata.yaml").exists():
-        p = p.with_suffix("")  # `offline --out run.mcap` wrote the bag directory run/: the name given there
-    return read_bag(str(p))
+    p = _bag_path(path)
+    return read_csv(path) if p is None else read_bag(str(p))

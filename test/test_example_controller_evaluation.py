@@ -78,9 +78,18 @@ def test_a_run_that_faults_ends_there_and_counts_the_fault(tmp_path):
     unstable = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p target:='{{target}}' "
                 "-p kp:='[-50.0, -5.0]' -p kd:='[0.0, 0.0]'")
     result = evaluate(Scenario(target=[0.6, -0.8], duration=20.0), unstable,
-                      config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path, maxima={"faults": 0})
+                      config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path)
     assert result.metrics["faults"] >= 1
-    assert result.failed and result.failed[0].startswith("faults = ")
+    assert result.failed and result.failed[0].startswith("faults = ")  # a default threshold: no --max needed
+    from flexarm_ros.records import fault_time, read_run
+
+    t_fault = fault_time(str(tmp_path / "bag"))  # where `plot` marks it and ends the axes
+    cols, data = read_run(str(tmp_path / "bag"))
+    assert t_fault is not None and data[0, 0] < t_fault <= data[-1, 0] < 20.0
+    allowed = evaluate(Scenario(target=[0.6, -0.8], duration=20.0), unstable,
+                       config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path / "allowed",
+                       maxima={"faults": 1e9})
+    assert allowed.metrics["faults"] >= 1 and allowed.failed == []
 
 
 def test_a_trajectory_scenario_is_tracked_and_the_tracking_metrics_tell_tracking_from_a_step(tmp_path):

@@ -81,3 +81,18 @@ def test_metrics_json_is_strict_json(tmp_path):
     doc = json.loads(text, parse_constant=refuse)
     assert doc["metrics"] == {"tracking_rms": None, "settling_time": None, "overshoot": 0.25}
     assert doc["nonfinite"] == {"tracking_rms": "nan", "settling_time": "inf"}
+
+
+def test_the_figures_summary_is_rounded_and_names_its_quantity(tmp_path):
+    """summary.json (tracked in docs/figures) holds 4 significant digits, so a rerun on another machine
+    does not rewrite it with last-digit float changes; each entry says what it measures."""
+    import json
+
+    assert figures.rounded(0.15777485442807845) == 0.1578 and figures.rounded(-2.0e-9 / 3) == -6.667e-10
+    assert figures.main(["--out", str(tmp_path), "--t-end", "0.3", "--quiet"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for fig, rows in summary.items():
+        for label, row in rows.items():
+            assert row["quantity"].endswith("]"), (fig, label, row)  # a unit
+            for key in ("peak_abs", "final"):
+                assert row[key] == float(f"{row[key]:.3e}"), (fig, label, key, row[key])
