@@ -19,17 +19,17 @@ os.environ["ROS_DOMAIN_ID"] = str(int(os.environ.get("FLEXARM_TEST_DOMAIN", (os.
 
 
 def thin_links(**kw):
-    from flexarm_ros.core.config import LinkParams
+    """The paper's thin arm (core.config.THIN_LINKS, the sim's per-link defaults), with `kw` on every link."""
+    from dataclasses import replace
 
-    return (LinkParams(length=8.0, area=3.84e-4, inertia=1.5e-7, **kw),
-            LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9, **kw))
+    from flexarm_ros.core.config import THIN_LINKS
+
+    return tuple(replace(lk, **kw) for lk in THIN_LINKS)
 
 
 def thick_links(**kw):
-    from flexarm_ros.core.config import LinkParams
-
-    return (LinkParams(length=0.25, area=3.84e-4, inertia=1.5e-7, **kw),
-            LinkParams(length=0.25, area=7.3e-5, inertia=8.218e-9, **kw))
+    """The paper's thick arm: the thin arm's sections on 0.25 m links (Zohoor & Kakavand 2013, Figs. 7–10)."""
+    return thin_links(length=0.25, **kw)
 
 
 @pytest.fixture

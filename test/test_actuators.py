@@ -163,9 +163,9 @@ def test_geared_rotors_add_their_reflected_inertia_with_the_stator_rotation():
 
 
 def test_actuator_errors_name_the_field_and_voltage_needs_a_motor():
-    with pytest.raises(ConfigError, match=r"actuator.resistance\[0\]: must be > 0 for a motor"):
+    with pytest.raises(ConfigError, match=r"actuator.resistance\[0\]: must be in \[1e-06, 1e\+06\] Ω, got 0.0"):
         ActuatorParams.make(1, torque_constant=0.1, resistance=0.0).validated(1)
-    with pytest.raises(ConfigError, match=r"actuator.gear_efficiency\[1\]: an efficiency is at most 1"):
+    with pytest.raises(ConfigError, match=r"actuator.gear_efficiency\[1\]: must be in \[0.001, 1\], got 1.5"):
         ActuatorParams.make(2, torque_constant=0.1, gear_efficiency=(1.0, 1.5)).validated(2)
     with pytest.raises(ConfigError, match="actuator.torque_bandwidth: need 2 values"):
         ActuatorParams.make(1).validated(2)

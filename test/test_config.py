@@ -65,3 +65,29 @@ def test_sim_help_prints_usage_and_the_parameter_table_and_exits_0(root):
                          cwd=root, timeout=60)
     assert res.returncode == 0
     assert "usage: sim" in res.stdout and "| `servo_kp` |" in res.stdout and "| `<link>.basis` |" in res.stdout
+
+
+def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
+    """A default or a range is written once, beside the core field (core.parameters); the node's
+    declarations, the per-link defaults and the simulator's servo defaults all come from it."""
+    import dataclasses
+
+    from flexarm_ros.core.chain import ChainModel
+    from flexarm_ros.core.config import THIN_LINKS, LinkParams, default_link
+    from flexarm_ros.core.parameters import metas
+    from flexarm_ros.core.simulator import SimSettings, Simulator
+    from flexarm_ros.ros.params import LINK_SPECS, SPEC, values_from_file
+
+    for f, m in metas(LinkParams).items():
+        assert (LINK_SPECS[f].low, LINK_SPECS[f].high, LINK_SPECS[f].choices) == (m.low, m.high, m.choices), f
+        if m.high is not None:  # the core refuses what the node's declaration refuses, naming the field
+            bad = dataclasses.replace(LinkParams(), **{f: type(getattr(LinkParams(), f))(m.high * 10 + 1)})
+            with pytest.raises(ConfigError, match=rf"^l1\.{f}: must be in"):
+                bad.validated("l1")
+    values = values_from_file(None, {"links": ["a", "b", "c"]})
+    for i, name in enumerate(("a", "b", "c")):
+        assert values[f"{name}.area"] == default_link(i).area == THIN_LINKS[min(i, 1)].area
+    assert values["b.inertia"] == 8.218e-9 != values["a.inertia"]  # link 2 is the thin arm's second link
+    sim = Simulator(ChainModel(ChainParams(links=THIN_LINKS)), SimSettings())
+    assert list(sim.kp) == [SPEC["servo_kp"].default] * 2 and list(sim.kd) == [SPEC["servo_kd"].default] * 2
+    assert SPEC["servo_kp"].read_only is False and SPEC["dt"].read_only is True  # Simulator.RUNTIME_SETTINGS

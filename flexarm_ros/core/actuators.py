@@ -43,23 +43,30 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .config import ConfigError, actuator_values
+from .parameters import check, param
 
 
 @dataclass(frozen=True)
 class ActuatorParams:
     """Every joint's drive; each field holds one value per joint. The defaults are an ideal torque source."""
 
-    torque_bandwidth: tuple = (0.0,)      #: f_c of the torque lag, Hz (0: none)
-    resistance: tuple = (1.0,)            #: R_m, Ω
-    torque_constant: tuple = (0.0,)       #: k_t, N m/A (0: no motor, an ideal torque source)
-    back_emf_constant: tuple = (0.0,)     #: k_m, V s/rad
-    gear_ratio: tuple = (1.0,)            #: K_g, motor turns per joint turn
-    motor_efficiency: tuple = (1.0,)      #: η_m
-    gear_efficiency: tuple = (1.0,)       #: η_g
-    rotor_inertia: tuple = (0.0,)         #: J_m, kg m², motor side (K_g² J_m at the joint)
-    voltage_limit: tuple = (0.0,)         #: |V| limit, V (0: none)
-    coulomb_friction: tuple = (0.0,)      #: τ_c at the output, N m
-    coulomb_velocity: tuple = (0.01,)     #: ω_s, rad/s, width of the linear zone of the Coulomb law
+    torque_bandwidth: tuple = param((0.0,), "first-order lag of the delivered torque (and the armature's L/R) "
+                                            "(0: none)", "Hz", 0.0, 1e6)
+    resistance: tuple = param((1.0,), "DC motor: armature resistance R_m", "Ω", 1e-6, 1e6)
+    torque_constant: tuple = param((0.0,), "DC motor: torque constant k_t (0: no motor, an ideal torque source)",
+                                   "N m/A", 0.0, 1e3)
+    back_emf_constant: tuple = param((0.0,), "DC motor: back-EMF constant k_m", "V s/rad", 0.0, 1e3)
+    gear_ratio: tuple = param((1.0,), "DC motor: gear ratio K_g, motor turns per joint turn", "", 1e-3, 1e5)
+    motor_efficiency: tuple = param((1.0,), "DC motor: efficiency η_m", "", 1e-3, 1.0)
+    gear_efficiency: tuple = param((1.0,), "DC motor: gearbox efficiency η_g", "", 1e-3, 1.0)
+    rotor_inertia: tuple = param((0.0,), "rotor inertia J_m on the motor side (K_g² J_m at the joint, in the mass "
+                                         "matrix)", "kg m²", 0.0, 1e3)
+    voltage_limit: tuple = param((0.0,), "DC motor: |V| limit of the amplifier (0: none); torque commands saturate "
+                                         "on it", "V", 0.0, 1e5)
+    coulomb_friction: tuple = param((0.0,), "Coulomb friction at the joint (viscous: <link>.joint_friction)", "N m",
+                                    0.0, 1e6)
+    coulomb_velocity: tuple = param((0.01,), "width of the Coulomb law's linear zone (raised, with a warning, to "
+                                             "what the step needs)", "rad/s", 1e-9, 1e3)
 
     @staticmethod
     def make(n_joints: int, **values) -> "ActuatorParams":
@@ -96,18 +103,9 @@ class ActuatorParams:
             if len(v) != n_joints:
                 raise ConfigError(f"{prefix}.{f.name}: need {n_joints} values (one per joint), got {len(v)}")
             for k, x in enumerate(v):
-                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0:
-                    raise ConfigError(f"{prefix}.{f.name}[{k}]: must be a finite number >= 0, got {x!r}")
-        for k in np.flatnonzero(self.motors()):
-            for name in ("resistance", "gear_ratio", "motor_efficiency", "gear_efficiency", "coulomb_velocity"):
-                if not getattr(self, name)[k] > 0:
-                    raise ConfigError(f"{prefix}.{name}[{k}]: must be > 0 for a motor (torque_constant > 0)")
-            for name in ("motor_efficiency", "gear_efficiency"):
-                if getattr(self, name)[k] > 1:
-                    raise ConfigError(f"{prefix}.{name}[{k}]: an efficiency is at most 1, got {getattr(self, name)[k]}")
-        for k, (tc, ws) in enumerate(zip(self.coulomb_friction, self.coulomb_velocity)):
-            if tc > 0 and not ws > 0:
-                raise ConfigError(f"{prefix}.coulomb_velocity[{k}]: must be > 0 with coulomb_friction")
+                check(f"{prefix}.{f.name}[{k}]", x, f.metadata["meta"])
+        # the declared ranges keep R_m, K_g, the efficiencies (≤ 1) and ω_s > 0: a motor and the Coulomb
+        # law are well defined wherever they are on
         return self
 
 

@@ -22,13 +22,11 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Mapping
 
+from .parameters import ConfigError, check_record, param
+
 THEORIES = ("euler_bernoulli", "timoshenko")
 BASES = ("eigen", "eigen+static")
 ROTARY_FORMS = ("complete", "paper")
-
-
-class ConfigError(ValueError):
-    """A configuration value is missing, of the wrong type or out of range."""
 
 
 def _check_number(name: str, value: Any, *, low: float | None = None, high: float | None = None,
@@ -59,40 +57,33 @@ class LinkParams:
     link i relative to the tip cross-section of link i−1 (or the base).
     """
 
-    length: float = 8.0              #: L, m
-    density: float = 2766.7          #: ρ, kg/m³
-    area: float = 3.84e-4            #: A, m²
-    inertia: float = 1.5e-7          #: I (second moment of area), m⁴
-    youngs_modulus: float = 68.952e9  #: E, Pa
-    poisson_ratio: float = 0.33      #: ν; shear modulus G = E / (2(1 + ν))
-    shear_factor: float = 5.0 / 6.0  #: μ (Timoshenko shear coefficient)
-    theory: str = "euler_bernoulli"  #: 'euler_bernoulli' or 'timoshenko'
-    modes: int = 2                   #: n, Galerkin shapes per field (s, v, ψ); 2 + static shapes is converged
-    basis: str = "eigen+static"      #: 'eigen+static' (adds tip-force/moment shapes) or the paper's 'eigen'
-    rotary_inertia: str = "complete"  #: Timoshenko: 'complete' ρI(ω+ψ̇)² or the paper's 'paper' ρIψ̇²
-    damping_ratio: float = 0.0       #: modal damping ratio of every clamped-link mode
-    hub_mass: float = 0.0            #: kg, point mass at the link root (the motor)
-    hub_inertia: float = 0.0         #: kg m², rotor inertia, turns with the link frame
-    tip_inertia: float = 0.0         #: kg m², rotary inertia at the tip, turns with the tip section (the next
-                                     #: joint's motor stator, a fixture); the last link's payload_inertia adds to it
-    joint_friction: float = 0.0      #: viscous joint friction, N m s/rad
+    length: float = param(8.0, "link length L", "m", 1e-4, 1e3)
+    density: float = param(2766.7, "material density ρ", "kg/m³", 1.0, 1e5)
+    area: float = param(3.84e-4, "cross-section area A", "m²", 1e-12, 10.0)
+    inertia: float = param(1.5e-7, "second moment of area I", "m⁴", 1e-24, 10.0)
+    youngs_modulus: float = param(68.952e9, "Young's modulus E (a very large E emulates a rigid link)", "Pa", 1e3, 1e18)
+    poisson_ratio: float = param(0.33, "Poisson's ratio ν (G = E/(2(1+ν)))", "", -0.999, 0.5)
+    shear_factor: float = param(5.0 / 6.0, "Timoshenko shear factor μ", "", 1e-3, 1.0)
+    theory: str = param("euler_bernoulli", "beam theory", choices=THEORIES)
+    #: Galerkin shapes per field (s, v, ψ); 2 + static shapes is converged
+    modes: int = param(2, "Galerkin shapes per field (s, v, ψ); the paper uses 3 with basis eigen", "", 1, 12)
+    basis: str = param("eigen+static", "bending basis: eigenfunctions + static tip-force/moment shapes "
+                       "(converged at 2 modes), or the paper's eigenfunctions alone", choices=BASES)
+    rotary_inertia: str = param("complete", "Timoshenko rotary inertia ρI(ω+ψ̇)² or the paper's ρIψ̇²",
+                                choices=ROTARY_FORMS)
+    damping_ratio: float = param(0.0, "modal damping ratio of every clamped-link mode", "", 0.0, 1.0)
+    hub_mass: float = param(0.0, "motor mass at the link root (a point mass)", "kg", 0.0, 1e4)
+    hub_inertia: float = param(0.0, "rotor inertia at the joint, turning with the link frame", "kg m²", 0.0, 1e4)
+    #: the last link's payload_inertia adds to it
+    tip_inertia: float = param(0.0, "rotary inertia at the link tip about the tip point, turning with the tip "
+                                    "section (the next motor's stator)", "kg m²", 0.0, 1e4)
+    joint_friction: float = param(0.0, "viscous joint friction", "N m s/rad", 0.0, 1e6)
 
     def validated(self, name: str = "link") -> "LinkParams":
-        _check_number(f"{name}.length", self.length, low=0.0, strict_low=True)
-        _check_number(f"{name}.density", self.density, low=0.0, strict_low=True)
-        _check_number(f"{name}.area", self.area, low=0.0, strict_low=True)
-        _check_number(f"{name}.inertia", self.inertia, low=0.0, strict_low=True)
-        _check_number(f"{name}.youngs_modulus", self.youngs_modulus, low=0.0, strict_low=True)
-        _check_number(f"{name}.poisson_ratio", self.poisson_ratio, low=-1.0, high=0.5, strict_low=True)
-        _check_number(f"{name}.shear_factor", self.shear_factor, low=0.0, high=1.0, strict_low=True)
-        _check_choice(f"{name}.theory", self.theory, THEORIES)
-        _check_choice(f"{name}.basis", self.basis, BASES)
-        _check_choice(f"{name}.rotary_inertia", self.rotary_inertia, ROTARY_FORMS)
-        if isinstance(self.modes, bool) or not isinstance(self.modes, int) or not 1 <= self.modes <= 12:
+        """self, or a ConfigError naming `<name>.<field>` (the ranges of the fields' declarations)."""
+        if isinstance(self.modes, bool) or not isinstance(self.modes, int):
             raise ConfigError(f"{name}.modes: must be an integer from 1 to 12, got {self.modes!r}")
-        _check_number(f"{name}.damping_ratio", self.damping_ratio, low=0.0, high=1.0)
-        for f in ("hub_mass", "hub_inertia", "tip_inertia", "joint_friction"):
-            _check_number(f"{name}.{f}", getattr(self, f), low=0.0)
+        check_record(self, name)
         return self
 
     @property
@@ -109,10 +100,11 @@ class ChainParams:
     """A planar serial chain of flexible links (the arm)."""
 
     links: tuple[LinkParams, ...] = field(default_factory=lambda: (LinkParams(),))
-    stiffening: bool = True          #: stretch/foreshortening model (u = s − h) or conventional (u = s)
-    gravity: float = 0.0             #: m/s², acts along −Y of the world frame (0: horizontal plane)
-    payload_mass: float = 0.0        #: kg, point mass at the tip of the last link
-    payload_inertia: float = 0.0     #: kg m², turns with the tip cross-section of the last link
+    stiffening: bool = param(True, "stretch/foreshortening (geometric stiffening) model; false: conventional u = s")
+    gravity: float = param(0.0, "gravity along −Y of the world frame (0: horizontal plane)", "m/s²", 0.0, 100.0)
+    payload_mass: float = param(0.0, "point mass at the tip of the last link", "kg", 0.0, 1e4)
+    payload_inertia: float = param(0.0, "rotary inertia of the payload about the tip point, turning with the last "
+                                        "link's tip section", "kg m²", 0.0, 1e4)
     #: motor rotors behind gears, one (J_m kg m², K_g) per joint or none: the rotor of joint i sits on the
     #: stator (the tip section of link i−1, or the base) and turns at ω_stator + K_g θ̇_i, so it adds
     #: ½ J_m (ω_stator + K_g θ̇_i)² (K_g² J_m on the joint, and its gyroscopic coupling); the sim fills
@@ -128,9 +120,7 @@ class ChainParams:
             link.validated(f"links[{i}]")
         if not isinstance(self.stiffening, bool):
             raise ConfigError(f"stiffening: must be true or false, got {self.stiffening!r}")
-        _check_number("gravity", self.gravity, low=0.0)
-        _check_number("payload_mass", self.payload_mass, low=0.0)
-        _check_number("payload_inertia", self.payload_inertia, low=0.0)
+        check_record(self, "")
         if self.rotors and len(self.rotors) != len(self.links):
             raise ConfigError(f"rotors: need {len(self.links)} (J_m, K_g) pairs (one per joint), got {len(self.rotors)}")
         for k, pair in enumerate(self.rotors):
@@ -146,6 +136,18 @@ class ChainParams:
 
 
 LINK_FIELDS = tuple(f.name for f in fields(LinkParams))
+
+#: The paper's thin arm (Zohoor & Kakavand 2013, after Liu & Hong 2003), base to tip: the default of a
+#: link not configured (a third and later link defaults to the last of these)
+THIN_LINKS = (
+    LinkParams(length=8.0, area=3.84e-4, inertia=1.5e-7),
+    LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9),
+)
+
+
+def default_link(index: int) -> LinkParams:
+    """The default of link `index` (0: at the base) of an arm: THIN_LINKS, the last one repeated."""
+    return THIN_LINKS[min(index, len(THIN_LINKS) - 1)]
 CHAIN_FIELDS = ("stiffening", "gravity", "payload_mass", "payload_inertia")
 
 

@@ -42,6 +42,7 @@ import numpy as np
 from .actuators import ActuatorParams, Actuators
 from .chain import ChainModel, Outputs
 from .integrators import GeneralizedAlpha, Servo, SimulationFault, StepState
+from .parameters import meta, param
 from .sensors import SensorSuite
 from .trajectories import JointTrajectory, PreparedTrajectory
 
@@ -54,18 +55,23 @@ class CommandRefused(ValueError):
 
 @dataclass
 class SimSettings:
-    dt: float = 0.001                 #: integration step, s
-    rho_inf: float = 0.8              #: generalised-α high-frequency spectral radius
-    max_iterations: int = 4           #: Newton iterations per step
-    initial_positions: tuple = ()     #: rad, one per joint (empty: zeros)
-    command_timeout: float = 0.5      #: s of simulation time; 0 disables the watchdog
-    timeout_action: str = "zero"      #: 'zero' torque or 'hold' position
-    trajectory_mode: str = "exact"    #: 'exact' (prescribed motion) or 'servo'
-    kp: tuple = (2000.0, 200.0)       #: servo proportional gains, N m/rad
-    kd: tuple = (400.0, 20.0)         #: servo derivative gains, N m s/rad
-    feedforward: bool = True          #: add rigid-body inverse-dynamics torque to the servo
-    effort_limit: tuple = ()          #: |τ| clamp per joint, N m (0 = none; empty: none anywhere)
-    divergence_limit: float = 0.5     #: tip deflection / link length that counts as divergence
+    dt: float = param(0.001, "integration step", "s", 1e-6, 0.1)
+    rho_inf: float = param(0.8, "generalised-α spectral radius at infinite frequency (1: no numerical damping)", "",
+                           0.0, 1.0)
+    max_iterations: int = param(4, "Newton iterations per step (bounds the cost of a step)", "", 1, 50)
+    initial_positions: tuple = param((), "joint angles at start and after reset", "rad", -1e3, 1e3, per_joint=0.0)
+    command_timeout: float = param(0.5, "watchdog: simulation time without a torque command (0: off)", "s",
+                                   0.0, 1e6)
+    timeout_action: str = param("zero", "watchdog action: zero torque or hold position", choices=("zero", "hold"))
+    trajectory_mode: str = param("exact", "follow trajectories exactly (prescribed motion) or through the servo",
+                                 choices=("exact", "servo"))
+    kp: tuple = param((), "servo proportional gains", "N m/rad", 0.0, 1e7, per_joint=2000.0)
+    kd: tuple = param((), "servo derivative gains", "N m s/rad", 0.0, 1e6, per_joint=400.0)
+    feedforward: bool = param(True, "add the rigid-body inverse-dynamics torque to the servo")
+    effort_limit: tuple = param((), "|τ| limit per joint (0: none); clamps torque commands and the servo", "N m",
+                                0.0, 1e9, per_joint=0.0)
+    divergence_limit: float = param(0.5, "a tip deflection above this fraction of the link length is a fault", "",
+                                    1e-3, 10.0)
     #: torque pulses at the joints, ((t_start, t_end, (τ_1 … τ_N)), …): s of simulation time and N m, added
     #: to the commanded torque while t_start ≤ t < t_end (in servo modes to the drive's feed-forward, inside
     #: its clamp); an external disturbance for controller tests; /joint_states effort includes it
@@ -73,7 +79,8 @@ class SimSettings:
     actuators: ActuatorParams | None = None  #: the joints' drives (None: ideal torque sources)
     sensors: dict = field(default_factory=dict)  #: {sensor name: NoiseParams} (empty: exact readings)
     sensor_every: dict = field(default_factory=dict)  #: {sensor name: steps between samples}
-    seed: int = 0                     #: seed of every sensor's random stream
+    seed: int = param(0, "seed of the sensor models' random streams (the same seed: the same readings; in lockstep "
+                         "bit for bit)", "", 0, 2 ** 31 - 1)
 
 
 @dataclass
@@ -95,7 +102,7 @@ class Simulator:
         self.N = N
         for name in ("kp", "kd"):
             v = getattr(settings, name)
-            if len(v) != N:
+            if v and len(v) != N:
                 raise ValueError(f"{name}: need {N} gains (one per joint), got {len(v)}")
         if settings.effort_limit and len(settings.effort_limit) != N:
             raise ValueError(f"effort_limit: need {N} values (one per joint), got {len(settings.effort_limit)}")
@@ -108,8 +115,9 @@ class Simulator:
             raise ValueError(f"trajectory_mode: must be 'exact' or 'servo', got {settings.trajectory_mode!r}")
         self.stepper = GeneralizedAlpha(model, settings.dt, settings.rho_inf, settings.max_iterations,
                                         divergence_limit=settings.divergence_limit)
-        self.kp = np.asarray(settings.kp, dtype=float)
-        self.kd = np.asarray(settings.kd, dtype=float)
+        # () : every joint at the declared default
+        self.kp = np.asarray(settings.kp or (meta(SimSettings, "kp").per_joint,) * N, dtype=float)
+        self.kd = np.asarray(settings.kd or (meta(SimSettings, "kd").per_joint,) * N, dtype=float)
         self.set_effort_limit(settings.effort_limit)
         act = settings.actuators
         if act is not None and act.active:
@@ -124,6 +132,23 @@ class Simulator:
             if tau.shape != (N,) or not b > a:
                 raise ValueError(f"disturbance[{k}]: need t_start < t_end and {N} torques, got {a}, {b}, {tau}")
         self.reset()
+
+    #: the settings a running simulator takes (the node's run-time parameters); the others need a new Simulator
+    RUNTIME_SETTINGS = ("command_timeout", "timeout_action", "trajectory_mode", "kp", "kd", "feedforward",
+                        "effort_limit")
+
+    def set_setting(self, name: str, value) -> None:
+        """Change one of RUNTIME_SETTINGS while running (validated by the caller against its declaration)."""
+        if name == "kp":
+            self.kp = np.asarray(value, dtype=float)
+        elif name == "kd":
+            self.kd = np.asarray(value, dtype=float)
+        elif name == "effort_limit":
+            self.set_effort_limit(value)
+        elif name in self.RUNTIME_SETTINGS:
+            setattr(self.settings, name, value)
+        else:
+            raise KeyError(f"{name}: not a setting that can change while the simulator runs")
 
     def set_effort_limit(self, limit) -> None:
         """|τ| limit per joint (N,), N m; 0 (or empty) means none."""

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..core import lqg
 from ..core.chain import ChainModel
-from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
+from ..core.config import ConfigError
+from .params import build_configuration, values_from_file
 from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
@@ -59,22 +60,22 @@ class LQRController(Node):
         if not p["config"]:
             raise ValueError("config: give the arm's parameter file, e.g. -p config:=config/spinup_beam.yaml")
         try:
-            file_params = parameters_from_yaml(p["config"])
-            model = ChainModel(chain_from_mapping(file_params))
+            # every value as the sim runs with this file: its defaults where the file is silent (ros.params)
+            sim_values = values_from_file(p["config"])
+            model = ChainModel(build_configuration(sim_values)[0])
         except ConfigError as exc:
             raise ValueError(f"config: {exc}") from None
         N = model.layout.n_joints
-        self.joint_names = list(file_params.get("joint_names", [f"joint{i + 1}" for i in range(N)]))
-        self.link_names = list(file_params.get("links", [f"link{i + 1}" for i in range(N)]))
+        self.joint_names = list(sim_values["joint_names"])
+        self.link_names = list(sim_values["links"])
         target = np.array(p["target"], dtype=float)
         if target.shape != (N,) or not np.all(np.isfinite(target)):
             raise ValueError(f"target: need {N} finite joint angles in rad, got {list(p['target'])}")
-        limit = list(p["effort_limit"]) if list(p["effort_limit"]) != [-1.0] else list(
-            file_params.get("effort_limit", [0.0] * N))
+        limit = list(p["effort_limit"]) if list(p["effort_limit"]) != [-1.0] else list(sim_values["effort_limit"])
         if len(limit) != N:
             raise ValueError(f"effort_limit: need {N} values (one per joint), got {limit}")
-        rate = p["publish_rate"] if p["publish_rate"] > 0 else float(file_params.get("publish_rate", 1000.0))
-        self.sensor_rate = p["sensor_rate"] if p["sensor_rate"] > 0 else float(file_params.get("sensor_rate", 100.0))
+        rate = p["publish_rate"] if p["publish_rate"] > 0 else float(sim_values["publish_rate"])
+        self.sensor_rate = p["sensor_rate"] if p["sensor_rate"] > 0 else float(sim_values["sensor_rate"])
         if p["move_time"] < 0:
             raise ValueError(f"move_time: must be >= 0 s, got {p['move_time']}")
         weights = lqg.LQGWeights(theta_max=p["theta_max"], tip_max=p["tip_max"], tip_rate_max=p["tip_rate_max"],

@@ -1,20 +1,23 @@
 """Every ROS parameter of the `sim` node, declared once: type, default, range, description.
 
-The table :data:`SIM_PARAMETERS` is the single source: the node declares from
-it, `python -m flexarm_ros.ros.params` prints the README's parameter table
-from it. Link parameters are declared per link name listed in ``links``
-(``link1.length`` …), defaulting to the paper's thin arm.
+The table :data:`SIM_PARAMETERS` is what the node declares, `sim --help` and
+`python -m flexarm_ros.ros.params` print (and scripts/readme_tables.py puts in the README). The arm's,
+the simulator's and the drives' entries are derived from the core records' declarations
+(core.parameters: default, unit, range, description written once, beside the field); the node's own
+(rates, lockstep, the action) are written here. Link parameters are declared per link name listed in
+``links`` (``link1.length`` …), defaulting per link to the paper's thin arm (core.config.default_link).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 from ..core.actuators import ActuatorParams
-from ..core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping
+from ..core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
+from ..core.parameters import Meta, metas
 from ..core.sensors import NOISE_FIELDS, NOISE_TYPES, PER_JOINT, SENSORS, NoiseParams, check_noise
-from ..core.simulator import SimSettings
+from ..core.simulator import SimSettings, Simulator
 
 
 @dataclass(frozen=True)
@@ -29,86 +32,33 @@ class Spec:
     per_joint: bool = False  #: array with one value per joint; default repeated
 
 
-#: The paper's thin arm (Zohoor & Kakavand 2013, after Liu & Hong 2003).
-THIN_LINKS = (
-    LinkParams(length=8.0, area=3.84e-4, inertia=1.5e-7),
-    LinkParams(length=8.0, area=7.3e-5, inertia=8.218e-9),
-)
+def from_meta(name: str, m: Meta, default: Any, read_only: bool = True) -> Spec:
+    """The ROS declaration of a core record's field (core.parameters): the one definition, derived."""
+    per_joint = isinstance(default, tuple)
+    if per_joint:
+        default = m.per_joint if m.per_joint is not None else default[0]
+    return Spec(name, default, m.text(), m.low, m.high, read_only, m.choices, per_joint)
 
-LINK_SPECS = {
-    "length": Spec("length", 8.0, "link length L, m", 1e-4, 1e3),
-    "density": Spec("density", 2766.7, "material density ρ, kg/m³", 1.0, 1e5),
-    "area": Spec("area", 3.84e-4, "cross-section area A, m²", 1e-12, 10.0),
-    "inertia": Spec("inertia", 1.5e-7, "second moment of area I, m⁴", 1e-24, 10.0),
-    "youngs_modulus": Spec("youngs_modulus", 68.952e9, "Young's modulus E, Pa", 1e3, 1e13),
-    "poisson_ratio": Spec("poisson_ratio", 0.33, "Poisson's ratio ν (G = E/(2(1+ν)))", -0.999, 0.5),
-    "shear_factor": Spec("shear_factor", 5.0 / 6.0, "Timoshenko shear factor μ", 1e-3, 1.0),
-    "theory": Spec("theory", "euler_bernoulli", "beam theory", choices=("euler_bernoulli", "timoshenko")),
-    "modes": Spec("modes", 2, "Galerkin shapes per field (s, v, ψ); the paper uses 3 with basis eigen", 1, 12),
-    "basis": Spec("basis", "eigen+static", "bending basis: eigenfunctions + static tip-force/moment shapes "
-                  "(converged at 2 modes), or the paper's eigenfunctions alone", choices=("eigen+static", "eigen")),
-    "rotary_inertia": Spec("rotary_inertia", "complete", "Timoshenko rotary inertia ρI(ω+ψ̇)² or the paper's ρIψ̇²",
-                           choices=("complete", "paper")),
-    "damping_ratio": Spec("damping_ratio", 0.0, "modal damping ratio of every clamped-link mode", 0.0, 1.0),
-    "hub_mass": Spec("hub_mass", 0.0, "motor mass at the link root, kg", 0.0, 1e4),
-    "hub_inertia": Spec("hub_inertia", 0.0, "rotor inertia at the joint, kg m²", 0.0, 1e4),
-    "tip_inertia": Spec("tip_inertia", 0.0, "rotary inertia at the link tip (the next motor's stator), kg m²",
-                        0.0, 1e4),
-    "joint_friction": Spec("joint_friction", 0.0, "viscous joint friction, N m s/rad", 0.0, 1e6),
-}
+
+#: <link>.<field>: LinkParams' declarations (the default shown is the first link's; default_link(i) per link)
+LINK_SPECS = {f: from_meta(f, m, getattr(default_link(0), f)) for f, m in metas(LinkParams).items()}
 assert set(LINK_SPECS) == set(LINK_FIELDS)
 
-SIM_PARAMETERS = (
-    Spec("links", ["link1", "link2"], "names of the links, base to tip; each has its own <name>.* parameters"),
-    Spec("stiffening", True, "stretch/foreshortening (geometric stiffening) model; false: conventional u = s"),
-    Spec("gravity", 0.0, "gravity along −Y of the world frame, m/s² (0: horizontal plane)", 0.0, 100.0),
-    Spec("payload_mass", 0.0, "point mass at the tip of the last link, kg", 0.0, 1e4),
-    Spec("payload_inertia", 0.0, "rotary inertia of the payload, kg m²", 0.0, 1e4),
-    Spec("joint_names", ["joint1", "joint2"], "joint names, one per link, base to tip"),
-    Spec("initial_positions", 0.0, "joint angles at start and after reset, rad", -1e3, 1e3, per_joint=True),
-    Spec("dt", 0.001, "integration step, s", 1e-6, 0.1),
-    Spec("rho_inf", 0.8, "generalised-α spectral radius at infinite frequency (1: no numerical damping)", 0.0, 1.0),
-    Spec("max_iterations", 4, "Newton iterations per step (bounds the cost of a step)", 1, 50),
-    Spec("publish_rate", 1000.0, "rate of /joint_states and /clock, Hz of simulation time", 1.0, 1e5),
-    Spec("sensor_rate", 100.0, "rate of the tip-deflection, root-wrench, end-effector, acceleration and "
-         "deflection-joint topics, Hz of simulation time", 1.0, 1e5),
-    Spec("marker_rate", 30.0, "rate of the RViz markers, Hz of simulation time (0: off)", 0.0, 1000.0),
-    Spec("diagnostics_rate", 1.0, "rate of /diagnostics, Hz of wall time", 0.1, 100.0),
-    Spec("real_time_factor", 1.0, "simulated s per wall s; 0: as fast as possible", 0.0, 1000.0),
-    Spec("thread_priority", 0, "SCHED_FIFO priority of the stepping thread in real time, as ros2_control's "
-         "controller_manager (needs CAP_SYS_NICE or an rtprio limit; refused: a warning, normal scheduling); "
-         "0: normal scheduling", 0, 99),
-    Spec("lockstep", False, "wait for the controller instead of the wall clock: after each wait point's state "
-         "the sim steps only when a command answers it (see docs/lockstep.md); real_time_factor is then unused"),
-    Spec("lockstep_period", 0.0, "lockstep: s of simulation time between wait points, a whole multiple of "
-         "1/publish_rate (0: every /joint_states sample); set it to a slower controller's period", 0.0, 10.0),
-    Spec("lockstep_timeout", 1.0, "lockstep: s of wall time to wait for an answer before lockstep_timeout_action",
-         1e-3, 3600.0),
-    Spec("lockstep_timeout_action", "hold", "lockstep: on a timeout hold the last command, apply zero torque, or "
-         "pause", choices=("hold", "zero", "pause")),
-    Spec("command_delay_steps", 0, "lockstep: apply each answer this many steps after the state it answers "
-         "(a deterministic loop delay of command_delay_steps·dt)", 0, 100000),
-    Spec("end_time", 0.0, "pause when the simulation time reaches this, s (0: run on)", 0.0, 1e9),
-    Spec("disturbance", [], "torque pulses at the joints for controller tests, groups of 2 + N values: t_start s, "
-         "t_end s, then one torque per joint, N m, added while t_start ≤ t < t_end (unset: none)"),
-    Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
-    Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
-    Spec("command_timeout", 0.5, "watchdog: s of simulation time without a torque command (0: off)", 0.0, 1e6,
-         read_only=False),
-    Spec("timeout_action", "zero", "watchdog action: zero torque or hold position", choices=("zero", "hold"),
-         read_only=False),
-    Spec("trajectory_mode", "exact", "follow trajectories exactly (prescribed motion) or through the servo",
-         choices=("exact", "servo"), read_only=False),
-    Spec("servo_kp", 2000.0, "servo proportional gains, N m/rad", 0.0, 1e7, read_only=False, per_joint=True),
-    Spec("servo_kd", 400.0, "servo derivative gains, N m s/rad", 0.0, 1e6, read_only=False, per_joint=True),
-    Spec("servo_feedforward", True, "add the rigid-body inverse-dynamics torque to the servo", read_only=False),
-    Spec("effort_limit", 0.0, "|τ| limit per joint, N m (0: none); clamps torque commands and the servo", 0.0, 1e9,
-         read_only=False, per_joint=True),
-    Spec("frame_id", "world", "frame of the pose, acceleration and markers; root link of the robot description"),
-    Spec("description_segments", 10, "rigid segments per flexible link in the robot description (URDF) and on "
-         "~/deflection_joint_states", 1, 200),
-    Spec("divergence_limit", 0.5, "a tip deflection above this fraction of the link length is a fault", 1e-3, 10.0),
-)
+#: sim parameter name → SimSettings field: the one map for start-up (build_configuration) and for run-time
+#: changes (SimNode, through Simulator.set_setting); a setting in Simulator.RUNTIME_SETTINGS can change at run time
+SETTING_OF = {"initial_positions": "initial_positions", "dt": "dt", "rho_inf": "rho_inf",
+              "max_iterations": "max_iterations", "command_timeout": "command_timeout",
+              "timeout_action": "timeout_action", "trajectory_mode": "trajectory_mode", "servo_kp": "kp",
+              "servo_kd": "kd", "servo_feedforward": "feedforward", "effort_limit": "effort_limit",
+              "divergence_limit": "divergence_limit", "seed": "seed"}
+_SETTINGS = {f.name: f for f in fields(SimSettings)}
+SETTING_SPECS = {n: from_meta(n, _SETTINGS[f].metadata["meta"], _SETTINGS[f].default,
+                              read_only=f not in Simulator.RUNTIME_SETTINGS) for n, f in SETTING_OF.items()}
+CHAIN_SPECS = {f: from_meta(f, m, next(x.default for x in fields(ChainParams) if x.name == f))
+               for f, m in metas(ChainParams).items()}
+ACTUATOR_SPECS = tuple(from_meta(f"actuator.{f}", m, getattr(ActuatorParams(), f))
+                       for f, m in metas(ActuatorParams).items())
+assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
 
 #: sensors.<sensor>.<field>: SDF <noise> names (sensors.py has the formulas)
 NOISE_DOC = {
@@ -146,26 +96,40 @@ def sensor_specs() -> tuple:
     return tuple(out)
 
 
-ACTUATOR_DOC = {
-    "torque_bandwidth": ("first-order lag of the delivered torque (and the armature's L/R), Hz (0: none)", 0.0, 1e6),
-    "resistance": ("DC motor: armature resistance R_m, Ω", 1e-6, 1e6),
-    "torque_constant": ("DC motor: torque constant k_t, N m/A (0: no motor, an ideal torque source)", 0.0, 1e3),
-    "back_emf_constant": ("DC motor: back-EMF constant k_m, V s/rad", 0.0, 1e3),
-    "gear_ratio": ("DC motor: gear ratio K_g, motor turns per joint turn", 1e-3, 1e5),
-    "motor_efficiency": ("DC motor: efficiency η_m", 1e-3, 1.0),
-    "gear_efficiency": ("DC motor: gearbox efficiency η_g", 1e-3, 1.0),
-    "rotor_inertia": ("rotor inertia J_m on the motor side, kg m² (K_g² J_m at the joint, in the mass matrix)",
-                      0.0, 1e3),
-    "voltage_limit": ("DC motor: |V| limit of the amplifier, V (0: none); torque commands saturate on it", 0.0, 1e5),
-    "coulomb_friction": ("Coulomb friction at the joint, N m (viscous: <link>.joint_friction)", 0.0, 1e6),
-    "coulomb_velocity": ("width of the Coulomb law's linear zone, rad/s (raised, with a warning, to what the step "
-                         "needs)", 1e-9, 1e3),
-}
-ACTUATOR_SPECS = tuple(Spec(f"actuator.{f}", ActuatorParams.__dataclass_fields__[f].default[0], doc, lo, hi,
-                            per_joint=True) for f, (doc, lo, hi) in ACTUATOR_DOC.items())
-assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
-
-SIM_PARAMETERS = SIM_PARAMETERS + (
+#: every parameter of the node: the arm's (ChainParams), the simulator's (SimSettings), the drives'
+#: (ActuatorParams) and the sensors' (NoiseParams) derived from the core's declarations, the node's own here
+SIM_PARAMETERS = (
+    Spec("links", ["link1", "link2"], "names of the links, base to tip; each has its own <name>.* parameters"),
+    *CHAIN_SPECS.values(),
+    Spec("joint_names", ["joint1", "joint2"], "joint names, one per link, base to tip"),
+    *SETTING_SPECS.values(),
+    Spec("publish_rate", 1000.0, "rate of /joint_states and /clock, Hz of simulation time", 1.0, 1e5),
+    Spec("sensor_rate", 100.0, "rate of the tip-deflection, root-wrench, end-effector, acceleration and "
+         "deflection-joint topics, Hz of simulation time", 1.0, 1e5),
+    Spec("marker_rate", 30.0, "rate of the RViz markers, Hz of simulation time (0: off)", 0.0, 1000.0),
+    Spec("diagnostics_rate", 1.0, "rate of /diagnostics, Hz of wall time", 0.1, 100.0),
+    Spec("real_time_factor", 1.0, "simulated s per wall s; 0: as fast as possible", 0.0, 1000.0),
+    Spec("thread_priority", 0, "SCHED_FIFO priority of the stepping thread in real time, as ros2_control's "
+         "controller_manager (needs CAP_SYS_NICE or an rtprio limit; refused: a warning, normal scheduling); "
+         "0: normal scheduling", 0, 99),
+    Spec("lockstep", False, "wait for the controller instead of the wall clock: after each wait point's state "
+         "the sim steps only when a command answers it (see docs/lockstep.md); real_time_factor is then unused"),
+    Spec("lockstep_period", 0.0, "lockstep: s of simulation time between wait points, a whole multiple of "
+         "1/publish_rate (0: every /joint_states sample); set it to a slower controller's period", 0.0, 10.0),
+    Spec("lockstep_timeout", 1.0, "lockstep: s of wall time to wait for an answer before lockstep_timeout_action",
+         1e-3, 3600.0),
+    Spec("lockstep_timeout_action", "hold", "lockstep: on a timeout hold the last command, apply zero torque, or "
+         "pause", choices=("hold", "zero", "pause")),
+    Spec("command_delay_steps", 0, "lockstep: apply each answer this many steps after the state it answers "
+         "(a deterministic loop delay of command_delay_steps·dt)", 0, 100000),
+    Spec("end_time", 0.0, "pause when the simulation time reaches this, s (0: run on)", 0.0, 1e9),
+    Spec("disturbance", [], "torque pulses at the joints for controller tests, groups of 2 + N values: t_start s, "
+         "t_end s, then one torque per joint, N m, added while t_start ≤ t < t_end (unset: none)"),
+    Spec("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the simulation time"),
+    Spec("start_paused", False, "start paused (step with ~/step, resume with ~/pause false)"),
+    Spec("frame_id", "world", "frame of the pose, acceleration and markers; root link of the robot description"),
+    Spec("description_segments", 10, "rigid segments per flexible link in the robot description (URDF) and on "
+         "~/deflection_joint_states", 1, 200),
     Spec("action_monitor_rate", 20.0, "FollowJointTrajectory: feedback and goal-status rate, Hz of wall time "
          "(JTC's action_monitor_rate)", 0.1, 1000.0),
     Spec("allow_partial_joints_goal", False, "FollowJointTrajectory: accept goals naming some joints only (the "
@@ -180,8 +144,6 @@ SIM_PARAMETERS = SIM_PARAMETERS + (
          "counts as stopped at the goal, rad/s (JTC's default 0.01; the tip may still vibrate)", 0.0, 1e3),
     Spec("constraints.goal_time", 0.0, "FollowJointTrajectory: default time past the end to meet the goal "
          "tolerances, s (0: wait for ever)", 0.0, 1e6),
-    Spec("seed", 0, "seed of the sensor models' random streams (the same seed: the same readings; in lockstep "
-         "bit for bit)", 0, 2 ** 31 - 1),
     Spec("publish_ground_truth", True, "while any sensor model is on, publish the exact values too, under "
          "~/ground_truth/ (joint_states, <link>/tip_deflection, <link>/root_wrench, end_effector_pose, "
          "tip_acceleration)"),
@@ -214,16 +176,11 @@ def check_value(spec: Spec, value: Any, n_joints: int) -> None:
             raise ConfigError(f"{where}: must be in [{spec.low:g}, {spec.high:g}], got {v!r}")
 
 
-def default_link(index: int) -> LinkParams:
-    return THIN_LINKS[min(index, len(THIN_LINKS) - 1)]
-
-
 def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSettings, dict[str, Any]]:
     """(ChainParams, SimSettings, node-level settings) from flat parameter values; ConfigError names the field."""
     links = list(values["links"])
     data: dict[str, Any] = {"links": links}
-    for k in ("stiffening", "gravity", "payload_mass", "payload_inertia", "actuator.rotor_inertia",
-              "actuator.gear_ratio"):
+    for k in (*CHAIN_SPECS, "actuator.rotor_inertia", "actuator.gear_ratio"):
         data[k] = values[k]
     for name in links:
         data[name] = {f: values[f"{name}.{f}"] for f in LINK_FIELDS}
@@ -239,16 +196,12 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
     dt = values["dt"]
     every = {"joint_states": steps_per(values, "publish_rate", dt), "sensors": steps_per(values, "sensor_rate", dt),
              "markers": max(1, round(1.0 / (values["marker_rate"] * dt))) if values["marker_rate"] > 0 else 0}
-    settings = SimSettings(dt=dt, rho_inf=values["rho_inf"], max_iterations=values["max_iterations"],
-                           initial_positions=tuple(values["initial_positions"]),
-                           command_timeout=values["command_timeout"], timeout_action=values["timeout_action"],
-                           trajectory_mode=values["trajectory_mode"], kp=tuple(values["servo_kp"]),
-                           kd=tuple(values["servo_kd"]), feedforward=values["servo_feedforward"],
-                           effort_limit=tuple(values["effort_limit"]), divergence_limit=values["divergence_limit"],
+    settings = SimSettings(**{f: tuple(values[n]) if SETTING_SPECS[n].per_joint else values[n]
+                              for n, f in SETTING_OF.items()},
                            disturbance=disturbance_pulses(values.get("disturbance") or [], N),
                            actuators=ActuatorParams(**{f: tuple(float(x) for x in values[f"actuator.{f}"])
                                                        for f in ActuatorParams.__dataclass_fields__}).validated(N),
-                           sensors=sensor_models(values, N), seed=values["seed"],
+                           sensors=sensor_models(values, N),
                            sensor_every={name: every["joint_states"] if name in ("joint_position", "joint_velocity")
                                          else every["sensors"] for name in SENSORS})
     every["lockstep"] = every["joint_states"]
@@ -360,21 +313,29 @@ def flat_parameters(tree: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def markdown_table() -> str:
+    """The parameter tables of `sim --help` and the README (a | inside a cell escaped)."""
     rows = ["| parameter | type | default | range / choices | read-only | description |",
             "|---|---|---|---|---|---|"]
 
-    def row(name, s):
+    def cell(text) -> str:
+        return str(text).replace("|", "\\|")
+
+    def row(name, s, default=None):
         rng = " / ".join(s.choices) if s.choices else (f"[{s.low:g}, {s.high:g}]" if s.low is not None else "")
-        default = s.default if not s.per_joint else f"{s.default} per joint"
+        if default is None:
+            default = f"`{s.default}`" if not s.per_joint else f"`{s.default}` per joint"
         rows.append(f"| `{name}` | {type(s.default).__name__}{'[]' if s.per_joint or isinstance(s.default, list) else ''} "
-                    f"| `{default}` | {rng} | {'yes' if s.read_only else 'no'} | {s.description} |")
+                    f"| {default} | {rng} | {'yes' if s.read_only else 'no'} | {cell(s.description)} |")
 
     for s in SIM_PARAMETERS:
         if not s.name.startswith("sensors."):
             row(s.name, s)
     for f, s in LINK_SPECS.items():
-        row(f"<link>.{f}", s)
-    rows += ["", "Sensor models (off by default), `sensors.<sensor>.<field>` for each sensor: "
+        first, second = getattr(default_link(0), f), getattr(default_link(1), f)
+        row(f"<link>.{f}", s, None if first == second else f"`{first}` (first link), `{second}` (second and later)")
+    rows += ["", "Link defaults are the paper's thin arm, per link (core.config.THIN_LINKS); a parameter file sets "
+             "every link's own.", "",
+             "Sensor models (off by default), `sensors.<sensor>.<field>` for each sensor: "
              + "; ".join(f"`{n}` ({c}, {u})" for n, (c, u) in SENSORS.items())
              + f". The {', '.join(PER_JOINT)} fields take one value per joint, the others one value.", "",
              "| field | type | default | range / choices | description |", "|---|---|---|---|---|"]
@@ -382,7 +343,8 @@ def markdown_table() -> str:
         s = SPEC[f"sensors.joint_position.{f}"]
         rng = " / ".join(s.choices) if s.choices else f"[{s.low:g}, {s.high:g}]"
         rows.append(f"| `{f}` | {type(s.default).__name__} | `{s.default}` | {rng} | "
-                    f"{NOISE_DOC[f].format(unit='sensor unit')}{' (joint_position only)' if f == 'counts_per_revolution' else ''} |")
+                    f"{cell(NOISE_DOC[f].format(unit='sensor unit'))}"
+                    f"{' (joint_position only)' if f == 'counts_per_revolution' else ''} |")
     return "\n".join(rows)
 
 

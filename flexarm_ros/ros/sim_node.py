@@ -46,7 +46,7 @@ import numpy as np
 
 from ..core import kernel
 from ..core.chain import ChainModel
-from ..core.config import ConfigError
+from ..core.config import ConfigError, default_link
 from ..core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
 from ..core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
@@ -55,7 +55,7 @@ from .description import ArmDescription
 from .direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
-from .params import LINK_SPECS, SIM_PARAMETERS, SPEC, build_configuration, check_value, default_link
+from .params import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, build_configuration, check_value
 from .publishers import LEVELS, SimPublishers, stamp_ns
 
 import rclpy  # noqa: E402  (after ensure_loopback is importable)
@@ -262,24 +262,11 @@ class SimNode(Node):
                 check_value(spec, p.value, self.N)
         except (ConfigError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=bounded(str(exc)))
-        s = self.sim.settings
         with self.lock:
             for p in params:
-                name, v = p.name, p.value
-                if name == "command_timeout":
-                    s.command_timeout = v
-                elif name == "timeout_action":
-                    s.timeout_action = v
-                elif name == "trajectory_mode":
-                    s.trajectory_mode = v
-                elif name == "servo_kp":
-                    self.sim.kp = np.asarray(v, dtype=float)
-                elif name == "servo_kd":
-                    self.sim.kd = np.asarray(v, dtype=float)
-                elif name == "servo_feedforward":
-                    s.feedforward = v
-                elif name == "effort_limit":
-                    self.sim.set_effort_limit(v)
+                setting = SETTING_OF.get(p.name)
+                if setting in Simulator.RUNTIME_SETTINGS:
+                    self.sim.set_setting(setting, p.value)
         return SetParametersResult(successful=True)
 
     def _guard_parameter_services(self) -> None:
