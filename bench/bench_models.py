@@ -26,7 +26,7 @@ from flexarm_ros.core.actuators import ActuatorParams  # noqa: E402
 from flexarm_ros.core.chain import ChainModel  # noqa: E402
 from flexarm_ros.core.config import parameters_from_yaml  # noqa: E402
 from flexarm_ros.core.simulator import Simulator  # noqa: E402
-from flexarm_ros.ros.params import build_configuration, flat_parameters, values_from_file  # noqa: E402
+from flexarm_ros.ros.sim.params import build_configuration, flat_parameters, values_from_file  # noqa: E402
 
 
 def settings_for(case: str):

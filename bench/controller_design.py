@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     from machine import machine
 
     from flexarm_ros.evaluate import METRICS, Scenario, evaluate
-    from flexarm_ros.records import read_run
+    from flexarm_ros.runs.run_data import read_run
 
     import yaml
 

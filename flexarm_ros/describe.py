@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     from .core.config import ConfigError
     from .offline import default_config
     from .ros.description import ArmDescription
-    from .ros.params import build_configuration, values_from_file
+    from .ros.sim.params import build_configuration, values_from_file
 
     try:
         values = values_from_file(args.config or default_config())

@@ -11,9 +11,9 @@ stamp where the sim publishes them. Parameters (-p name:=value):
 
 
 def main(args=None) -> int:
-    from .controller_cli import main as run
+    from .cli.controllers import main as run
 
-    return run(USAGE, "flexarm_ros.ros.lqr_controller_node", args)
+    return run(USAGE, "flexarm_ros.ros.controllers.lqr", args)
 
 
 if __name__ == "__main__":

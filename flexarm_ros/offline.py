@@ -19,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import records
+from .runs import run_data as records
 from .core.chain import ChainModel
 from .core.config import ChainParams, ConfigError, load_yaml
 from .core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
 from .core.trajectories import paper_maneuver, spinup_maneuver
-from .ros.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
+from .ros.sim.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
 
 #: the default step resolves the manoeuvre, not the arm's size: T_s / STEPS_PER_TS, and at most
 #: SPIN_ANGLE_PER_STEP rad of the final spin per step (the outer link's forced oscillation at ω_s);

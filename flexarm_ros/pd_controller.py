@@ -10,9 +10,9 @@ time, and in lockstep each state gets exactly one answer). Parameters (-p name:=
 
 
 def main(args=None) -> int:
-    from .controller_cli import main as run
+    from .cli.controllers import main as run
 
-    return run(USAGE, "flexarm_ros.ros.pd_controller_node", args)
+    return run(USAGE, "flexarm_ros.ros.controllers.pd", args)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ run time (ros2 param set /flexarm_sim servo_kp "[300.0, 30.0]"):
 
 
 def main(args=None) -> int:
-    from .ros_argv import refuse_unknown, split
+    from .cli.ros_argv import refuse_unknown, split
 
     argv = sys.argv[1:] if args is None else list(args)
     code = refuse_unknown("sim", USAGE, argv)
@@ -18,12 +18,12 @@ def main(args=None) -> int:
         return code
     ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
-        from .ros.params import markdown_table
+        from .ros.sim.params import markdown_table
 
         print(USAGE)
         print(markdown_table())
         return 0
-    from .ros.sim_node import main as run
+    from .ros.sim.node import main as run
 
     return run(args)
 

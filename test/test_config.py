@@ -76,7 +76,7 @@ def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
     from flexarm_ros.core.config import THIN_LINKS, LinkParams, default_link
     from flexarm_ros.core.parameters import metas
     from flexarm_ros.core.simulator import SimSettings, Simulator
-    from flexarm_ros.ros.params import LINK_SPECS, SPEC, values_from_file
+    from flexarm_ros.ros.sim.params import LINK_SPECS, SPEC, values_from_file
 
     for f, m in metas(LinkParams).items():
         assert (LINK_SPECS[f].low, LINK_SPECS[f].high, LINK_SPECS[f].choices) == (m.low, m.high, m.choices), f

@@ -11,7 +11,7 @@ import yaml
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.simulator import SimSettings, Simulator
 from flexarm_ros.ros.description import ArmDescription
-from flexarm_ros.ros.params import SPEC, build_configuration, values_from_file
+from flexarm_ros.ros.sim.params import SPEC, build_configuration, values_from_file
 
 yourdfpy = pytest.importorskip("yourdfpy")
 
@@ -88,7 +88,7 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
     assert args["config"] == "$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
     assert "config/thin_arm.yaml" in files and "rviz/flexarm.rviz" in files
     rsp_documented = {"robot_description", "use_sim_time", "publish_frequency", "frame_prefix", "ignore_timestamp"}
-    from flexarm_ros.ros.pd_controller_node import PARAMETERS as PD_PARAMETERS
+    from flexarm_ros.ros.controllers.pd import PARAMETERS as PD_PARAMETERS
 
     pd_declared = {name for name, _, _ in PD_PARAMETERS}
     package_xml = (root / "package.xml").read_text()
@@ -122,7 +122,7 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
 
 
 def test_rviz_config_parses_and_names_topics_the_node_publishes(root):
-    from flexarm_ros.ros.publishers import topic_names
+    from flexarm_ros.ros.sim.publishers import topic_names
 
     cfg = yaml.safe_load((root / "rviz" / "flexarm.rviz").read_text())
     vm = cfg["Visualization Manager"]

@@ -49,7 +49,7 @@ def test_a_node_refuses_what_is_not_its_own_before_ros_args(name, argv, named):
 
 
 def test_ros_argv_split_keeps_what_follows_a_closing_double_dash_ours():
-    from flexarm_ros.ros_argv import split
+    from flexarm_ros.cli.ros_argv import split
 
     assert split(["-h", "--ros-args", "-p", "a:=1", "--", "x"]) == (["-h", "x"], ["--ros-args", "-p", "a:=1", "--"])
     assert split(["--ros-args", "--params-file", "f.yaml"]) == ([], ["--ros-args", "--params-file", "f.yaml"])

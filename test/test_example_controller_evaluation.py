@@ -10,7 +10,8 @@ import sys
 
 import pytest
 
-from flexarm_ros.evaluate import Scenario, evaluate, run_metrics
+from flexarm_ros.evaluate import Scenario, evaluate
+from flexarm_ros.runs.metrics import run_metrics
 
 from conftest import ROOT
 
@@ -55,7 +56,7 @@ def test_the_metrics_against_a_closed_form_response():
     e^(−πζ/√(1−ζ²)) and the 10–90 % rise time, computed from the samples."""
     import numpy as np
 
-    from flexarm_ros.records import columns
+    from flexarm_ros.runs.run_data import columns
 
     zeta, wn = 0.3, 10.0
     wd = wn * math.sqrt(1 - zeta ** 2)
@@ -81,7 +82,7 @@ def test_a_run_that_faults_ends_there_and_counts_the_fault(tmp_path):
                       config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path)
     assert result.metrics["faults"] >= 1
     assert result.failed and result.failed[0].startswith("faults = ")  # a default threshold: no --max needed
-    from flexarm_ros.records import fault_time, read_run
+    from flexarm_ros.runs.run_data import fault_time, read_run
 
     t_fault = fault_time(str(tmp_path / "bag"))  # where `plot` marks it and ends the axes
     cols, data = read_run(str(tmp_path / "bag"))
@@ -113,7 +114,7 @@ def test_tracking_metrics_against_a_known_deviation():
     """θ = θ_ref + 0.01 sin(2π t) on [0, 2] s (whole periods): RMS 0.01/√2, peak 0.01; nan without a reference."""
     import numpy as np
 
-    from flexarm_ros.records import columns
+    from flexarm_ros.runs.run_data import columns
 
     sc = Scenario(trajectory=TRAJECTORY, duration=3.0)
     ref = sc.reference(np.zeros(2), np.zeros(2))
@@ -150,7 +151,7 @@ def test_a_sample_that_does_not_decode_as_its_type_is_named(tmp_path):
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    from flexarm_ros.evaluate import diagnostics_of
+    from flexarm_ros.ros.evaluation import diagnostics_of
 
     ts = get_typestore(Stores.ROS2_JAZZY)
     bag = tmp_path / "bag"

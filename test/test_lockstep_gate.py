@@ -1,4 +1,4 @@
-"""The lockstep matching rules (flexarm_ros.ros.lockstep.LockstepGate) with a scripted inbox: no DDS, no timing.
+"""The lockstep matching rules (flexarm_ros.ros.sim.lockstep.LockstepGate) with a scripted inbox: no DDS, no timing.
 
 A fake wall clock drives the reception times, so each rule is checked exactly: a stamped command
 answers when stamped at or after the state, a stampless one when received after the gate opened;
@@ -6,7 +6,7 @@ stale ones are dropped and counted; answers wait command_delay_steps in the dela
 """
 import pytest
 
-from flexarm_ros.ros.lockstep import LockstepGate
+from flexarm_ros.ros.sim.lockstep import LockstepGate
 
 
 class ScriptedInbox:

@@ -68,7 +68,7 @@ def test_metrics_json_is_strict_json(tmp_path):
     import json
     import math
 
-    from flexarm_ros.evaluate import write_metrics
+    from flexarm_ros.runs.metrics import write_metrics
 
     path = tmp_path / "metrics.json"
     write_metrics(path, {"metrics": {"tracking_rms": math.nan, "settling_time": math.inf, "overshoot": 0.25},

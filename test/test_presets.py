@@ -9,7 +9,7 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.linear import frequencies
 from flexarm_ros.core.simulator import Simulator
-from flexarm_ros.ros.params import build_configuration, values_from_file
+from flexarm_ros.ros.sim.params import build_configuration, values_from_file
 from conftest import ROOT
 
 PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link", "deluca_siciliano_two_link")

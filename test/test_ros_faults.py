@@ -203,7 +203,7 @@ def test_thread_priority_puts_the_stepping_thread_at_sched_fifo_in_real_time_onl
 
 
 def test_a_refused_priority_is_reported_not_raised():
-    from flexarm_ros.ros.loop import set_fifo_priority
+    from flexarm_ros.ros.sim.loop import set_fifo_priority
 
     def refuse(*_):
         raise PermissionError(1, "Operation not permitted")

@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 
-from flexarm_ros import records
+from flexarm_ros.runs import run_data as records
 from flexarm_ros.ros import recorder
 
 from rosutil import ROOT, Probe, SimProcess, stamp_s, wait_for_line

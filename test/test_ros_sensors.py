@@ -135,7 +135,7 @@ def test_a_bad_sensor_or_actuator_parameter_stops_the_start_with_its_name(param,
 
 def test_the_rotary_flexible_link_preset_runs_on_voltages_with_its_encoder(probe):
     """The Quanser preset as the node reads it: motor on, encoder counts; the truth equals the core's run."""
-    from flexarm_ros.ros.params import build_configuration, values_from_file
+    from flexarm_ros.ros.sim.params import build_configuration, values_from_file
 
     preset = THICK.parent / "quanser_rotary_flexible_link.yaml"
     got, truth, _ = lockstep_run(probe, {"sensors.joint_position.latency_steps": 0}, topic="voltage_commands",

@@ -1,7 +1,7 @@
 """Every ROS parameter of the `sim` node, declared once: type, default, range, description.
 
 The table :data:`SIM_PARAMETERS` is what the node declares, `sim --help` and
-`python -m flexarm_ros.ros.params` print (and scripts/readme_tables.py puts in the README). The arm's,
+`python -m flexarm_ros.ros.sim.params` print (and scripts/readme_tables.py puts in the README). The arm's,
 the simulator's and the drives' entries are derived from the core records' declarations
 (core.parameters: default, unit, range, description written once, beside the field); the node's own
 (rates, lockstep, the action) are written here. Link parameters are declared per link name listed in
@@ -13,11 +13,11 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from ..core.actuators import ActuatorParams
-from ..core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
-from ..core.parameters import Meta, metas
-from ..core.sensors import NOISE_FIELDS, NOISE_TYPES, PER_JOINT, SENSORS, NoiseParams, check_noise
-from ..core.simulator import SimSettings, Simulator
+from ...core.actuators import ActuatorParams
+from ...core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
+from ...core.parameters import Meta, metas
+from ...core.sensors import NOISE_FIELDS, NOISE_TYPES, PER_JOINT, SENSORS, NoiseParams, check_noise
+from ...core.simulator import SimSettings, Simulator
 
 
 @dataclass(frozen=True)
@@ -274,7 +274,7 @@ def values_from_file(path: str | None, overrides: dict[str, Any] | None = None) 
     Used by `describe`, so that the robot description is built from exactly the configuration the
     node runs; ConfigError names an unknown key.
     """
-    from ..core.config import parameters_from_yaml
+    from ...core.config import parameters_from_yaml
 
     given: dict[str, Any] = {}
     if path:

@@ -21,9 +21,10 @@ import sys
 
 import numpy as np
 
-from ..core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
-from .commands import CommandError, parse_trajectory
-from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
+from ...core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
+from ..sim.commands import CommandError, parse_trajectory
+from ..direct import DirectReader, NeverExecuted
+from .base import CommandLink, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node

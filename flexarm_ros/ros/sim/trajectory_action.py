@@ -37,9 +37,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from ..core.goals import INVALID_GOAL, GoalError, GoalMonitor, Tolerances, goal_tolerances
-from ..core.simulator import CommandRefused
-from ..core.trajectories import PreparedTrajectory, TrajectoryError
+from ...core.goals import INVALID_GOAL, GoalError, GoalMonitor, Tolerances, goal_tolerances
+from ...core.simulator import CommandRefused
+from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from .publishers import set_stamp
 

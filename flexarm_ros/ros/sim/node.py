@@ -44,15 +44,15 @@ import time
 
 import numpy as np
 
-from ..core import kernel
-from ..core.chain import ChainModel
-from ..core.config import ConfigError, default_link
-from ..core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
-from ..core.trajectories import PreparedTrajectory, TrajectoryError
+from ...core import kernel
+from ...core.chain import ChainModel
+from ...core.config import ConfigError, default_link
+from ...core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
+from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
-from .dds import ensure_loopback
-from .description import ArmDescription
-from .direct import NeverExecuted
+from ..dds import ensure_loopback
+from ..description import ArmDescription
+from ..direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
 from .params import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, build_configuration, check_value
@@ -181,7 +181,7 @@ class SimNode(Node):
             self.get_logger().warning(f"no ~/follow_joint_trajectory: control_msgs is not importable ({exc}); "
                                       "scripts/setup.sh builds it, a ROS install has ros-jazzy-control-msgs")
             return None
-        from ..core.goals import Tolerances
+        from ...core.goals import Tolerances
 
         defaults = Tolerances.defaults(self.N, np.asarray(cfg["constraints.trajectory"]),
                                        np.asarray(cfg["constraints.goal"]),

@@ -16,11 +16,12 @@ import time
 
 import numpy as np
 
-from ..core import lqg
-from ..core.chain import ChainModel
-from ..core.config import ConfigError
-from .params import build_configuration, values_from_file
-from .direct import CommandLink, DirectReader, NeverExecuted, declare_all, joint_sample, run_controller
+from ...core import lqg
+from ...core.chain import ChainModel
+from ...core.config import ConfigError
+from ..sim.params import build_configuration, values_from_file
+from ..direct import DirectReader, NeverExecuted
+from .base import CommandLink, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node

@@ -31,7 +31,7 @@ from collections import deque
 
 import numpy as np
 
-from .direct import DirectReader
+from ..direct import DirectReader
 
 
 class LockstepGate:

@@ -1,0 +1,2 @@
+"""Processes and ROS domains for whatever runs the simulator from outside: evaluate, the tests, the
+benchmarks (and sweeps). No rclpy: a child process brings its own."""

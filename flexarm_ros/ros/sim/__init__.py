@@ -1,0 +1,1 @@
+"""flexarm_ros.ros.sim."""
