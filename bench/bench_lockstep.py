@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "test"))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
+from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
 # its own domain (the echo child of the floor run shares its parent's)

@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "test"))
 
-from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
+from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
 if "--as" not in sys.argv:  # the baseline recorder it starts inherits the bench's domain

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "test"))
 
-from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
+from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
 os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run

@@ -21,7 +21,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     from .core.chain import ChainModel
     from .core.config import ConfigError
-    from .offline import default_config
+    from .runs.offline import default_config
     from .ros.description import ArmDescription
     from .ros.sim.params import build_configuration, values_from_file
 

@@ -33,9 +33,12 @@ import argparse
 import sys
 
 from .core.config import assignments
-from .runs.metrics import METRICS, limits, run_metrics, table  # noqa: F401  (run_metrics: the API, see above)
-from .runs.scenario import Scenario  # noqa: F401  (the API)
-from .ros.evaluation import Result, evaluate  # noqa: F401  (the API; rclpy loads only once a run starts)
+from .runs.metrics import METRICS, limits, run_metrics, table
+from .runs.scenario import Scenario
+from .ros.evaluation import Result, evaluate  # rclpy loads only once a run starts
+
+#: the Python API (see above): a scenario, a run, its metrics
+__all__ = ["METRICS", "Result", "Scenario", "evaluate", "main", "run_metrics"]
 
 
 def main(argv=None) -> int:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import offline
+from .runs.offline import OfflineOptions, default_config, run
 
 MODELS = [("euler_bernoulli", "on", "EB stiffened", "-"), ("euler_bernoulli", "off", "EB un-stiffened", "--"),
           ("timoshenko", "on", "Timoshenko stiffened", "-."), ("timoshenko", "off", "Timoshenko un-stiffened", ":")]
@@ -34,17 +34,15 @@ FIGS = [  # (figure, case, column, ylabel, title)
 
 
 def config_path(case: str) -> str:
-    return str(Path(offline.default_config()).with_name(f"{case}_arm.yaml"))
+    return str(Path(default_config()).with_name(f"{case}_arm.yaml"))
 
 
 def run_all(t_end: float, quiet: bool, paper_basis: bool = False):
     runs = {}
     for case in ("thin", "thick"):
         for theory, stiff, label, _ in MODELS:
-            args = offline.build_parser().parse_args(
-                ["--config", config_path(case), "--theory", theory, "--stiffening", stiff,
-                 "--t-end", str(t_end), "--quiet", "--no-estimate"] + (["--paper-basis"] if paper_basis else []))
-            cols, data, info = offline.run(args)
+            cols, data, info = run(OfflineOptions(config=config_path(case), theory=theory, stiffening=stiff,
+                                                  t_end=t_end, no_estimate=True, paper_basis=paper_basis))
             runs[case, label] = (cols, data, info)
             if not quiet:
                 print(f"{case:5s} {label:24s} {info['wall_s']:.2f} s wall", file=sys.stderr)

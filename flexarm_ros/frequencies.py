@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.config import ConfigError
-from .linearize import add_arm_arguments, load_arm, load_drives
+from .cli.arms import add_arm_arguments, load_arm, load_drives
 
 
 def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):

@@ -10,41 +10,14 @@ transverse tip deflection of link i in its own body frame); root_moment<i>
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
-from .runs import run_data as records
-from .core.chain import ChainModel
-from .core.config import ChainParams, ConfigError, load_yaml
-from .core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
-from .core.trajectories import paper_maneuver, spinup_maneuver
-from .ros.sim.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
-
-#: the default step resolves the manoeuvre, not the arm's size: T_s / STEPS_PER_TS, and at most
-#: SPIN_ANGLE_PER_STEP rad of the final spin per step (the outer link's forced oscillation at ω_s);
-#: on the paper's cases that is 10 ms (thin, ω_s = 1) and 5 ms (thick, ω_s = 100), 1 % of peak (bench/),
-#: and it scales with the manoeuvre: T_s = 0.15 s, ω_s = 10⁴ rad/s gets 50 µs
-STEPS_PER_TS = 1500
-SPIN_ANGLE_PER_STEP = 0.5
-#: a step-doubling error estimate above this fraction of the peak is warned about
-WARN_ERROR = 0.01
-#: without --dt the step is halved until the estimate is below this: a third of the 1 % claim, since on
-#: a fast manoeuvre (thick arm, T_s = 0.15 s) the estimate read 1.2 % where the error was 4 % (the link
-#: modes it rings are not yet in the asymptotic regime)
-TARGET_ERROR = 0.003
-MAX_HALVINGS = 6
-
-
-def default_dt(Ts: float, omega_s: float) -> float:
-    """Fixed step for a manoeuvre of time scale T_s (s) and final spin rate ω_s (rad/s), s."""
-    return min(Ts / STEPS_PER_TS, SPIN_ANGLE_PER_STEP / max(abs(omega_s), 1e-12))
-
+from .core.config import ConfigError
+from .runs import run_data
+from .runs.offline import (SPIN_ANGLE_PER_STEP, STEPS_PER_TS, TARGET_ERROR, WARN_ERROR, OfflineOptions,
+                           default_config, run, write_csv)
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="offline", description=__doc__.split("\n\n")[0])
@@ -76,164 +49,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def configure(args) -> ChainParams:
-    chain = load_yaml(args.config) if args.config else load_yaml(default_config())
-    changes = {}
-    if args.theory:
-        changes["theory"] = args.theory
-    if args.modes is not None:
-        changes["modes"] = args.modes
-    if args.basis:
-        changes["basis"] = args.basis
-    if getattr(args, "paper_basis", False):
-        changes.update(basis="eigen", modes=3)
-    if changes:
-        chain = chain.with_links(**changes)
-    if args.stiffening:
-        chain = replace(chain, stiffening=args.stiffening == "on").validated()
-    return chain
-
-
-def default_config() -> str:
-    from pathlib import Path
-
-    here = Path(__file__).resolve().parent
-    # source tree, then an install prefix (<prefix>/lib/pythonX.Y/site-packages/flexarm_ros)
-    candidates = [here.parent / "config" / "thin_arm.yaml"]
-    candidates += [p / "share" / "flexarm_ros" / "config" / "thin_arm.yaml" for p in here.parents[2:4]]
-    for c in candidates:
-        if c.is_file():
-            return str(c)
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return str(Path(get_package_share_directory("flexarm_ros")) / "config" / "thin_arm.yaml")
-    except Exception:  # noqa: BLE001
-        raise ConfigError("config: no default thin_arm.yaml found; pass --config") from None
-
-
-def is_thick(chain: ChainParams) -> bool:
-    return min(lk.length for lk in chain.links) < 1.0
-
-
-def omega_for(args, chain: ChainParams) -> float:
-    return args.omega_s if args.omega_s is not None else (100.0 if is_thick(chain) else 1.0)
-
-
-def motion_for(args, chain: ChainParams):
-    N = len(chain.links)
-    omega_s = omega_for(args, chain)
-    if args.maneuver == "paper":
-        return paper_maneuver(N, args.Ts, omega_s)
-    return spinup_maneuver(N, args.Ts, omega_s)
-
-
-columns = records.columns
-
-
-def row(model: ChainModel, t, Q, Qd, tau) -> list[float]:
-    o = model.outputs(t, Q, Qd)
-    return [t, *o.theta, *o.theta_dot, *tau, *o.tip_u, *o.tip_v, *o.root_moment, *o.root_shear, *o.tip_position]
-
-
-def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None):
-    """Fixed-step run: (rows of `row`, fault text, unconverged steps)."""
-    n_steps = int(round(t_end / dt))
-    ga = GeneralizedAlpha(model, dt)
-    st = ga.initial_state(np.zeros(model.n_dof), motion=motion)
-    rows = [row(model, st.t, st.Q, st.Qd, st.tau)]
-    fault = ""
-    try:
-        for k in range(1, n_steps + 1):
-            ga.step(st, motion=motion)
-            if k % every == 0:
-                rows.append(row(model, st.t, st.Q, st.Qd, st.tau))
-            if bar is not None and k % 50 == 0:
-                bar.update(50)
-    except SimulationFault as exc:
-        fault = str(exc)
-    return rows, fault, ga.unconverged_steps
-
-
-def step_doubling_error(cols, fine: np.ndarray, coarse: np.ndarray) -> float:
-    """Estimated error of the fine run (step dt) from the coarse one (2·dt), fraction of each signal's peak.
-
-    The α-method is second order, so error(dt) ≈ |x(2dt) − x(dt)| / 3 at the common steps; the worst
-    over tip deflections and torques.
-    """
-    f = fine[::2]
-    k = min(len(coarse), len(f))
-    worst = 0.0
-    for c in cols:
-        if c.startswith(("tip_v", "tau")):
-            j = cols.index(c)
-            peak = np.abs(fine[:, j]).max()
-            if peak > 0:
-                worst = max(worst, float(np.abs(coarse[:k, j] - f[:k, j]).max() / 3.0 / peak))
-    return worst
-
-
-def run(args) -> tuple[list[str], np.ndarray, dict]:
-    """Run the manoeuvre; returns (column names, data (rows, cols), info).
-
-    Without --dt, the step starts at default_dt(T_s, ω_s) and is halved (up to MAX_HALVINGS times) until
-    the step-doubling estimate is below TARGET_ERROR: each refinement's coarse run is the previous
-    one, so the estimate costs one extra run at 2·dt. info["error_estimate"] is reported with every run.
-    """
-    chain = configure(args)
-    model = ChainModel(chain)
-    motion = motion_for(args, chain)
-    N = len(chain.links)
-    cols = columns(N)
-    dt = args.dt or default_dt(args.Ts, omega_for(args, chain))
-    info = {"dt": dt, "n_dof": model.n_dof, "fault": "", "error_estimate": float("nan")}
-    t0 = time.perf_counter()
-    if args.reference:
-        n_steps = int(round(args.t_end / dt))
-        t = np.arange(0, n_steps + 1, args.every) * dt
-        ts, Q, Qd, tau = reference_prescribed(model, t, motion)
-        data = np.array([row(model, *r) for r in zip(ts, Q, Qd, tau)])
-        info["wall_s"] = time.perf_counter() - t0
-        return cols, data, info
-    estimate = not getattr(args, "no_estimate", False)
-    bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=int(round(args.t_end / dt)), unit="step", desc="offline", file=sys.stderr)
-    try:
-        coarse = None
-        if estimate:
-            rows, fault, _ = integrate(model, motion, 2 * dt, args.t_end)
-            coarse = None if fault else np.array(rows)
-        for halving in range(MAX_HALVINGS + 1):
-            rows, info["fault"], info["unconverged_steps"] = integrate(model, motion, dt, args.t_end, 1, bar)
-            data = np.array(rows)
-            info["dt"] = dt
-            if info["fault"] or not estimate:
-                break
-            info["error_estimate"] = (step_doubling_error(cols, data, coarse) if coarse is not None
-                                      else float("inf"))
-            if info["error_estimate"] <= TARGET_ERROR or args.dt is not None or halving == MAX_HALVINGS:
-                break
-            coarse, dt = data, dt / 2
-            if bar is not None:
-                bar.reset(total=int(round(args.t_end / dt)))
-    finally:
-        if bar is not None:
-            bar.close()
-    info["wall_s"] = time.perf_counter() - t0
-    return cols, data[:: args.every] if args.every > 1 else data, info
-
-
-def write_csv(path: str, cols: list[str], data: np.ndarray) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(cols)
-        for r in data:
-            w.writerow([f"{v:.10g}" for v in r])
-
-
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     for name in ("Ts", "t_end"):
@@ -242,14 +57,16 @@ def main(argv=None) -> int:
             print(f"offline: --{name.replace('_', '-')}: must be > 0, got {v}", file=sys.stderr)
             return 2
     try:
-        cols, data, info = run(args)
+        cols, data, info = run(OfflineOptions(**{k: v for k, v in vars(args).items() if k != "out"}))
     except ConfigError as exc:
         print(f"offline: configuration error: {exc}", file=sys.stderr)
         return 1
     if args.out.endswith(".mcap"):
         out = str(Path(args.out).with_suffix(""))
+        from .ros.sim.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
+
         values = values_from_file(args.config or default_config())
-        records.write_bag(out, cols, data, values["links"], values["joint_names"])
+        run_data.write_bag(out, cols, data, values["links"], values["joint_names"])
         where = f"the bag {out}/"
     else:
         write_csv(args.out, cols, data)

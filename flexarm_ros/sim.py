@@ -23,7 +23,7 @@ def main(args=None) -> int:
         print(USAGE)
         print(markdown_table())
         return 0
-    from .ros.sim.node import main as run
+    from .ros.sim.process import main as run
 
     return run(args)
 

@@ -21,7 +21,7 @@ fi
 if [ "$_flexarm_setup_ok" = 1 ] && { [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); }; then
   cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt" > "$_stamp"
   # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
-  PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel || true
+  PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel_cache || true
 fi
 # control_msgs and simulation_interfaces are not wheels: built once from interfaces/ into a cache shared by
 # every checkout on this machine (scripts/build_interfaces.py; nothing is built where a ROS install has them)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from flexarm_ros.ros.dds import ensure_loopback  # noqa: E402
+from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
 

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from flexarm_ros import offline
+from flexarm_ros.runs import offline
+from flexarm_ros.runs.offline import OfflineOptions
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import ChainParams, LinkParams
 from flexarm_ros.core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
@@ -51,8 +52,7 @@ def test_thick_arm_fixed_step_within_one_percent_of_reference(theory):
 
 
 def tip_peaks(n, basis):
-    args = offline.build_parser().parse_args(["--modes", str(n), "--basis", basis, "--quiet", "--no-estimate"])
-    cols, data, _ = offline.run(args)
+    cols, data, _ = offline.run(OfflineOptions(modes=n, basis=basis, no_estimate=True))
     return np.array([np.abs(data[:, cols.index(c)]).max() for c in ("tip_v1", "tip_v2")])
 
 
@@ -88,9 +88,8 @@ def test_unstiffened_model_above_critical_speed_is_reported_as_divergence():
             assert abs(m.tip_deflection_rows @ st.Q)[0] < 0.5
 
 
-def series(extra, t_end):
-    args = offline.build_parser().parse_args(["--quiet", "--no-estimate", "--t-end", str(t_end)] + extra)
-    cols, data, info = offline.run(args)
+def series(options, t_end):
+    cols, data, info = offline.run(OfflineOptions(no_estimate=True, t_end=t_end, **options))
     assert not info["fault"]
     return cols, data
 
@@ -107,10 +106,10 @@ def test_the_shipped_basis_is_mode_converged_over_the_whole_time_series(root, ca
     """The default (eigen+static, 2 modes, as shipped in config/*_arm.yaml) against the same model with 8
     modes, whole time series of tip deflections and torques: within 1 % (measured 0.1–0.4 %); the paper's
     basis (eigen, 3 modes) is several % off the same converged run."""
-    cfg = ["--config", str(root / "config" / f"{case}_arm.yaml"), "--theory", theory]
+    cfg = {"config": str(root / "config" / f"{case}_arm.yaml"), "theory": theory}
     cols, shipped = series(cfg, t_end)
-    _, converged = series(cfg + ["--modes", "8"], t_end)
-    _, paper = series(cfg + ["--paper-basis"], t_end)
+    _, converged = series({**cfg, "modes": 8}, t_end)
+    _, paper = series({**cfg, "paper_basis": True}, t_end)
     assert series_error(shipped, converged, cols) < 0.01
     if case == "thin":  # the thick arm's paper basis is 0.2–0.4 % off over these 5 s (3.6 % over 20 s)
         assert series_error(paper, converged, cols) > 0.02
@@ -120,8 +119,7 @@ def test_offline_step_follows_the_manoeuvre_time_scale(root):
     """The thick arm's manoeuvre a hundred times faster (T_s = 0.15 s, ω_s = 100 rad/s, t_end 0.2 s) with the
     default options stays within 1 % of its own adaptive reference, as the T_s = 15 s run does
     (test_thick_arm_fixed_step_within_one_percent_of_reference); a fixed 5 ms step gave 40 steps and 3–4 %."""
-    args = offline.build_parser().parse_args(["--config", str(root / "config" / "thick_arm.yaml"), "--Ts", "0.15",
-                                              "--omega-s", "100", "--t-end", "0.2", "--quiet"])
+    args = OfflineOptions(config=str(root / "config" / "thick_arm.yaml"), Ts=0.15, omega_s=100.0, t_end=0.2)
     cols, data, info = offline.run(args)
     assert info["dt"] < 1e-4 and info["error_estimate"] <= offline.TARGET_ERROR
     args.reference, args.dt = True, info["dt"]  # the reference sampled at the same steps

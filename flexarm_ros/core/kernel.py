@@ -80,7 +80,16 @@ def output_layout(N: int) -> dict:
 
 
 class PackedModel:
-    """The constant data of a ChainModel (and of a stepper's coefficients) in two flat arrays."""
+    """The constant data of a ChainModel (and of a stepper's coefficients) in two flat arrays.
+
+    What it reads (duck-typed, so that kernel.py imports neither module: chain and integrators import
+    it): of the model ``links`` (each ``all_rows`` with P, x, m2, G, H; ``n_s``, ``n_v``, ``n_e``,
+    ``slope``, ``root_axial``, ``root_moment``, ``root_shear``), ``layout`` (``n_joints``,
+    ``link_offsets``), ``n_dof``, ``gravity``, ``stiffening``, ``link_lengths``, ``alpha_rows``,
+    ``M_rot``, ``K``, ``C``, ``tip_angle_row``, ``tip_deflection_rows``; of the stepper (a
+    GeneralizedAlpha) ``dt``, ``alpha_m``, ``alpha_f``, ``beta``, ``gamma``, ``c_q``, ``c_v``, ``tol``,
+    ``divergence_limit``, ``S_const``, ``max_iterations``.
+    """
 
     def __init__(self, model, stepper=None):
         links = model.links
@@ -642,34 +651,3 @@ def cache_is_warm() -> bool:
                                          and d._cache._cache_file._load_index() for d in dispatchers)
     except (AttributeError, OSError, EOFError, ValueError):  # another numba's internals: say cold, the caller only logs more
         return False
-
-
-def warm_up() -> float:
-    """Compile every kernel function into the cache (one step and the outputs of a small arm); wall s taken.
-
-    The signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them.
-    """
-    import time
-
-    from .chain import ChainModel
-    from .config import ChainParams, LinkParams
-    from .simulator import SimSettings, Simulator
-
-    t0 = time.perf_counter()
-    model = ChainModel(ChainParams(links=(LinkParams(), LinkParams())), compiled=True)
-    sim = Simulator(model, SimSettings(command_timeout=0.0))
-    sim.command_torque(np.array([1.0, 0.1]))
-    sim.update()
-    sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
-    model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
-    return time.perf_counter() - t0
-
-
-if __name__ == "__main__":  # python -m flexarm_ros.core.kernel: compile into the cache (set-up time)
-    if not AVAILABLE:
-        print("flexarm_ros: numba not available; the numpy step runs (no kernel to compile)")
-    elif cache_is_warm():
-        print("flexarm_ros: step kernel already compiled (numba cache warm)")
-    else:
-        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~10-40 s) ...", flush=True)
-        print(f"flexarm_ros: compiled in {warm_up():.1f} s")

@@ -34,7 +34,7 @@ class ProcessError(RuntimeError):
 def child_environment(extra: dict | None = None) -> dict:
     """os.environ with DDS on loopback (ros.dds' rule) and this checkout first on
     PYTHONPATH (then what set-up added: the interface packages), plus `extra`."""
-    from ..ros.dds import ensure_loopback  # plain os/pathlib: no rclpy
+    from .loopback import ensure_loopback  # plain os/pathlib: no rclpy
 
     env = ensure_loopback(dict(os.environ))
     rest = env.get("PYTHONPATH", "")

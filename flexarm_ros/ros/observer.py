@@ -3,7 +3,7 @@ controller starts, /clock followed for the progress bar and the end of the run."
 from __future__ import annotations
 
 import time
-from .dds import ensure_loopback
+from ..harness.loopback import ensure_loopback
 
 
 def reference_message(scenario):

@@ -33,7 +33,7 @@ import sys
 import time
 from pathlib import Path
 
-from .dds import ensure_loopback
+from ..harness.loopback import ensure_loopback
 
 import rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402

@@ -74,7 +74,7 @@ def run_controller(node_class, name: str, args=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    from ..dds import ensure_loopback
+    from ...harness.loopback import ensure_loopback
 
     ensure_loopback()
     rclpy.init(args=args)

@@ -35,9 +35,7 @@ Topics (names relative to the node; remap as usual)::
 """
 from __future__ import annotations
 
-import gc
 import os
-import signal
 import sys
 import threading
 import time
@@ -50,18 +48,18 @@ from ...core.config import ConfigError, default_link
 from ...core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
 from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
-from ..dds import ensure_loopback
 from ..description import ArmDescription
 from ..direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
 from .params import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, build_configuration, check_value
+from .diagnostics import Snapshot, report
+from .guards import MAX_TEXT, CallbackGuards, bounded
 from .publishers import LEVELS, SimPublishers, stamp_ns
 
-import rclpy  # noqa: E402  (after ensure_loopback is importable)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -69,14 +67,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-#: longest text kept from a rejected command or a fault in /diagnostics and the log
-MAX_TEXT = 300
 #: queue depth of the command subscriptions (a burst of commands is taken, not dropped)
 COMMAND_DEPTH = 100
-
-
-def bounded(text: str, limit: int = MAX_TEXT) -> str:
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _descriptor(spec, name: str) -> ParameterDescriptor:
@@ -109,14 +101,16 @@ class SimNode(Node):
             # numba compiles on the first step otherwise: say so, or a first start looks hung
             self.get_logger().info("compiling the step kernel into numba's cache: first start after an install "
                                    "or upgrade only, ~10-60 s (scripts/setup.sh does it at set-up time) ...")
-            self.get_logger().info(f"step kernel compiled in {kernel.warm_up():.1f} s; later starts reuse it")
+            from ...core.kernel_cache import warm_up
+
+            self.get_logger().info(f"step kernel compiled in {warm_up():.1f} s; later starts reuse it")
         self.sim = Simulator(self.model, settings)
         self.N = len(self.joint_names)
         self.lock = threading.Lock()
         self.rejected = 0
         self._warned: dict = {}
         self.last_rejection = ""
-        self.callback_errors = 0
+        self.callback_guards = CallbackGuards(self.get_logger())
         self.exit_code = 0
         # fault injection for the supervision test: the loop raises after this many steps (0: never)
         self._inject_fault_at = int(os.environ.get("FLEXARM_INJECT_LOOP_FAULT", "0") or 0)
@@ -140,18 +134,18 @@ class SimNode(Node):
             group = NeverExecuted()
             self.inbox = CommandInbox(self.context, [
                 (self.create_subscription(typ, topic, lambda _msg: None, COMMAND_DEPTH, callback_group=group),
-                 self._guarded(parse)) for typ, topic, parse in commands])
+                 self.callback_guards.guarded(parse)) for typ, topic, parse in commands])
         else:
             self.inbox = None
             for typ, topic, parse in commands:
-                self.create_subscription(typ, topic, self._guarded(self._applying(parse)), COMMAND_DEPTH)
+                self.create_subscription(typ, topic, self.callback_guards.guarded(self._applying(parse)), COMMAND_DEPTH)
         self.action = self._trajectory_action(cfg)
         self.sim_interfaces = self._simulation_interfaces()
-        self.create_service(Trigger, "~/reset", self._guard_srv(self._srv_reset))
-        self.create_service(SetBool, "~/pause", self._guard_srv(self._srv_pause))
-        self.create_service(Trigger, "~/step", self._guard_srv(self._srv_step))
+        self.create_service(Trigger, "~/reset", self.callback_guards.service(self._srv_reset))
+        self.create_service(SetBool, "~/pause", self.callback_guards.service(self._srv_pause))
+        self.create_service(Trigger, "~/step", self.callback_guards.service(self._srv_step))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._guard_parameter_services()
+        self.callback_guards.guard_parameter_services(self)
 
         if cfg["start_paused"]:
             self.sim.pause(True)
@@ -269,52 +263,8 @@ class SimNode(Node):
                     self.sim.set_setting(setting, p.value)
         return SetParametersResult(successful=True)
 
-    def _guard_parameter_services(self) -> None:
-        """rclpy's parameter services raise on some malformed requests (e.g. an unknown ParameterValue type),
-        which would end the executor: answer those requests with a failure instead."""
-        for srv in self.services:
-            name = srv.srv_name.rsplit("/", 1)[-1]
-            if name in ("set_parameters", "set_parameters_atomically", "get_parameters", "describe_parameters",
-                        "get_parameter_types", "list_parameters"):
-                srv.callback = self._guard_srv(srv.callback, parameter_service=name)
-
-    # ------------------------------------------------------------------ callback guards
-    def _callback_failed(self, where: str, exc: BaseException) -> None:
-        self.callback_errors += 1
-        self.get_logger().error(bounded(f"{where}: {exc!r} (the node keeps serving)"), throttle_duration_sec=1.0)
-
-    def _guarded(self, fn, fallback=None, where: str | None = None):
-        """fn(*args), or `fallback` once an unexpected exception is counted and logged: a callback (a
-        subscription, a timer, a goal callback, a parser run by the stepping thread) must never end the
-        executor or the loop."""
-        def guarded(*args):
-            try:
-                return fn(*args)
-            except Exception as exc:  # noqa: BLE001
-                self._callback_failed(where or fn.__name__, exc)
-                return fallback
-        return guarded
-
-    def _guard_srv(self, fn, parameter_service: str | None = None):
-        def guarded(request, response):
-            try:
-                return fn(request, response)
-            except Exception as exc:  # noqa: BLE001
-                self._callback_failed(parameter_service or fn.__name__, exc)
-                reason = bounded(f"request refused: {exc}")
-                if hasattr(response, "success"):
-                    response.success = False
-                    response.message = reason
-                elif hasattr(response, "results"):  # set_parameters: one failed result per parameter
-                    response.results = [SetParametersResult(successful=False, reason=reason)
-                                        for _ in request.parameters]
-                elif hasattr(response, "result"):
-                    response.result = SetParametersResult(successful=False, reason=reason)
-                return response
-        return guarded
-
     # ------------------------------------------------------------------ commands
-    def _reject(self, topic: str, exc: Exception) -> None:
+    def reject(self, topic: str, exc: Exception) -> None:
         """Count, remember and log a rejection; the same fault (topic + field) at most once a second."""
         text = bounded(f"{topic}: {exc}")
         self.rejected += 1
@@ -336,13 +286,13 @@ class SimNode(Node):
             with self.lock:
                 apply(self.sim)
         except CommandRefused as exc:
-            self._reject(topic, exc)
+            self.reject(topic, exc)
 
     def _parse_effort(self, msg):
         try:
             tau = cmd.parse_effort(msg, self.joint_names)
         except cmd.CommandError as exc:
-            self._reject("effort_commands", exc)
+            self.reject("effort_commands", exc)
             return None
         return None, lambda sim: sim.command_torque(tau), "effort_commands"
 
@@ -350,7 +300,7 @@ class SimNode(Node):
         try:
             volts = cmd.parse_effort(msg, self.joint_names)
         except cmd.CommandError as exc:
-            self._reject("voltage_commands", exc)
+            self.reject("voltage_commands", exc)
             return None
         return None, lambda sim: sim.command_voltage(volts), "voltage_commands"
 
@@ -358,7 +308,7 @@ class SimNode(Node):
         try:
             idx, pos, eff = cmd.parse_joint_state_command(msg, self.joint_names)
         except cmd.CommandError as exc:
-            self._reject("joint_commands", exc)
+            self.reject("joint_commands", exc)
             return None
         return cmd.header_stamp_ns(msg.header.stamp), lambda sim: sim.command_joints(idx, pos, eff), "joint_commands"
 
@@ -367,7 +317,7 @@ class SimNode(Node):
             start, times, P, V, A = cmd.parse_trajectory(msg, self.joint_names)
             prepared = PreparedTrajectory(times, P, V, A)  # the expensive part, outside the lock
         except (cmd.CommandError, TrajectoryError) as exc:
-            self._reject("joint_trajectory", exc)
+            self.reject("joint_trajectory", exc)
             return None
         return (cmd.header_stamp_ns(msg.header.stamp),
                 lambda sim: sim.command_prepared(sim.t if start is None else start, prepared), "joint_trajectory")
@@ -547,98 +497,12 @@ class SimNode(Node):
     def diagnostics(self) -> tuple[str, str, dict, float]:
         """(level, message, key values, simulation time) of the simulator's health, as /diagnostics reports it."""
         with self.lock:
-            s = self.sim.status
-            t = self.sim.t
-            unconverged = self.sim.stepper.unconverged_steps
-            state, fault, mode, tripped, steps = s.state, s.fault, s.mode, s.watchdog_tripped, s.steps
-        lp = self.loop
-        if state == "fault":
-            level, msg = "error", bounded(f"fault: {fault}; call ~/reset")
-        elif tripped:
-            level, msg = "warn", "running (command watchdog tripped: no command within command_timeout)"
-        elif self.gate is not None and state == "running":
-            level, msg = "ok", f"running in lockstep ({self.gate.state})"
-        elif state == "running" and self.cfg["real_time_factor"] > 0 and lp.achieved_rtf < 0.95 * self.cfg[
-                "real_time_factor"] and steps > 0:
-            level, msg = "warn", f"running behind real time (achieved {lp.achieved_rtf:.3f})"
-        else:
-            level, msg = "ok", state
-        kv = {"state": state, "mode": mode, "sim_time": f"{t:.6f}", "steps": str(steps),
-              "achieved_real_time_factor": f"{lp.achieved_rtf:.3f}",
-              "target_real_time_factor": f"{self.cfg['real_time_factor']:g}",
-              "loop_busy_s": f"{lp.busy:.3f}", "lag_ms": f"{1e3 * lp.lag:.3f}", "max_lag_ms": f"{1e3 * lp.max_lag:.3f}",
-              "step_overruns": str(lp.overruns), "deadline_slips": str(lp.slips),
-              "thread_priority": str(lp.priority if lp.fifo else 0),
-              "rejected_commands": str(self.rejected), "last_rejection": self.last_rejection,
-              "callback_errors": str(self.callback_errors),
-              "watchdog_tripped": str(tripped), "unconverged_steps": str(unconverged), "fault": bounded(fault)}
-        if self.gate is not None:
-            g = self.gate
-            rt50, rt99 = g.round_trip_ms()
-            kv["target_real_time_factor"] = "lockstep"
-            kv.update({"lockstep_state": g.state, "lockstep_answers": str(g.answers),
-                       "lockstep_timeouts": str(g.timeouts), "lockstep_stale_commands": str(g.stale),
-                       "lockstep_wait_s": f"{g.wait_s:.3f}", "command_delay_steps": str(g.delay_steps),
-                       "lockstep_round_trip_ms_p50": f"{rt50:.3f}", "lockstep_round_trip_ms_p99": f"{rt99:.3f}"})
-        return level, msg, kv, t
+            st = self.sim.status
+            snap = Snapshot(self.sim.t, st.state, st.fault, st.mode, st.watchdog_tripped, st.steps,
+                            self.sim.stepper.unconverged_steps, self.rejected, self.last_rejection, self.callback_guards.errors)
+        level, msg, kv = report(snap, self.loop, self.gate, self.cfg["real_time_factor"])
+        return level, msg, kv, snap.t
 
     def publish_diagnostics(self) -> None:
         level, msg, kv, t = self.diagnostics()
         self.pubs.publish_diagnostics(t, LEVELS[level], msg, kv)
-
-
-def spin_supervised(node: SimNode, executor) -> None:
-    """Spin until shutdown; an exception escaping a callback is logged and spinning resumes."""
-    while node.context.ok():
-        try:
-            executor.spin()
-            return
-        except (KeyboardInterrupt, ExternalShutdownException):
-            return
-        except Exception as exc:  # noqa: BLE001 - e.g. rclpy's own callbacks on a malformed request
-            if not node.context.ok():
-                return
-            node._callback_failed("executor", exc)
-
-
-def main(args=None) -> int:
-    ensure_loopback()
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except (ConfigError, ValueError) as exc:
-        print(f"flexarm_sim: configuration error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    # rclpy 7.1.6's EventsExecutor busy-waits (a full core while idle, measured): the classic executor
-    # is idle when idle, and the stepping thread leaves it the GIL (it sleeps, and the kernel is nogil)
-    executor = SingleThreadedExecutor(context=node.context)
-    # the stepping thread must get the GIL back within a fraction of a step when it wakes, not after
-    # CPython's default 5 ms switch interval
-    sys.setswitchinterval(1e-4)
-    executor.add_node(node)
-    # everything built so far (modules, numba's compiled code, the model) lives as long as the
-    # process: out of the collector's sight, a full collection scans only what the run allocates
-    # (measured: 2 full collections of ~31 ms each in the first 12 s without this, each a stall
-    # of the stepping thread, which holds the GIL to publish)
-    gc.collect()
-    gc.freeze()
-    node.start()
-    try:
-        spin_supervised(node, executor)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        # a second Ctrl-C (a launch file and a terminal both send one) must not interrupt the cleanup
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        node.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    if node.exit_code:
-        print(f"flexarm_sim: exiting with code {node.exit_code}: {node.loop.error!r}", file=sys.stderr)
-    return node.exit_code
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -45,7 +45,7 @@ class SimulationInterfaces:
     def __init__(self, node):
         self.node = node
         self.stopped = False  #: paused at the initial state by a stop, until played or stepped
-        g = node._guard_srv
+        g = node.callback_guards.service
         node.create_service(GetSimulatorFeatures, "~/get_simulator_features", g(self._features))
         node.create_service(GetSimulationState, "~/get_simulation_state", g(self._get_state))
         node.create_service(SetSimulationState, "~/set_simulation_state", g(self._set_state))

@@ -130,14 +130,14 @@ class TrajectoryActionServer:
         # them would otherwise lose the oldest (a client waiting for ever for its goal's response)
         deep = QoSProfile(depth=REQUEST_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.server = ActionServer(node, FollowJointTrajectory, "~/follow_joint_trajectory",
-                                   execute_callback=self._execute, goal_callback=node._guarded(self._on_goal, GoalResponse.REJECT),
+                                   execute_callback=self._execute, goal_callback=node.callback_guards.guarded(self._on_goal, GoalResponse.REJECT),
                                    handle_accepted_callback=self._on_accepted, cancel_callback=self._on_cancel,
                                    goal_service_qos_profile=deep, result_service_qos_profile=deep,
                                    cancel_service_qos_profile=deep)
         self.pub_state = node.create_publisher(JointTrajectoryControllerState, "~/controller_state", 10)
         self.state_msg = JointTrajectoryControllerState(joint_names=list(node.joint_names))
         self.timer = node.create_timer(1.0 / monitor_rate,
-                                       node._guarded(self._on_timer, where="follow_joint_trajectory monitor"))
+                                       node.callback_guards.guarded(self._on_timer, where="follow_joint_trajectory monitor"))
         self.accepted = self.rejected = 0
 
     # ------------------------------------------------------------------ executor: goals
@@ -152,7 +152,7 @@ class TrajectoryActionServer:
             self._parse(goal)
         except GoalRejected as exc:
             self.rejected += 1
-            self.node._reject("follow_joint_trajectory", exc)
+            self.node.reject("follow_joint_trajectory", exc)
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 

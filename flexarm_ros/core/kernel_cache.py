@@ -1,0 +1,40 @@
+"""Compile the step kernel into numba's cache ahead of the first start (set-up time, or the sim's first
+start after an install). Above the simulator: it builds one small arm and steps it.
+
+    python -m flexarm_ros.core.kernel_cache      # what scripts/setup.sh runs
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import kernel
+from .chain import ChainModel
+from .config import ChainParams, LinkParams
+from .simulator import SimSettings, Simulator
+
+
+def warm_up() -> float:
+    """Compile every kernel function into the cache (one step and the outputs of a small arm); wall s taken.
+
+    The signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them.
+    """
+    t0 = time.perf_counter()
+    model = ChainModel(ChainParams(links=(LinkParams(), LinkParams())), compiled=True)
+    sim = Simulator(model, SimSettings(command_timeout=0.0))
+    sim.command_torque(np.array([1.0, 0.1]))
+    sim.update()
+    sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
+    model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":
+    if not kernel.AVAILABLE:
+        print("flexarm_ros: numba not available; the numpy step runs (no kernel to compile)")
+    elif kernel.cache_is_warm():
+        print("flexarm_ros: step kernel already compiled (numba cache warm)")
+    else:
+        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~10-40 s) ...", flush=True)
+        print(f"flexarm_ros: compiled in {warm_up():.1f} s")
