@@ -41,8 +41,11 @@ sys.path.insert(0, str(ROOT / "bench"))
 from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-# its own domain (the echo child of the floor run shares its parent's)
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("FLEXARM_BENCH_DOMAIN") or str(os.getpid() % 200 + 1)
+# its own domain, reserved on this host (the echo child of the floor run is given its parent's)
+from flexarm_ros.harness.domains import reserve  # noqa: E402
+
+DOMAIN = os.environ.get("FLEXARM_BENCH_DOMAIN") or str(reserve(avoid=os.environ.get("ROS_DOMAIN_ID")))
+os.environ["ROS_DOMAIN_ID"] = DOMAIN
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -53,8 +56,8 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from controller_runs import PD_PARAMS, SIM_PARAMS, Watch, one_lockstep_run  # noqa: E402
 from machine import machine  # noqa: E402
 
-# controller_runs chose a domain of its own on import: ours (and the echo child's) wins
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("FLEXARM_BENCH_DOMAIN") or str(os.getpid() % 200 + 1)
+# controller_runs reserved a domain of its own on import: ours (and the echo child's) wins
+os.environ["ROS_DOMAIN_ID"] = DOMAIN
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 

@@ -196,7 +196,9 @@ def main() -> None:
     p.add_argument("--startup", action="store_true")
     a = p.parse_args()
     sys.setswitchinterval(1e-4)  # the receiving thread must not wait on the publishing one for the GIL
-    os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
+    from flexarm_ros.harness.domains import reserve_into_environment  # noqa: E402
+
+    reserve_into_environment()  # its own, reserved on this host: no cross-talk with a sim you run
     rclpy.init()
     try:
         if a.startup:

@@ -35,7 +35,9 @@ from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
 if "--as" not in sys.argv:  # the baseline recorder it starts inherits the bench's domain
-    os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
+    from flexarm_ros.harness.domains import reserve_into_environment  # noqa: E402
+
+    reserve_into_environment()  # its own, reserved on this host: no cross-talk with a sim you run
 
 from bench_node import cpu_seconds  # noqa: E402
 

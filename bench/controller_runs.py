@@ -30,7 +30,9 @@ sys.path.insert(0, str(ROOT / "test"))
 from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
+from flexarm_ros.harness.domains import reserve_into_environment  # noqa: E402
+
+reserve_into_environment()  # its own, reserved on this host: no cross-talk with a sim you run
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

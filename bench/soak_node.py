@@ -23,7 +23,9 @@ sys.path.insert(0, str(ROOT / "test"))
 from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
 ensure_loopback()
-os.environ["ROS_DOMAIN_ID"] = str(os.getpid() % 200 + 1)  # its own: no cross-talk with a sim you run
+from flexarm_ros.harness.domains import reserve_into_environment  # noqa: E402
+
+reserve_into_environment()  # its own, reserved on this host: no cross-talk with a sim you run
 
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -31,7 +33,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from bench_node import Listener, cpu_seconds  # noqa: E402
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
-from test_ros_fuzz import rss_mb  # noqa: E402
+from flexarm_ros.harness.processes import rss_mb  # noqa: E402
 
 
 def main() -> None:

@@ -8,14 +8,22 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+pytest_plugins = ["skipcheck"]  # markers physics / ros / slow; no skip of a required dependency
 
 PROFILE = str(ROOT / "config" / "fastdds_loopback.xml")
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = PROFILE
 os.environ["FASTDDS_DEFAULT_PROFILES_FILE"] = PROFILE
 os.environ["RMW_IMPLEMENTATION"] = "rmw_fastrtps_cpp"
-# a domain per test session (1..200), derived from the pid
-os.environ["ROS_DOMAIN_ID"] = str(int(os.environ.get("FLEXARM_TEST_DOMAIN", (os.getpid() % 200) + 1)))
+# a domain per test session, reserved on this host in the safe range 1-100 (harness.domains), unless
+# FLEXARM_TEST_DOMAIN names one; the sims and controllers the tests start inherit it
+if os.environ.get("FLEXARM_TEST_DOMAIN"):
+    os.environ["ROS_DOMAIN_ID"] = str(int(os.environ["FLEXARM_TEST_DOMAIN"]))
+else:
+    from flexarm_ros.harness.domains import reserve_into_environment
+
+    reserve_into_environment()
 
 
 def thin_links(**kw):

@@ -15,10 +15,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from flexarm_ros.harness.processes import EVENT_CAP, NodeProcess  # noqa: F401  (EVENT_CAP: the tests' cap)
+
 ROOT = Path(__file__).resolve().parents[1]
-#: s: the least any wait for an event may take before it fails (machines differ run to run by 5x and
-#: more, and CI may run beside other work); waits are for events that must come, so only failures wait long
-EVENT_CAP = 300.0
 
 
 def with_root() -> str:
@@ -31,57 +30,15 @@ def stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-class SimProcess:
-    """`python -m flexarm_ros.sim` as a subprocess (its stdout/stderr kept for the assertions).
+class SimProcess(NodeProcess):
+    """`python -m flexarm_ros.sim` (or another node, `module`) as a harness process; list parameters are
+    written as floats (the sim's arrays are float arrays: [0, 1] means [0.0, 1.0])."""
 
-    Every instance is registered so that the test session stops whatever a failing test left
-    running (stop_all), and no stale node answers the next test's service calls.
-    """
-
-    running: list["SimProcess"] = []
-
-    def __init__(self, params_file: str | None = None, params: dict | None = None, module="flexarm_ros.sim",
+    def __init__(self, params_file=None, params: dict | None = None, module="flexarm_ros.sim",
                  executable: list[str] | None = None, env: dict | None = None):
-        cmd = executable or [sys.executable, "-m", module]
-        cmd += ["--ros-args"]
-        if params_file:
-            cmd += ["--params-file", str(params_file)]
-        for k, v in (params or {}).items():
-            if isinstance(v, bool):
-                v = str(v).lower()
-            elif isinstance(v, (list, tuple)):
-                v = "[" + ",".join(str(float(x)) if not isinstance(x, str) else x for x in v) + "]"
-            cmd += ["-p", f"{k}:={v}"]
-        self.log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"flexarm_sim_{os.getpid()}_{time.time_ns()}.log",
-                        "w+")
-        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
-                                     env={**os.environ, "PYTHONPATH": with_root(), **(env or {})}, cwd=str(ROOT))
-        SimProcess.running.append(self)
-
-    @classmethod
-    def stop_all(cls) -> None:
-        while cls.running:
-            cls.running.pop().stop()
-
-    def output(self) -> str:
-        self.log.flush()
-        self.log.seek(0)
-        return self.log.read()
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self) -> int:
-        if self in SimProcess.running:
-            SimProcess.running.remove(self)
-        if self.alive():
-            self.proc.send_signal(2)  # SIGINT, like Ctrl-C
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
-        return self.proc.returncode
+        params = {k: [float(x) if isinstance(x, int) and not isinstance(x, bool) else x for x in v]
+                  if isinstance(v, (list, tuple)) else v for k, v in (params or {}).items()}
+        super().__init__(module, params_file, params, env, executable=executable)
 
 
 class Probe(Node):
@@ -193,3 +150,50 @@ def start_sim(probe: Probe, params: dict | None = None, params_file=ROOT / "conf
         proc.stop()
         raise
     return proc
+
+
+# ---------------------------------------------------------------- FollowJointTrajectory clients
+J = ["joint1", "joint2"]
+
+
+def duration(s: float):
+    """s as a builtin_interfaces/Duration."""
+    from builtin_interfaces.msg import Duration as DurationMsg
+
+    return DurationMsg(sec=int(s), nanosec=int(round((s - int(s)) * 1e9)))
+
+
+def goal(points, names=J, **kw):
+    """A FollowJointTrajectory goal through (t s, positions[, velocities]) points."""
+    from control_msgs.action import FollowJointTrajectory
+    from trajectory_msgs.msg import JointTrajectoryPoint
+
+    g = FollowJointTrajectory.Goal(**kw)
+    g.trajectory.joint_names = list(names)
+    for t, pos, *vel in points:
+        g.trajectory.points.append(JointTrajectoryPoint(positions=list(pos), velocities=list(vel[0]) if vel else [],
+                                                        time_from_start=duration(t)))
+    return g
+
+
+class Client:
+    """A FollowJointTrajectory action client of the sim, on a Probe."""
+
+    def __init__(self, probe):
+        from control_msgs.action import FollowJointTrajectory
+        from rclpy.action import ActionClient
+
+        self.probe = probe
+        self.ac = ActionClient(probe, FollowJointTrajectory, "/flexarm_sim/follow_joint_trajectory")
+        assert self.ac.wait_for_server(timeout_sec=EVENT_CAP)
+
+    def send(self, g, feedback=None):
+        fut = self.ac.send_goal_async(g, feedback_callback=feedback)
+        self.probe.spin_until(fut.done, EVENT_CAP, "the goal response")
+        return fut.result()
+
+    def result(self, handle):
+        fut = handle.get_result_async()
+        self.probe.spin_until(fut.done, EVENT_CAP, "the result")
+        r = fut.result()
+        return r.status, r.result.error_code, r.result.error_string

@@ -10,6 +10,8 @@ import pytest
 from conftest import ROOT
 from rosutil import with_root
 
+pytestmark = pytest.mark.ros  # starts the sim and controllers as processes over DDS
+
 CASES = {
     "bench_kernel": (["bench/bench_kernel.py", "--steps", "20"], "µs"),
     "bench_models": (["bench/bench_models.py", "--steps", "50", "--repeat", "1"], "| models | µs per step |"),
@@ -37,7 +39,7 @@ def test_bench_script_runs(name):
 
 
 def test_bench_peers_runs_where_mujoco_is_installed():
-    pytest.importorskip("mujoco", reason="bench-only dependency (bench/requirements-bench.txt)")
+    pytest.importorskip("mujoco", reason="optional dependency: mujoco, bench-only (bench/requirements-bench.txt)")
     res = subprocess.run([sys.executable, "bench/bench_peers.py", "--quick"], cwd=ROOT, capture_output=True,
                          text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]

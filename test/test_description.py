@@ -13,7 +13,7 @@ from flexarm_ros.core.simulator import SimSettings, Simulator
 from flexarm_ros.ros.description import ArmDescription
 from flexarm_ros.ros.sim.params import SPEC, build_configuration, values_from_file
 
-yourdfpy = pytest.importorskip("yourdfpy")
+import yourdfpy  # noqa: E402  (a required test dependency: requirements.txt)
 
 
 def describe(root, *args):

@@ -9,31 +9,9 @@ from flexarm_ros.core.integrators import GeneralizedAlpha, reference_prescribed,
 from flexarm_ros.core.trajectories import paper_maneuver
 
 from conftest import thick_links, thin_links
+from helpers import random_state
 
 VARIANTS = [(th, st) for th in ("euler_bernoulli", "timoshenko") for st in (True, False)]
-
-
-def random_state(m, rng, scale=1e-2, bending_only=False):
-    """Random joint angles and rates, random elastic coordinates of size `scale` (m).
-
-    bending_only: axial coordinates and rates zero and q_ψ = q_v (the exact Timoshenko modes),
-    so that the stiff axial and shear modes start quiet and an adaptive reference stays cheap.
-    """
-    Q = np.zeros(m.n_dof)
-    N = m.layout.n_joints
-    Q[:N] = rng.uniform(-np.pi, np.pi, N)
-    Qd = rng.normal(0, 0.3, m.n_dof)
-    if not bending_only:
-        Q[m.layout.elastic] = rng.normal(0, scale, m.n_dof - N)
-        return Q, Qd
-    Qd[N:] = 0.0
-    for i, lk in enumerate(m.links):
-        o = m.layout.link_offsets[i]
-        qv = rng.normal(0, scale, lk.n_v)
-        Q[o + lk.sl_v.start:o + lk.sl_v.stop] = qv
-        if lk.timoshenko:
-            Q[o + lk.sl_psi.start:o + lk.sl_psi.stop] = qv
-    return Q, Qd
 
 
 def world_points(m, Q):

@@ -15,6 +15,8 @@ from flexarm_ros.runs.metrics import run_metrics
 
 from conftest import ROOT
 
+pytestmark = pytest.mark.ros  # starts the sim and controllers as processes over DDS
+
 #: your controller; {target} is replaced by the scenario's target
 CONTROLLER = (f"{sys.executable} -m flexarm_ros.pd_controller --ros-args -p target:='{{target}}' "
               "-p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'")

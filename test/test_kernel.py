@@ -16,9 +16,13 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import ChainParams, LinkParams
 from flexarm_ros.core.integrators import GeneralizedAlpha, Servo, SimulationFault
 
-from test_dynamics import random_state
+from helpers import random_state
 
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
+
+def test_the_compiled_kernel_is_available():
+    """numba is a runtime dependency: without it (or with FLEXARM_KERNEL=0) these tests fail, never skip."""
+    assert kernel.AVAILABLE, "the numba kernel is unavailable (numba missing, or FLEXARM_KERNEL=0 set)"
+
 
 OUTPUT_FIELDS = ("theta", "theta_dot", "tip_u", "tip_v", "tip_slope", "root_axial", "root_moment", "root_shear",
                  "tip_position", "tip_angle", "tip_acceleration")

@@ -94,3 +94,18 @@ def test_a_benchmarks_docstring_shows_its_parsers_defaults(path):
     if m:
         durations = re.findall(r'add_argument\(\s*"--(?:duration|seconds|t-end)"[^)]*?default=([\d.]+)', text, re.S)
         assert durations and float(m.group(1)) in map(float, durations), (path.name, m.group(0), durations)
+
+
+@pytest.mark.parametrize("reason, code", [("optional dependency: mujoco, bench-only", 0),
+                                          ("mcap_ros2 not installed", 1)])
+def test_a_skip_fails_the_run_unless_its_dependency_is_declared_optional(tmp_path, reason, code):
+    """The suite's own rule (test/skipcheck.py), on a throw-away suite: a required dependency missing is
+    a failure, however green the rest."""
+    (tmp_path / "conftest.py").write_text(f"import sys\nsys.path.insert(0, {str(ROOT / 'test')!r})\n"
+                                          "pytest_plugins = ['skipcheck']\n")
+    (tmp_path / "test_x.py").write_text("import pytest\n\ndef test_ok():\n    pass\n\n"
+                                        f"def test_needs():\n    pytest.skip({reason!r})\n")
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert res.returncode == code, res.stdout[-2000:]
+    assert "skipped: 1" in res.stdout and ("UNDECLARED" in res.stdout) == bool(code)

@@ -17,19 +17,12 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from flexarm_ros.harness.processes import rss_mb
 from rosutil import ROOT, Probe, SimProcess
 
 pytestmark = pytest.mark.usefixtures("ros_context")
 JOINTS = ["joint1", "joint2"]
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 5e-324, 0.0, -0.0, 1e-310]
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    return float("nan")
 
 
 def value(rng):

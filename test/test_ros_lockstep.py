@@ -17,34 +17,13 @@ from std_srvs.srv import SetBool, Trigger
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
-from rosutil import ROOT, SimProcess, stamp_s, wait_for_line
-from test_ros_record import read_independently
+from helpers import DAMPED, LOCK, THICK, by_stamp, ns, offline_states, read_independently, torque  # noqa: F401
+from rosutil import EVENT_CAP, ROOT, SimProcess, stamp_s, wait_for_line
 
-THICK = ROOT / "config" / "thick_arm.yaml"
-DAMPED = {"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01}
-LOCK = {"lockstep": True, "command_timeout": 0.0, **DAMPED}
-WAIT = 180  # s: cap on waiting for an event (a slow, loaded machine); never the verdict
-
-
-def ns(msg) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
-def by_stamp(states) -> dict:
-    """{stamp ns: first sample with it} (a paused or waiting sim republishes its state)."""
-    out = {}
-    for m in states:
-        out.setdefault(ns(m), m)
-    return out
 
 
 def until_time(probe, t_end: float) -> None:
-    probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, WAIT, f"t = {t_end} s")
-
-
-def torque(k: int) -> list[float]:
-    """An open-loop torque sequence, N m, answer to the state of step k."""
-    return [0.05 * math.sin(k / 20.0), 0.01 * math.cos(k / 30.0)]
+    probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, EVENT_CAP, f"t = {t_end} s")
 
 
 def answer_each_state(probe, pub) -> dict:
@@ -59,22 +38,6 @@ def answer_each_state(probe, pub) -> dict:
             pub.publish(Float64MultiArray(data=torque(k)))
     probe.create_subscription(JointState, "/joint_states", on_state, 10000)
     return flags
-
-
-def offline_states(steps: int, delay: int = 0, params=None) -> list:
-    """(θ, θ̇) after each step of the core fed the same sequence, each answer applied `delay` steps late."""
-    chain = load_yaml(str(THICK))
-    from dataclasses import replace
-
-    chain = replace(chain, links=tuple(replace(lk, damping_ratio=0.01) for lk in chain.links))
-    sim = Simulator(ChainModel(chain), SimSettings(initial_positions=(math.pi / 2, 0.0), command_timeout=0.0))
-    out = []
-    for k in range(steps):
-        if k - delay >= 0:
-            sim.command_torque(np.array(torque(k - delay)))
-        assert sim.update()
-        out.append((sim.state.Q[:2].copy(), sim.state.Qd[:2].copy()))
-    return out
 
 
 @pytest.mark.parametrize("delay", [0, 3])
@@ -100,7 +63,7 @@ def test_no_step_before_the_first_command_and_reset_waits_again(probe):
     proc = SimProcess(params_file=THICK, params={**LOCK, "diagnostics_rate": 10.0})
     try:
         probe.wait_for_sim(proc)
-        probe.spin_until(lambda: len(probe.states) >= 3, WAIT, "three republications of the initial state")
+        probe.spin_until(lambda: len(probe.states) >= 3, EVENT_CAP, "three republications of the initial state")
         assert {ns(m) for m in probe.states} == {0}
         d = probe.last_diag()
         assert d["steps"] == "0" and d["lockstep_state"] == "waiting for the first command", d
@@ -111,12 +74,12 @@ def test_no_step_before_the_first_command_and_reset_waits_again(probe):
         # a stampless answer in flight across a reset would be taken for the first command of the next
         # run (nothing tells them apart): fall silent until the sim has taken them all and times out
         answering["on"] = False
-        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 1, WAIT, "a timeout")
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 1, EVENT_CAP, "a timeout")
         assert probe.call(Trigger, "reset", Trigger.Request()).success
-        probe.spin_until(lambda: ns(probe.states[-1]) == 0, WAIT, "the reset state")
+        probe.spin_until(lambda: ns(probe.states[-1]) == 0, EVENT_CAP, "the reset state")
         probe.states.clear()
         # the probe has answered t = 0 already: the sim waits at step 0 again, republishing
-        probe.spin_until(lambda: len(probe.states) >= 3, WAIT, "the reset state republished")
+        probe.spin_until(lambda: len(probe.states) >= 3, EVENT_CAP, "the reset state republished")
         assert {ns(m) for m in probe.states} == {0}
     finally:
         proc.stop()
@@ -133,7 +96,7 @@ def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_on
         stale.header.stamp.nanosec = 1_000_000  # the state of t = 1 ms: long gone
         js.publish(stale)
         until_time(probe, 0.05)
-        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_stale_commands", 0)) >= 1, WAIT, "the stale one")
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_stale_commands", 0)) >= 1, EVENT_CAP, "the stale one")
         d = probe.last_diag()
         assert int(d["lockstep_timeouts"]) >= 40 and d["lockstep_answers"] == "1", d
         assert all(m.effort[0] == pytest.approx(0.2) for m in probe.states if ns(m) > 0)  # held, never −5
@@ -148,10 +111,10 @@ def test_a_timeout_can_pause_the_run(probe):
     try:
         probe.wait_for_sim(proc)
         probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands").publish(Float64MultiArray(data=[0.1, 0.0]))
-        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", WAIT, "paused by the timeout")
+        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", EVENT_CAP, "paused by the timeout")
         assert probe.last_diag()["steps"] == "1"  # stepped on the first command, paused at the next wait point
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
-        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 2, WAIT, "second timeout")
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 2, EVENT_CAP, "second timeout")
     finally:
         proc.stop()
 
@@ -172,7 +135,7 @@ def lockstep_run_recorded(tmp_path, name: str, burn: bool) -> list:
         with open(log, "w") as f:
             rec = subprocess.Popen([sys.executable, "-m", "flexarm_ros.record", "-o", str(bag), "/joint_states"],
                                    cwd=ROOT, stdout=f, stderr=subprocess.STDOUT, text=True)
-        wait_for_line(log, "recording", WAIT)
+        wait_for_line(log, "recording", EVENT_CAP)
         pd = SimProcess(module="flexarm_ros.pd_controller",
                         params={"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]})
         until_time(probe, 2.0)
@@ -220,7 +183,7 @@ def run_controller(kind: str, params: dict, args: list, t_end: float) -> dict:
         ctl = subprocess.Popen([sys.executable, str(ROOT / "test" / "lockstep_controllers.py"), kind, *args],
                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
         until_time(probe, t_end)
-        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", WAIT, "the paused end")
+        probe.spin_until(lambda: probe.last_diag().get("state") == "paused", EVENT_CAP, "the paused end")
         diag = probe.last_diag()
     finally:
         if ctl is not None:

@@ -3,7 +3,8 @@ too): the goal steps the run itself, and the same goal gives the same run, bit f
 from action_msgs.msg import GoalStatus
 
 from rosutil import start_sim, stamp_s
-from test_ros_trajectory_action import THICK, WAIT, Client, goal
+from helpers import THICK
+from rosutil import EVENT_CAP, Client, goal
 
 
 def lockstep_goal_run():
@@ -19,7 +20,7 @@ def lockstep_goal_run():
         h = client.send(goal([(0.4, [1.2, 0.3])]))
         status = client.result(h)
         probe.spin_until(lambda: int(probe.last_diag().get("steps", 0)) > 0 and "waiting" in
-                         probe.last_diag().get("lockstep_state", ""), WAIT, "waiting again after the goal")
+                         probe.last_diag().get("lockstep_state", ""), EVENT_CAP, "waiting again after the goal")
         run = {round(stamp_s(m) * 1000): tuple(m.position) for m in probe.states}
         return status, run, probe.last_diag()
     finally:

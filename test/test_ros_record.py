@@ -20,19 +20,10 @@ from std_srvs.srv import SetBool
 from flexarm_ros.runs import run_data as records
 from flexarm_ros.ros import recorder
 
+from helpers import read_independently
 from rosutil import ROOT, Probe, SimProcess, stamp_s, wait_for_line
 
-mcap_reader = pytest.importorskip("mcap_ros2.reader")
 pytestmark = pytest.mark.usefixtures("ros_context")
-
-
-def read_independently(bag_dir):
-    """{topic: [(log time ns, message)]} with mcap-ros2-support."""
-    out = collections.defaultdict(list)
-    (mcap,) = bag_dir.glob("*.mcap")
-    for m in mcap_reader.read_ros2_messages(str(mcap)):
-        out[m.channel.topic].append((m.log_time_ns, m.ros_msg))
-    return out
 
 
 def ms(stamp) -> int:

@@ -13,7 +13,8 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
 from rosutil import SimProcess, stamp_s
-from test_ros_lockstep import LOCK, THICK, WAIT, by_stamp, offline_states, torque
+from helpers import LOCK, THICK, by_stamp, offline_states, torque
+from rosutil import EVENT_CAP
 
 COUNTS = 4096.0
 LATENCY = 5
@@ -42,9 +43,9 @@ def lockstep_run(probe, params, topic="effort_commands", command=torque, t_end=0
                 answered.add(k)
                 pub.publish(Float64MultiArray(data=command(k)))
         probe.create_subscription(JointState, "/joint_states", on_state, 10000)
-        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, WAIT, f"t = {t_end}")
+        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, EVENT_CAP, f"t = {t_end}")
         if any(k.startswith("sensors.") for k in params):
-            probe.spin_until(lambda: truth and stamp_s(truth[-1]) >= t_end - 1e-9, WAIT, "the ground truth")
+            probe.spin_until(lambda: truth and stamp_s(truth[-1]) >= t_end - 1e-9, EVENT_CAP, "the ground truth")
     finally:
         proc.stop()
     return by_stamp(probe.states), by_stamp(truth), proc
@@ -112,11 +113,11 @@ def test_voltage_commands_are_checked_and_need_a_motor(probe):
     try:
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/voltage_commands")
         probe.send(pub, Float64MultiArray(data=[1.0]))
-        probe.spin_until(lambda: "voltage_commands" in probe.last_diag().get("last_rejection", ""), WAIT,
+        probe.spin_until(lambda: "voltage_commands" in probe.last_diag().get("last_rejection", ""), EVENT_CAP,
                          "the rejection")
         assert "data: expected 2 values" in probe.last_diag()["last_rejection"]
         probe.send(pub, Float64MultiArray(data=[1.0, 2.0]))
-        probe.spin_until(lambda: "DC motor" in probe.last_diag().get("last_rejection", ""), WAIT, "the refusal")
+        probe.spin_until(lambda: "DC motor" in probe.last_diag().get("last_rejection", ""), EVENT_CAP, "the refusal")
         assert proc.alive()
     finally:
         proc.stop()
@@ -129,7 +130,7 @@ def test_voltage_commands_are_checked_and_need_a_motor(probe):
 ])
 def test_a_bad_sensor_or_actuator_parameter_stops_the_start_with_its_name(param, value, message):
     proc = SimProcess(params={param: value})
-    assert proc.proc.wait(WAIT) == 1
+    assert proc.proc.wait(EVENT_CAP) == 1
     assert message in proc.output()
 
 

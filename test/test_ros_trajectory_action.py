@@ -14,42 +14,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from rosutil import ROOT, start_sim, stamp_s
-
-THICK = ROOT / "config" / "thick_arm.yaml"
-WAIT = 300
-J = ["joint1", "joint2"]
-
-
-def duration(s: float) -> Duration:
-    return Duration(sec=int(s), nanosec=int(round((s - int(s)) * 1e9)))
-
-
-def goal(points, names=J, **kw):
-    g = FollowJointTrajectory.Goal(**kw)
-    g.trajectory.joint_names = list(names)
-    for t, pos, *vel in points:
-        g.trajectory.points.append(JointTrajectoryPoint(positions=list(pos), velocities=list(vel[0]) if vel else [],
-                                                        time_from_start=duration(t)))
-    return g
-
-
-class Client:
-    def __init__(self, probe):
-        self.probe = probe
-        self.ac = ActionClient(probe, FollowJointTrajectory, "/flexarm_sim/follow_joint_trajectory")
-        assert self.ac.wait_for_server(timeout_sec=WAIT)
-
-    def send(self, g, feedback=None):
-        fut = self.ac.send_goal_async(g, feedback_callback=feedback)
-        self.probe.spin_until(fut.done, WAIT, "the goal response")
-        return fut.result()
-
-    def result(self, handle):
-        fut = handle.get_result_async()
-        self.probe.spin_until(fut.done, WAIT, "the result")
-        r = fut.result()
-        return r.status, r.result.error_code, r.result.error_string
+from helpers import THICK
+from rosutil import EVENT_CAP, J, Client, duration, goal, start_sim, stamp_s
 
 
 def set_param(probe, name, value):
@@ -109,11 +75,11 @@ def test_a_moveit_like_goal_without_tolerances_succeeds_in_exact_and_servo_mode(
 ])
 def test_invalid_goals_are_rejected_at_goal_time_naming_the_field(arm, make, field):
     probe, client, proc = arm
-    probe.spin_until(lambda: now(probe) > 0.6, WAIT, "t > 0.6 s")
+    probe.spin_until(lambda: now(probe) > 0.6, EVENT_CAP, "t > 0.6 s")
     before = int(probe.last_diag().get("rejected_commands", 0))
     h = client.send(make(now(probe)))
     assert not h.accepted
-    probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", 0)) > before, WAIT, "the rejection")
+    probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", 0)) > before, EVENT_CAP, "the rejection")
     assert field in probe.last_diag()["last_rejection"]
     assert proc.alive()
 
@@ -144,7 +110,7 @@ def test_path_and_goal_tolerances_abort_with_their_codes_and_hold(arm):
         assert (status, code) == (GoalStatus.STATUS_ABORTED, FollowJointTrajectory.Result.GOAL_TOLERANCE_VIOLATED)
         assert "goal_time_tolerance exceeding" in text
         # and the arm holds where it was (a position set-point: the servo)
-        probe.spin_until(lambda: probe.last_diag().get("mode") == "position", WAIT, "holding")
+        probe.spin_until(lambda: probe.last_diag().get("mode") == "position", EVENT_CAP, "holding")
     finally:
         set_param(probe, "trajectory_mode", "exact")
 
@@ -160,13 +126,13 @@ def test_a_new_goal_preempts_and_a_cancel_holds(arm):
     assert client.result(second)[0] == GoalStatus.STATUS_SUCCEEDED
     long = client.send(goal([(5.0, [1.5, 0.5])]))
     t0 = now(probe)
-    probe.spin_until(lambda: now(probe) > t0 + 0.3, WAIT, "the goal under way")
+    probe.spin_until(lambda: now(probe) > t0 + 0.3, EVENT_CAP, "the goal under way")
     cancel = long.cancel_goal_async()
-    probe.spin_until(cancel.done, WAIT, "the cancel response")
+    probe.spin_until(cancel.done, EVENT_CAP, "the cancel response")
     assert client.result(long)[0] == GoalStatus.STATUS_CANCELED
-    probe.spin_until(lambda: probe.last_diag().get("mode") == "position", WAIT, "holding")
+    probe.spin_until(lambda: probe.last_diag().get("mode") == "position", EVENT_CAP, "holding")
     t1 = float(probe.last_diag()["sim_time"])  # holding from here on
-    probe.spin_until(lambda: now(probe) > t1 + 0.5, WAIT, "0.5 s held")
+    probe.spin_until(lambda: now(probe) > t1 + 0.5, EVENT_CAP, "0.5 s held")
     at = {round(stamp_s(m), 3): np.array(m.position) for m in probe.states}
     held, later = at[round(t1, 3)], at[round(t1 + 0.5, 3)]
     assert np.max(np.abs(later - held)) < 0.05  # holding near where it was
@@ -179,7 +145,7 @@ def test_controller_state_while_a_goal_runs(arm):
     probe.create_subscription(JointTrajectoryControllerState, "/flexarm_sim/controller_state", states.append, 100)
     h = client.send(goal([(0.8, [0.5, 0.5])]))
     assert client.result(h)[0] == GoalStatus.STATUS_SUCCEEDED
-    probe.spin_until(lambda: len(states) > 5, WAIT, "controller states")
+    probe.spin_until(lambda: len(states) > 5, EVENT_CAP, "controller states")
     m = states[-1]
     assert m.joint_names == J and len(m.output.effort) == 2
     np.testing.assert_allclose(np.subtract(m.reference.positions, m.feedback.positions), m.error.positions, atol=1e-12)
@@ -189,13 +155,13 @@ def test_reset_a_fault_and_another_command_end_a_running_goal_with_the_reason(ar
     probe, client, _ = arm
     h = client.send(goal([(5.0, [0.3, 0.3])]))
     assert h.accepted
-    probe.spin_until(lambda: probe.last_diag().get("mode") == "trajectory", WAIT, "the goal running")
+    probe.spin_until(lambda: probe.last_diag().get("mode") == "trajectory", EVENT_CAP, "the goal running")
     assert probe.call(Trigger, "reset", Trigger.Request()).success
     status, code, text = client.result(h)
     assert (status, code) == (GoalStatus.STATUS_ABORTED, FollowJointTrajectory.Result.INVALID_GOAL)
     assert "reset" in text
     h = client.send(goal([(5.0, [0.3, 0.3])]))
-    probe.spin_until(lambda: probe.last_diag().get("mode") == "trajectory", WAIT, "the goal running")
+    probe.spin_until(lambda: probe.last_diag().get("mode") == "trajectory", EVENT_CAP, "the goal running")
     pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
     probe.send(pub, Float64MultiArray(data=[0.0, 0.0]))
     status, code, text = client.result(h)

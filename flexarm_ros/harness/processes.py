@@ -67,6 +67,18 @@ def node_command(module: str, params_files=(), params: dict | None = None, workd
     return cmd
 
 
+def rss_mb(pid: int) -> float:
+    """Resident memory of process `pid`, MB (Linux /proc; nan where it cannot be read)."""
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            for line in fh:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
 class Process:
     """One child process (a command list, or a shell command line with shell=True), output to `log`."""
 
@@ -154,3 +166,31 @@ class Process:
         if not self.log.closed:
             self.log.close()
         return code
+
+
+class NodeProcess(Process):
+    """A node executable (`python -m module`, or `executable`) with parameters files and `params` (a
+    parameters file of their own). Every instance is registered until stopped, so that a test session or a
+    benchmark can stop whatever a failure left running (stop_all)."""
+
+    running: list["NodeProcess"] = []
+
+    def __init__(self, module: str = "flexarm_ros.sim", params_file=None, params: dict | None = None,
+                 env: dict | None = None, log: Path | None = None, executable: list[str] | None = None,
+                 workdir: Path | None = None):
+        files = [params_file] if params_file else []
+        cmd = node_command(module, files, params, workdir)
+        if executable:
+            cmd = list(executable) + cmd[3:]  # the same --ros-args, another program
+        super().__init__(cmd, log, child_environment(env), cwd=str(ROOT), name=module.rsplit(".", 1)[-1])
+        NodeProcess.running.append(self)
+
+    @classmethod
+    def stop_all(cls) -> None:
+        while cls.running:
+            cls.running.pop().stop()
+
+    def stop(self) -> int:
+        if self in NodeProcess.running:
+            NodeProcess.running.remove(self)
+        return super().stop()
