@@ -58,7 +58,7 @@ def tip_peaks(n, basis):
 
 def test_mode_convergence_of_paper_tip_peaks_and_the_static_correction_basis():
     """The clamped-free basis converges slowly on an inner link loaded at its tip; adding
-    tip-force/moment shapes converges at once (MODEL_NOTES, convergence caution)."""
+    tip-force/moment shapes converges at once (the eigen basis alone converges slowly at the tip: docs/model.md)."""
     limit = tip_peaks(8, "eigen+static")
     err = [np.abs(tip_peaks(n, "eigen") - limit) / limit for n in (3, 5, 8)]
     assert np.all(err[0] > err[1]) and np.all(err[1] > err[2])     # monotone: 1.7 %, 1.0 %, 0.6 % (outer)

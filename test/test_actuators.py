@@ -1,7 +1,7 @@
 """Actuator models (core/actuators.py) against closed forms: DC motor, current-mode drive, lag, friction, rotors.
 
-The arm is the Quanser rotary flexible link's servo (SRV02: R_m 2.6 Ω, k_t = k_m 7.68e-3, K_g 70,
-η_m 0.69, η_g 0.9), driving one steel strip; for the rigid-body closed forms the strip is made
+The arm is the Quanser rotary flexible link's servo (SRV02: R_m 2.6 Ω, k_t 7.68e-3 N m/A, K_g 70,
+η_m 0.69, η_g 0.9; k_m 8.1e-3 V s/rad instead of its 7.68e-3 so that k_t ≠ k_m), driving one steel strip; for the rigid-body closed forms the strip is made
 1e4 times stiffer, so that its first mode (> 300 Hz) is far above every time constant checked.
 """
 import math
@@ -16,10 +16,12 @@ from flexarm_ros.core.simulator import CommandRefused, SimSettings, Simulator
 
 from conftest import thick_links
 
-SRV02 = dict(resistance=2.6, torque_constant=7.68e-3, back_emf_constant=7.68e-3, gear_ratio=70.0,
+#: k_m differs from k_t here on purpose (the SRV02's data sheet gives 7.68e-3 for both): a swap of the two
+#: constants in the code must fail these tests
+SRV02 = dict(resistance=2.6, torque_constant=7.68e-3, back_emf_constant=8.1e-3, gear_ratio=70.0,
              motor_efficiency=0.69, gear_efficiency=0.9)
 GAIN = 0.9 * 0.69 * 70 * 7.68e-3 / 2.6   # N m per V at the output
-EMF = 7.68e-3 * 70                        # V per rad/s of the joint
+EMF = 8.1e-3 * 70                         # V per rad/s of the joint: K_g k_m
 
 
 def strip(stiff=1.0, **kw):
@@ -71,7 +73,7 @@ def test_a_voltage_step_spins_the_arm_up_to_the_closed_form_speed_with_the_motor
 
 def test_an_ideal_motor_driven_by_voltage_is_the_same_run_as_its_torques():
     link = strip(damping_ratio=0.02)
-    ideal = ActuatorParams.make(1, resistance=1.3, torque_constant=0.05, back_emf_constant=0.05, gear_ratio=10.0)
+    ideal = ActuatorParams.make(1, resistance=1.3, torque_constant=0.05, back_emf_constant=0.06, gear_ratio=10.0)
     vsim = sim_of(link, ideal)
     volts = 3.0 * np.sin(np.linspace(0, 6, 800))
     taus = []

@@ -131,6 +131,30 @@ def test_fixed_step_energy_error_converges_at_second_order():
     assert drift[2] < 1e-3
 
 
+def test_the_shipped_integrator_converges_at_second_order():
+    """At the shipped ρ∞ (SimSettings' default, 0.8: where γ = ½ + α_f − α_m is not ½ whatever the formula,
+    unlike ρ∞ = 1) the joint angles after 0.5 s converge at second order in dt: each halving of the step
+    cuts the difference to a run at dt/8 of the finest by more than 3× (first order would give 2×;
+    measured 17.7× and 7.1× from 2 ms down, still pre-asymptotic above 2 ms)."""
+    from flexarm_ros.core.simulator import SimSettings
+
+    rho = SimSettings().rho_inf
+    assert rho < 1.0  # the premise: numerical damping on, as shipped
+    m = ChainModel(ChainParams(links=thin_links(basis="eigen", modes=3)))
+    Q0, Qd0 = random_state(m, np.random.default_rng(3), 2e-2, bending_only=True)
+
+    def run(dt, t_end=0.5):
+        ga = GeneralizedAlpha(m, dt, rho_inf=rho, tol=1e-13, max_iterations=30)
+        st = ga.initial_state(Q0, Qd0)
+        for _ in range(int(round(t_end / dt))):
+            ga.step(st, tau=np.zeros(2))
+        return st.Q[:2].copy()
+
+    ref = run(1.25e-4)
+    errs = [np.abs(run(dt) - ref).max() for dt in (2e-3, 1e-3, 5e-4)]
+    assert errs[0] / errs[1] > 3.0 and errs[1] / errs[2] > 3.0, errs
+
+
 def test_energy_conserved_with_gravity_payload_and_hubs():
     links = tuple(LinkParams(**{**lk.__dict__, "hub_mass": 3.0, "hub_inertia": 0.2, "tip_inertia": 0.1})
                   for lk in thin_links(modes=2))

@@ -135,7 +135,7 @@ def test_linear_model_of_a_steady_spin_uses_finite_differences_and_has_the_stiff
     lin = linearize(m, [0.0], spin=5.0 * scale, hold_joints=True)
     assert lin.method == "finite differences" and lin.B.shape[1] == 0
     lam = 2 * np.pi * lin.spectrum().frequencies_hz / scale
-    np.testing.assert_allclose(lam[:2], [4.0739, 24.950], rtol=5e-3)  # MODEL_NOTES §3, γ = 5
+    np.testing.assert_allclose(lam[:2], [4.0739, 24.950], rtol=5e-3)  # test/data/REFERENCES.md R2, γ = 5 (Wright et al. 1982, in-plane)
 
 
 def test_names_statespace_and_files(tmp_path):

@@ -93,7 +93,9 @@ def test_lqg_move_on_the_nonlinear_beam_ends_with_a_fraction_of_the_pd_vibration
     after = lq[:, 0] >= 3.0
     vib_lq, vib_pd = np.abs(lq[after, 2]).max(), np.abs(pdr[after, 2]).max()
     assert abs(lq[-1, 1] - 0.5) < 5e-3
-    assert vib_lq < 0.1 * vib_pd, (vib_lq, vib_pd)
+    # measured 282x (the README's 15.8x is the RMS over 12 s after settling: bench/controller_design.py);
+    # an LQR that ignores the tip (LQGWeights(tip_max=1e6, tip_rate_max=1e6)) gives 31x and must fail here
+    assert vib_pd / vib_lq > 100.0, (vib_lq, vib_pd)
 
 
 def test_periodic_gains_for_tips_every_tenth_sample_keep_the_loop_stable():

@@ -1,4 +1,4 @@
-"""Shape functions against closed-form and published values (MODEL_NOTES §3)."""
+"""Shape functions against closed-form and published values (test/data/REFERENCES.md R1, R3)."""
 import numpy as np
 import pytest
 
@@ -7,7 +7,7 @@ from flexarm_ros.core import modes
 BETA_REF = [1.87510406871196, 4.69409113297417, 7.85475743823761, 10.9955407348755,
             14.1371683910465, 17.2787595320882]
 
-# Timoshenko cantilever, E/(μG) = 3.12: b_k against slenderness L/r (MODEL_NOTES §3)
+# Timoshenko cantilever, E/(μG) = 3.12: b_k against slenderness L/r (test/data/REFERENCES.md R3, Huang 1961)
 TIMO_REF = {
     10: [3.227128, 14.468928, 31.502539, 47.909019],
     20: [3.435275, 19.103623, 46.603140, 78.902218],
@@ -18,8 +18,14 @@ TIMO_REF = {
 
 def test_euler_bernoulli_roots_match_published_values():
     beta = modes.euler_bernoulli_roots(6)
-    # the published values carry 15 significant digits
+    # the published values (Blevins 1979, Table 8-1: R1) carry 15 significant digits
     np.testing.assert_allclose(beta, BETA_REF, rtol=1e-13)
+    # and each is a root of the frequency equation 1 + cos β cosh β = 0, solved here independently
+    from scipy.optimize import brentq
+
+    f = lambda b: 1.0 + np.cos(b) * np.cosh(b)  # noqa: E731
+    roots = [brentq(f, (k + 0.5) * np.pi - 1.0, (k + 0.5) * np.pi + 1.0, xtol=1e-15) for k in range(6)]
+    np.testing.assert_allclose(beta, roots, rtol=1e-12)
 
 
 def test_euler_bernoulli_shapes_orthonormal_and_satisfy_boundary_conditions_up_to_12_modes():
@@ -75,8 +81,6 @@ def test_timoshenko_shapes_satisfy_clamped_free_conditions():
     v1d, p1d = modes.timoshenko_shapes(L, sec, n, [L], 1)
     v1, p1 = modes.timoshenko_shapes(L, sec, n, [L])
     assert np.abs(v0).max() < 1e-10 and np.abs(p0).max() < 1e-8
-    scale = np.abs(p1d).max()
-    assert np.abs(p1d).max() / scale < 1.01  # sanity
     assert np.all(np.abs(p1d) < 1e-8 * (1 + np.abs(modes.timoshenko_shapes(L, sec, n, np.linspace(0, L, 50), 1)[1]).max(0)))
     assert np.all(np.abs(v1d - p1) < 1e-8 * (1 + np.abs(p1)))  # no shear at the tip
     assert np.all(v1 > 0)

@@ -22,7 +22,7 @@ SENSED = {"sensors.joint_position.type": "gaussian", "sensors.joint_position.std
           "sensors.joint_position.counts_per_revolution": [COUNTS, COUNTS],
           "sensors.joint_velocity.latency_steps": LATENCY}
 MOTOR = {"actuator.resistance": [2.6, 2.6], "actuator.torque_constant": [7.68e-3, 7.68e-3],
-         "actuator.back_emf_constant": [7.68e-3, 7.68e-3], "actuator.gear_ratio": [70.0, 70.0],
+         "actuator.back_emf_constant": [8.1e-3, 8.1e-3], "actuator.gear_ratio": [70.0, 70.0],
          "actuator.motor_efficiency": [0.69, 0.69], "actuator.gear_efficiency": [0.9, 0.9],
          "actuator.voltage_limit": [5.0, 5.0]}
 

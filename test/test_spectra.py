@@ -1,4 +1,4 @@
-"""Clamped-link and rotating-link spectra (MODEL_NOTES §3)."""
+"""Clamped-link and rotating-link spectra (test/data/REFERENCES.md R1–R3)."""
 import numpy as np
 import pytest
 
@@ -51,7 +51,7 @@ def rotating_frequencies(gamma: float, stiffening: bool, n: int = 5):
     return np.sort(np.abs(ev.imag[ev.imag > 1e-9])) / scale, ev.real.max() / scale
 
 
-# λ_in for an axially rigid beam, λ_in² = λ_flap² − γ² (MODEL_NOTES §3)
+# λ_in for an axially rigid beam, λ_in² = λ_flap² − γ² (test/data/REFERENCES.md R2, Wright et al. 1982)
 IN_PLANE = {1: (3.5432, 22.1585), 2: (3.6218, 22.5263), 5: (4.0739, 24.950), 10: (5.0490, 32.120)}
 
 
