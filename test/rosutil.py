@@ -95,6 +95,13 @@ class Probe(Node):
         self.destroy_client(cli)
         return fut.result()
 
+    def paused_stamp(self, what: str = "the paused state") -> float:
+        """The stamp (s) of the state a paused sim republishes (10 Hz): an event, not a sleep — two
+        consecutive samples with one stamp are the republication, whatever was in flight before."""
+        self.spin_until(lambda: len(self.states) >= 2 and stamp_s(self.states[-1]) == stamp_s(self.states[-2]),
+                        EVENT_CAP, what)
+        return stamp_s(self.states[-1])
+
     def last_diag(self) -> dict:
         if not self.diags:
             return {}

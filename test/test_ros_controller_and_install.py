@@ -22,12 +22,11 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     probe = Probe()
     tips = []
     probe.create_subscription(PointStamped, "/flexarm_sim/link2/tip_deflection", tips.append, 10000)
-    # A controller in another process acts on samples a few ms old. At a quarter of real time
-    # with 250 Hz sensors that delay stays a small fraction of the loop's 0.2 s time constant
-    # even on a loaded machine (at full speed under load, the delayed loop can go unstable).
+    # In lockstep (to end_time 3 s): the verdict is the same on every machine, however loaded (in real
+    # time a controller in another process acts on samples a machine-dependent few ms old)
     sim = SimProcess(params_file=THICK, params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01,
                                                  "command_timeout": 0.0, "publish_rate": 250.0,
-                                                 "start_paused": True, "real_time_factor": 0.25})
+                                                 "start_paused": True, "lockstep": True, "end_time": 3.0})
     ctl = SimProcess(module="flexarm_ros.pd_controller",
                      params={"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]})
     try:
@@ -36,7 +35,7 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
         probe.spin_until(lambda: probe.count_subscribers("/joint_states") >= 2 and tips, 30, "controller and tip topic")
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         try:
-            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) > 3.0, 60, "3 s of simulation")
+            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 3.0 - 1e-9, 60, "3 s of simulation")
         except AssertionError as exc:
             raise AssertionError(f"{exc}\nsim:\n{sim.output()}\ncontroller:\n{ctl.output()}") from None
         assert ctl.alive(), ctl.output()

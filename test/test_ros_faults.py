@@ -1,9 +1,9 @@
 """The node never dies silently: every event kind in every order, supervision, the fault state, and each
 class of fault the fuzz harness found (each test failed on the main of 2026-12-13)."""
 import math
-import time
+import subprocess
+import sys
 
-import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -86,7 +86,7 @@ def test_every_event_kind_in_every_order_through_the_loop_and_step(probe):
 def test_the_loop_dying_ends_the_process_with_a_reason_and_code_1(probe):
     proc = SimProcess(params_file=THIN, env={"FLEXARM_INJECT_LOOP_FAULT": "300"})
     try:
-        proc.proc.wait(60)
+        proc.wait()  # it exits by itself (a cap, never a verdict: a cold numba cache compiles first)
     finally:
         proc.stop()
     assert proc.proc.returncode == 1
@@ -114,7 +114,7 @@ def test_run_time_parameter_arrays_are_validated_and_the_old_value_stays(probe, 
 def test_start_up_parameter_arrays_are_validated():
     proc = SimProcess(params_file=THIN, params={"servo_kp": [-2000.0, -2000.0]})
     try:
-        proc.proc.wait(60)
+        proc.wait()  # it exits by itself (a cap, never a verdict: a cold numba cache compiles first)
     finally:
         proc.stop()
     assert proc.proc.returncode == 1 and "servo_kp[0]" in proc.output()
@@ -181,7 +181,11 @@ def test_thread_priority_puts_the_stepping_thread_at_sched_fifo_in_real_time_onl
         threads = sched_of_threads(proc.proc.pid)
     finally:
         assert proc.stop() == 0
-    if applied == "10":
+    # what this machine permits, found independently of the sim: a child process asks for FIFO 10 itself
+    permitted = subprocess.run([sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, "
+                                "os.sched_param(10))"], capture_output=True).returncode == 0
+    assert applied == ("10" if permitted else "0"), (applied, permitted)
+    if permitted:
         assert (os.SCHED_FIFO, 10) in threads
         assert "stepping thread at SCHED_FIFO priority 10" in proc.output()
     else:  # a machine that refuses it: normal scheduling, and the reason in a warning

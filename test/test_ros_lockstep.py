@@ -142,7 +142,7 @@ def lockstep_run_recorded(tmp_path, name: str, burn: bool) -> list:
     finally:
         if rec is not None:
             rec.send_signal(signal.SIGINT)
-            rec.wait(timeout=60)
+            rec.wait(timeout=EVENT_CAP)
         for p in (pd, sim):
             if p is not None:
                 p.stop()
@@ -188,7 +188,7 @@ def run_controller(kind: str, params: dict, args: list, t_end: float) -> dict:
     finally:
         if ctl is not None:
             ctl.send_signal(signal.SIGINT)
-            ctl.wait(timeout=30)
+            ctl.wait(timeout=EVENT_CAP)
         proc.stop()
         probe.destroy_node()
     states = by_stamp(probe.states)
@@ -213,7 +213,9 @@ def test_a_sim_time_timer_controller_is_waited_for_at_its_own_period(ros_context
 def test_a_client_that_publishes_only_changes_is_held_through_timeouts(ros_context):
     """Position set-points while they ramp (0.3 s), then silence: the sim holds the last set-point through
     lockstep timeouts and the arm settles there; two runs are identical."""
-    runs = [run_controller("changes", {"lockstep_timeout": 0.05, "trajectory_mode": "servo",
+    # a 0.2 s wall deadline: far above any answer during the ramp on a loaded slow machine (lockstep round
+    # trips p99 1-7 ms), so the runs' timeouts fall only in the silence after it: the same on every machine
+    runs = [run_controller("changes", {"lockstep_timeout": 0.2, "trajectory_mode": "servo",
                                               "diagnostics_rate": 10.0}, ["--ramp", "0.3"], 0.45)
             for _ in range(2)]
     assert runs[0]["states"] == runs[1]["states"]

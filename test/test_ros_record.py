@@ -3,7 +3,6 @@
 Written with rosbags, read with mcap-ros2-support (another library), so that a bag is checked by a
 reader that shares no code with the writer.
 """
-import collections
 import signal
 import subprocess
 import sys
@@ -21,7 +20,7 @@ from flexarm_ros.runs import run_data as records
 from flexarm_ros.ros import recorder
 
 from helpers import read_independently
-from rosutil import ROOT, Probe, SimProcess, stamp_s, wait_for_line
+from rosutil import EVENT_CAP, ROOT, Probe, SimProcess, stamp_s, wait_for_line
 
 pytestmark = pytest.mark.usefixtures("ros_context")
 
@@ -49,12 +48,11 @@ def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 10.0, 120, "10 s of sim time")
         assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
-        probe.spin_for(1.0)
-        final = ms(probe.states[-1].header.stamp)  # republished while paused: where the run stopped
+        final = round(probe.paused_stamp() * 1e3)  # republished while paused: where the run stopped
     finally:
         if rec is not None:
             rec.send_signal(signal.SIGINT)
-            rec.wait(timeout=30)
+            rec.wait(timeout=EVENT_CAP)
         sim.stop()
         probe.destroy_node()
     out = log.read_text()
@@ -107,7 +105,7 @@ def test_record_adapts_its_qos_to_the_publishers_as_ros2_bag_does(tmp_path):
         latched.publish(Float64MultiArray(data=[8.0]))
         assert latched.wait_for_all_acked(Duration(seconds=30)), "the recorder did not acknowledge"
         rec.send_signal(signal.SIGINT)
-        assert rec.wait(timeout=60) == 0, log.read_text()
+        assert rec.wait(timeout=EVENT_CAP) == 0, log.read_text()
     finally:
         if rec.poll() is None:
             rec.kill()
