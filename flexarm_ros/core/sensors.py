@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import ConfigError
+from .parameters import param
 
 NOISE_TYPES = ("none", "gaussian", "gaussian_quantized")
 
@@ -57,16 +58,24 @@ WIDTH = {"joint_position": 1, "joint_velocity": 1, "tip_deflection": 2, "root_wr
 class NoiseParams:
     """One sensor's model; every number is one value per joint for the per-joint sensors (tuples), else one."""
 
-    type: str = "none"                          #: none | gaussian | gaussian_quantized (SDF)
-    mean: tuple = (0.0,)                        #: mean of the white noise, sensor unit
-    stddev: tuple = (0.0,)                      #: standard deviation of the white noise, sensor unit
-    bias_mean: tuple = (0.0,)                   #: mean of the per-run bias, sensor unit
-    bias_stddev: tuple = (0.0,)                 #: standard deviation of the per-run bias, sensor unit
-    dynamic_bias_stddev: tuple = (0.0,)         #: σ_b of the drift, sensor unit / √s
-    dynamic_bias_correlation_time: tuple = (0.0,)  #: τ of the drift, s (0: no drift)
-    precision: tuple = (0.0,)                   #: quantisation step, sensor unit (gaussian_quantized; 0: none)
-    counts_per_revolution: tuple = (0.0,)       #: joint encoders: counts per output revolution (0: exact)
-    latency_steps: int = 0                      #: the reading describes the state this many steps ago
+    # descriptions in {unit}: the sensor's own (SENSORS); ranges per value
+    type: str = param("none", "none (exact), gaussian (noise, bias, drift) or gaussian_quantized (and rounded to "
+                              "precision), as SDF's <noise type>; latency_steps and counts_per_revolution act "
+                              "whatever the type", choices=NOISE_TYPES)
+    mean: tuple = param((0.0,), "mean of the white noise, {unit}", "", -1e9, 1e9)
+    stddev: tuple = param((0.0,), "standard deviation of the white noise, {unit}", "", 0.0, 1e9)
+    bias_mean: tuple = param((0.0,), "mean of the constant bias drawn per run, {unit}", "", -1e9, 1e9)
+    bias_stddev: tuple = param((0.0,), "standard deviation of the constant bias drawn per run, {unit}", "",
+                               0.0, 1e9)
+    dynamic_bias_stddev: tuple = param((0.0,), "intensity σ_b of the bias drift (Gauss–Markov; Var grows as "
+                                               "σ_b² t, settles at σ_b² τ/2), {unit}/√s", "", 0.0, 1e9)
+    dynamic_bias_correlation_time: tuple = param((0.0,), "correlation time τ of the bias drift, s (0: no drift)",
+                                                 "", 0.0, 1e9)
+    precision: tuple = param((0.0,), "quantisation step (type gaussian_quantized), {unit} (0: none)", "", 0.0, 1e9)
+    counts_per_revolution: tuple = param((0.0,), "encoder resolution: readings in whole counts of 2π/counts rad "
+                                                 "(0: exact)", "", 0.0, 1e9)
+    latency_steps: int = param(0, "the reading describes the state this many integration steps before its stamp",
+                               "", 0, 100000)
 
     @staticmethod
     def make(n: int = 1, type: str = "gaussian", latency_steps: int = 0, **values) -> "NoiseParams":

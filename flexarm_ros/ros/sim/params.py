@@ -60,39 +60,24 @@ ACTUATOR_SPECS = tuple(from_meta(f"actuator.{f}", m, getattr(ActuatorParams(), f
                        for f, m in metas(ActuatorParams).items())
 assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
 
-#: sensors.<sensor>.<field>: SDF <noise> names (sensors.py has the formulas)
-NOISE_DOC = {
-    "type": "none (exact), gaussian (noise, bias, drift) or gaussian_quantized (and rounded to precision), as "
-            "SDF's <noise type>; latency_steps and counts_per_revolution act whatever the type",
-    "mean": "mean of the white noise, {unit}",
-    "stddev": "standard deviation of the white noise, {unit}",
-    "bias_mean": "mean of the constant bias drawn per run, {unit}",
-    "bias_stddev": "standard deviation of the constant bias drawn per run, {unit}",
-    "dynamic_bias_stddev": "intensity σ_b of the bias drift (Gauss–Markov; Var grows as σ_b² t, settles at "
-                           "σ_b² τ/2), {unit}/√s",
-    "dynamic_bias_correlation_time": "correlation time τ of the bias drift, s (0: no drift)",
-    "precision": "quantisation step (type gaussian_quantized), {unit} (0: none)",
-    "counts_per_revolution": "encoder resolution: readings in whole counts of 2π/counts rad (0: exact)",
-    "latency_steps": "the reading describes the state this many integration steps before its stamp",
-}
+#: sensors.<sensor>.<field>: NoiseParams' declarations (SDF <noise> names; core/sensors.py has the formulas),
+#: "{unit}" in a description is the sensor's unit
+NOISE_DOC = {f: m.description for f, m in metas(NoiseParams).items()}
 
 
 def sensor_specs() -> tuple:
     out = []
+    noise = metas(NoiseParams)
     for name, (channels, unit) in SENSORS.items():
         per = name in PER_JOINT
         for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
             if f == "counts_per_revolution" and name != "joint_position":
                 continue
-            full = f"sensors.{name}.{f}"
-            doc = f"{name} ({channels}): " + NOISE_DOC[f].format(unit=unit)
-            if f == "type":
-                out.append(Spec(full, "none", doc, choices=NOISE_TYPES))
-            elif f == "latency_steps":
-                out.append(Spec(full, 0, doc, 0, 100000))
-            else:
-                low = -1e9 if f in ("mean", "bias_mean") else 0.0
-                out.append(Spec(full, 0.0, doc, low, 1e9, per_joint=per))
+            m = noise[f]
+            default = getattr(NoiseParams(), f)
+            out.append(Spec(f"sensors.{name}.{f}", default[0] if isinstance(default, tuple) else default,
+                            f"{name} ({channels}): " + m.description.format(unit=unit), m.low, m.high,
+                            choices=m.choices, per_joint=per and isinstance(default, tuple)))
     return tuple(out)
 
 
