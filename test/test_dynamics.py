@@ -111,6 +111,37 @@ def test_free_chain_conserves_energy_and_base_angular_momentum(stiff):
     assert np.ptp(Q[:, 2:]) > 1e-3  # the links really vibrated
 
 
+def test_a_three_link_chain_keeps_the_invariants_of_a_free_chain():
+    """Three links (every joint after the first feels only internal torques): the mass matrix symmetric
+    positive definite, base angular momentum conserved under the inner joints' torques, energy conserved
+    without them, the kinetic energy equal to ½ Q̇ᵀ M Q̇ of independently differentiated positions."""
+    from dataclasses import replace
+
+    from flexarm_ros.core.config import THIN_LINKS
+
+    links = thin_links(modes=2) + (replace(THIN_LINKS[1], length=4.0, modes=2),)
+    m = ChainModel(ChainParams(links=links, payload_mass=0.5))
+    assert m.layout.n_joints == 3
+    rng = np.random.default_rng(7)
+    Q0, Qd0 = random_state(m, rng, 1e-2, bending_only=True)
+    M = m.mass_matrix(Q0)
+    assert np.abs(M - M.T).max() <= 1e-12 * np.abs(M).max() and np.linalg.eigvalsh(M).min() > 0
+    eps = 1e-6
+    rp, rm = world_points(m, Q0 + eps * Qd0), world_points(m, Q0 - eps * Qd0)
+    # (the payload is a mass point of the last link's)
+    T = sum(0.5 * lk.m @ np.sum(((a - b) / (2 * eps)) ** 2, axis=1) for lk, a, b in zip(m.links, rp, rm))
+    assert 0.5 * Qd0 @ M @ Qd0 == pytest.approx(T, rel=1e-6)
+    t = np.linspace(0, 0.5, 6)
+    _, Q, Qd = reference_torque(m, t, Q0, Qd0, lambda t: np.array([0.0, 3.0 * np.sin(3 * t), -np.cos(2 * t)]),
+                                rtol=1e-9, atol=1e-11, method="DOP853")
+    H = np.array([m.base_angular_momentum(q, qd) for q, qd in zip(Q, Qd)])
+    assert np.abs(H - H[0]).max() < 1e-7 * abs(H[0])
+    _, Q, Qd = reference_torque(m, t, Q0, Qd0, lambda t: np.zeros(3), rtol=1e-9, atol=1e-11, method="DOP853")
+    E = np.array([m.energy(q, qd) for q, qd in zip(Q, Qd)])
+    assert np.abs(E - E[0]).max() < 1e-7 * abs(E[0])
+    assert np.ptp(Q[:, 3:]) > 1e-4  # the links really vibrated
+
+
 def test_fixed_step_energy_error_converges_at_second_order():
     # the eigenbasis: bending_only random states are exact modes in it, so the stiff modes start quiet
     m = ChainModel(ChainParams(links=thin_links(basis="eigen", modes=3)))

@@ -1,4 +1,6 @@
 """The linearised model (core/linear.py) against closed forms, published values and the nonlinear model."""
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -295,3 +297,22 @@ def test_the_drive_models_follow_the_nonlinear_arm_with_its_actuators():
     assert sp.kind[0] == "bending" and sp.frequencies_hz.size == len(sp.kind) > 0
     from flexarm_ros.core.linear import frequencies
     assert np.allclose(frequencies(m, [0.0], drives=drives, inputs="voltage").frequencies_hz, sp.frequencies_hz)
+
+
+def test_linearized_with_gravity_a_stiff_link_is_the_compound_pendulum():
+    """A uniform rod on a free joint under gravity (−Y), E large enough to be rigid: hanging (θ = −π/2) it
+    oscillates at ω = √(3g/(2L)) (the compound pendulum, m g L/2 over m L²/3); inverted (θ = π/2) the
+    same rate is an unstable real eigenvalue. Gravity makes linearize use finite differences."""
+    from flexarm_ros.core.linear import linearize
+
+    L, g = 1.0, 9.81
+    m = ChainModel(ChainParams(links=(LinkParams(length=L, youngs_modulus=1e16),), gravity=g))
+    w = math.sqrt(3 * g / (2 * L))
+    hanging = linearize(m, [-math.pi / 2])
+    assert hanging.method == "finite differences"
+    ev = np.linalg.eigvals(hanging.A)
+    slow = ev[np.argsort(np.abs(ev))[:2]]
+    np.testing.assert_allclose(np.abs(slow.imag), [w, w], rtol=1e-6)
+    assert np.abs(slow.real).max() < 1e-6 * w
+    ev = np.linalg.eigvals(linearize(m, [math.pi / 2]).A)
+    assert np.sort(ev.real)[-1] == pytest.approx(w, rel=1e-6)

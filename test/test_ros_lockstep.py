@@ -105,6 +105,24 @@ def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_on
     assert proc.output().count("lockstep: no command within") == 1
 
 
+def test_a_timeout_can_zero_the_torque(probe):
+    """lockstep_timeout_action zero: one answer (0.1 N m at t = 0), then silence; every later wait point
+    times out and the run goes on with zero torque (hold would keep 0.1 N m, pause would stop)."""
+    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05, "lockstep_timeout_action": "zero",
+                                                 "diagnostics_rate": 10.0})
+    try:
+        probe.wait_for_sim(proc)
+        probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands").publish(Float64MultiArray(data=[0.1, 0.0]))
+        until_time(probe, 0.005)
+        probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 4, EVENT_CAP, "timeouts")
+        efforts = {ns(m): m.effort[0] for m in probe.states}
+        assert efforts[1_000_000] == pytest.approx(0.1)  # the answered step applied the command
+        assert all(efforts[k * 1_000_000] == 0.0 for k in range(2, 6)), efforts  # then zero, not held
+        assert probe.last_diag()["state"] == "running"
+    finally:
+        proc.stop()
+
+
 def test_a_timeout_can_pause_the_run(probe):
     proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05,
                                                  "lockstep_timeout_action": "pause", "diagnostics_rate": 10.0})

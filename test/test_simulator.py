@@ -144,3 +144,28 @@ def test_events_carry_their_level_and_the_watchdog_waits_for_the_first_command()
     sim.command_torque(np.array([1e300, 0.0]))
     sim.update()
     assert [lvl for lvl, _ in sim.status.events] == [WARN, INFO, ERROR]
+
+
+def test_the_servos_rigid_body_feedforward_makes_a_nearly_rigid_arm_track_with_weak_gains():
+    """servo_feedforward adds the rigid-body inverse-dynamics torque of the reference: on links 10⁴ times
+    stiffer than the thick arm's, with gains far too weak to track alone, the servo follows the exact run
+    of the same trajectory to < 2 mrad during the move (measured 0.97 mrad); without it, off by > 0.1 rad
+    (measured 0.18 rad)."""
+    from dataclasses import replace
+
+    links = tuple(replace(lk, youngs_modulus=lk.youngs_modulus * 1e4) for lk in thick_links())
+
+    def run(mode, feedforward):
+        sim = Simulator(ChainModel(ChainParams(links=links)),
+                        SimSettings(kp=(0.05, 0.005), kd=(0.01, 0.001), trajectory_mode=mode,
+                                    feedforward=feedforward, command_timeout=0.0))
+        sim.command_trajectory(0.0, [0.5], [[0.3, -0.2]], [[0.0, 0.0]])
+        out = []
+        for _ in range(500):
+            assert sim.update(), sim.status.fault
+            out.append(sim.state.Q[:2].copy())
+        return np.array(out)
+
+    exact = run("exact", True)
+    assert np.abs(run("servo", True) - exact).max() < 2e-3
+    assert np.abs(run("servo", False) - exact).max() > 0.1
