@@ -63,8 +63,11 @@ class PacedLoop:
 
     def __init__(self, node, real_time_factor: float, dt: float, diagnostics_period: float, on_death,
                  priority: int = 0, gate=None, lockstep_every: int = 1,
-                 lockstep_timeout: float = 1.0, lockstep_timeout_action: str = "hold", end_time: float = 0.0):
+                 lockstep_timeout: float = 1.0, lockstep_timeout_action: str = "hold", end_time: float = 0.0,
+                 clock=time.perf_counter, sleep=time.sleep):
         self.node = node
+        #: the wall clock (s) and the sleep the real-time pacing uses: a test drives the loop with fake ones
+        self.clock, self.sleep = clock, sleep
         self.gate = gate  #: lockstep when set
         self.lockstep_every = lockstep_every  #: steps between wait points
         self.lockstep_timeout = lockstep_timeout  #: s of wall time
@@ -124,7 +127,7 @@ class PacedLoop:
         if self.gate is not None:
             self._run_lockstep()
             return
-        perf = time.perf_counter
+        perf = self.clock
         rtf, period = self.rtf, (self.dt / self.rtf if self.rtf > 0 else 0.0)
         next_idle = perf()
         win = {"next_diag": perf(), "win_wall": perf(), "win_sim": node.sim.t}
@@ -155,7 +158,7 @@ class PacedLoop:
                 late = perf() - deadline
                 if late < 0:
                     self.lag = 0.0
-                    time.sleep(-late)
+                    self.sleep(-late)
                 else:
                     self.lag = late
                     self.max_lag = max(self.max_lag, late)
