@@ -26,7 +26,7 @@ from flexarm_ros.core.chain import ChainModel  # noqa: E402
 from flexarm_ros.core.config import ChainParams, LinkParams  # noqa: E402
 from flexarm_ros.core.integrators import GeneralizedAlpha, reference_prescribed  # noqa: E402
 from flexarm_ros.core.trajectories import paper_maneuver  # noqa: E402
-from flexarm_ros.offline import default_dt  # noqa: E402
+from flexarm_ros.runs.offline import default_dt  # noqa: E402
 
 
 def links(case: str, theory: str, basis: str = "eigen+static"):

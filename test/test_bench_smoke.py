@@ -2,6 +2,7 @@
 the scripts that printed them. Nothing here is timed or compared: a smoke run checks the script
 starts, talks to the sim and prints its table."""
 import os
+import re
 import subprocess
 import sys
 
@@ -12,20 +13,30 @@ from rosutil import with_root
 
 pytestmark = pytest.mark.ros  # starts the sim and controllers as processes over DDS
 
+#: name: (command, a regular expression its output must match: a figure, not just a heading)
+NUM = r"[0-9]+(?:\.[0-9]+)?(?:e[-+]?[0-9]+)?"
 CASES = {
-    "bench_kernel": (["bench/bench_kernel.py", "--steps", "20"], "µs"),
-    "bench_models": (["bench/bench_models.py", "--steps", "50", "--repeat", "1"], "| models | µs per step |"),
-    "bench_core": (["bench/bench_core.py", "--t-end", "0.2", "--cases", "thin", "--no-reference"], "|"),
-    "bench_node": (["bench/bench_node.py", "--seconds", "1"], "joint states received"),
-    "bench_record": (["bench/bench_record.py", "--seconds", "0.5", "--repeat", "1", "--recorders", "drain"], "| `record`"),
-    "controller_runs": (["bench/controller_runs.py", "--runs", "1", "--seconds", "2"], "of 1 runs"),
+    "bench_kernel": (["bench/bench_kernel.py", "--steps", "20"],
+                     rf"\| euler_bernoulli \| on \| eigen, 3 \| 14 \| {NUM} \| {NUM} \| {NUM}× \|"),
+    "bench_models": (["bench/bench_models.py", "--steps", "50", "--repeat", "1"], r"\| models \| µs per step \|"),
+    "bench_core": (["bench/bench_core.py", "--t-end", "0.2", "--cases", "thin", "--no-reference"],
+                   rf"\| thin \| euler_bernoulli \| on \| 14 \| {NUM} \| {NUM} \| {NUM} \|"),
+    "bench_node": (["bench/bench_node.py", "--seconds", "1"], r"joint states received"),
+    "bench_record": (["bench/bench_record.py", "--seconds", "0.5", "--repeat", "1", "--recorders", "drain"],
+                     r"\| `record`"),
+    # real time: whether the one run reaches the target depends on the machine; that it reports does not
+    "controller_runs": (["bench/controller_runs.py", "--runs", "1", "--seconds", "2"],
+                        r"[01] of 1 runs reached the target"),
     "controller_runs_lockstep": (["bench/controller_runs.py", "--lockstep", "--runs", "1", "--sim-seconds", "0.3"],
-                                 "distinct over 1 runs"),
-    "bench_lockstep": (["bench/bench_lockstep.py", "--seconds", "0.5", "--runs", "1"], "closed-loop steps per wall s"),
+                                 r"final states at t = 0\.3 s: 1 distinct over 1 runs"),
+    "bench_lockstep": (["bench/bench_lockstep.py", "--seconds", "0.5", "--runs", "1"],
+                       rf"\| 1 \| {NUM} \| {NUM} / {NUM} ms \|"),
     "bench_lockstep_sweep": (["bench/bench_lockstep.py", "--sweep-delay", "--max", "1", "--sim-seconds", "0.3"],
-                             "| command_delay_steps |"),
-    "soak_node": (["bench/soak_node.py", "--minutes", "0.05"], "samples lost"),
-    "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"], "ratios PD / LQR"),
+                             r"\| command_delay_steps \|"),
+    "soak_node": (["bench/soak_node.py", "--minutes", "0.05"], r"samples lost"),
+    "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"],
+                          rf"ratios PD / LQR: residual_tip_rms {NUM}, tip_vibration_after_move (?:{NUM}|nan), "
+                          rf"settling_time (?:{NUM}|nan|inf)"),
 }
 
 
@@ -35,7 +46,7 @@ def test_bench_script_runs(name):
     res = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900,
                          env={**os.environ, "PYTHONPATH": with_root()})
     assert res.returncode == 0, f"{name} exited {res.returncode}:\n{res.stdout[-2000:]}\n{res.stderr[-3000:]}"
-    assert needle in res.stdout, res.stdout[-2000:]
+    assert re.search(needle, res.stdout), f"no {needle!r} in:\n{res.stdout[-2000:]}"
 
 
 def test_bench_peers_runs_where_mujoco_is_installed():

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.simulator import SimSettings, Simulator
+from flexarm_ros.core.simulator import Simulator
 from flexarm_ros.ros.description import ArmDescription
 from flexarm_ros.ros.sim.params import SPEC, build_configuration, values_from_file
 

@@ -84,11 +84,10 @@ def test_a_run_that_faults_ends_there_and_counts_the_fault(tmp_path):
                       config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path)
     assert result.metrics["faults"] >= 1
     assert result.failed and result.failed[0].startswith("faults = ")  # a default threshold: no --max needed
-    from flexarm_ros.runs.run_data import fault_time, read_run
+    from flexarm_ros.runs.run_data import read_run
 
-    t_fault = fault_time(str(tmp_path / "bag"))  # where `plot` marks it and ends the axes
-    cols, data = read_run(str(tmp_path / "bag"))
-    assert t_fault is not None and data[0, 0] < t_fault <= data[-1, 0] < 20.0
+    cols, data = read_run(str(tmp_path / "bag"))  # run.png is marked and ends at result.fault_time
+    assert result.fault_time is not None and data[0, 0] < result.fault_time <= data[-1, 0] + 1e-3 < 20.0
     allowed = evaluate(Scenario(target=[0.6, -0.8], duration=20.0), unstable,
                        config=str(ROOT / "config" / "thick_arm.yaml"), out=tmp_path / "allowed",
                        maxima={"faults": 1e9})

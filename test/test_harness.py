@@ -69,7 +69,17 @@ def test_a_stop_reaches_what_the_child_started(tmp_path):
                  f"print(\"up\", flush=True); time.sleep(600)' ; sleep 600", tmp_path / "c.log", shell=True) as p:
         p.wait_for_line("up")
         child = int(pidfile.read_text())
-    import os
 
-    with pytest.raises(ProcessLookupError):
-        os.kill(child, 0)
+    def gone() -> bool:  # exited (a zombie not yet reaped by whoever inherited it has exited too)
+        try:
+            with open(f"/proc/{child}/stat") as fh:
+                return fh.read().rsplit(")", 1)[1].split()[0] == "Z"
+        except FileNotFoundError:
+            return True
+
+    import time
+
+    end = time.monotonic() + 30.0  # an event (the exit), with a cap; never a speed verdict
+    while not gone() and time.monotonic() < end:
+        time.sleep(0.05)
+    assert gone(), f"the shell's child {child} outlived the stop"

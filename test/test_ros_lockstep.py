@@ -2,7 +2,6 @@
 on the commands alone — equal to the offline core, bit-identical from run to run, beside a CPU-bound
 process too. Every wait here is for an event (a state with a given stamp, a log line); the caps on
 those waits are generous and never the verdict."""
-import math
 import signal
 import subprocess
 import sys
@@ -14,10 +13,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import load_yaml
-from flexarm_ros.core.simulator import SimSettings, Simulator
-from helpers import DAMPED, LOCK, THICK, by_stamp, ns, offline_states, read_independently, torque  # noqa: F401
+from helpers import LOCK, THICK, by_stamp, ns, offline_states, read_independently, torque
 from rosutil import EVENT_CAP, ROOT, SimProcess, stamp_s, wait_for_line
 
 

@@ -33,7 +33,8 @@ def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
     """10 s of simulated time as fast as possible (~10x real time here, ~30 000 messages/s)."""
     probe = Probe("flexarm_record_probe")
     sim = SimProcess(params_file=ROOT / "config" / "thin_arm.yaml",
-                     params={"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0})
+                     params={"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0,
+                             "end_time": 10.0})  # the sim pauses itself at t = 10 s, however slow the probe
     bag = tmp_path / "run"
     log = tmp_path / "record.log"
     rec = None
@@ -46,8 +47,7 @@ def test_record_keeps_every_message_of_an_as_fast_as_possible_run(tmp_path):
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         probe.send(pub, Float64MultiArray(data=[40.0, -3.0]))
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
-        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 10.0, 120, "10 s of sim time")
-        assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
+        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 10.0 - 1e-9, 120, "10 s of sim time")
         final = round(probe.paused_stamp() * 1e3)  # republished while paused: where the run stopped
     finally:
         if rec is not None:

@@ -2,7 +2,6 @@
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -19,7 +18,7 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
 
-from rosutil import ROOT, SimProcess, stamp_s, start_sim
+from rosutil import ROOT, stamp_s, start_sim
 
 THIN = ROOT / "config" / "thin_arm.yaml"
 THICK = ROOT / "config" / "thick_arm.yaml"

@@ -7,6 +7,7 @@ benchmarks); the scenario's sim parameters are a parameters file, as launch_ros 
 from __future__ import annotations
 
 import os
+import re
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,6 +26,23 @@ class Result:
     failed: list  #: the thresholds missed, each with its value
     out: Path
     log: str = ""
+    fault_time: float | None = None  #: s of simulation time at which the run faulted (None: it did not)
+
+
+#: the sim's fault line: "fault: <kind> at t = <s> s: ..."
+FAULT_LINE = re.compile(r"\]: fault: \w+ at t = ([0-9.eE+-]+) s")
+
+
+def fault_time_of(bag: Path, sim_log: str) -> float | None:
+    """When the run faulted: its first /diagnostics at ERROR, or the sim's fault line (a run that ends at
+    the fault can end before the next /diagnostics says so)."""
+    from ..runs.run_data import fault_time
+
+    t = fault_time(str(bag))
+    if t is None:
+        m = FAULT_LINE.search(sim_log)
+        t = float(m.group(1)) if m else None
+    return t
 
 
 def diagnostics_of(bag: Path) -> tuple[int, int]:
@@ -81,7 +99,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         if observer is not None:
             observer.close()
     from ..runs.plots import plot_run
-    from ..runs.run_data import fault_time, read_run
+    from ..runs.run_data import read_run
 
     cols, data = read_run(str(bag))
     N = len(scenario.target)
@@ -89,7 +107,8 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     reference = scenario.reference(data[0, i_th:i_th + N], data[0, i_thd:i_thd + N]) if scenario.trajectory else None
     metrics = run_metrics(cols, data, scenario.target, scenario.initial_positions, scenario.tolerance, reference)
     metrics["faults"], metrics["lockstep_timeouts"] = diagnostics_of(bag)
-    if "]: fault: " in sim.output():  # the run ended at the fault, maybe before /diagnostics said so
+    t_fault = fault_time_of(bag, sim.output())
+    if t_fault is not None:  # the run ended at the fault, maybe before /diagnostics said so
         metrics["faults"] = max(metrics["faults"], 1)
     # a run that ended at a fault fails unless the caller set its own faults threshold
     failed = check(metrics, {"faults": 0, **(maxima or {})}, minima or {})
@@ -99,7 +118,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
         ref_curve = (t_ref, np.array([reference(tk)[0] for tk in t_ref]))
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
              + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve,
-             target=scenario.target, fault_time=fault_time(str(bag)))
+             target=scenario.target, fault_time=t_fault)
     write_metrics(out / "metrics.json", {"scenario": asdict(scenario), "controller": ctl_cmd, "config": config,
                                          "metrics": metrics, "failed": failed})
-    return Result(metrics, failed, out)
+    return Result(metrics, failed, out, fault_time=t_fault)

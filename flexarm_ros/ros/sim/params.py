@@ -16,7 +16,7 @@ from typing import Any
 from ...core.actuators import ActuatorParams
 from ...core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
 from ...core.parameters import Meta, metas
-from ...core.sensors import NOISE_FIELDS, NOISE_TYPES, PER_JOINT, SENSORS, NoiseParams, check_noise
+from ...core.sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams, check_noise
 from ...core.simulator import SimSettings, Simulator
 
 
