@@ -19,7 +19,6 @@ callback per message (raw bytes, the same bag writer), as flexarm_ros' recorder 
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import subprocess
 import sys

@@ -16,7 +16,6 @@ are compared: in lockstep they must all be the same, bit for bit.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path

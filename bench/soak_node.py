@@ -9,7 +9,6 @@ process at the start and the end, the sim's overrun / slip counters and its CPU 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
