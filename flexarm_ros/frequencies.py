@@ -138,7 +138,7 @@ def main(argv=None) -> int:
     held = "joints held" if a.hold_joints else "joints free" + (", motors on volts" if a.input == "voltage" else "")
     print(f"flexible modes at theta = {theta} rad, spin {a.spin:g} rad/s, {held}, payload "
           f"{model.params.payload_mass:g} kg (the configuration's; --payload sweeps others) "
-          f"({sp.rigid} rigid-body modes at 0 Hz not listed)")
+          f"({sp.rigid} zero eigenvalues, the free joints' rigid-body motion, not listed)")
     print(f"{'mode':>4}  {'Hz':>12}  {'damping':>8}  kind")
     for k, (f, z, kind) in enumerate(zip(sp.frequencies_hz, sp.damping_ratio, sp.kind)):
         print(f"{k + 1:>4}  {f:>12.5g}  {z:>8.4f}  {kind}")

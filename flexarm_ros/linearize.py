@@ -52,7 +52,7 @@ def main(argv=None) -> int:
           f"{lin.A.shape[0]} states, {lin.B.shape[1]} inputs ({', '.join(lin.input_names)}), {lin.C.shape[0]} outputs; "
           f"Jacobians: {lin.method}")
     print("first flexible modes, Hz: " + ", ".join(f"{f:.4g}" for f in sp.frequencies_hz[:4])
-          + f"; rigid-body modes: {sp.rigid}")
+          + f"; zero eigenvalues (the free joints' rigid-body motion): {sp.rigid}")
     print(f"wrote {a.out}")
     return 0
 

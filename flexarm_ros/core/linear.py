@@ -54,7 +54,8 @@ class Spectrum:
     kind: list                   #: 'bending' or 'axial' (where most of the mode's strain energy is), or
                                  #: 'joint' (little strain: a joint swinging under centrifugal load in a spin)
     shapes: np.ndarray           #: (n_dof, m) real mode shapes on Q (δθ rows included), max |δv_tip| = 1
-    rigid: int                   #: number of rigid-body modes (|λ| ≈ 0: free joints without friction…)
+    rigid: int                   #: zero eigenvalues |λ| ≈ 0 of the rigid-body motion (two per free joint without
+                                 #: friction: angle and rate; one with friction), not listed
 
     def as_dict(self) -> dict:
         return {"frequencies_hz": [float(f) for f in self.frequencies_hz],
