@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
-from std_srvs.srv import SetBool
 
 from rosutil import ROOT, Probe, SimProcess, stamp_s
 
@@ -26,14 +25,11 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     # time a controller in another process acts on samples a machine-dependent few ms old)
     sim = SimProcess(params_file=THICK, params={"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01,
                                                  "command_timeout": 0.0, "publish_rate": 250.0,
-                                                 "start_paused": True, "lockstep": True, "end_time": 3.0})
+                                                 "lockstep": True, "end_time": 3.0})
     ctl = SimProcess(module="flexarm_ros.pd_controller",
                      params={"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]})
     try:
-        probe.wait_for_sim(sim)
-        # start the clock only once the controller listens and the probe hears the tip
-        probe.spin_until(lambda: probe.count_subscribers("/joint_states") >= 2 and tips, 30, "controller and tip topic")
-        assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
+        probe.wait_for_sim(sim)  # in lockstep it waits for the controller's first answer: no clock runs before
         try:
             probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= 3.0 - 1e-9, 60, "3 s of simulation")
         except AssertionError as exc:
@@ -43,6 +39,10 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
         ctl.stop()
         sim.stop()
         probe.destroy_node()
+    # what a newcomer reads in the two terminals (#23): the mode and topics, the target, the arrival
+    assert "running: lockstep" in sim.output() and "end_time reached at t = 3.000000 s" in sim.output()
+    out = ctl.output()
+    assert "target [0.6, -0.8] rad" in out and "first answer" in out and "at the target" in out, out
     last = probe.states[-1]
     np.testing.assert_allclose(last.position, [0.6, -0.8], atol=5e-3)
     assert np.abs(last.velocity).max() < 1e-2

@@ -101,6 +101,23 @@ def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_on
     assert proc.output().count("lockstep: no command within") == 1
 
 
+def test_an_answer_to_the_paused_start_state_counts_when_the_run_resumes(probe):
+    """start_paused in lockstep: the controller answers the paused state once (as it must: docs/lockstep.md);
+    ~/pause false must take that answer, not wait for a second one that never comes."""
+    proc = SimProcess(params_file=THICK, params={**LOCK, "start_paused": True, "diagnostics_rate": 10.0})
+    try:
+        probe.wait_for_sim(proc)
+        pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        answer_each_state(probe, pub)
+        probe.spin_until(lambda: len(probe.states) >= 3, EVENT_CAP, "the paused state republished")
+        assert {ns(m) for m in probe.states} == {0} and probe.last_diag().get("state") == "paused"
+        assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
+        until_time(probe, 0.05)  # stepped on: the first answer was taken
+        assert int(probe.last_diag().get("lockstep_timeouts", 0)) == 0
+    finally:
+        proc.stop()
+
+
 def test_a_timeout_can_zero_the_torque(probe):
     """lockstep_timeout_action zero: one answer (0.1 N m at t = 0), then silence; every later wait point
     times out and the run goes on with zero torque (hold would keep 0.1 N m, pause would stop)."""

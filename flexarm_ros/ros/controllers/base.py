@@ -6,6 +6,8 @@ the sim can hear them (CommandLink); run_controller is its process main.
 """
 from __future__ import annotations
 
+import numpy as np
+
 
 def declare_all(node, parameters) -> dict:
     """Declare (name, default, description) triples on `node`; their values by name."""
@@ -17,8 +19,6 @@ def declare_all(node, parameters) -> dict:
 
 def joint_sample(node, msg, joint_names):
     """(θ, θ̇) of `joint_names` from a JointState (θ̇ zero when it has no velocities), or None (warned)."""
-    import numpy as np
-
     try:
         idx = [list(msg.name).index(n) for n in joint_names]
     except ValueError:
@@ -26,6 +26,29 @@ def joint_sample(node, msg, joint_names):
         return None
     th = np.array(msg.position)[idx]
     return th, (np.array(msg.velocity)[idx] if len(msg.velocity) else np.zeros(len(idx)))
+
+
+class Progress:
+    """What a controller says while it runs, for a newcomer without the ROS command-line tools: its first
+    answer, and (holding a target) when the joints first arrive within TOL rad at rest within TOL rad/s."""
+
+    #: rad and rad/s: evaluate's default settling band
+    TOL = 5e-3
+
+    def __init__(self, node, target=None):
+        self.node, self.target = node, None if target is None else np.asarray(target, dtype=float)
+        self.first, self.arrived = True, False
+
+    def answered(self, t: float, th, thd) -> None:
+        """After answering the state at simulation time t (s) with joint angles th and rates thd."""
+        if self.first:
+            self.first = False
+            self.node.get_logger().info(f"first answer, to the state at t = {t:.6f} s")
+        if self.target is not None and not self.arrived and np.all(np.abs(th - self.target) < self.TOL) \
+                and np.all(np.abs(thd) < self.TOL):
+            self.arrived = True
+            self.node.get_logger().info(f"at the target (joints within {self.TOL:g} rad, rates within {self.TOL:g} "
+                                        f"rad/s) at t = {t:.6f} s")
 
 
 class CommandLink:

@@ -21,7 +21,7 @@ from ...core.chain import ChainModel
 from ...core.config import ConfigError
 from ..sim.params import build_configuration, values_from_file
 from ..direct import DirectReader, NeverExecuted
-from .base import CommandLink, declare_all, joint_sample, run_controller
+from .base import CommandLink, Progress, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
@@ -114,6 +114,11 @@ class LQRController(Node):
         self._answered = None
         self._last_stamp = None
         self._warned_tip = False
+        self.progress = Progress(self, target)
+        move = p["move_time"]
+        self.get_logger().info(f"target [{', '.join(f'{x:g}' for x in target)}] rad for [{', '.join(self.joint_names)}]"
+                               + (f" after a planned {move:g} s move" if move > 0 else "")
+                               + f"; answering every joint_states sample on {sim}/effort_commands")
 
     # ------------------------------------------------------------------
     def _tip_due(self, stamp_ns: int) -> bool:
@@ -169,6 +174,7 @@ class LQRController(Node):
         self._answered = (ns, tuple(th), tuple(thd))
         tau = self.law(th, thd, tip, ns * 1e-9)
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
+        self.progress.answered(ns * 1e-9, np.asarray(th), np.asarray(thd))
         for old in [k for k in self.tips if k <= ns]:
             del self.tips[old]
 

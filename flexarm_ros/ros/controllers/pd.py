@@ -24,7 +24,7 @@ import numpy as np
 from ...core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
 from ..sim.commands import CommandError, parse_trajectory
 from ..direct import DirectReader, NeverExecuted
-from .base import CommandLink, declare_all, joint_sample, run_controller
+from .base import CommandLink, Progress, declare_all, joint_sample, run_controller
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
@@ -108,16 +108,13 @@ class PDController(Node):
         self.t0 = None
         self.motion = None
         self.theta0 = None
-        self._arrived = False  #: said once: the joints within ARRIVED_TOL of the target
+        self.progress = Progress(self, self.target if self.mode == "target" and not self.reference_topic else None)
         fmt = lambda v: "[" + ", ".join(f"{x:g}" for x in v) + "]"  # noqa: E731
         what = (f"tracking the trajectory on {self.reference_topic} (none yet: no answers before it arrives)"
                 if self.reference_topic else "tracking the paper's manoeuvre" if self.mode == "paper" else
                 f"target {fmt(self.target)} rad" + (f" after a {self.move_time:g} s move" if self.move_time else ""))
         self.get_logger().info(f"{what} for [{', '.join(self.joint_names)}], kp {fmt(self.kp)}, kd {fmt(self.kd)}; "
                                f"answering every joint_states sample on {sim}/effort_commands")
-
-    #: rad and rad/s: the band in which the log says the arm is at its target (evaluate's default tolerance)
-    ARRIVED_TOL = 5e-3
 
     def _on_tip(self, i: int, msg) -> None:
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -156,7 +153,6 @@ class PDController(Node):
             self.reference = prepared.start(t if stamp is None else stamp, th, thd)
         if self.t0 is None:
             self.t0 = t
-            self.get_logger().info(f"first answer, to the state at t = {t:.6f} s")
             if self.mode == "paper":
                 self.motion = paper_maneuver(len(th), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
                 self.theta0 = th.copy()
@@ -171,13 +167,9 @@ class PDController(Node):
             th_d, thd_d, _ = self.motion(t - self.t0)
         else:
             th_d, thd_d = self.target, np.zeros_like(self.target)
-        if not self._arrived and self.mode == "target" and self.reference_topic == "" and \
-                np.all(np.abs(th - self.target) < self.ARRIVED_TOL) and np.all(np.abs(thd) < self.ARRIVED_TOL):
-            self._arrived = True
-            self.get_logger().info(f"at the target (joints within {self.ARRIVED_TOL:g} rad, rates within "
-                                   f"{self.ARRIVED_TOL:g} rad/s) at t = {t:.6f} s")
         tau = self.kp * (th_d - th) + self.kd * (thd_d - thd) - self.k_tip * self.tip_rate / self.link_lengths
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
+        self.progress.answered(t, th, thd)
 
 
 def main(args=None) -> int:

@@ -197,7 +197,15 @@ class PacedLoop:
             if gate.generation != generation:  # reset: start over at the initial state
                 generation, answered = gate.generation, None
             if sim.status.state != "running":  # paused or fault: as in real time
-                if now >= next_idle:
+                steps = sim.status.steps
+                if sim.status.state == "paused" and steps % every == 0 and answered != steps \
+                        and gate.opened_step != steps:
+                    # a wait point at the paused state (start_paused, end_time, ~/pause): an answer to it
+                    # counts when the run resumes (else the controller, which answers a state once, and
+                    # the sim, which re-announces it on resume, would wait for each other)
+                    node.open_wait_point(gate)
+                    next_idle = now + self.IDLE_PERIOD
+                elif now >= next_idle:
                     node.publish_now()
                     next_idle = now + self.IDLE_PERIOD
                 self.stopping.wait(0.002)
