@@ -37,8 +37,7 @@ def test_every_built_type_has_the_official_hash():
 def test_the_running_sim_offers_the_official_hashes(probe):
     from rosutil import start_sim
 
-    proc = start_sim(probe, {"real_time_factor": 1.0})
-    try:
+    with start_sim(probe, {"real_time_factor": 1.0}):
         topics = {"/flexarm_sim/controller_state": "control_msgs/msg/JointTrajectoryControllerState",
                   "/flexarm_sim/follow_joint_trajectory/_action/feedback":
                       "control_msgs/action/FollowJointTrajectory_FeedbackMessage"}
@@ -52,5 +51,3 @@ def test_the_running_sim_offers_the_official_hashes(probe):
         probe.spin_until(found, 300, "the sim's action and controller-state publishers")
         for typ, h in seen.items():
             assert h == OFFICIAL[typ], (typ, h)
-    finally:
-        proc.stop()

@@ -84,11 +84,8 @@ def test_every_event_kind_in_every_order_through_the_loop_and_step(probe):
 
 
 def test_the_loop_dying_ends_the_process_with_a_reason_and_code_1(probe):
-    proc = SimProcess(params_file=THIN, env={"FLEXARM_INJECT_LOOP_FAULT": "300"})
-    try:
+    with SimProcess(params_file=THIN, env={"FLEXARM_INJECT_LOOP_FAULT": "300"}) as proc:
         proc.wait()  # it exits by itself (a cap, never a verdict: a cold numba cache compiles first)
-    finally:
-        proc.stop()
     assert proc.proc.returncode == 1
     out = proc.output()
     assert "simulation loop died" in out and "injected fault" in out
@@ -112,11 +109,8 @@ def test_run_time_parameter_arrays_are_validated_and_the_old_value_stays(probe, 
 
 
 def test_start_up_parameter_arrays_are_validated():
-    proc = SimProcess(params_file=THIN, params={"servo_kp": [-2000.0, -2000.0]})
-    try:
+    with SimProcess(params_file=THIN, params={"servo_kp": [-2000.0, -2000.0]}) as proc:
         proc.wait()  # it exits by itself (a cap, never a verdict: a cold numba cache compiles first)
-    finally:
-        proc.stop()
     assert proc.proc.returncode == 1 and "servo_kp[0]" in proc.output()
 
 

@@ -39,13 +39,10 @@ def answer_each_state(probe, pub) -> dict:
 @pytest.mark.parametrize("delay", [0, 3])
 def test_an_open_loop_sequence_in_lockstep_equals_the_offline_core(probe, delay):
     """Each answer reaches the step it answers (+ command_delay_steps): 1e-12 rad against the core."""
-    proc = SimProcess(params_file=THICK, params={**LOCK, "end_time": 0.3, "command_delay_steps": delay})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "end_time": 0.3, "command_delay_steps": delay}) as proc:
         probe.wait_for_sim(proc)
         answer_each_state(probe, probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands"))
         until_time(probe, 0.3)
-    finally:
-        proc.stop()
     got = by_stamp(probe.states)
     ref = offline_states(300, delay)
     for k in range(1, 301):
@@ -56,8 +53,7 @@ def test_an_open_loop_sequence_in_lockstep_equals_the_offline_core(probe, delay)
 
 
 def test_no_step_before_the_first_command_and_reset_waits_again(probe):
-    proc = SimProcess(params_file=THICK, params={**LOCK, "diagnostics_rate": 10.0})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "diagnostics_rate": 10.0}) as proc:
         probe.wait_for_sim(proc)
         probe.spin_until(lambda: len(probe.states) >= 3, EVENT_CAP, "three republications of the initial state")
         assert {ns(m) for m in probe.states} == {0}
@@ -77,13 +73,10 @@ def test_no_step_before_the_first_command_and_reset_waits_again(probe):
         # the probe has answered t = 0 already: the sim waits at step 0 again, republishing
         probe.spin_until(lambda: len(probe.states) >= 3, EVENT_CAP, "the reset state republished")
         assert {ns(m) for m in probe.states} == {0}
-    finally:
-        proc.stop()
 
 
 def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_once(probe):
-    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.02, "diagnostics_rate": 10.0})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.02, "diagnostics_rate": 10.0}) as proc:
         probe.wait_for_sim(proc)
         js = probe.publisher(JointState, "/flexarm_sim/joint_commands")
         js.publish(JointState(name=["joint1", "joint2"], effort=[0.2, 0.0]))  # the first (stamp 0: stampless)
@@ -96,16 +89,13 @@ def test_timeouts_hold_the_last_command_stale_stamps_are_dropped_and_it_warns_on
         d = probe.last_diag()
         assert int(d["lockstep_timeouts"]) >= 40 and d["lockstep_answers"] == "1", d
         assert all(m.effort[0] == pytest.approx(0.2) for m in probe.states if ns(m) > 0)  # held, never −5
-    finally:
-        proc.stop()
     assert proc.output().count("lockstep: no command within") == 1
 
 
 def test_an_answer_to_the_paused_start_state_counts_when_the_run_resumes(probe):
     """start_paused in lockstep: the controller answers the paused state once (as it must: docs/lockstep.md);
     ~/pause false must take that answer, not wait for a second one that never comes."""
-    proc = SimProcess(params_file=THICK, params={**LOCK, "start_paused": True, "diagnostics_rate": 10.0})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "start_paused": True, "diagnostics_rate": 10.0}) as proc:
         probe.wait_for_sim(proc)
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
         answer_each_state(probe, pub)
@@ -114,16 +104,13 @@ def test_an_answer_to_the_paused_start_state_counts_when_the_run_resumes(probe):
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         until_time(probe, 0.05)  # stepped on: the first answer was taken
         assert int(probe.last_diag().get("lockstep_timeouts", 0)) == 0
-    finally:
-        proc.stop()
 
 
 def test_a_timeout_can_zero_the_torque(probe):
     """lockstep_timeout_action zero: one answer (0.1 N m at t = 0), then silence; every later wait point
     times out and the run goes on with zero torque (hold would keep 0.1 N m, pause would stop)."""
-    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05, "lockstep_timeout_action": "zero",
-                                                 "diagnostics_rate": 10.0})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05, "lockstep_timeout_action": "zero",
+                                                 "diagnostics_rate": 10.0}) as proc:
         probe.wait_for_sim(proc)
         probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands").publish(Float64MultiArray(data=[0.1, 0.0]))
         until_time(probe, 0.005)
@@ -132,22 +119,17 @@ def test_a_timeout_can_zero_the_torque(probe):
         assert efforts[1_000_000] == pytest.approx(0.1)  # the answered step applied the command
         assert all(efforts[k * 1_000_000] == 0.0 for k in range(2, 6)), efforts  # then zero, not held
         assert probe.last_diag()["state"] == "running"
-    finally:
-        proc.stop()
 
 
 def test_a_timeout_can_pause_the_run(probe):
-    proc = SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05,
-                                                 "lockstep_timeout_action": "pause", "diagnostics_rate": 10.0})
-    try:
+    with SimProcess(params_file=THICK, params={**LOCK, "lockstep_timeout": 0.05,
+                                                 "lockstep_timeout_action": "pause", "diagnostics_rate": 10.0}) as proc:
         probe.wait_for_sim(proc)
         probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands").publish(Float64MultiArray(data=[0.1, 0.0]))
         probe.spin_until(lambda: probe.last_diag().get("state") == "paused", EVENT_CAP, "paused by the timeout")
         assert probe.last_diag()["steps"] == "1"  # stepped on the first command, paused at the next wait point
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
         probe.spin_until(lambda: int(probe.last_diag().get("lockstep_timeouts", 0)) >= 2, EVENT_CAP, "second timeout")
-    finally:
-        proc.stop()
 
 
 def lockstep_run_recorded(tmp_path, name: str, burn: bool) -> list:

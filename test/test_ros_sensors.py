@@ -31,8 +31,7 @@ def lockstep_run(probe, params, topic="effort_commands", command=torque, t_end=0
     """Answer every state of a lockstep run with command(step); ({stamp: reading}, {stamp: truth}, sim)."""
     truth = []
     probe.create_subscription(JointState, "/flexarm_sim/ground_truth/joint_states", truth.append, 10000)
-    proc = SimProcess(params_file=params_file, params={**LOCK, "end_time": t_end, **params})
-    try:
+    with SimProcess(params_file=params_file, params={**LOCK, "end_time": t_end, **params}) as proc:
         probe.wait_for_sim(proc)
         pub = probe.publisher(Float64MultiArray, f"/flexarm_sim/{topic}")
         answered = set()
@@ -46,8 +45,6 @@ def lockstep_run(probe, params, topic="effort_commands", command=torque, t_end=0
         probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end - 1e-9, EVENT_CAP, f"t = {t_end}")
         if any(k.startswith("sensors.") for k in params):
             probe.spin_until(lambda: truth and stamp_s(truth[-1]) >= t_end - 1e-9, EVENT_CAP, "the ground truth")
-    finally:
-        proc.stop()
     return by_stamp(probe.states), by_stamp(truth), proc
 
 
@@ -109,8 +106,7 @@ def test_a_voltage_driven_run_equals_the_core(probe):
 def test_voltage_commands_are_checked_and_need_a_motor(probe):
     from rosutil import start_sim
 
-    proc = start_sim(probe, params={"diagnostics_rate": 20.0})
-    try:
+    with start_sim(probe, params={"diagnostics_rate": 20.0}) as proc:
         pub = probe.publisher(Float64MultiArray, "/flexarm_sim/voltage_commands")
         probe.send(pub, Float64MultiArray(data=[1.0]))
         probe.spin_until(lambda: "voltage_commands" in probe.last_diag().get("last_rejection", ""), EVENT_CAP,
@@ -119,8 +115,6 @@ def test_voltage_commands_are_checked_and_need_a_motor(probe):
         probe.send(pub, Float64MultiArray(data=[1.0, 2.0]))
         probe.spin_until(lambda: "DC motor" in probe.last_diag().get("last_rejection", ""), EVENT_CAP, "the refusal")
         assert proc.alive()
-    finally:
-        proc.stop()
 
 
 @pytest.mark.parametrize("param, value, message", [

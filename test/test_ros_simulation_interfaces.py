@@ -33,8 +33,7 @@ def latest_t(probe, settle_on=None):
 
 
 def test_features_states_stepping_and_reset(probe):
-    proc = start_sim(probe, {"command_timeout": 0.0}, params_file=THICK)
-    try:
+    with start_sim(probe, {"command_timeout": 0.0}, params_file=THICK):
         f = probe.call(GetSimulatorFeatures, "get_simulator_features", GetSimulatorFeatures.Request()).features
         assert set(f.features) == {SimulatorFeatures.SIMULATION_RESET, SimulatorFeatures.SIMULATION_STATE_GETTING,
                                    SimulatorFeatures.SIMULATION_STATE_SETTING, SimulatorFeatures.SIMULATION_STATE_PAUSE,
@@ -83,14 +82,9 @@ def test_features_states_stepping_and_reset(probe):
         probe.spin_until(lambda: probe.states, WAIT, "a state after the reset")
         assert stamp_s(probe.states[0]) < 0.2
         assert state(probe)[0] == SimulationState.STATE_PLAYING
-    finally:
-        proc.stop()
 
 
 def test_a_lockstep_run_says_it_plays_while_it_waits(probe):
-    proc = start_sim(probe, {"lockstep": True, "command_timeout": 0.0}, params_file=THICK)
-    try:
+    with start_sim(probe, {"lockstep": True, "command_timeout": 0.0}, params_file=THICK):
         s, note = state(probe)
         assert s == SimulationState.STATE_PLAYING and note.startswith("lockstep: waiting for the first command")
-    finally:
-        proc.stop()
