@@ -35,4 +35,5 @@ def test_in_lockstep_a_goal_steps_the_run_itself_and_gives_the_same_run_every_ti
     _, second, _ = lockstep_goal_run()
     common = sorted(set(first) & set(second))
     assert common[-1] >= 400 and max(first) == max(second)  # ended at the same step
-    assert all(first[k] == second[k] for k in common)  # bit for bit
+    assert max(first) in common  # the paused end state, republished: both runs have it, whatever was dropped
+    assert all(first[k] == second[k] for k in common)  # bit for bit, the end state included
