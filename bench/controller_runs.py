@@ -102,9 +102,8 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
         if watch.settled_at is None:
             th, _ = watch.last
             return False, f"not at the target at t = {end:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
-        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time, first within 5e-3 rad "
-                      f"and at rest, |θ̇| < 1e-2 rad/s: later than evaluate's settling_time, which asks "
-                      f"only that the angles stay in the band; {end / wall:.2f}x real time)"), final
+        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time; "
+                      f"{end / wall:.2f}x real time)"), final
     finally:
         if pd is not None:
             pd.stop()
@@ -173,6 +172,8 @@ def main() -> None:
     how = (f"lockstep, command_delay_steps {a.delay_steps}" if a.lockstep else "real time")
     print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
           f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']})")
+    print("at the target: the first sample within 5e-3 rad of it and at rest (|θ̇| < 1e-2 rad/s); evaluate's "
+          "settling_time asks only that the angles stay in the band, so it is earlier (1.052 s on this recipe)")
     if a.lockstep:
         print(f"final states at t = {a.sim_seconds:g} s: {len(finals)} distinct over {a.runs} runs "
               f"({'identical' if len(finals) == 1 else 'NOT identical'})")
