@@ -54,6 +54,18 @@ def test_a_moveit_like_goal_without_tolerances_succeeds_in_exact_and_servo_mode(
         np.testing.assert_allclose(np.subtract(fb.desired.positions, fb.actual.positions), fb.error.positions,
                                    atol=1e-12)
         assert fb.joint_names == J
+        # desired: on the straight line to the target (positions only: linear, JTC's rule), advancing along
+        # it — checked independently of the server's own error arithmetic, at every feedback
+        d0 = np.asarray(feedback[0].feedback.desired.positions)
+        line = np.asarray(target) - d0
+        fracs = []
+        for f in feedback:
+            d = np.asarray(f.feedback.desired.positions) - d0
+            fracs.append(float(d @ line / (line @ line)))
+            assert -1e-9 <= fracs[-1] <= 1 + 1e-9 and np.abs(d - fracs[-1] * line).max() < 1e-9, (mode, d, line)
+            if mode == "exact":  # the motion is imposed: actual = desired
+                np.testing.assert_allclose(f.feedback.error.positions, 0.0, atol=1e-9)
+        assert all(b >= a for a, b in zip(fracs, fracs[1:])) and fracs[-1] > 0.5, fracs
         stamps = [stamp_s(f.feedback) for f in feedback]
         assert all(b >= a for a, b in zip(stamps, stamps[1:]))  # in order, of the running goal
     set_param(probe, "trajectory_mode", "exact")
