@@ -13,7 +13,7 @@ OPTIONAL_SKIPS = ("optional dependency:",)
 def pytest_configure(config):
     config.addinivalue_line("markers", "physics: no ROS process runs (the core, the offline tools, the CLIs' checks)")
     config.addinivalue_line("markers", "ros: real rclpy nodes or the sim's processes over loopback DDS")
-    config.addinivalue_line("markers", "slow: over 30 s on the reference machine (docs/benchmarks.md)")
+    config.addinivalue_line("markers", "slow: over ~28 s on a fresh clone of the 2-core machine (docs/benchmarks.md)")
 
 
 def pytest_collection_modifyitems(config, items):

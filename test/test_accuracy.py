@@ -43,6 +43,7 @@ def test_thin_arm_fixed_step_within_one_percent_of_reference(theory, stiff):
     assert unconverged == 0
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 @pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
 def test_thick_arm_fixed_step_within_one_percent_of_reference(theory):
     # 5 s of the 20 s run keeps the stiff reference affordable here; bench/ runs all 20 s
@@ -115,6 +116,7 @@ def test_the_shipped_basis_is_mode_converged_over_the_whole_time_series(root, ca
         assert series_error(paper, converged, cols) > 0.02
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_offline_step_follows_the_manoeuvre_time_scale(root):
     """The thick arm's manoeuvre a hundred times faster (T_s = 0.15 s, ω_s = 100 rad/s, t_end 0.2 s) with the
     default options stays within 1 % of its own adaptive reference, as the T_s = 15 s run does

@@ -137,6 +137,7 @@ def test_rviz_config_parses_and_names_topics_the_node_publishes(root):
                 assert d[key]["Value"] in published, d
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 @pytest.mark.usefixtures("ros_context")
 def test_published_deflection_joints_put_the_urdf_tip_on_the_published_end_effector_pose(root):
     """Over DDS: the sim's ~/deflection_joint_states, through the URDF's forward kinematics, land the last

@@ -117,6 +117,7 @@ def simulate_pulse(m, lin, amplitude, t_end=0.6, width=0.05):
     return np.array(z_nl) - lin.z0[rows], z_lin - lin.z0[rows]
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_linear_model_follows_the_nonlinear_one_for_a_small_pulse_with_a_quadratic_error():
     m = ChainModel(load_yaml("config/deluca_siciliano_two_link.yaml").with_links(damping_ratio=0.01))
     lin = linearize(m, [0.0, 0.5])

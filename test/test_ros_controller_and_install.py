@@ -55,6 +55,7 @@ def test_pd_controller_brings_the_arm_to_its_target_and_tip_vibration_decays():
     assert late < 0.2 * early      # and the vibration has died down
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_colcon_build_installs_ros2_run_layout_and_the_installed_sim_starts(tmp_path):
     ws = tmp_path / "ws"
     src = ws / "src" / "flexarm_ros"

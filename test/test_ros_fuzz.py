@@ -116,6 +116,7 @@ def call(probe, srv, name, req):
     return probe.call(srv, name, req)
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_fuzz_the_command_topics_services_and_parameters():
     rng = np.random.default_rng(20261214)
     probe = Probe("flexarm_fuzz")

@@ -84,6 +84,7 @@ def collect_until(probe, t_end, timeout=60):
     probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= t_end, timeout, f"sim time {t_end}")
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_torque_command_reproduces_the_offline_core_run(probe):
     proc = start(probe, {"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0})
     try:
