@@ -49,7 +49,7 @@ def executor_recorder(out: str) -> int:
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    from flexarm_ros.ros.recorder import clock_ns, get_message, sim_topics
+    from flexarm_ros.ros.recorder import clock_ns, get_message, register_type, sim_topics
 
     rclpy.init()
     node = rclpy.create_node("flexarm_record_executor")
@@ -71,6 +71,8 @@ def executor_recorder(out: str) -> int:
         return on
 
     for name, typ in sorted(found.items()):
+        if not register_type(ts, typ):  # as `record`: a type without a definition here is left out
+            continue
         conn = writer.add_connection(name, typ, typestore=ts)
         node.create_subscription(get_message(typ), name, callback(name, conn),
                                  QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
@@ -95,7 +97,8 @@ def one_run(kind: str, seconds: float, work: Path) -> dict:
 
     probe = Probe("flexarm_bench_record_probe")
     sim = SimProcess(params_file=ROOT / "config" / "thin_arm.yaml",
-                     params={"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0})
+                     params={"start_paused": True, "real_time_factor": 0.0, "command_timeout": 0.0,
+                             "end_time": seconds})  # it pauses itself there, however far behind the probe
     bag = work / f"{kind}_{time.time_ns()}"
     log = work / f"{bag.name}.log"
     cmd = [sys.executable, "-m", "flexarm_ros.record", "-o", str(bag)] if kind == "drain" else \
@@ -107,12 +110,10 @@ def one_run(kind: str, seconds: float, work: Path) -> dict:
         wait_for_line(log, "recording", 30)
         cpu0, t0 = cpu_seconds(rec.pid), time.monotonic()
         assert probe.call(SetBool, "pause", SetBool.Request(data=False)).success
-        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= seconds, 300, "the run")
-        assert probe.call(SetBool, "pause", SetBool.Request(data=True)).success
+        probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= seconds - 1e-9, 300, "the run")
         wall = time.monotonic() - t0
-        probe.spin_for(1.0)
+        final = round(probe.paused_stamp() * 1e3)
         cpu = cpu_seconds(rec.pid) - cpu0
-        final = round(stamp_s(probe.states[-1]) * 1e3)
         rec.send_signal(signal.SIGINT)
         rec.wait(60)
     finally:

@@ -22,7 +22,7 @@ CASES = {
     "bench_core": (["bench/bench_core.py", "--t-end", "0.2", "--cases", "thin", "--no-reference"],
                    rf"\| thin \| euler_bernoulli \| on \| 14 \| {NUM} \| {NUM} \| {NUM} \|"),
     "bench_node": (["bench/bench_node.py", "--seconds", "1"], r"joint states received"),
-    "bench_record": (["bench/bench_record.py", "--seconds", "0.5", "--repeat", "1", "--recorders", "drain"],
+    "bench_record": (["bench/bench_record.py", "--seconds", "0.5", "--repeat", "1"],  # both recorders
                      r"\| `record`"),
     # real time: whether the one run reaches the target depends on the machine; that it reports does not
     "controller_runs": (["bench/controller_runs.py", "--runs", "1", "--seconds", "2"],
