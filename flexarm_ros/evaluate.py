@@ -34,7 +34,7 @@ import sys
 
 from .core.config import assignments
 from .runs.metrics import METRICS, limits, run_metrics, table
-from .runs.scenario import Scenario
+from .runs.scenario import SETTLING_TOLERANCE, Scenario
 from .ros.evaluation import Result, evaluate  # rclpy loads only once a run starts
 
 #: the Python API (see above): a scenario, a run, its metrics
@@ -50,7 +50,8 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", default=None, help="scenario YAML (keys of Scenario: target, duration, ...)")
     p.add_argument("--target", default=None, help="target joint angles, rad, e.g. \"[0.6, -0.8]\"")
     p.add_argument("--duration", type=float, default=None, help="s of simulation time (default 10)")
-    p.add_argument("--tolerance", type=float, default=None, help="rad, settling band (default 5e-3)")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help=f"rad, settling band (default {SETTLING_TOLERANCE:g})")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="an extra sim parameter")
     p.add_argument("--out", default="evaluation", help="directory for bag/, run.png, metrics.json")
     p.add_argument("--max", action="append", default=[], metavar="METRIC=VALUE", help="fail above this")

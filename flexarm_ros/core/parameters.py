@@ -51,6 +51,11 @@ def metas(cls) -> dict[str, Meta]:
     return {f.name: f.metadata["meta"] for f in fields(cls) if "meta" in f.metadata}
 
 
+def declared(cls) -> dict[str, tuple[Meta, Any]]:
+    """{field: (Meta, default)} of every field of `cls` declared with :func:`param`, in declaration order."""
+    return {f.name: (f.metadata["meta"], f.default) for f in fields(cls) if "meta" in f.metadata}
+
+
 def check(name: str, x: Any, m: Meta) -> Any:
     """x, or a ConfigError naming `name` unless x is a finite number in m's range (or one of its choices)."""
     if m.choices:

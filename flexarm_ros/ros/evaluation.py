@@ -33,27 +33,23 @@ class Result:
 FAULT_LINE = re.compile(r"\]: fault: \w+ at t = ([0-9.eE+-]+) s")
 
 
-def fault_time_of(bag: Path, sim_log: str) -> float | None:
-    """When the run faulted: its first /diagnostics at ERROR, or the sim's fault line (a run that ends at
-    the fault can end before the next /diagnostics says so)."""
-    from ..runs.run_data import fault_time
+def diagnostics_of(bag: Path, sim_log: str = "") -> tuple[int, int, float | None]:
+    """(samples at ERROR, last lockstep_timeouts, when the run faulted) from one read of a bag's /diagnostics.
 
-    t = fault_time(str(bag))
-    if t is None:
-        m = FAULT_LINE.search(sim_log)
-        t = float(m.group(1)) if m else None
-    return t
-
-
-def diagnostics_of(bag: Path) -> tuple[int, int]:
-    """(samples at ERROR, last lockstep_timeouts) from the /diagnostics of a bag."""
+    The fault time is the first sample at ERROR's stamp, else the sim's fault line in `sim_log` (a run
+    that ends at the fault can end before the next /diagnostics says so); None: no fault."""
     from ..runs.run_data import diagnostics
 
-    errors, timeouts = 0, 0
-    for _, level, kv in diagnostics(bag):
-        errors += level == 2
+    errors, timeouts, t_fault = 0, 0, None
+    for t, level, kv in diagnostics(bag):
+        if level == 2:
+            errors += 1
+            t_fault = t if t_fault is None else t_fault
         timeouts = int(kv.get("lockstep_timeouts", timeouts))
-    return errors, timeouts
+    if t_fault is None:
+        m = FAULT_LINE.search(sim_log)
+        t_fault = float(m.group(1)) if m else None
+    return errors, timeouts, t_fault
 
 
 def evaluate(scenario: Scenario, controller: str, config: str | None = None, out: str | Path = "evaluation",
@@ -106,8 +102,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     i_th, i_thd = cols.index("theta1"), cols.index("theta_dot1")
     reference = scenario.reference(data[0, i_th:i_th + N], data[0, i_thd:i_thd + N]) if scenario.trajectory else None
     metrics = run_metrics(cols, data, scenario.target, scenario.initial_positions, scenario.tolerance, reference)
-    metrics["faults"], metrics["lockstep_timeouts"] = diagnostics_of(bag)
-    t_fault = fault_time_of(bag, sim.output())
+    metrics["faults"], metrics["lockstep_timeouts"], t_fault = diagnostics_of(bag, sim.output())
     if t_fault is not None:  # the run ended at the fault, maybe before /diagnostics said so
         metrics["faults"] = max(metrics["faults"], 1)
     # a run that ended at a fault fails unless the caller set its own faults threshold

@@ -11,6 +11,10 @@ from pathlib import Path
 import numpy as np
 
 
+#: rad: the settling band of evaluate's metrics (and of what the example controllers call "at the target")
+SETTLING_TOLERANCE = 5e-3
+
+
 @dataclass
 class Scenario:
     """What to run: all times in simulation time (s), angles rad, torques N m.
@@ -26,7 +30,7 @@ class Scenario:
     target: list | None = None  #: None: the trajectory's last point
     duration: float = 10.0
     initial_positions: list | None = None  #: None: the configuration's
-    tolerance: float = 5e-3  #: rad, for settling
+    tolerance: float = SETTLING_TOLERANCE  #: rad, for settling
     disturbances: list = field(default_factory=list)  #: [{start, end, torque: [...]}, ...]
     payload_mass: float | None = None
     payload_inertia: float | None = None

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...runs.scenario import SETTLING_TOLERANCE
+
 
 def declare_all(node, parameters) -> dict:
     """Declare (name, default, description) triples on `node`; their values by name."""
@@ -33,7 +35,7 @@ class Progress:
     answer, and (holding a target) when the joints first arrive within TOL rad at rest within TOL rad/s."""
 
     #: rad and rad/s: evaluate's default settling band
-    TOL = 5e-3
+    TOL = SETTLING_TOLERANCE
 
     def __init__(self, node, target=None):
         self.node, self.target = node, None if target is None else np.asarray(target, dtype=float)

@@ -66,7 +66,7 @@ class PacedLoop:
                  lockstep_timeout: float = 1.0, lockstep_timeout_action: str = "hold", end_time: float = 0.0,
                  clock=time.perf_counter, sleep=time.sleep):
         self.node = node
-        #: the wall clock (s) and the sleep the real-time pacing uses: a test drives the loop with fake ones
+        #: the wall clock (s) of both loops and the sleep of the real-time pacing: a test drives them with fakes
         self.clock, self.sleep = clock, sleep
         self.gate = gate  #: lockstep when set
         self.lockstep_every = lockstep_every  #: steps between wait points
@@ -183,7 +183,7 @@ class PacedLoop:
     def _run_lockstep(self) -> None:
         """Step when the controller has answered (lockstep.LockstepGate), never on the wall clock."""
         node, gate = self.node, self.gate
-        perf = time.perf_counter
+        perf = self.clock
         every, action = self.lockstep_every, self.lockstep_timeout_action
         win = {"next_diag": perf(), "win_wall": perf(), "win_sim": node.sim.t}
         next_idle = 0.0

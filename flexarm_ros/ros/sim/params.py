@@ -10,12 +10,12 @@ the simulator's and the drives' entries are derived from the core records' decla
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from ...core.actuators import ActuatorParams
 from ...core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
-from ...core.parameters import Meta, metas
+from ...core.parameters import Meta, declared, metas
 from ...core.sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams, check_noise
 from ...core.simulator import SimSettings, Simulator
 
@@ -51,13 +51,11 @@ SETTING_OF = {"initial_positions": "initial_positions", "dt": "dt", "rho_inf": "
               "timeout_action": "timeout_action", "trajectory_mode": "trajectory_mode", "servo_kp": "kp",
               "servo_kd": "kd", "servo_feedforward": "feedforward", "effort_limit": "effort_limit",
               "divergence_limit": "divergence_limit", "seed": "seed"}
-_SETTINGS = {f.name: f for f in fields(SimSettings)}
-SETTING_SPECS = {n: from_meta(n, _SETTINGS[f].metadata["meta"], _SETTINGS[f].default,
-                              read_only=f not in Simulator.RUNTIME_SETTINGS) for n, f in SETTING_OF.items()}
-CHAIN_SPECS = {f: from_meta(f, m, next(x.default for x in fields(ChainParams) if x.name == f))
-               for f, m in metas(ChainParams).items()}
-ACTUATOR_SPECS = tuple(from_meta(f"actuator.{f}", m, getattr(ActuatorParams(), f))
-                       for f, m in metas(ActuatorParams).items())
+_SETTINGS = declared(SimSettings)
+SETTING_SPECS = {n: from_meta(n, *_SETTINGS[f], read_only=f not in Simulator.RUNTIME_SETTINGS)
+                 for n, f in SETTING_OF.items()}
+CHAIN_SPECS = {f: from_meta(f, m, default) for f, (m, default) in declared(ChainParams).items()}
+ACTUATOR_SPECS = tuple(from_meta(f"actuator.{f}", m, default) for f, (m, default) in declared(ActuatorParams).items())
 assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams.__dataclass_fields__)
 
 #: sensors.<sensor>.<field>: NoiseParams' declarations (SDF <noise> names; core/sensors.py has the formulas),
@@ -67,14 +65,13 @@ NOISE_DOC = {f: m.description for f, m in metas(NoiseParams).items()}
 
 def sensor_specs() -> tuple:
     out = []
-    noise = metas(NoiseParams)
+    noise = declared(NoiseParams)
     for name, (channels, unit) in SENSORS.items():
         per = name in PER_JOINT
         for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
             if f == "counts_per_revolution" and name != "joint_position":
                 continue
-            m = noise[f]
-            default = getattr(NoiseParams(), f)
+            m, default = noise[f]
             out.append(Spec(f"sensors.{name}.{f}", default[0] if isinstance(default, tuple) else default,
                             f"{name} ({channels}): " + m.description.format(unit=unit), m.low, m.high,
                             choices=m.choices, per_joint=per and isinstance(default, tuple)))
