@@ -81,8 +81,10 @@ def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
     for f, m in metas(LinkParams).items():
         assert (LINK_SPECS[f].low, LINK_SPECS[f].high, LINK_SPECS[f].choices) == (m.low, m.high, m.choices), f
         if m.high is not None:  # the core refuses what the node's declaration refuses, naming the field
-            bad = dataclasses.replace(LinkParams(), **{f: type(getattr(LinkParams(), f))(m.high * 10 + 1)})
-            with pytest.raises(ConfigError, match=rf"^l1\.{f}: must be in"):
+            default = getattr(LinkParams(), f)
+            value = (m.high * 10 + 1,) if isinstance(default, tuple) else type(default)(m.high * 10 + 1)
+            bad = dataclasses.replace(LinkParams(), **{f: value})
+            with pytest.raises(ConfigError, match=rf"^l1\.{f}(\[0\])?: must be in"):
                 bad.validated("l1")
     values = values_from_file(None, {"links": ["a", "b", "c"]})
     for i, name in enumerate(("a", "b", "c")):

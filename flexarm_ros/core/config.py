@@ -71,12 +71,23 @@ class LinkParams:
                        "(converged at 2 modes), or the paper's eigenfunctions alone", choices=BASES)
     rotary_inertia: str = param("complete", "Timoshenko rotary inertia ρI(ω+ψ̇)² or the paper's ρIψ̇²",
                                 choices=ROTARY_FORMS)
-    damping_ratio: float = param(0.0, "modal damping ratio of every clamped-link mode", "", 0.0, 1.0)
+    damping_ratio: float = param(0.0, "modal damping ratio of every clamped-link mode (hub held; the modes of the "
+                                      "beam alone, without its tip bodies)", "", 0.0, 1.0)
+    damping_ratios: tuple = param((), "modal damping ratios of the clamped-link modes in ascending frequency, one "
+                                      "per mode (empty: damping_ratio for every mode; modes beyond the list take "
+                                      "damping_ratio)", "", 0.0, 1.0)
+    root_stiffness: float = param(0.0, "torsional stiffness of a compliant clamp between the hub and the beam's "
+                                       "root (0: a rigid clamp; small values approach a pinned root)", "N m/rad",
+                                  0.0, 1e12)
+    root_damping: float = param(0.0, "viscous damping of the compliant clamp (with root_stiffness > 0)",
+                                "N m s/rad", 0.0, 1e9)
     hub_mass: float = param(0.0, "motor mass at the link root (a point mass)", "kg", 0.0, 1e4)
     hub_inertia: float = param(0.0, "rotor inertia at the joint, turning with the link frame", "kg m²", 0.0, 1e4)
     #: the last link's payload_inertia adds to it
-    tip_inertia: float = param(0.0, "rotary inertia at the link tip about the tip point, turning with the tip "
-                                    "section (the next motor's stator)", "kg m²", 0.0, 1e4)
+    tip_inertia: float = param(0.0, "rotary inertia of the body at the link tip about its own centre at the tip "
+                                    "point (not about the joint: a lumped model's link inertia about the hub "
+                                    "includes m·L² of the tip mass), turning with the tip section (the next "
+                                    "motor's stator)", "kg m²", 0.0, 1e4)
     joint_friction: float = param(0.0, "viscous joint friction", "N m s/rad", 0.0, 1e6)
 
     def validated(self, name: str = "link") -> "LinkParams":
@@ -84,6 +95,9 @@ class LinkParams:
         if isinstance(self.modes, bool) or not isinstance(self.modes, int):
             raise ConfigError(f"{name}.modes: must be an integer from 1 to 12, got {self.modes!r}")
         check_record(self, name)
+        if self.root_damping and not self.root_stiffness:
+            raise ConfigError(f"{name}.root_damping: needs a compliant clamp ({name}.root_stiffness > 0), got "
+                              f"root_damping {self.root_damping!r} with a rigid clamp")
         return self
 
     @property
@@ -171,6 +185,12 @@ def chain_from_mapping(data: Mapping[str, Any]) -> ChainParams:
         unknown = sorted(set(raw) - set(LINK_FIELDS))
         if unknown:
             raise ConfigError(f"{name}.{unknown[0]}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
+        raw = dict(raw)
+        if "damping_ratios" in raw:  # a YAML or ROS list (None: a ROS array left unset)
+            ratios = raw["damping_ratios"]
+            if ratios is not None and not isinstance(ratios, (list, tuple)):
+                raise ConfigError(f"{name}.damping_ratios: must be a list of ratios, got {ratios!r}")
+            raw["damping_ratios"] = tuple(ratios or ())
         link = LinkParams(**raw)
         link.validated(name)
         links.append(link)

@@ -13,6 +13,14 @@ u = s − h with h(x) = ½∫₀ˣ v'² dη (stiffened) or u = s (conventional).
 
 Elastic coordinates of the link, e = [q_s (n_s), q_v (n_v), q_ψ (n_v, Timoshenko)],
 all in metres. Everything here is constant; the per-step work is in chain.py.
+
+A compliant clamp (root_stiffness k_r > 0) adds one bending shape, the rigid turn of the
+beam about its root relative to the hub: φ_r(x) = x (and ψ_r = 1, no shear), its
+coordinate q_r the root rotation in rad (the last of q_v; Timoshenko: of q_ψ, the section's
+turn, whose twin in q_v is the root's shear). It bends nothing
+(φ_r'' = 0, ψ_r' = 0), so its only strain energy is the clamp's, ½ k_r q_r², and the
+clamped-free shapes stay admissible for the rest. The hub (mass, rotor, joint torque)
+stays on the joint side of the clamp.
 """
 from __future__ import annotations
 
@@ -84,7 +92,8 @@ class LinkModel:
                                                  p.shear_factor) if self.timoshenko else None)
 
         self.n_s = n
-        self.n_v = n + (2 if p.basis == "eigen+static" else 0)
+        self.compliant_root = p.root_stiffness > 0.0
+        self.n_v = n + (2 if p.basis == "eigen+static" else 0) + (1 if self.compliant_root else 0)
         self.n_e = self.n_s + self.n_v * (2 if self.timoshenko else 1)
         self.sl_s = slice(0, self.n_s)
         self.sl_v = slice(self.n_s, self.n_s + self.n_v)
@@ -121,6 +130,10 @@ class LinkModel:
             K[self.sl_v, self.sl_v] = EI * (d2 * wg[:, None]).T @ d2
             self.rot_w = np.zeros(0)
             self.Phi_psi_g = np.zeros((0, self.n_v))
+        if self.compliant_root:
+            # q_r in e (rad): the root section's turn, ψ(0) for Timoshenko (its v-twin then only shears), v'(0) for EB
+            self.root_index = (self.sl_psi if self.timoshenko else self.sl_v).stop - 1
+            K[self.root_index, self.root_index] += p.root_stiffness
         self.K = 0.5 * (K + K.T)
 
         # mass of the clamped link in e (for modal damping and spectra)
@@ -136,7 +149,13 @@ class LinkModel:
         self.clamped_frequencies = np.sqrt(np.clip(w2, 0.0, None))  # rad/s, ascending
         # C = M0 V diag(2ζω) Vᵀ M0 gives every clamped mode the ratio ζ
         MV = self.M0 @ V
-        self.C = (MV * (2.0 * p.damping_ratio * self.clamped_frequencies)) @ MV.T
+        zeta = np.full(self.n_e, p.damping_ratio)
+        given = np.asarray(p.damping_ratios, dtype=float)[: self.n_e]
+        zeta[: given.size] = given
+        self.damping_ratios = zeta
+        self.C = (MV * (2.0 * zeta * self.clamped_frequencies)) @ MV.T
+        if self.compliant_root:
+            self.C[self.root_index, self.root_index] += p.root_damping
 
         # root strain-gauge rows: bending moment M(0) and shear force V(0) over e
         self.root_axial = np.zeros(self.n_e)
@@ -169,6 +188,12 @@ class LinkModel:
             sv, sp = self._static_residual_shapes(x, order)
             phv = np.hstack([phv, sv])
             php = np.hstack([php, sp]) if self.timoshenko else php
+        if self.compliant_root:  # the rigid turn about the root: v = x q_r, ψ = q_r
+            xr = np.asarray(x, dtype=float).reshape(-1, 1)
+            rv = xr if order == 0 else (np.ones_like(xr) if order == 1 else np.zeros_like(xr))
+            phv = np.hstack([phv, rv])
+            if self.timoshenko:
+                php = np.hstack([php, np.ones_like(xr) if order == 0 else np.zeros_like(xr)])
         return phv, php
 
     def _static_residual_shapes(self, x: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:

@@ -64,6 +64,10 @@ def check(name: str, x: Any, m: Meta) -> Any:
         return x
     if m.low is None and m.high is None:  # a flag or a name: its type is the record's concern
         return x
+    if isinstance(x, (tuple, list)):  # a list of values, each in the range
+        for k, xk in enumerate(x):
+            check(f"{name}[{k}]", xk, m)
+        return x
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise ConfigError(f"{name}: must be a number, got {x!r}")
     if not math.isfinite(x):

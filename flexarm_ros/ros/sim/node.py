@@ -231,7 +231,9 @@ class SimNode(Node):
         for i, lname in enumerate(links):
             base = default_link(i)
             for f, spec in LINK_SPECS.items():
-                declare(f"{lname}.{f}", getattr(base, f), spec)
+                default = getattr(base, f)
+                # an empty list carries no type: declared as a double array, unset (core reads None as empty)
+                declare(f"{lname}.{f}", Parameter.Type.DOUBLE_ARRAY if default == () else default, spec)
         for s in SIM_PARAMETERS:
             if s.name == "links":
                 continue

@@ -34,6 +34,8 @@ class Spec:
 
 def from_meta(name: str, m: Meta, default: Any, read_only: bool = True) -> Spec:
     """The ROS declaration of a core record's field (core.parameters): the one definition, derived."""
+    if default == () and m.per_joint is None:  # a list of any length (link.damping_ratios), empty by default
+        return Spec(name, [], m.text(), m.low, m.high, read_only, m.choices, False)
     per_joint = isinstance(default, tuple)
     if per_joint:
         default = m.per_joint if m.per_joint is not None else default[0]

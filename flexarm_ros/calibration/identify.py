@@ -1,0 +1,414 @@
+"""Output-error identification: fit named model parameters so that replays match a recording.
+
+    minimise Σ_segments Σ_channels Σ_joints  w_c · ‖(ŷ − y) / s_cj‖² / K_seg      (scipy least_squares, bounded)
+
+ŷ is the replay (calibration.replay, closed loop with an in-process controller or open loop) passed
+through the same filters as the rig's logger (core.filters: a channel's low-pass, and a rate as the
+derivative through it); y the recording; s_cj the recorded channel's RMS about its mean over the fit
+segments, so that a hub angle and a deflection weigh alike. A replay runs from the recording's start
+(or `start`) at rest at the recorded joint angles to the end of the last segment; segments are the
+windows that are scored, so a check window can follow the fit window in one run.
+
+Parameters are named as in a parameter file (``link1.root_stiffness``, ``payload_mass``, ``link2.damping_ratios[0]``);
+one whose bounds span a decade or more, both positive, is fitted on a log scale. Standard errors come
+from the Jacobian at the solution, σ² (JᵀJ)⁻¹ with σ² the residual variance: they assume white residuals,
+which a closed-loop replay at 500 Hz does not have (neighbouring samples are correlated), so read them as
+a lower bound there, and a parameter whose relative standard error exceeds 1, or whose correlation with
+another exceeds 0.99, as not identifiable from that data.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..core.chain import ChainModel
+from ..core.config import CHAIN_FIELDS, LINK_FIELDS, chain_from_mapping
+from ..core.filters import filtered
+from ..core.parameters import ConfigError
+from . import replay as _replay
+from .recording import Recording
+
+MODES = ("closed_loop", "open_loop")
+#: channel → the replay's array and, for a rate, the channel whose filter differentiates it
+_SOURCE = {"theta": ("theta", None), "theta_dot": ("theta", "theta_dot"), "gauge_angle": ("gauge_angle", None),
+           "gauge_rate": ("gauge_angle", "gauge_rate"), "tip_v": ("tip_v", None), "root_moment": ("root_moment", None)}
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    name: str
+    low: float
+    high: float
+
+    @property
+    def log(self) -> bool:
+        return self.low > 0 and self.high >= 10 * self.low
+
+    def to_x(self, value: float) -> float:
+        return math.log(value) if self.log else value
+
+    def from_x(self, x: float) -> float:
+        return math.exp(x) if self.log else x
+
+
+def parse_free(text: str) -> FreeParameter:
+    """'NAME=LOW:HIGH' → FreeParameter (ConfigError naming what is malformed)."""
+    name, eq, rng = text.partition("=")
+    lo, colon, hi = rng.partition(":")
+    try:
+        low, high = float(lo), float(hi)
+    except ValueError:
+        low = high = math.nan
+    if not eq or not colon or not name or not (math.isfinite(low) and math.isfinite(high)):
+        raise ConfigError(f"--free {text!r}: write NAME=LOW:HIGH, e.g. link1.root_stiffness=1:1e4")
+    if not low < high:
+        raise ConfigError(f"--free {name}: the lower bound {low:g} must be below the upper {high:g}")
+    return FreeParameter(name.strip(), low, high)
+
+
+_INDEXED = re.compile(r"^(?P<base>[a-z_]+)\[(?P<k>\d+)\]$")
+
+
+def get_value(data: dict, name: str) -> Any:
+    """The value of parameter `name` in a parameter mapping (see :func:`set_value`), ConfigError if unknown."""
+    holder, key, k = _locate(data, name)
+    value = holder.get(key, _default(name, key))
+    if k is None:
+        return value
+    value = list(value or ())
+    if k >= len(value):
+        raise ConfigError(f"{name}: {key} has {len(value)} entries, no [{k}]")
+    return value[k]
+
+
+def set_value(data: dict, name: str, value: Any) -> None:
+    """Set `name` (``payload_mass``, ``link1.root_stiffness``, ``link1.damping_ratios[0]``) in a mapping."""
+    holder, key, k = _locate(data, name)
+    if k is None:
+        holder[key] = value
+        return
+    current = list(holder.get(key) or ())
+    if k >= len(current):
+        fill = get_value(data, name.split(".")[0] + ".damping_ratio") if key == "damping_ratios" else 0.0
+        current += [fill] * (k + 1 - len(current))
+    current[k] = value
+    holder[key] = current
+
+
+def _default(name: str, key: str):
+    from ..core.config import LinkParams
+
+    if key in LINK_FIELDS:
+        return getattr(LinkParams(), key)
+    raise ConfigError(f"{name}: not set in the configuration")
+
+
+def _locate(data: dict, name: str):
+    links = list(data.get("links", ["link1", "link2"]))
+    head, dot, tail = name.partition(".")
+    if not dot:
+        if name not in CHAIN_FIELDS:
+            raise ConfigError(f"{name}: unknown parameter (arm: {', '.join(CHAIN_FIELDS)}; a link's as "
+                              f"<link>.<field>, links {', '.join(links)})")
+        return data, name, None
+    if head not in links:
+        raise ConfigError(f"{name}: unknown parameter ({head!r} is not one of the links {', '.join(links)})")
+    m = _INDEXED.match(tail)
+    key, k = (m["base"], int(m["k"])) if m else (tail, None)
+    if key not in LINK_FIELDS:
+        raise ConfigError(f"{name}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
+    data[head] = dict(data.get(head) or {})
+    return data[head], key, k
+
+
+@dataclass
+class Problem:
+    """What to fit: the base configuration (a parameter mapping), the free parameters and the data."""
+
+    base: dict
+    free: list[FreeParameter]
+    recording: Recording
+    segments: list[tuple[float, float]]
+    mode: str = "closed_loop"
+    controller: Callable[[], Any] | None = None    #: a factory of a fresh in-process controller
+    compare: dict = field(default_factory=lambda: {"theta": 1.0, "gauge_angle": 1.0})  #: channel → weight
+    filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ): the rig's logger filters
+    dt: float = 0.001
+    rho_inf: float = 0.8
+    start: float | None = None
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ConfigError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.mode == "closed_loop" and self.controller is None:
+            raise ConfigError("controller: a closed-loop replay needs an in-process controller")
+        for c in self.compare:
+            if c not in _SOURCE:
+                raise ConfigError(f"compare: {c!r} is not a channel a replay gives (one of {', '.join(_SOURCE)})")
+            self.recording.need(c)
+        for c, (f_c, z) in self.filters.items():
+            if c not in _SOURCE or not (f_c > 0 and z > 0):
+                raise ConfigError(f"filters.{c}: need a channel of {', '.join(_SOURCE)} and f_c > 0 Hz, ζ > 0")
+        self.recording.need("setpoint" if self.mode == "closed_loop" else "torque")
+        if not self.segments:
+            raise ConfigError("segments: need at least one T0:T1")
+        self.slices = [self.recording.segment(a, b) for a, b in self.segments]
+        for p in self.free:
+            start = get_value(copy.deepcopy(self.base), p.name)
+            if not p.low <= float(start) <= p.high:
+                raise ConfigError(f"--free {p.name}: the starting value {start:g} is outside the bounds "
+                                  f"[{p.low:g}, {p.high:g}]")
+        t = self.recording.t
+        self.k0 = 0 if self.start is None else int(np.searchsorted(t, self.start - 1e-9))
+        if self.start is not None and self.k0 > min(s.start for s in self.slices):
+            raise ConfigError(f"start: {self.start:g} s is after the first segment's start")
+        self.k1 = max(s.stop for s in self.slices)
+        joined = np.concatenate([np.arange(s.start, s.stop) for s in self.slices])
+        self.scale = {c: _rms_about_mean(self.recording.need(c)[joined]) for c in self.compare}
+
+    # ------------------------------------------------------------------
+    def values(self, x) -> dict:
+        return {p.name: p.from_x(float(v)) for p, v in zip(self.free, x)}
+
+    def configuration(self, values: dict) -> dict:
+        data = copy.deepcopy(self.base)
+        for name, v in values.items():
+            set_value(data, name, v)
+        return data
+
+    def simulate(self, values: dict | None = None) -> dict:
+        """{channel: (K, N)} simulated on the recording's samples k0 … k1 (NaN after a fault), as the logger saw it."""
+        data = self.configuration(values or {})
+        model = ChainModel(chain_from_mapping(data))
+        rec = self.recording
+        k0, k1 = self.k0, self.k1
+        t = rec.t[k0:k1] - rec.t[k0]
+        theta0 = rec.need("theta")[k0]
+        if self.mode == "closed_loop":
+            rep = _replay.closed_loop(model, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
+                                      rho_inf=self.rho_inf)
+        else:
+            rep = _replay.open_loop(model, t, rec.need("torque")[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf)
+        spacing = float(np.median(np.diff(t)))
+        raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
+               "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}
+        out = {}
+        for c in self.compare:
+            src, rate = _SOURCE[c]
+            spec = self.filters.get(rate or c) or self.filters.get(src)
+            x = raw[src]
+            ok = np.isfinite(x).all(axis=1)
+            if spec is None:
+                y = x if rate is None else np.gradient(x, spacing, axis=0)
+            else:
+                y = np.full_like(x, np.nan)
+                v, d = filtered(x[ok], spec[0], spec[1], spacing)
+                y[ok] = v if rate is None else d
+            out[c] = y
+        out["_fault"] = rep.fault
+        return out
+
+    def residuals(self, sim: dict) -> np.ndarray:
+        rec = self.recording
+        parts = []
+        for s in self.slices:
+            K = s.stop - s.start
+            for c, w in self.compare.items():
+                err = (sim[c][s.start - self.k0:s.stop - self.k0] - rec.need(c)[s]) / self.scale[c]
+                parts.append((np.sqrt(w / K) * np.nan_to_num(err, nan=10.0)).ravel())
+        return np.concatenate(parts)
+
+
+def _rms_about_mean(y: np.ndarray) -> np.ndarray:
+    s = np.sqrt(np.mean((y - y.mean(axis=0)) ** 2, axis=0))
+    return np.where(s > 0, s, 1.0)
+
+
+def nrmse_fit(y: np.ndarray, y_hat: np.ndarray) -> np.ndarray:
+    """MATLAB compare's fit, % per column: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖) (100: exact; 0: no better than the mean)."""
+    num = np.linalg.norm(y - y_hat, axis=0)
+    den = np.linalg.norm(y - y.mean(axis=0), axis=0)
+    return 100.0 * (1.0 - num / np.where(den > 0, den, np.nan))
+
+
+@dataclass
+class Scores:
+    """Per segment and channel: NRMSE fit %, RMS error, RMS error / RMS of the recorded signal."""
+
+    rows: list  #: (segment, channel, joint index, nrmse %, rms error, relative rms)
+
+    def table(self, units=None) -> str:
+        units = units or {}
+        lines = [f"{'segment':>14} {'channel':>12} {'j':>2} {'NRMSE %':>8} {'RMS error':>12} {'/ RMS':>7}"]
+        for seg, c, j, fit, rms, rel in self.rows:
+            scale, unit = units.get(c, (1.0, ""))
+            lines.append(f"{seg[0]:6g}–{seg[1]:<7g} {c:>12} {j + 1:>2} {fit:8.1f} {rms * scale:9.4g} {unit:<3}"
+                         f"{100 * rel:6.1f}%")
+        return "\n".join(lines)
+
+    def get(self, segment, channel, joint) -> tuple:
+        return next(r for r in self.rows if r[0] == tuple(segment) and r[1] == channel and r[2] == joint)
+
+
+def score(problem: Problem, sim: dict, segments=None) -> Scores:
+    rec = problem.recording
+    rows = []
+    for seg in segments or problem.segments:
+        s = rec.segment(*seg)
+        for c in problem.compare:
+            y = rec.need(c)[s]
+            yh = sim[c][s.start - problem.k0:s.stop - problem.k0]
+            fit = nrmse_fit(y, yh)
+            rms = np.sqrt(np.mean((yh - y) ** 2, axis=0))
+            sig = np.sqrt(np.mean(y ** 2, axis=0))
+            for j in range(y.shape[1]):
+                rows.append((tuple(seg), c, j, float(fit[j]), float(rms[j]), float(rms[j] / sig[j])))
+    return Scores(rows)
+
+
+@dataclass
+class Result:
+    problem: Problem
+    start: dict
+    values: dict
+    stderr: dict
+    correlation: np.ndarray
+    cost_start: float
+    cost: float
+    evaluations: int
+    message: str
+    sim_start: dict
+    sim: dict
+
+    def not_identifiable(self) -> list[str]:
+        """Parameters the data do not pin down (relative standard error > 1, or |correlation| > 0.99 with another)."""
+        names = list(self.values)
+        out = []
+        for i, n in enumerate(names):
+            v, se = self.values[n], self.stderr[n]
+            corr = [names[j] for j in range(len(names)) if j != i and abs(self.correlation[i, j]) > 0.99]
+            if not math.isfinite(se) or se > abs(v):
+                out.append(f"{n}: standard error {se:.3g} against {v:.4g}")
+            elif corr:
+                out.append(f"{n}: correlated > 0.99 with {', '.join(corr)}")
+        return out
+
+    def overlay(self) -> dict:
+        """The fitted values as a parameter file's mapping (``/**: ros__parameters:``), nested per link."""
+        fitted = self.problem.configuration(self.values)
+        params: dict = {}
+        for name in self.values:
+            head, dot, tail = name.partition(".")
+            if dot:
+                key = _INDEXED.sub(r"\g<base>", tail)
+                params.setdefault(head, {})[key] = fitted[head][key]
+            else:
+                params[name] = fitted[name]
+        return {"/**": {"ros__parameters": params}}
+
+
+class _Evaluator:
+    """f(x) with a cache and a forward-difference Jacobian, optionally over a process pool."""
+
+    def __init__(self, problem: Problem, jobs: int, progress):
+        self.problem, self.progress = problem, progress
+        self.cache: dict[bytes, np.ndarray] = {}
+        self.evaluations = 0
+        self.pool = None
+        if jobs > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            global _POOL_PROBLEM
+            _POOL_PROBLEM = problem
+            self.pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork"))
+
+    def __call__(self, x) -> np.ndarray:
+        key = np.asarray(x, dtype=float).tobytes()
+        if key not in self.cache:
+            self.cache[key] = _residual_at(self.problem, x)
+            self._tick(1)
+        return self.cache[key]
+
+    def _tick(self, n: int) -> None:
+        self.evaluations += n
+        if self.progress is not None:
+            self.progress.update(n)
+
+    def jac(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        f0 = self(x)
+        steps = []
+        for i, p in enumerate(self.problem.free):
+            h = 1e-3 * max(abs(x[i]), 1.0) if p.log else 1e-3 * max(abs(x[i]), 1e-3 * (p.high - p.low))
+            lo, hi = p.to_x(p.low), p.to_x(p.high)
+            if x[i] + h > hi:
+                h = -h
+            if x[i] + h < lo:
+                h = (hi - x[i]) if hi - x[i] > x[i] - lo else (lo - x[i])
+            steps.append(h)
+        points = [x + np.eye(x.size)[i] * h for i, h in enumerate(steps)]
+        if self.pool is not None:
+            fs = list(self.pool.map(_pool_residual, points))
+        else:
+            fs = [_residual_at(self.problem, pt) for pt in points]
+        self._tick(len(points))
+        return np.column_stack([(f - f0) / h for f, h in zip(fs, steps)])
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+_POOL_PROBLEM: Problem | None = None
+
+
+def _pool_residual(x) -> np.ndarray:
+    return _residual_at(_POOL_PROBLEM, x)
+
+
+def _residual_at(problem: Problem, x) -> np.ndarray:
+    return problem.residuals(problem.simulate(problem.values(x)))
+
+
+def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, progress: bool = True,
+             tolerance: float = 1e-4) -> Result:
+    """Fit problem.free; see the module docstring. jobs > 1 evaluates the Jacobian's columns in parallel."""
+    from scipy.optimize import least_squares
+
+    base = copy.deepcopy(problem.base)
+    start = {p.name: float(get_value(base, p.name)) for p in problem.free}
+    x0 = np.array([p.to_x(start[p.name]) for p in problem.free])
+    lo = np.array([p.to_x(p.low) for p in problem.free])
+    hi = np.array([p.to_x(p.high) for p in problem.free])
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=max_evaluations, unit="replay", desc="identify", leave=False)
+    ev = _Evaluator(problem, jobs, bar)
+    try:
+        f0 = ev(x0)
+        sol = least_squares(ev, x0, jac=ev.jac, bounds=(lo, hi), x_scale="jac", method="trf",
+                            max_nfev=max(1, max_evaluations // (len(x0) + 1)), xtol=tolerance, ftol=tolerance)
+        J = sol.jac
+    finally:
+        ev.close()
+        if bar is not None:
+            bar.close()
+    m, n = J.shape
+    dof = max(m - n, 1)
+    sigma2 = float(np.sum(sol.fun ** 2)) / dof
+    cov = sigma2 * np.linalg.pinv(J.T @ J)
+    se_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se_x, se_x)
+    values = problem.values(sol.x)
+    stderr = {p.name: (values[p.name] * se_x[i] if p.log else se_x[i]) for i, p in enumerate(problem.free)}
+    return Result(problem, start, values, stderr, corr, float(np.sum(f0 ** 2)), float(np.sum(sol.fun ** 2)),
+                  ev.evaluations, sol.message, problem.simulate(start), problem.simulate(values))

@@ -1,0 +1,123 @@
+"""Replays of a recording through the model: closed loop with an in-process controller, or open loop.
+
+Closed loop (what a rig logs: its controller ran): the controller (control.protocol) is called every
+`period` with the :class:`~flexarm_ros.control.protocol.Measurement` of the simulated arm and the
+recorded set-points; its command is held over the period (zero-order hold). Open loop: the recorded
+joint torques are applied, held over each sample (a free hub drifts: use short segments).
+
+Both start at rest at the recording's first joint angles (elastic coordinates at the static
+equilibrium of zero torque: undeformed) and return the simulated channels on the recording's
+time base.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.protocol import Measurement, check_controller
+from ..core.chain import ChainModel
+from ..core.integrators import GeneralizedAlpha, SimulationFault
+
+
+def gauge_rows(model: ChainModel) -> np.ndarray:
+    """(N, n_dof): α = rows @ Q, the root strain gauge's angle M(0)·L/(3EI) of each link, rad."""
+    rows = np.zeros((model.layout.n_joints, model.n_dof))
+    for i, lk in enumerate(model.links):
+        rows[i, model.layout.link(i)] = lk.root_moment * lk.params.length / (3.0 * lk.EI)
+    return rows
+
+
+@dataclass
+class Replay:
+    """Simulated channels at the recording's samples (K,) or (K, N); `fault` says why a run stopped early."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    gauge_angle: np.ndarray
+    tip_v: np.ndarray
+    command: np.ndarray
+    signals: dict
+    fault: str = ""
+
+
+class _Arm:
+    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int):
+        self.model = model
+        self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
+        self.G = gauge_rows(model)
+        self.V = model.tip_deflection_rows
+        self.N = model.layout.n_joints
+
+    def start(self, theta0) -> object:
+        Q0 = np.zeros(self.model.n_dof)
+        Q0[: self.N] = theta0
+        return self.stepper.initial_state(Q0)
+
+    def measure(self, st, setpoint) -> Measurement:
+        return Measurement(st.t, st.Q[: self.N].copy(), st.Qd[: self.N].copy(), self.G @ st.Q, self.V @ st.Q,
+                           np.asarray(setpoint, dtype=float))
+
+
+def _record(reps: int, N: int):
+    return {k: np.full((reps, N), np.nan) for k in ("theta", "theta_dot", "gauge_angle", "tip_v", "command")}
+
+
+def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float = 0.001,
+                rho_inf: float = 0.8, max_iterations: int = 4) -> Replay:
+    """Closed-loop replay on the sample times t (K,), set-points (K, N); controller.period = t's spacing."""
+    t = np.asarray(t, dtype=float)
+    setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
+    arm = _Arm(model, dt, rho_inf, max_iterations)
+    n = check_controller(controller, dt, arm.N)
+    st = arm.start(theta0)
+    st.t = float(t[0])
+    out = _record(t.size, arm.N)
+    sig: dict[str, list] = {}
+    fault = ""
+    m = arm.measure(st, setpoint[0])
+    controller.reset(m)
+    for k in range(t.size):
+        m = arm.measure(st, setpoint[k])
+        u = controller(m)
+        out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
+                                                                                         m.gauge_angle, m.tip_v)
+        out["command"][k] = u
+        for name, v in getattr(controller, "signals", {}).items():
+            sig.setdefault(name, []).append(np.array(v, dtype=float))
+        try:
+            for _ in range(n):
+                arm.stepper.step(st, tau=u)
+        except SimulationFault as exc:
+            fault = str(exc)
+            break
+    signals = {k: np.array(v + [np.full_like(v[0], np.nan)] * (t.size - len(v))) for k, v in sig.items()}
+    return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], signals,
+                  fault)
+
+
+def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float = 0.001,
+              rho_inf: float = 0.8, max_iterations: int = 4) -> Replay:
+    """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample."""
+    t = np.asarray(t, dtype=float)
+    torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
+    arm = _Arm(model, dt, rho_inf, max_iterations)
+    spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
+    n = max(1, round(spacing / dt))
+    st = arm.start(np.asarray(theta0, dtype=float))
+    st.t = float(t[0])
+    out = _record(t.size, arm.N)
+    fault = ""
+    for k in range(t.size):
+        m = arm.measure(st, np.zeros(arm.N))
+        out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
+                                                                                         m.gauge_angle, m.tip_v)
+        out["command"][k] = torque[k]
+        try:
+            for _ in range(n):
+                arm.stepper.step(st, tau=torque[k])
+        except SimulationFault as exc:
+            fault = str(exc)
+            break
+    return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], {}, fault)

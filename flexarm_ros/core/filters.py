@@ -1,0 +1,83 @@
+"""Second-order low-pass filters as rigs have them, with the filtered derivative from the same state.
+
+    H(s) = ω_c² / (s² + 2ζω_c s + ω_c²)          (the filtered value y)
+    s·H(s)                                          (its rate ẏ: a derivative through the filter)
+
+One continuous state x = [y, ẏ] per channel, discretised exactly for an input held over each sample
+(zero-order hold, scipy.signal.cont2discrete): x_{k+1} = A x_k + B u_k. At the sample instant the filter
+reports x_k, the state before the new input acts, so a reading is the filter's output at that instant
+(a real analogue filter's, sampled). Both outputs come from the one state: a rig that filters a gauge
+angle and differentiates it through the same filter (Quanser's 2-DOF Serial Flexible Link) is one
+filter here, reading y and ẏ.
+
+ω_c = 2π·f_c (f_c in Hz), ζ dimensionless. At DC the gain is 1 and the derivative exact.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import cont2discrete
+
+
+def second_order_matrices(f_c: float, zeta: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A (2, 2), B (2,)): the ZOH discretisation over dt (s) of ẋ = [[0, 1], [−ω², −2ζω]] x + [0, ω²] u."""
+    if not (np.isfinite(f_c) and f_c > 0):
+        raise ValueError(f"f_c: must be > 0 Hz, got {f_c!r}")
+    if not (np.isfinite(zeta) and zeta > 0):
+        raise ValueError(f"zeta: must be > 0, got {zeta!r}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: must be > 0 s, got {dt!r}")
+    w = 2.0 * np.pi * f_c
+    Ac = np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]])
+    Bc = np.array([[0.0], [w * w]])
+    A, B, *_ = cont2discrete((Ac, Bc, np.eye(2), np.zeros((2, 1))), dt, method="zoh")
+    return A, B[:, 0]
+
+
+class SecondOrderFilter:
+    """n channels of H(s) and s·H(s), sampled every dt (s).
+
+    value (n,), rate (n,) are the outputs at the last sample; :meth:`reset` sets the filter at rest at
+    an input (y = u, ẏ = 0), so a run that starts at an offset does not see a start-up transient.
+    """
+
+    def __init__(self, f_c, zeta, dt: float, n: int):
+        f_c = np.broadcast_to(np.asarray(f_c, dtype=float), (n,))
+        zeta = np.broadcast_to(np.asarray(zeta, dtype=float), (n,))
+        mats = [second_order_matrices(f, z, dt) for f, z in zip(f_c, zeta)]
+        self.A = np.array([m[0] for m in mats])   # (n, 2, 2)
+        self.B = np.array([m[1] for m in mats])   # (n, 2)
+        self.x = np.zeros((n, 2))
+        self.n = n
+
+    def reset(self, u=0.0) -> None:
+        self.x[:, 0] = u
+        self.x[:, 1] = 0.0
+
+    @property
+    def value(self) -> np.ndarray:
+        return self.x[:, 0]
+
+    @property
+    def rate(self) -> np.ndarray:
+        return self.x[:, 1]
+
+    def update(self, u) -> None:
+        """Advance one sample with the input u (n,) held over it."""
+        x = self.x
+        y0 = self.A[:, 0, 0] * x[:, 0] + self.A[:, 0, 1] * x[:, 1] + self.B[:, 0] * u
+        y1 = self.A[:, 1, 0] * x[:, 0] + self.A[:, 1, 1] * x[:, 1] + self.B[:, 1] * u
+        x[:, 0], x[:, 1] = y0, y1
+
+
+def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(y, ẏ) of a whole sampled signal u (K,) or (K, n), filter at rest at u[0]; y[k] is before u[k] acts."""
+    u = np.asarray(u, dtype=float)
+    flat = u.reshape(u.shape[0], -1)
+    f = SecondOrderFilter(f_c, zeta, dt, flat.shape[1])
+    f.reset(flat[0])
+    y = np.empty_like(flat)
+    yd = np.empty_like(flat)
+    for k in range(flat.shape[0]):
+        y[k], yd[k] = f.value, f.rate
+        f.update(flat[k])
+    return y.reshape(u.shape), yd.reshape(u.shape)
