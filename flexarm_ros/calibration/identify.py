@@ -77,7 +77,7 @@ _INDEXED = re.compile(r"^(?P<base>[a-z_]+)\[(?P<k>\d+)\]$")
 def get_value(data: dict, name: str) -> Any:
     """The value of parameter `name` in a parameter mapping (see :func:`set_value`), ConfigError if unknown."""
     holder, key, k = _locate(data, name)
-    value = holder.get(key, _default(name, key))
+    value = holder[key] if key in holder else _default(name, key)
     if k is None:
         return value
     value = list(value or ())
@@ -101,11 +101,10 @@ def set_value(data: dict, name: str, value: Any) -> None:
 
 
 def _default(name: str, key: str):
-    from ..core.config import LinkParams
+    """The declared default of a parameter the configuration leaves unset."""
+    from ..core.config import ChainParams, LinkParams
 
-    if key in LINK_FIELDS:
-        return getattr(LinkParams(), key)
-    raise ConfigError(f"{name}: not set in the configuration")
+    return getattr(LinkParams() if key in LINK_FIELDS else ChainParams(), key)
 
 
 def _locate(data: dict, name: str):

@@ -135,6 +135,12 @@ class ChainParams:
         if not isinstance(self.stiffening, bool):
             raise ConfigError(f"stiffening: must be true or false, got {self.stiffening!r}")
         check_record(self, "")
+        for i, link in enumerate(self.links):  # the hub turns on its own side of the clamp: it needs inertia
+            rotor = self.rotors[i][0] if i < len(self.rotors) else 0.0
+            if link.root_stiffness > 0 and link.hub_inertia <= 0 and rotor <= 0:
+                raise ConfigError(f"links[{i}].root_stiffness: a compliant clamp needs inertia on the hub's side "
+                                  f"(links[{i}].hub_inertia > 0 or a motor rotor_inertia); without it the hub "
+                                  f"and the beam's turn cannot be told apart")
         if self.rotors and len(self.rotors) != len(self.links):
             raise ConfigError(f"rotors: need {len(self.links)} (J_m, K_g) pairs (one per joint), got {len(self.rotors)}")
         for k, pair in enumerate(self.rotors):

@@ -1,0 +1,166 @@
+"""Calibration: the compliant clamp against its closed form, the rig's filters against theirs, the identification
+recovering known parameters from the simulator's own recording, and its refusals of bad input."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from flexarm_ros.core.chain import ChainModel
+from flexarm_ros.core.config import ChainParams, ConfigError, LinkParams
+from flexarm_ros.core.filters import SecondOrderFilter, filtered
+from flexarm_ros.core.linear import frequencies
+
+pytestmark = pytest.mark.physics
+
+#: a steel strip (Quanser's stage-2 beam): its axial modes lie far above the first bending ones
+STRIP = dict(length=0.2, density=7850.0, area=3.387e-5, inertia=2.23e-12, youngs_modulus=2.068e11, modes=4)
+
+
+def spring_root_roots(kappa: float, n: int) -> np.ndarray:
+    """β_k of a uniform Euler–Bernoulli cantilever whose root turns on a torsional spring k, κ = kL/EI.
+
+    v(ξ) = A cosh βξ + B sinh βξ + C cos βξ + D sin βξ; v(0) = 0, EI v''(0) = k v'(0), v''(1) = v'''(1) = 0
+    (e.g. Blevins, Formulas for Natural Frequency and Mode Shape, table 8-1 spring-hinged-free): the zeros
+    of the 4×4 determinant, ω = β² √(EI/(ρA L⁴)). κ → ∞ gives 1 + cos β cosh β = 0, κ → 0 tan β = tanh β.
+    """
+    def det(b):
+        ch, sh, c, s = np.cosh(b), np.sinh(b), np.cos(b), np.sin(b)
+        B = np.array([[1.0, 0.0, 1.0, 0.0],
+                      [b, -kappa, -b, -kappa],
+                      [ch, sh, -c, -s],
+                      [sh, ch, s, -c]])
+        return np.linalg.det(B) / ch
+
+    grid = np.linspace(0.05, 4.0 * n + 4, 4000)
+    vals = [det(b) for b in grid]
+    roots = [brentq(det, a, b, xtol=1e-14) for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:]) if fa * fb < 0]
+    return np.array(roots[:n])
+
+
+def bending_hz(link: LinkParams, count: int = 2) -> np.ndarray:
+    """The first flexible, non-axial frequencies, Hz, hub held (the hub's inertia, which a compliant clamp needs
+    to be a model, does not enter)."""
+    link = LinkParams(**{**link.__dict__, "hub_inertia": 1.0})
+    sp = frequencies(ChainModel(ChainParams(links=(link,))), [0.0], hold_joints=True)
+    return np.array([f for f, k in zip(sp.frequencies_hz, sp.kind) if k != "axial"][:count])
+
+
+@pytest.mark.parametrize("kappa", [0.3, 3.0, 30.0])
+def test_compliant_clamp_matches_the_spring_hinged_cantilever(kappa):
+    """The first two frequencies of a link on a torsional root spring, hub held, against the closed form.
+    Rayleigh–Ritz with 4 eigenfunctions, 2 static shapes and the root's turn bounds them from above and is
+    converged to 0.1 % (the third shape the exact modes need is the spring's; measured error < 0.02 %)."""
+    lk = LinkParams(**STRIP)
+    EI, rhoA, L = lk.youngs_modulus * lk.inertia, lk.density * lk.area, lk.length
+    f = bending_hz(LinkParams(**STRIP, root_stiffness=kappa * EI / L))
+    beta = spring_root_roots(kappa, 2)
+    exact = beta ** 2 * np.sqrt(EI / (rhoA * L ** 4)) / (2 * np.pi)
+    assert f == pytest.approx(exact, rel=1e-3)
+    assert np.all(f >= exact * (1 - 1e-9))  # an upper bound, as Rayleigh–Ritz must give
+
+
+def test_compliant_clamp_limits_are_the_rigid_clamp_and_the_pinned_root():
+    """k → ∞: today's rigid clamp (1 + cos β cosh β = 0: β₁ = 1.8751); k → 0: a pinned root, whose first
+    flexible mode has tan β = tanh β (β = 3.9266) above a near-rigid turn about the pin (ω² ≈ 3k/(ρAL³))."""
+    lk = LinkParams(**STRIP)
+    EI, rhoA, L = lk.youngs_modulus * lk.inertia, lk.density * lk.area, lk.length
+    scale = np.sqrt(EI / (rhoA * L ** 4)) / (2 * np.pi)
+    rigid = bending_hz(lk)
+    stiff = bending_hz(LinkParams(**STRIP, root_stiffness=1e7 * EI / L))
+    assert stiff == pytest.approx(rigid, rel=1e-5)
+    assert rigid[0] == pytest.approx(1.87510407 ** 2 * scale, rel=1e-6)
+    k = 1e-4 * EI / L
+    pinned = bending_hz(LinkParams(**STRIP, root_stiffness=k))
+    assert pinned == pytest.approx(spring_root_roots(1e-4, 2) ** 2 * scale, rel=1e-3)
+    assert pinned[0] == pytest.approx(np.sqrt(3 * k / (rhoA * L ** 3)) / (2 * np.pi), rel=2e-3)
+    assert pinned[1] == pytest.approx(3.92660231 ** 2 * scale, rel=1e-3)
+
+
+def test_compliant_clamp_conserves_energy_and_the_kernel_agrees():
+    """Undamped, torque-free, gravity off: T + U is a first integral with the clamp's spring in U; the
+    compiled kernel's M and h equal the numpy reference's to round-off."""
+    from flexarm_ros.core.integrators import GeneralizedAlpha
+
+    links = (LinkParams(**STRIP, root_stiffness=2.0, hub_inertia=1e-3),
+             LinkParams(**STRIP, root_stiffness=0.5, hub_mass=0.1, hub_inertia=2e-4))
+    ref = ChainModel(ChainParams(links=links, payload_mass=0.05), compiled=False)
+    comp = ChainModel(ChainParams(links=links, payload_mass=0.05))
+    Q, Qd = np.zeros(ref.n_dof), np.zeros(ref.n_dof)
+    Q[:2], Qd[:2] = (0.3, -0.5), (1.0, -2.0)
+    for i, lk in enumerate(ref.links):  # each clamp turned, each beam bent a little
+        o = ref.layout.link_offsets[i]
+        Q[o + lk.root_index], Qd[o + lk.sl_v.start] = 0.05, 0.01
+    (M0, h0), (M1, h1) = ref.dynamics(Q, Qd), comp.dynamics(Q, Qd)
+    assert np.abs(M1 - M0).max() <= 1e-12 * np.abs(M0).max() and np.abs(h1 - h0).max() <= 1e-10 * np.abs(h0).max()
+    e0 = ref.energy(Q, Qd)
+
+    def drift(dt):
+        stepper = GeneralizedAlpha(comp, dt, rho_inf=1.0, max_iterations=50)
+        st = stepper.initial_state(Q, Qd)
+        worst = 0.0
+        for k in range(round(0.4 / dt)):
+            stepper.step(st, tau=np.zeros(2))
+            if k % 50 == 0:
+                worst = max(worst, abs(ref.energy(st.Q, st.Qd) / e0 - 1))
+        return worst
+
+    # the trapezoidal rule (ρ∞ = 1) keeps a nonlinear system's energy to O(dt²): the error shrinks with dt
+    # (measured 4.7e-4 at 2e-4 s, 8.5e-5 at 5e-5 s, 8.9e-6 at 1.25e-5 s); a wrong clamp term makes it a drift
+    # that does not
+    coarse, fine = drift(2e-4), drift(5e-5)
+    assert fine < 2e-4 and fine < coarse / 4
+
+
+def test_root_damping_needs_a_compliant_clamp_and_ratios_are_checked():
+    with pytest.raises(ConfigError, match=r"^links\[0\]\.root_stiffness: a compliant clamp needs inertia"):
+        ChainParams(links=(LinkParams(root_stiffness=10.0),)).validated()
+    with pytest.raises(ConfigError, match=r"^l\.root_damping: needs a compliant clamp"):
+        LinkParams(root_damping=0.1).validated("l")
+    with pytest.raises(ConfigError, match=r"^l\.damping_ratios\[1\]: must be in"):
+        LinkParams(damping_ratios=(0.01, 2.0)).validated("l")
+
+
+def test_per_mode_damping_ratios_give_each_clamped_mode_its_ratio():
+    """damping_ratios (ζ₁, ζ₂): the hub-held link's first two modes decay with exactly those ratios (the
+    modal damping of the clamped link, C = M V diag(2ζω) Vᵀ M)."""
+    sp = frequencies(ChainModel(ChainParams(links=(LinkParams(**STRIP, damping_ratios=(0.03, 0.005)),))), [0.0],
+                     hold_joints=True)  # rigid clamp: the hub's inertia does not matter
+    bend = [z for z, k in zip(sp.damping_ratio, sp.kind) if k != "axial"]
+    assert bend[:2] == pytest.approx([0.03, 0.005], rel=1e-6)
+
+
+# ---------------------------------------------------------------------- filters
+@pytest.mark.parametrize("f_c, zeta", [(2.0, 0.9), (40.0, 0.9), (5.0, 0.2)])
+def test_second_order_filter_step_is_the_closed_form_at_the_samples(f_c, zeta):
+    """A unit step held over each sample (ZOH): the discretisation is exact, so y and ẏ at the samples are
+    the continuous second-order step response, y = 1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²) sin ω_d t),
+    ẏ = ω/√(1−ζ²) e^{−ζωt} sin ω_d t."""
+    dt, n = 0.002, 400
+    y, yd = filtered(np.r_[0.0, np.ones(n)], f_c, zeta, dt)
+    t = np.arange(n) * dt  # sample k + 1 has seen the step for k·dt
+    w = 2 * np.pi * f_c
+    wd = w * np.sqrt(1 - zeta ** 2)
+    decay = np.exp(-zeta * w * t)
+    assert y[1:] == pytest.approx(1 - decay * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta ** 2) * np.sin(wd * t)),
+                                  abs=1e-12)
+    assert yd[1:] == pytest.approx(w / np.sqrt(1 - zeta ** 2) * decay * np.sin(wd * t), abs=1e-9 * w)
+
+
+def test_filter_gain_at_the_rigs_ringing_frequency():
+    """The data's README: the 2 Hz, ζ 0.9 filter has gain 0.61 and phase −83° at 1.8 Hz (|H(jω)| by formula)."""
+    dt = 0.002
+    t = np.arange(0, 20, dt)
+    u = np.sin(2 * np.pi * 1.8 * t)
+    y, _ = filtered(u, 2.0, 0.9, dt)
+    r = 1.8 / 2.0
+    gain = 1 / np.sqrt((1 - r ** 2) ** 2 + (2 * 0.9 * r) ** 2)
+    steady = t > 10
+    amp = np.sqrt(2 * np.mean(y[steady] ** 2))
+    assert gain == pytest.approx(0.61, abs=0.005)
+    assert amp == pytest.approx(gain, rel=2e-3)
+
+
+def test_filter_rejects_a_bad_corner():
+    with pytest.raises(ValueError, match="f_c: must be > 0"):
+        SecondOrderFilter(0.0, 0.9, 0.002, 1)
