@@ -164,3 +164,104 @@ def test_filter_gain_at_the_rigs_ringing_frequency():
 def test_filter_rejects_a_bad_corner():
     with pytest.raises(ValueError, match="f_c: must be > 0"):
         SecondOrderFilter(0.0, 0.9, 0.002, 1)
+
+
+# ---------------------------------------------------------------------- identification
+def _arm_mapping(**link1) -> dict:
+    """The Rotary Flexible Link's strip on a compliant clamp, as a parameter mapping."""
+    return {"links": ["link1"], "link1": dict(length=0.419, density=9163.0, area=1.6930624e-05, inertia=9.32e-13,
+                                              youngs_modulus=200e9, hub_inertia=0.00228, joint_friction=0.015,
+                                              damping_ratio=0.02, root_stiffness=3.0, **link1)}
+
+
+def _own_recording(truth: dict, noise: float, seed: int):
+    """The simulator's own closed-loop run (a PD stepping its set-point), gauge and hub read with seeded noise."""
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+
+    t = np.arange(0, 6.0, 0.002)
+    setpoint = np.where((t > 0.5) & (t < 3.0), 0.5, 0.0)[:, None]
+    seed_rec = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
+                             "setpoint": setpoint}, "truth")
+    p = Problem(_arm_mapping(**truth), [], seed_rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002),
+                dt=0.002)
+    sim = p.simulate()
+    rng = np.random.default_rng(seed)
+    theta = sim["theta"] + rng.normal(0, noise * np.std(sim["theta"]), sim["theta"].shape)
+    gauge = sim["gauge_angle"] + rng.normal(0, noise * np.std(sim["gauge_angle"]), sim["gauge_angle"].shape)
+    return Recording(t, {"theta": theta, "gauge_angle": gauge, "setpoint": setpoint}, "own run")
+
+
+def test_identify_recovers_known_parameters_within_its_standard_errors():
+    """Self-consistency: from the simulator's own recording with seeded white noise (5 % of each signal's
+    spread), a fit started 2× off recovers the clamp's stiffness and the damping ratio to within 3 of the
+    standard errors it reports (white noise: the Jacobian's errors are the right ones), and those errors are
+    small (the data pin both down)."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.control.pd import JointPD
+
+    truth = {"root_stiffness": 3.0, "damping_ratio": 0.02}
+    rec = _own_recording({}, 0.05, seed=7)
+    start = _arm_mapping()
+    start["link1"].update(root_stiffness=6.0, damping_ratio=0.04)
+    free = [parse_free("link1.root_stiffness=0.3:30"), parse_free("link1.damping_ratio=0:0.2")]
+    prob = Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    res = identify(prob, max_evaluations=80, progress=False)
+    for name, true in (("link1.root_stiffness", truth["root_stiffness"]), ("link1.damping_ratio", truth["damping_ratio"])):
+        se = res.stderr[name]
+        assert abs(res.values[name] - true) <= 3 * se, (name, res.values[name], se)
+        assert se < 0.05 * true, (name, se)
+    assert res.cost < 0.1 * res.cost_start and not res.not_identifiable()
+
+
+def test_identify_says_when_a_parameter_is_not_identifiable():
+    """A payload mass on an arm without... the tip has no payload in the data's motion: free both the payload
+    and the hub's inertia on a hub that never moves (set-point 0 throughout) and the report names them."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+
+    rec = _own_recording({}, 0.05, seed=3)
+    still = Recording(rec.t, {**rec.channels, "setpoint": np.zeros_like(rec.channels["setpoint"])}, "still")
+    free = [parse_free("link1.hub_inertia=1e-4:1e-1")]
+    prob = Problem(_arm_mapping(), free, still, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    res = identify(prob, max_evaluations=20, progress=False)
+    assert any(s.startswith("link1.hub_inertia") for s in res.not_identifiable())
+
+
+@pytest.mark.parametrize("free, match", [
+    ("link1.root_stiffnes=1:10", r"^link1\.root_stiffnes: unknown link parameter"),
+    ("link3.length=1:2", r"^link3\.length: unknown parameter \('link3' is not one of the links link1\)"),
+    ("link1.root_stiffness=5:10", r"^--free link1\.root_stiffness: the starting value 3 is outside the bounds"),
+    ("link1.root_stiffness=10", r"^--free 'link1\.root_stiffness=10': write NAME=LOW:HIGH"),
+])
+def test_identify_refuses_bad_free_parameters_naming_them(free, match):
+    from flexarm_ros.calibration.identify import Problem, parse_free
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+
+    t = np.arange(0, 1, 0.002)
+    rec = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
+                        "setpoint": np.zeros((t.size, 1))}, "r")
+    with pytest.raises(ConfigError, match=match):
+        Problem(_arm_mapping(), [parse_free(free)], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002))
+
+
+def test_identify_refuses_a_segment_outside_the_recording_and_a_missing_channel(tmp_path):
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording, load
+    from flexarm_ros.control.pd import JointPD
+
+    t = np.arange(0, 1, 0.002)
+    rec = Recording(t, {"theta": np.zeros((t.size, 1)), "setpoint": np.zeros((t.size, 1))}, "r")
+    with pytest.raises(ConfigError, match=r"^gauge_angle: the recording r has no such channel"):
+        Problem(_arm_mapping(), [], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002))
+    rec.channels["gauge_angle"] = np.zeros((t.size, 1))
+    with pytest.raises(ConfigError, match=r"^segment 0:5: outside the recording"):
+        Problem(_arm_mapping(), [], rec, [(0, 5)], controller=lambda: JointPD(1.0, 0.1, 0.002))
+    np.savez(tmp_path / "r.npz", t=t, X=np.zeros((t.size, 4)))
+    with pytest.raises(ConfigError, match=r"^theta: .*r\.npz has no array 'Y'"):
+        load(str(tmp_path / "r.npz"), {"theta": ["Y[:,0]"]})
+    with pytest.raises(ConfigError, match=r"^theta: X has shape \(500, 4\), no column 7"):
+        load(str(tmp_path / "r.npz"), {"theta": ["X[:,7]"]})

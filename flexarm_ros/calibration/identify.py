@@ -93,6 +93,8 @@ def set_value(data: dict, name: str, value: Any) -> None:
         holder[key] = value
         return
     current = list(holder.get(key) or ())
+    if k >= len(current) and key.startswith("actuator."):
+        raise ConfigError(f"{name}: the arm has {len(current)} joints, no [{k}]")
     if k >= len(current):
         fill = get_value(data, name.split(".")[0] + ".damping_ratio") if key == "damping_ratios" else 0.0
         current += [fill] * (k + 1 - len(current))
@@ -110,6 +112,25 @@ def _default(name: str, key: str):
 def _locate(data: dict, name: str):
     links = list(data.get("links", ["link1", "link2"]))
     head, dot, tail = name.partition(".")
+    if head == "actuator" and dot:  # actuator.<field>[k]: the drives' per-joint values, flat keys
+        from ..core.actuators import ActuatorParams
+        from ..core.config import actuator_values
+
+        m = _INDEXED.match(tail)
+        key, k = (m["base"], int(m["k"])) if m else (tail, None)
+        if key not in ActuatorParams.__dataclass_fields__:
+            raise ConfigError(f"{name}: unknown actuator parameter (known: "
+                              f"{', '.join(ActuatorParams.__dataclass_fields__)})")
+        values = actuator_values(data)
+        n = len(links)
+        current = values.get(key, getattr(ActuatorParams.make(n), key))
+        data.pop("actuator", None)
+        for f, v in values.items():
+            data[f"actuator.{f}"] = list(v) if isinstance(v, (list, tuple)) else [v] * n
+        data[f"actuator.{key}"] = list(current) if isinstance(current, (list, tuple)) else [current] * n
+        if k is None:
+            raise ConfigError(f"{name}: an actuator value is per joint: name one, e.g. {name}[0]")
+        return data, f"actuator.{key}", k
     if not dot:
         if name not in CHAIN_FIELDS:
             raise ConfigError(f"{name}: unknown parameter (arm: {', '.join(CHAIN_FIELDS)}; a link's as "
@@ -183,16 +204,21 @@ class Problem:
     def simulate(self, values: dict | None = None) -> dict:
         """{channel: (K, N)} simulated on the recording's samples k0 … k1 (NaN after a fault), as the logger saw it."""
         data = self.configuration(values or {})
-        model = ChainModel(chain_from_mapping(data))
+        from ..core.actuators import ActuatorParams
+
+        chain = chain_from_mapping(data)
+        model = ChainModel(chain)
+        drives = ActuatorParams.from_mapping(data, len(chain.links))
         rec = self.recording
         k0, k1 = self.k0, self.k1
         t = rec.t[k0:k1] - rec.t[k0]
         theta0 = rec.need("theta")[k0]
         if self.mode == "closed_loop":
             rep = _replay.closed_loop(model, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
-                                      rho_inf=self.rho_inf)
+                                      rho_inf=self.rho_inf, drives=drives)
         else:
-            rep = _replay.open_loop(model, t, rec.need("torque")[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf)
+            rep = _replay.open_loop(model, t, rec.need("torque")[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf,
+                                    drives=drives)
         spacing = float(np.median(np.diff(t)))
         raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
                "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}
@@ -303,8 +329,10 @@ class Result:
         params: dict = {}
         for name in self.values:
             head, dot, tail = name.partition(".")
-            if dot:
-                key = _INDEXED.sub(r"\g<base>", tail)
+            key = _INDEXED.sub(r"\g<base>", tail)
+            if head == "actuator":
+                params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
+            elif dot:
                 params.setdefault(head, {})[key] = fitted[head][key]
             else:
                 params[name] = fitted[name]
@@ -411,3 +439,74 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
     stderr = {p.name: (values[p.name] * se_x[i] if p.log else se_x[i]) for i, p in enumerate(problem.free)}
     return Result(problem, start, values, stderr, corr, float(np.sum(f0 ** 2)), float(np.sum(sol.fun ** 2)),
                   ev.evaluations, sol.message, problem.simulate(start), problem.simulate(values))
+
+
+@dataclass
+class FrequencyFit:
+    base: dict
+    free: list
+    targets: list
+    hold_joints: bool
+    start: dict
+    values: dict
+    before: list
+    after: list
+    message: str
+
+    def overlay(self) -> dict:
+        data = copy.deepcopy(self.base)
+        params: dict = {}
+        for name, v in self.values.items():
+            set_value(data, name, v)
+            head, dot, tail = name.partition(".")
+            key = _INDEXED.sub(r"\g<base>", tail)
+            if dot:
+                params.setdefault(head, {})[key] = data[head][key]
+            else:
+                params[name] = data[name]
+        return {"/**": {"ros__parameters": params}}
+
+
+def flexible_frequencies(data: dict, hold_joints: bool, count: int) -> list[float]:
+    """The first `count` bending (and joint) frequencies, Hz, of a parameter mapping at its initial positions."""
+    from ..core.linear import frequencies
+
+    chain = chain_from_mapping(data)
+    theta = data.get("initial_positions") or [0.0] * len(chain.links)
+    sp = frequencies(ChainModel(chain), theta, hold_joints=hold_joints)
+    return [float(f) for f, k in zip(sp.frequencies_hz, sp.kind) if k != "axial"][:count]
+
+
+def fit_frequencies(base: dict, free: list[FreeParameter], targets_hz, hold_joints: bool = False) -> FrequencyFit:
+    """Fit free parameters so that the first len(targets_hz) flexible frequencies are the targets (Hz)."""
+    from scipy.optimize import least_squares
+
+    targets = [float(f) for f in targets_hz]
+    if not targets or any(not f > 0 for f in targets):
+        raise ConfigError(f"--frequencies: need positive frequencies in Hz, got {targets_hz!r}")
+    if not free:
+        raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
+    start = {p.name: float(get_value(copy.deepcopy(base), p.name)) for p in free}
+    for p in free:
+        if not p.low <= start[p.name] <= p.high:
+            raise ConfigError(f"--free {p.name}: the starting value {start[p.name]:g} is outside the bounds "
+                              f"[{p.low:g}, {p.high:g}]")
+
+    def config(x):
+        data = copy.deepcopy(base)
+        for p, v in zip(free, x):
+            set_value(data, p.name, p.from_x(float(v)))
+        return data
+
+    def fun(x):
+        f = flexible_frequencies(config(x), hold_joints, len(targets))
+        f = f + [0.0] * (len(targets) - len(f))
+        return (np.array(f) - targets) / np.array(targets)
+
+    x0 = np.array([p.to_x(start[p.name]) for p in free])
+    sol = least_squares(fun, x0, bounds=([p.to_x(p.low) for p in free], [p.to_x(p.high) for p in free]),
+                        x_scale="jac", xtol=1e-12, ftol=1e-12)
+    values = {p.name: p.from_x(float(v)) for p, v in zip(free, sol.x)}
+    return FrequencyFit(base, free, targets, hold_joints, start, values,
+                        flexible_frequencies(base, hold_joints, len(targets) + 1),
+                        flexible_frequencies(config(sol.x), hold_joints, len(targets) + 1), sol.message)

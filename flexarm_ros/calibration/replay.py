@@ -43,12 +43,28 @@ class Replay:
 
 
 class _Arm:
-    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int):
+    """The model, its stepper and its drives (core.actuators: the torque a command gives at the joint)."""
+
+    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None):
+        from ..core.actuators import Actuators
+
         self.model = model
         self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
         self.G = gauge_rows(model)
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
+        self.drives = None
+        if drives is not None and drives.active:
+            M0 = model.mass_matrix(np.zeros(model.n_dof))
+            self.drives = Actuators(drives, dt, 1.0 / np.diag(np.linalg.inv(M0))[: self.N])
+
+    def step(self, st, command, output: str = "torque") -> None:
+        if self.drives is None:
+            self.stepper.step(st, tau=command)
+        elif output == "voltage":
+            self.stepper.step(st, tau=self.drives.torque(st.Qd[: self.N], voltage=command))
+        else:
+            self.stepper.step(st, tau=self.drives.torque(st.Qd[: self.N], tau_cmd=command))
 
     def start(self, theta0) -> object:
         Q0 = np.zeros(self.model.n_dof)
@@ -65,11 +81,14 @@ def _record(reps: int, N: int):
 
 
 def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float = 0.001,
-                rho_inf: float = 0.8, max_iterations: int = 4) -> Replay:
-    """Closed-loop replay on the sample times t (K,), set-points (K, N); controller.period = t's spacing."""
+                rho_inf: float = 0.8, max_iterations: int = 4, drives=None) -> Replay:
+    """Closed-loop replay on the sample times t (K,), set-points (K, N); controller.period = t's spacing.
+    drives: core.actuators.ActuatorParams between the controller's command and the joint (None: ideal)."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations)
+    arm = _Arm(model, dt, rho_inf, max_iterations, drives)
+    if controller.output == "current":
+        raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
     n = check_controller(controller, dt, arm.N)
     st = arm.start(theta0)
     st.t = float(t[0])
@@ -88,7 +107,7 @@ def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarr
             sig.setdefault(name, []).append(np.array(v, dtype=float))
         try:
             for _ in range(n):
-                arm.stepper.step(st, tau=u)
+                arm.step(st, u, controller.output)
         except SimulationFault as exc:
             fault = str(exc)
             break
@@ -98,11 +117,12 @@ def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarr
 
 
 def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float = 0.001,
-              rho_inf: float = 0.8, max_iterations: int = 4) -> Replay:
-    """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample."""
+              rho_inf: float = 0.8, max_iterations: int = 4, drives=None) -> Replay:
+    """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample (as commands to
+    drives, when given)."""
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations)
+    arm = _Arm(model, dt, rho_inf, max_iterations, drives)
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
     n = max(1, round(spacing / dt))
     st = arm.start(np.asarray(theta0, dtype=float))
@@ -116,7 +136,7 @@ def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, d
         out["command"][k] = torque[k]
         try:
             for _ in range(n):
-                arm.stepper.step(st, tau=torque[k])
+                arm.step(st, torque[k])
         except SimulationFault as exc:
             fault = str(exc)
             break

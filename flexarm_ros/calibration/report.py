@@ -1,0 +1,148 @@
+"""What `identify` writes: the overlay, the report, the figure and the JSON summary of a fit."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .identify import FrequencyFit, Result, flexible_frequencies, score
+
+
+def _values_table(res, stderr=None) -> list[str]:
+    lines = ["| parameter | start | fitted | standard error |", "|---|---|---|---|"]
+    for n, v in res.values.items():
+        se = "" if stderr is None else f"{stderr[n]:.3g}"
+        lines.append(f"| `{n}` | {res.start[n]:.5g} | {v:.5g} | {se} |")
+    return lines
+
+
+def _modes(data: dict) -> tuple[list, list]:
+    try:
+        return flexible_frequencies(data, True, 3), flexible_frequencies(data, False, 3)
+    except Exception as exc:  # a report still gets written for a configuration the linearisation refuses
+        return [f"({exc})"], []
+
+
+def write(res: Result, out_dir: Path, checks, units) -> dict:
+    """overlay.yaml, report.md, fit.png, result.json in out_dir; returns the summary (with its text)."""
+    prob = res.problem
+    out_dir = Path(out_dir)
+    with open(out_dir / "overlay.yaml", "w", encoding="utf-8") as fh:
+        fh.write("# identify's fitted values: use after the starting configuration\n")
+        yaml.safe_dump(res.overlay(), fh, sort_keys=False)
+    windows = list(prob.segments) + [tuple(c) for c in checks]
+    if checks:  # score the check windows on replays that run through them
+        from .identify import Problem
+
+        def through(values):
+            p = Problem(prob.configuration(values), [], prob.recording, windows, mode=prob.mode,
+                        controller=prob.controller, compare=prob.compare, filters=prob.filters, dt=prob.dt,
+                        rho_inf=prob.rho_inf, start=prob.start)
+            return p, p.simulate()
+
+        p0, sim0 = through(res.start)
+        p1, sim1 = through(res.values)
+    else:
+        p0, sim0, p1, sim1 = prob, res.sim_start, prob, res.sim
+    before, after = score(p0, sim0, windows), score(p1, sim1, windows)
+    held0, free0 = _modes(prob.configuration(res.start))
+    held1, free1 = _modes(prob.configuration(res.values))
+    lines = ["# identify report", "", f"Recording `{prob.recording.source}`, {prob.mode.replace('_', ' ')} replay, "
+             f"dt {prob.dt:g} s; fitted on {', '.join(f'{a:g}–{b:g} s' for a, b in prob.segments)}"
+             + (f", checked on {', '.join(f'{a:g}–{b:g} s' for a, b in checks)}" if checks else "")
+             + f". {res.evaluations} replays; cost {res.cost_start:.4g} → {res.cost:.4g} ({res.message}).", ""]
+    lines += _values_table(res, res.stderr)
+    weak = res.not_identifiable()
+    lines += ["", "Not identifiable from these data: " + ("; ".join(weak) if weak else "none (every relative "
+              "standard error < 1, every correlation ≤ 0.99)") + ". Standard errors assume white residuals; "
+              "a closed-loop replay's are correlated, so they are a lower bound.", ""]
+    lines += ["## Fit per channel, before → after", "",
+              "| window | channel | joint | NRMSE fit % | RMS error | RMS error / RMS signal |", "|---|---|---|---|---|---|"]
+    for r0, r1 in zip(before.rows, after.rows):
+        seg, c, j = r0[:3]
+        scale, unit = units.get(c, (1.0, ""))
+        lines.append(f"| {seg[0]:g}–{seg[1]:g} s | {c} | {j + 1} | {r0[3]:.1f} → {r1[3]:.1f} | "
+                     f"{r0[4] * scale:.4g} → {r1[4] * scale:.4g} {unit} | {100 * r0[5]:.1f} → {100 * r1[5]:.1f} % |")
+    lines += ["", "## First flexible modes, Hz", "",
+              f"- joints held: {_fmt(held0)} → {_fmt(held1)}", f"- joints free: {_fmt(free0)} → {_fmt(free1)}"]
+    text = "\n".join(lines) + "\n"
+    (out_dir / "report.md").write_text(text, encoding="utf-8")
+    _figure(p0, sim0, sim1, out_dir / "fit.png", units)
+    summary = {"values": res.values, "start": res.start, "stderr": res.stderr, "not_identifiable": weak,
+               "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
+               "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
+               "modes_free_after": free1}
+    (out_dir / "result.json").write_text(json.dumps(summary, indent=1, default=_jsonable), encoding="utf-8")
+    summary["text"] = text
+    return summary
+
+
+def _fmt(fs) -> str:
+    return ", ".join(f"{f:.4g}" if isinstance(f, float) else str(f) for f in fs) or "–"
+
+
+def _jsonable(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return str(x)
+
+
+def _figure(prob, sim0, sim1, path: Path, units) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rec = prob.recording
+    t = rec.t[prob.k0:prob.k1]
+    chans = list(prob.compare)
+    N = rec.n_joints
+    fig, axes = plt.subplots(len(chans) * N, 1, figsize=(11, 2.2 * len(chans) * N), sharex=True, squeeze=False)
+    for ci, c in enumerate(chans):
+        scale, unit = units.get(c, (1.0, ""))
+        for j in range(N):
+            ax = axes[ci * N + j, 0]
+            ax.plot(t, scale * rec.need(c)[prob.k0:prob.k1, j], "k", lw=0.8, label="measured")
+            ax.plot(t, scale * sim0[c][:, j], color="tab:orange", lw=0.7, label="before")
+            ax.plot(t, scale * sim1[c][:, j], color="tab:blue", lw=0.8, label="after")
+            ax.set_ylabel(f"{c} {j + 1} ({unit})")
+    axes[0, 0].legend(loc="upper right", ncol=3, fontsize=8)
+    axes[-1, 0].set_xlabel("t (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def write_frequency_fit(res: FrequencyFit, out_dir: Path) -> dict:
+    with open(Path(out_dir) / "overlay.yaml", "w", encoding="utf-8") as fh:
+        fh.write("# identify's fitted values: use after the starting configuration\n")
+        yaml.safe_dump(res.overlay(), fh, sort_keys=False)
+    lines = ["# identify report: frequencies", "",
+             f"Target {', '.join(f'{f:g}' for f in res.targets)} Hz, joints {'held' if res.hold_joints else 'free'} "
+             f"({res.message}).", ""] + _values_table(res) + [
+        "", f"- flexible modes, joints {'held' if res.hold_joints else 'free'}: {_fmt(res.before)} → {_fmt(res.after)} Hz"]
+    other = flexible_frequencies(_applied(res), not res.hold_joints, 2)
+    lines.append(f"- with the joints {'free' if res.hold_joints else 'held'} after the fit: {_fmt(other)} Hz")
+    text = "\n".join(lines) + "\n"
+    (Path(out_dir) / "report.md").write_text(text, encoding="utf-8")
+    summary = {"values": res.values, "start": res.start, "before_hz": res.before, "after_hz": res.after,
+               "other_hz": other}
+    (Path(out_dir) / "result.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+    summary["text"] = text
+    return summary
+
+
+def _applied(res: FrequencyFit) -> dict:
+    import copy
+
+    from .identify import set_value
+
+    data = copy.deepcopy(res.base)
+    for n, v in res.values.items():
+        set_value(data, n, v)
+    return data

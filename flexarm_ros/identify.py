@@ -1,0 +1,213 @@
+"""`identify`: fit named model parameters to a recording of the real arm (or to measured frequencies).
+
+    python -m flexarm_ros.identify --job config/identify_quanser_2dsfl.yaml --out-dir calib/
+    python -m flexarm_ros.identify run.mcap --config config/thin_arm.yaml --controller pd:2000,400 \\
+        --free link1.root_stiffness=10:1e5 --segment 0:5
+    python -m flexarm_ros.identify --config config/quanser_rotary_flexible_link.yaml --hold-joints \\
+        --frequencies 2.94 --free link1.root_stiffness=0.1:100
+
+A recording is a bag (`record`, `ros2 bag record`, `offline --out`: MCAP or sqlite3), a CSV, or an .npz
+with a column map (--map CHANNEL=SRC,SRC per joint; calibration.recording lists the channels).
+Closed loop (default) replays the recorded set-points through an in-process controller (--controller
+quanser_lqr | pd:KP,KD); --open-loop applies the recorded torques. Outputs are compared through the
+rig's logger filters (--filter CHANNEL=F_C:ZETA; a rate channel is the derivative through its angle's
+filter). Segments (--segment, repeatable) are fitted; --check segments are only scored.
+
+Writes to --out-dir: overlay.yaml (the fitted values: `sim --params-file BASE --params-file overlay.yaml`,
+or `--config BASE --overlay overlay.yaml` for the offline commands), report.md (values, standard errors,
+what the data do not pin down, NRMSE and RMS per channel and segment before and after, the first
+modes before and after), fit.png (measured against simulated, before and after) and result.json.
+A job file (--job) holds the same options as YAML keys (recording, config, map, controller, free,
+segment, check, filter, compare, set, dt, frequencies, hold_joints); the command line adds to it.
+Exit status 0 on a fit, 2 on bad input (the message names it).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .core.config import ConfigError, assignments, parameters_from_yaml
+
+UNITS = {"theta": (180 / math.pi, "°"), "gauge_angle": (180 / math.pi, "°"), "theta_dot": (180 / math.pi, "°/s"),
+         "gauge_rate": (180 / math.pi, "°/s"), "tip_v": (1e3, "mm"), "root_moment": (1.0, "N m")}
+
+
+def controller_factory(spec: str | None):
+    """'quanser_lqr' | 'pd:KP,KD[,PERIOD]' (one value or one per joint, ';' between joints) → a factory."""
+    if spec is None:
+        return None
+    if spec == "quanser_lqr":
+        from .control.quanser_lqr import QuanserLQR
+
+        return QuanserLQR
+    if spec.startswith("pd:"):
+        from .control.pd import JointPD
+
+        parts = spec[3:].split(",")
+        try:
+            vals = [[float(x) for x in p.split(";")] for p in parts]
+        except ValueError:
+            vals = []
+        if len(vals) not in (2, 3):
+            raise ConfigError(f"--controller {spec!r}: write pd:KP,KD or pd:KP,KD,PERIOD (';' between joints)")
+        period = vals[2][0] if len(vals) == 3 else 0.001
+        return lambda: JointPD(vals[0], vals[1], period)
+    raise ConfigError(f"--controller {spec!r}: one of quanser_lqr, pd:KP,KD")
+
+
+def _range(text: str, option: str) -> tuple[float, float]:
+    a, colon, b = str(text).partition(":")
+    try:
+        return float(a), float(b)
+    except ValueError:
+        raise ConfigError(f"{option} {text!r}: write T0:T1 (s)") from None
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="identify", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("recording", nargs="?", help="bag directory, .mcap, .db3, .csv or .npz")
+    p.add_argument("--job", help="a YAML file of these options")
+    p.add_argument("--config", help="the starting parameter file (a preset)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="change a starting value")
+    p.add_argument("--map", action="append", default=[], metavar="CHANNEL=SRC,SRC", help="where a channel is")
+    p.add_argument("--controller", help="quanser_lqr | pd:KP,KD (closed-loop replay)")
+    p.add_argument("--open-loop", action="store_true", help="replay the recorded torques instead")
+    p.add_argument("--free", action="append", default=[], metavar="NAME=LOW:HIGH", help="a parameter to fit")
+    p.add_argument("--segment", action="append", default=[], metavar="T0:T1", help="a window to fit, s")
+    p.add_argument("--check", action="append", default=[], metavar="T0:T1", help="a window only scored, s")
+    p.add_argument("--filter", action="append", default=[], metavar="CHANNEL=F_C:ZETA", help="logger filter")
+    p.add_argument("--compare", help="channels compared, comma separated (default theta,gauge_angle)")
+    p.add_argument("--frequencies", help="fit the linear model's first frequencies to these, Hz (comma separated)")
+    p.add_argument("--hold-joints", action="store_true", help="with --frequencies: joints held")
+    p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
+    p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
+    p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
+    p.add_argument("--out-dir", default="identify_out", help="where the report goes (default identify_out/)")
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def _options(argv) -> dict:
+    a = _parser().parse_args(argv)
+    job: dict = {}
+    if a.job:
+        import yaml
+
+        try:
+            with open(a.job, encoding="utf-8") as fh:
+                job = yaml.safe_load(fh) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f"--job: cannot read {a.job}: {exc}") from None
+        if not isinstance(job, dict):
+            raise ConfigError(f"--job: {a.job} must hold a mapping of options")
+        known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
+                 "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start"}
+        unknown = sorted(set(job) - known)
+        if unknown:
+            raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
+        base = Path(a.job).parent
+        for key in ("recording", "config"):  # relative to the job file
+            if key in job and not Path(str(job[key])).is_absolute():
+                job[key] = str((base / str(job[key])).resolve())
+    o = dict(job)
+    for key in ("recording", "config", "controller", "compare", "frequencies", "dt"):
+        if getattr(a, key) is not None:
+            o[key] = getattr(a, key)
+    for key in ("set", "map", "free", "segment", "check", "filter"):
+        given = job.get(key, [])
+        if isinstance(given, dict):
+            given = [f"{k}={v}" for k, v in given.items()]
+        o[key] = list(given) + list(getattr(a, key))
+    o["open_loop"] = bool(job.get("open_loop")) or a.open_loop
+    o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
+    o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
+    o["max_evaluations"] = int(job.get("max_evaluations", a.max_evaluations))
+    return o
+
+
+def _mapping_of(items) -> dict:
+    out = {}
+    for item in items:
+        name, eq, src = str(item).partition("=")
+        if not eq:
+            raise ConfigError(f"--map {item!r}: write CHANNEL=SRC,SRC (one source per joint)")
+        out[name.strip()] = [s.strip() for s in src.split(",")]
+    return out
+
+
+def _filters_of(items) -> dict:
+    out = {}
+    for item in items:
+        name, eq, spec = str(item).partition("=")
+        f, colon, z = spec.partition(":")
+        try:
+            out[name.strip()] = (float(f), float(z))
+        except ValueError:
+            raise ConfigError(f"--filter {item!r}: write CHANNEL=F_C:ZETA, e.g. gauge_angle=2:0.9") from None
+    return out
+
+
+def base_configuration(o: dict) -> dict:
+    from .calibration.identify import set_value
+    from .runs.offline import default_config
+
+    data = parameters_from_yaml(o.get("config") or default_config())
+    for name, value in assignments(o["set"]).items():
+        set_value(data, name, value)
+    return data
+
+
+def run(o: dict) -> dict:
+    """Run one identification from options (see _options); returns the result's summary (result.json)."""
+    from .calibration import identify as idf
+    from .calibration import report
+
+    base = base_configuration(o)
+    free = [idf.parse_free(s) for s in o["free"]]
+    out_dir = Path(o["out_dir"])
+    if o.get("frequencies") is not None:
+        targets = [float(x) for x in str(o["frequencies"]).split(",")]
+        res = idf.fit_frequencies(base, free, targets, hold_joints=o["hold_joints"])
+        out_dir.mkdir(parents=True, exist_ok=True)
+        summary = report.write_frequency_fit(res, out_dir)
+        print(summary["text"])
+        return summary
+    if not o.get("recording"):
+        raise ConfigError("recording: give a recording (or --frequencies to fit frequencies)")
+    from .calibration.recording import load
+
+    rec = load(o["recording"], _mapping_of(o["map"]) or None)
+    mode = "open_loop" if o["open_loop"] else "closed_loop"
+    compare = o.get("compare") or "theta,gauge_angle"
+    compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)
+    segments = [_range(s, "--segment") for s in o["segment"]] or [(float(rec.t[0]), float(rec.t[-1]))]
+    checks = [_range(s, "--check") for s in o["check"]]
+    dt = float(o.get("dt") or base.get("dt", 0.001))
+    prob = idf.Problem(base, free, rec, segments, mode=mode, controller=controller_factory(o.get("controller")),
+                       compare=compare, filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))
+    if not free:
+        raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
+    res = idf.identify(prob, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"])
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = report.write(res, out_dir, checks, UNITS)
+    print(summary["text"])
+    return summary
+
+
+def main(argv=None) -> int:
+    try:
+        run(_options(argv))
+    except (ConfigError, ValueError, OSError) as exc:
+        print(f"identify: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
