@@ -34,6 +34,7 @@ setup(
             "evaluate = flexarm_ros.evaluate:main",
             "linearize = flexarm_ros.linearize:main",
             "frequencies = flexarm_ros.frequencies:main",
+            "identify = flexarm_ros.identify:main",
         ],
     },
 )

@@ -11,9 +11,13 @@
 # Choices (docs/lab_arms.md says what the model keeps and drops):
 #   - density 9163 kg/m³: the quoted 0.065 kg spread over the free length (A·L = 7.09e-6 m³). A bare
 #     stainless strip (7750 kg/m³) would weigh 0.055 kg; the quoted mass is the one Quanser's own model
-#     uses (J_link = m L²/3), and it is the nearer to the measured frequency: hub held, this preset's
-#     first mode is 3.49 Hz (7750 kg/m³: 3.80 Hz) against 2.94 Hz measured, 19 % high, as a beam
-#     clamped perfectly at a rigid root is (the clamp and the module's compliance soften the real one);
+#     uses (J_link = m L²/3);
+#   - the clamp calibrated: a strip clamped perfectly at a rigid root has its first mode, hub held, at
+#     3.494 Hz against the measured 2.94 Hz (+19 %); the compliance of the clamp and the FLEXGAGE module is
+#     root_stiffness = 4.355 N m/rad, fitted to 2.94 Hz with the hub held (python -m flexarm_ros.identify
+#     --config <this file> --hold-joints --frequencies 2.94 --free link1.root_stiffness=0.1:1000); with the
+#     hub free (Jeq only) the first mode is then 4.72 Hz (5.55 Hz with the rigid clamp), the frequency a
+#     controller meets; the second, 19.2 Hz held (21.9 rigid);
 #   - Beq = 0.015 (the servo manual's value) as joint_friction; the motor's back-EMF damping (0.069 N m s/rad
 #     at the output) comes from the motor model, as on the real servo;
 #   - the motor model is on (voltage commands on ~/voltage_commands; torque commands through a current-
@@ -43,7 +47,10 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.034         # modal damping ratio of each clamped-link mode (the measured 0.034)
+      damping_ratio: 0.034         # modal damping ratio of each clamped-link mode (the measured 0.034, hub held)
+      damping_ratios: []           # per mode (empty: damping_ratio for every mode)
+      root_stiffness: 4.355        # N m/rad, the clamp's compliance: the measured 2.94 Hz, hub held (see above)
+      root_damping: 0.0            # N m s/rad (the measured ζ is in damping_ratio)
       hub_mass: 0.0                # kg (on the base: no effect)
       hub_inertia: 0.00228         # kg m², Jeq 0.00208 + FLEXGAGE module 2e-4
       tip_inertia: 0.0             # kg m², nothing at the tip

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -121,8 +122,8 @@ def _options(argv) -> dict:
             o[key] = getattr(a, key)
     for key in ("set", "map", "free", "segment", "check", "filter"):
         given = job.get(key, [])
-        if isinstance(given, dict):
-            given = [f"{k}={v}" for k, v in given.items()]
+        if isinstance(given, dict):  # a job's mapping; `set` keeps YAML's values (4e-05 would read back a string)
+            given = list(given.items()) if key == "set" else [f"{k}={v}" for k, v in given.items()]
         o[key] = list(given) + list(getattr(a, key))
     o["open_loop"] = bool(job.get("open_loop")) or a.open_loop
     o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
@@ -137,7 +138,7 @@ def _mapping_of(items) -> dict:
         name, eq, src = str(item).partition("=")
         if not eq:
             raise ConfigError(f"--map {item!r}: write CHANNEL=SRC,SRC (one source per joint)")
-        out[name.strip()] = [s.strip() for s in src.split(",")]
+        out[name.strip()] = [s.strip() for s in re.split(r",(?![^\[]*\])", src)]  # not the comma in KEY[:,j]
     return out
 
 
@@ -158,7 +159,8 @@ def base_configuration(o: dict) -> dict:
     from .runs.offline import default_config
 
     data = parameters_from_yaml(o.get("config") or default_config())
-    for name, value in assignments(o["set"]).items():
+    pairs = [x for x in o["set"] if isinstance(x, tuple)]
+    for name, value in pairs + list(assignments([x for x in o["set"] if not isinstance(x, tuple)]).items()):
         set_value(data, name, value)
     return data
 

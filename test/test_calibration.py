@@ -265,3 +265,31 @@ def test_identify_refuses_a_segment_outside_the_recording_and_a_missing_channel(
         load(str(tmp_path / "r.npz"), {"theta": ["Y[:,0]"]})
     with pytest.raises(ConfigError, match=r"^theta: X has shape \(500, 4\), no column 7"):
         load(str(tmp_path / "r.npz"), {"theta": ["X[:,7]"]})
+
+
+def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
+    """docs/calibration.md's first recipe, its commands as written (in a scratch directory): the simulator's
+    own recording through `offline`, `identify` from a start 2× off. Open loop on the recorded torques the
+    replay is the recording's own run, so the fit is exact: the preset's clamp to 1e-3, and the overlay
+    it writes is a parameter file that loads."""
+    import re
+    import subprocess
+    import sys
+
+    import yaml
+
+    from conftest import ROOT
+
+    text = (ROOT / "docs" / "calibration.md").read_text()
+    block = re.search(r"```bash\n(.*?)```", text, re.S).group(1)
+    commands = [ln for ln in block.replace("\\\n", " ").split("\n") if ln.startswith("python ")]
+    assert len(commands) == 2 and all(c.startswith("python -m flexarm_ros.") for c in commands), commands
+    for cmd in commands:
+        argv = cmd.replace("config/", f"{ROOT}/config/").split()
+        res = subprocess.run([sys.executable, *argv[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr[-2000:]
+    overlay = yaml.safe_load((tmp_path / "own_fit" / "overlay.yaml").read_text())
+    k = overlay["/**"]["ros__parameters"]["link1"]["root_stiffness"]
+    preset = yaml.safe_load((ROOT / "config" / "quanser_rotary_flexible_link.yaml").read_text())
+    assert k == pytest.approx(preset["/**"]["ros__parameters"]["link1"]["root_stiffness"], rel=1e-3)
+    assert (tmp_path / "own_fit" / "fit.png").stat().st_size > 10_000

@@ -36,17 +36,26 @@ def test_each_preset_loads_as_the_node_reads_it_and_prints_its_first_modes(name)
     assert 0.1 < held[0] < free[0] < 100.0
 
 
-def test_the_rotary_link_held_is_a_clamped_strip_and_19_percent_above_the_measured_mode():
+def test_the_rotary_link_clamp_is_calibrated_to_the_measured_mode():
+    """Rigid clamp: the strip's first mode, hub held, is the clamped-free closed form β₁²/(2π)√(EI/(ρAL⁴)),
+    19 % above the measured 2.94 Hz; the preset's compliant clamp (root_stiffness, fitted by identify
+    --frequencies) brings it to 2.94 Hz, and its ζ is the measured 0.034."""
+    from dataclasses import replace
+
     chain, settings, _ = node_configuration("quanser_rotary_flexible_link")
     lk = chain.links[0]
-    f1 = frequencies(ChainModel(chain), [0.0], hold_joints=True).frequencies_hz[0]
+    rigid = replace(chain, links=(replace(lk, root_stiffness=0.0),))
+    f_rigid = frequencies(ChainModel(rigid), [0.0], hold_joints=True).frequencies_hz[0]
     beta = 1.875104068711961  # cos β cosh β = −1
     closed = beta ** 2 / (2 * math.pi) * math.sqrt(lk.youngs_modulus * lk.inertia /
                                                      (lk.density * lk.area * lk.length ** 4))
-    assert f1 == pytest.approx(closed, rel=1e-4)
+    assert f_rigid == pytest.approx(closed, rel=1e-4)
     assert lk.mass == pytest.approx(0.065, rel=1e-3)  # the quoted link mass
-    print(f"\nrotary flexible link, hub held: {f1:.3f} Hz; measured 2.94 Hz: {f1 / 2.94 - 1:+.1%}")
-    assert 1.15 < f1 / 2.94 < 1.25  # the documented gap (docs/lab_arms.md: a perfectly rigid clamp)
+    assert 1.15 < f_rigid / 2.94 < 1.25  # the documented gap of a perfectly rigid clamp
+    sp = frequencies(ChainModel(chain), [0.0], hold_joints=True)
+    print(f"\nrotary flexible link, hub held: rigid clamp {f_rigid:.3f} Hz, calibrated {sp.frequencies_hz[0]:.3f} Hz "
+          "(measured 2.94 Hz)")
+    assert sp.frequencies_hz[0] == pytest.approx(2.94, rel=1e-3) and sp.damping_ratio[0] == pytest.approx(0.034)
     # the SRV02 at the preset's 10 V: stall torque η_g η_m K_g k_t V / R_m
     a = Simulator(ChainModel(chain), settings).actuators
     assert a.stall_torque(np.array([10.0]))[0] == pytest.approx(0.9 * 0.69 * 70 * 7.68e-3 * 10 / 2.6, rel=1e-12)

@@ -217,8 +217,10 @@ class Problem:
             rep = _replay.closed_loop(model, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
                                       rho_inf=self.rho_inf, drives=drives)
         else:
-            rep = _replay.open_loop(model, t, rec.need("torque")[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf,
-                                    drives=drives)
+            tau = rec.need("torque")
+            if rec.torque_ends_step:  # the torque over [t_k, t_k+1) is the one stamped t_k+1
+                tau = np.vstack([tau[1:], tau[-1:]])
+            rep = _replay.open_loop(model, t, tau[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf, drives=drives)
         spacing = float(np.median(np.diff(t)))
         raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
                "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}

@@ -35,6 +35,9 @@ class Recording:
     t: np.ndarray                    #: (K,) s
     channels: dict                   #: {channel: (K, N) array}
     source: str = ""
+    #: the torque at sample k acted over the step that ended at t_k (this tool's joint_states effort and
+    #: CSV columns), not over the one that starts there (a rig's logged command, held: the default)
+    torque_ends_step: bool = False
 
     @property
     def n_joints(self) -> int:
@@ -120,11 +123,11 @@ def load(path: str, column_map: dict | None = None, n_joints: int | None = None,
         raise ConfigError(f"recording: channel lengths {lengths} differ from the time base ({t.size})")
     if not np.all(np.diff(t) > 0):
         raise ConfigError(f"recording: {path}: the time base is not increasing")
-    return Recording(t, channels, str(path))
+    return Recording(t, channels, str(path), torque_ends_step=p.suffix != ".npz")
 
 
 def _listed(v) -> list:
-    return [x.strip() for x in v.split(",")] if isinstance(v, str) else list(v)
+    return [x.strip() for x in re.split(r",(?![^\[]*\])", v)] if isinstance(v, str) else list(v)
 
 
 def _known(name: str) -> None:
