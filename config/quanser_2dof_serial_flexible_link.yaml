@@ -1,21 +1,24 @@
-# Quanser 2-DOF Serial Flexible Link: two flexible steel stages in series, each turned by a DC motor
-# through a harmonic drive, in a horizontal plane. Parameter sources (Quanser's 2-DOF Serial Flexible
-# Link user manual and lab workbook, as collected in this project's issue #14):
-#   stage 1 beam 76.2 mm × 1.27 mm, 0.202 m from the root strain gauge to the tip load;
-#   stage 2 beam 38.1 mm × 0.889 mm, 0.20185 m; E = 2.068e11 Pa; gear ratios 100 and 50;
-#   hub inertias (Kg²·Jm + fixture) 0.0635 and 0.00302 kg m²; stage 1 carries stage 2 as a 1.578 kg
-#   tip body of 0.1704 kg m² link-side inertia (CAD); stage 2 an end-effector of 0.157 kg, 0.0064 kg m²;
-#   hub viscous damping 4.0 and 1.5 N m s/rad; torque per amp 8.925 and 0.87 N m/A (0.75·Kt·Kg);
-#   encoders 1024 lines ×4 on the motor (1.534e-5 and 3.07e-5 rad per count at the output);
-#   safety limits ±5° and ±7.5° of link deflection.
-# Choices (docs/lab_arms.md says what the model keeps and drops):
-#   - steel density 7850 kg/m³ (not given); the beams' own masses, 0.153 and 0.054 kg, come from it;
-#   - stage 2's body: 1.578 kg as link2's hub mass (at stage 1's tip), 0.1704 kg m² as link1's tip inertia
-#     (it turns with stage 1's tip section); the 0.054 kg of stage 2's beam is then counted in both that
-#     body and link2 (0.3 % of the moving mass, kept for the quoted CAD values);
-#   - the drives are current-controlled (torque commands, ideal: the amplifiers' motor constants are
-#     not given, so no voltage model); hub damping as joint_friction;
-#   - encoders: 409600 and 204800 counts per output revolution (4096 × gear ratio), no noise.
+# Quanser 2-DOF Serial Flexible Link, CALIBRATED on a real rig's closed-loop run (Quanser's LQR, 102 s at
+# 500 Hz, test/data/quanser_2dsfl/, MIT): the data-sheet preset (quanser_2dof_serial_flexible_link_datasheet.yaml,
+# its sources there) with the values `identify` fitted on t = 0–51 s (config/identify_quanser_2dsfl.yaml):
+#   python -m flexarm_ros.identify --job config/identify_quanser_2dsfl.yaml --out-dir calib
+# Held-out half (51–102 s), replayed in closed loop through the rig's LQR and filters, data sheet → this file
+# (test_calibration.py checks these):
+#   stage 1 hub RMS 0.354° → 0.366°, deflection RMS 27.1 % → 22.8 % of the signal
+#   stage 2 hub RMS 1.478° → 0.293°, deflection RMS 58.7 % → 21.2 % of the signal
+#   (the data-sheet file with J12, J22 read as inertias about the stage axes; read as tip inertias, as this
+#   preset did before, stage 1 was 0.79° / 68 %; Quanser's lumped stage-1 model gives 0.42° / 44 %)
+# What the fit says (the values below are effective ones: they make this rig's run, not a CAD model):
+#   - the clamps came out rigid (root_stiffness ran to its upper bounds, not identifiable: a stiff clamp
+#     and a rigid one give the same run), so both links keep the rigid clamp (root_stiffness 0);
+#   - stage 2 moves with far less viscous friction than the quoted B21 = 1.5 N m s/rad (which would take
+#     more than the amplifier's 1.04 N m at the rig's measured rates) and with Coulomb friction instead:
+#     0.157 N m (stage 2), 0.018 N m (stage 1); its hub inertia 0.0065 kg m², its end-effector 0.336 kg;
+#   - stage 1 carries stage 2's body with 0.053 kg m² about that body's centre;
+#   - the modal damping ratios are small and not pinned down (standard error > value): 0.0007, 0.
+# Not matched: the hub goal of the calibration issue (≤ 0.25° RMS on the held-out half); what is left is
+# a slow hub error in both stages that none of these parameters removes (an elastic joint — the harmonic
+# drives' compliance — is the next candidate).
 # Start it with
 #   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link.yaml
 # Works as `--params-file` for `sim` and as `--config` for `offline`, `linearize`, `frequencies`. SI units.
@@ -24,8 +27,8 @@
     # --- the arm (read-only while the node runs) ---
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
-    payload_mass: 0.157          # kg, the end-effector
-    payload_inertia: 0.0064      # kg m², its link-side inertia
+    payload_mass: 0.3356            # kg, the end-effector (fitted; quoted 0.157)
+    payload_inertia: 0.00004        # kg m², about its centre: J22 0.00644 − 0.157 × 0.20185²
     links: [link1, link2]        # stage 1, stage 2
     link1:
       length: 0.202                 # m, root gauge to tip load
@@ -39,11 +42,11 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.01          # modal damping ratio of each clamped-link mode (not given; a steel strip's order)
+      damping_ratio: 0.00074        # modal damping ratio (fitted, not identifiable: small)
       hub_mass: 0.0                 # kg, on the base: no effect
       hub_inertia: 0.0635           # kg m², hub: Kg²·Jm + fixture
-      tip_inertia: 0.1704           # kg m², stage 2's body (CAD), turns with this tip
-      joint_friction: 4.0           # N m s/rad, hub viscous damping
+      tip_inertia: 0.05342          # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
+      joint_friction: 4.036         # N m s/rad, hub viscous damping (fitted; quoted 4.0)
     link2:
       length: 0.20185               # m, stage 2's beam
       density: 7850.0              # kg/m³, steel (assumed)
@@ -56,11 +59,15 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.01          # modal damping ratio of each clamped-link mode (not given; a steel strip's order)
+      damping_ratio: 0.0            # modal damping ratio (fitted: 7.7e-6, not identifiable)
       hub_mass: 1.578               # kg, stage 2's body at stage 1's tip (motor, harmonic drive, fixture)
-      hub_inertia: 0.00302          # kg m², hub: Kg²·Jm + fixture
+      hub_inertia: 0.006461         # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
-      joint_friction: 1.5           # N m s/rad, hub viscous damping
+      joint_friction: 0.000101      # N m s/rad (fitted; quoted 1.5)
+    # --- actuator: the harmonic drives' Coulomb friction (fitted); torques otherwise ideal (current-mode) ---
+    actuator:
+      coulomb_friction: [0.01755, 0.1567]  # N m at the joint, stage 1 and 2 (fitted)
+      coulomb_velocity: [0.01, 0.01]       # rad/s, linear zone of the Coulomb law
     # --- sensors: the motors' encoders through the gears (other sensors exact; docs/lab_arms.md) ---
     sensors:
       joint_position:

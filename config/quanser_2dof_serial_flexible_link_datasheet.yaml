@@ -10,14 +10,16 @@
 #   safety limits ±5° and ±7.5° of link deflection.
 # Choices (docs/lab_arms.md says what the model keeps and drops):
 #   - steel density 7850 kg/m³ (not given); the beams' own masses, 0.153 and 0.054 kg, come from it;
-#   - stage 2's body: 1.578 kg as link2's hub mass (at stage 1's tip), 0.1704 kg m² as link1's tip inertia
-#     (it turns with stage 1's tip section); the 0.054 kg of stage 2's beam is then counted in both that
-#     body and link2 (0.3 % of the moving mass, kept for the quoted CAD values);
+#   - stage 2's body: 1.578 kg as link2's hub mass (at stage 1's tip); J12 = 0.1704 kg m² is an inertia about
+#     stage 1's axis (Quanser's lumped model turns a rigid link about the hub), so link1's tip inertia, about
+#     the body's own centre, is 0.1704 − 1.578 × 0.202² = 0.106; likewise the end-effector's J22 = 0.00644 is
+#     0.157 × 0.20185² (0.0064) about stage 2's axis, leaving 4e-5 about its centre. The calibrated preset
+#     (quanser_2dof_serial_flexible_link.yaml) is this file fitted to a real rig's run;
 #   - the drives are current-controlled (torque commands, ideal: the amplifiers' motor constants are
 #     not given, so no voltage model); hub damping as joint_friction;
 #   - encoders: 409600 and 204800 counts per output revolution (4096 × gear ratio), no noise.
 # Start it with
-#   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link.yaml
+#   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link_datasheet.yaml
 # Works as `--params-file` for `sim` and as `--config` for `offline`, `linearize`, `frequencies`. SI units.
 /**:
   ros__parameters:
@@ -25,7 +27,7 @@
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
     payload_mass: 0.157          # kg, the end-effector
-    payload_inertia: 0.0064      # kg m², its link-side inertia
+    payload_inertia: 0.00004     # kg m², about its centre (J22 0.00644 − 0.157 × 0.20185²)
     links: [link1, link2]        # stage 1, stage 2
     link1:
       length: 0.202                 # m, root gauge to tip load
@@ -42,7 +44,7 @@
       damping_ratio: 0.01          # modal damping ratio of each clamped-link mode (not given; a steel strip's order)
       hub_mass: 0.0                 # kg, on the base: no effect
       hub_inertia: 0.0635           # kg m², hub: Kg²·Jm + fixture
-      tip_inertia: 0.1704           # kg m², stage 2's body (CAD), turns with this tip
+      tip_inertia: 0.106            # kg m², stage 2's body about its centre (J12 0.1704 − 1.578 × 0.202²)
       joint_friction: 4.0           # N m s/rad, hub viscous damping
     link2:
       length: 0.20185               # m, stage 2's beam

@@ -293,3 +293,50 @@ def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
     preset = yaml.safe_load((ROOT / "config" / "quanser_rotary_flexible_link.yaml").read_text())
     assert k == pytest.approx(preset["/**"]["ros__parameters"]["link1"]["root_stiffness"], rel=1e-3)
     assert (tmp_path / "own_fit" / "fit.png").stat().st_size > 10_000
+
+
+def rig_check(preset: str) -> dict:
+    """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR and
+    logger filters, as config/identify_quanser_2dsfl.yaml sets them: {(channel, stage): (RMS error, relative)}."""
+    import yaml
+
+    from conftest import ROOT
+    from flexarm_ros.calibration.identify import Problem, score
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.control.quanser_lqr import QuanserLQR
+    from flexarm_ros.core.config import parameters_from_yaml
+    from flexarm_ros.identify import _filters_of, _mapping_of
+
+    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
+    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
+               _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
+    prob = Problem(parameters_from_yaml(str(ROOT / "config" / preset)), [], rec, [(51.0, 102.17)],
+                   controller=QuanserLQR, filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]),
+                   dt=job["dt"])
+    return {(r[1], r[2] + 1): (r[4], r[5]) for r in score(prob, prob.simulate()).rows}
+
+
+def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
+    """A real Quanser 2-DOF Serial Flexible Link (test/data/quanser_2dsfl, MIT): on the half the fit never saw,
+    the calibrated preset predicts both stages' deflection within 25 % RMS of the signal (the calibration
+    issue's goal), beats the data-sheet preset on both deflections and stage 2's hub (stage 1's hub it trades:
+    0.354° → 0.366°), and Quanser's own lumped stage-1 model (0.42° / 44 %); its numbers are the ones its
+    comment states."""
+    from math import degrees
+
+    from conftest import ROOT
+
+    cal = rig_check("quanser_2dof_serial_flexible_link.yaml")
+    sheet = rig_check("quanser_2dof_serial_flexible_link_datasheet.yaml")
+    for key in (("gauge_angle", 1), ("gauge_angle", 2), ("theta", 2)):
+        assert cal[key][0] < sheet[key][0], key
+    assert cal[("theta", 1)][0] < 1.05 * sheet[("theta", 1)][0]
+    for stage in (1, 2):
+        assert cal[("gauge_angle", stage)][1] <= 0.25
+    assert degrees(cal[("theta", 1)][0]) < 0.42 and cal[("gauge_angle", 1)][1] < 0.44  # Quanser's lumped model
+    text = (ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml").read_text()
+    for stage in (1, 2):
+        hub, defl = degrees(cal[("theta", stage)][0]), 100 * cal[("gauge_angle", stage)][1]
+        assert f"→ {hub:.3f}°" in text and f"→ {defl:.1f} %" in text, (stage, hub, defl)
+        hub, defl = degrees(sheet[("theta", stage)][0]), 100 * sheet[("gauge_angle", stage)][1]
+        assert f"hub RMS {hub:.3f}° →" in text and f"deflection RMS {defl:.1f} % →" in text, (stage, hub, defl)

@@ -12,7 +12,8 @@ from flexarm_ros.core.simulator import Simulator
 from flexarm_ros.ros.sim.params import build_configuration, values_from_file
 from conftest import ROOT
 
-PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link", "deluca_siciliano_two_link")
+PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link",
+           "quanser_2dof_serial_flexible_link_datasheet", "deluca_siciliano_two_link")
 
 
 def node_configuration(name):
