@@ -15,7 +15,8 @@ filter:                       # the rig's logger: α through 2 Hz ζ 0.9 (its ra
   gauge_angle: "2:0.9"        # the hub rate a derivative through the same filter at 40 Hz
   theta_dot: "40:0.9"
 compare: theta,gauge_angle    # the channels fitted (their rates follow from them)
-dt: 0.002                     # s, the replay's step (the controller's period; 1 ms changes the fit < 1 %)
+dt: 0.002                     # s, the replay's step (the controller's period); at 1 ms the held-out RMS moves < 2 %
+                              # (0.366° → 0.368°, 22.8 → 23.2 %, 0.293° → 0.298°, 21.2 → 21.0 %)
 set:                          # starting values: J12, J22 read as inertias about the stage axes (see lab_arms.md)
   link1.tip_inertia: 0.106    # 0.1704 − 1.578 × 0.202²
   payload_inertia: 0.00004    # 0.00644 − 0.157 × 0.20185²
