@@ -48,7 +48,6 @@
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
       damping_ratio: 0.034         # modal damping ratio of each clamped-link mode (the measured 0.034, hub held)
-      damping_ratios: []           # per mode (empty: damping_ratio for every mode)
       root_stiffness: 4.355        # N m/rad, the clamp's compliance: the measured 2.94 Hz, hub held (see above)
       root_damping: 0.0            # N m s/rad (the measured ζ is in damping_ratio)
       hub_mass: 0.0                # kg (on the base: no effect)
