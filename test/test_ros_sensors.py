@@ -133,15 +133,18 @@ def test_the_rotary_flexible_link_preset_runs_on_voltages_with_its_encoder(probe
     from flexarm_ros.ros.sim.params import build_configuration, values_from_file
 
     preset = THICK.parent / "quanser_rotary_flexible_link.yaml"
+    # 2 V: on the calibrated (compliant) clamp 6 V turns the strip past the divergence limit (0.5 L) at 0.235 s;
+    # 2 V keeps it below 0.19 L
+    volts = 2.0
     got, truth, _ = lockstep_run(probe, {"sensors.joint_position.latency_steps": 0}, topic="voltage_commands",
-                                 command=lambda k: [6.0 * math.sin(k / 50.0)], t_end=0.25, params_file=preset)
+                                 command=lambda k: [volts * math.sin(k / 50.0)], t_end=0.25, params_file=preset)
     # the run's overrides (LOCK's link2.* name no link here: the node ignores them, as ROS does)
     overrides = {k: v for k, v in {**LOCK, "end_time": 0.25}.items() if not k.startswith("link2.")}
     chain, settings, _ = build_configuration(values_from_file(str(preset), overrides))
     sim = Simulator(ChainModel(chain), settings)
     step = 2 * math.pi / 4096
     for k in range(250):
-        sim.command_voltage(np.array([6.0 * math.sin(k / 50.0)]))
+        sim.command_voltage(np.array([volts * math.sin(k / 50.0)]))
         sim.update()
         stamp = (k + 1) * 1_000_000
         np.testing.assert_allclose(truth[stamp].position, sim.state.Q[:1], atol=1e-12, rtol=0)
