@@ -24,13 +24,9 @@ Exit status 0 on a fit, 2 on bad input (the message names it).
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import re
 import sys
 from pathlib import Path
-
-import numpy as np
 
 from .core.config import ConfigError, assignments, parameters_from_yaml
 
@@ -133,12 +129,14 @@ def _options(argv) -> dict:
 
 
 def _mapping_of(items) -> dict:
+    from .calibration.recording import sources
+
     out = {}
     for item in items:
         name, eq, src = str(item).partition("=")
         if not eq:
             raise ConfigError(f"--map {item!r}: write CHANNEL=SRC,SRC (one source per joint)")
-        out[name.strip()] = [s.strip() for s in re.split(r",(?![^\[]*\])", src)]  # not the comma in KEY[:,j]
+        out[name.strip()] = sources(src)
     return out
 
 

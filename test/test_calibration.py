@@ -216,8 +216,8 @@ def test_identify_recovers_known_parameters_within_its_standard_errors():
 
 
 def test_identify_says_when_a_parameter_is_not_identifiable():
-    """A payload mass on an arm without... the tip has no payload in the data's motion: free both the payload
-    and the hub's inertia on a hub that never moves (set-point 0 throughout) and the report names them."""
+    """The hub's inertia of a hub that never moves (set-point 0 throughout: nothing accelerates it) cannot be
+    seen in the data, and the report names it."""
     from flexarm_ros.calibration.identify import Problem, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD

@@ -146,6 +146,41 @@ def _locate(data: dict, name: str):
     return data[head], key, k
 
 
+def configured(base: dict, values: dict) -> dict:
+    """A copy of the parameter mapping `base` with `values` ({name: value}) set."""
+    data = copy.deepcopy(base)
+    for name, v in values.items():
+        set_value(data, name, v)
+    return data
+
+
+def overlay_of(base: dict, values: dict) -> dict:
+    """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link and
+    under ``actuator:`` (an indexed name writes its whole list)."""
+    fitted = configured(base, values)
+    params: dict = {}
+    for name in values:
+        head, dot, tail = name.partition(".")
+        key = _INDEXED.sub(r"\g<base>", tail)
+        if head == "actuator":
+            params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
+        elif dot:
+            params.setdefault(head, {})[key] = fitted[head][key]
+        else:
+            params[name] = fitted[name]
+    return {"/**": {"ros__parameters": params}}
+
+
+def starting_values(base: dict, free: list[FreeParameter]) -> dict:
+    """{name: the configuration's value} of the free parameters; ConfigError if one is outside its bounds."""
+    start = {p.name: float(get_value(copy.deepcopy(base), p.name)) for p in free}
+    for p in free:
+        if not p.low <= start[p.name] <= p.high:
+            raise ConfigError(f"--free {p.name}: the starting value {start[p.name]:g} is outside the bounds "
+                              f"[{p.low:g}, {p.high:g}]")
+    return start
+
+
 @dataclass
 class Problem:
     """What to fit: the base configuration (a parameter mapping), the free parameters and the data."""
@@ -178,11 +213,7 @@ class Problem:
         if not self.segments:
             raise ConfigError("segments: need at least one T0:T1")
         self.slices = [self.recording.segment(a, b) for a, b in self.segments]
-        for p in self.free:
-            start = get_value(copy.deepcopy(self.base), p.name)
-            if not p.low <= float(start) <= p.high:
-                raise ConfigError(f"--free {p.name}: the starting value {start:g} is outside the bounds "
-                                  f"[{p.low:g}, {p.high:g}]")
+        self.start_values = starting_values(self.base, self.free)
         t = self.recording.t
         self.k0 = 0 if self.start is None else int(np.searchsorted(t, self.start - 1e-9))
         if self.start is not None and self.k0 > min(s.start for s in self.slices):
@@ -196,10 +227,7 @@ class Problem:
         return {p.name: p.from_x(float(v)) for p, v in zip(self.free, x)}
 
     def configuration(self, values: dict) -> dict:
-        data = copy.deepcopy(self.base)
-        for name, v in values.items():
-            set_value(data, name, v)
-        return data
+        return configured(self.base, values)
 
     def simulate(self, values: dict | None = None) -> dict:
         """{channel: (K, N)} simulated on the recording's samples k0 … k1 (NaN after a fault), as the logger saw it."""
@@ -269,18 +297,6 @@ class Scores:
 
     rows: list  #: (segment, channel, joint index, nrmse %, rms error, relative rms)
 
-    def table(self, units=None) -> str:
-        units = units or {}
-        lines = [f"{'segment':>14} {'channel':>12} {'j':>2} {'NRMSE %':>8} {'RMS error':>12} {'/ RMS':>7}"]
-        for seg, c, j, fit, rms, rel in self.rows:
-            scale, unit = units.get(c, (1.0, ""))
-            lines.append(f"{seg[0]:6g}–{seg[1]:<7g} {c:>12} {j + 1:>2} {fit:8.1f} {rms * scale:9.4g} {unit:<3}"
-                         f"{100 * rel:6.1f}%")
-        return "\n".join(lines)
-
-    def get(self, segment, channel, joint) -> tuple:
-        return next(r for r in self.rows if r[0] == tuple(segment) and r[1] == channel and r[2] == joint)
-
 
 def score(problem: Problem, sim: dict, segments=None) -> Scores:
     rec = problem.recording
@@ -326,19 +342,8 @@ class Result:
         return out
 
     def overlay(self) -> dict:
-        """The fitted values as a parameter file's mapping (``/**: ros__parameters:``), nested per link."""
-        fitted = self.problem.configuration(self.values)
-        params: dict = {}
-        for name in self.values:
-            head, dot, tail = name.partition(".")
-            key = _INDEXED.sub(r"\g<base>", tail)
-            if head == "actuator":
-                params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
-            elif dot:
-                params.setdefault(head, {})[key] = fitted[head][key]
-            else:
-                params[name] = fitted[name]
-        return {"/**": {"ros__parameters": params}}
+        """The fitted values as a parameter file's mapping (``/**: ros__parameters:``)."""
+        return overlay_of(self.problem.base, self.values)
 
 
 class _Evaluator:
@@ -410,8 +415,7 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
     """Fit problem.free; see the module docstring. jobs > 1 evaluates the Jacobian's columns in parallel."""
     from scipy.optimize import least_squares
 
-    base = copy.deepcopy(problem.base)
-    start = {p.name: float(get_value(base, p.name)) for p in problem.free}
+    start = problem.start_values
     x0 = np.array([p.to_x(start[p.name]) for p in problem.free])
     lo = np.array([p.to_x(p.low) for p in problem.free])
     hi = np.array([p.to_x(p.high) for p in problem.free])
@@ -455,18 +459,11 @@ class FrequencyFit:
     after: list
     message: str
 
+    def configuration(self) -> dict:
+        return configured(self.base, self.values)
+
     def overlay(self) -> dict:
-        data = copy.deepcopy(self.base)
-        params: dict = {}
-        for name, v in self.values.items():
-            set_value(data, name, v)
-            head, dot, tail = name.partition(".")
-            key = _INDEXED.sub(r"\g<base>", tail)
-            if dot:
-                params.setdefault(head, {})[key] = data[head][key]
-            else:
-                params[name] = data[name]
-        return {"/**": {"ros__parameters": params}}
+        return overlay_of(self.base, self.values)
 
 
 def flexible_frequencies(data: dict, hold_joints: bool, count: int) -> list[float]:
@@ -488,17 +485,10 @@ def fit_frequencies(base: dict, free: list[FreeParameter], targets_hz, hold_join
         raise ConfigError(f"--frequencies: need positive frequencies in Hz, got {targets_hz!r}")
     if not free:
         raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
-    start = {p.name: float(get_value(copy.deepcopy(base), p.name)) for p in free}
-    for p in free:
-        if not p.low <= start[p.name] <= p.high:
-            raise ConfigError(f"--free {p.name}: the starting value {start[p.name]:g} is outside the bounds "
-                              f"[{p.low:g}, {p.high:g}]")
+    start = starting_values(base, free)
 
     def config(x):
-        data = copy.deepcopy(base)
-        for p, v in zip(free, x):
-            set_value(data, p.name, p.from_x(float(v)))
-        return data
+        return configured(base, {p.name: p.from_x(float(v)) for p, v in zip(free, x)})
 
     def fun(x):
         f = flexible_frequencies(config(x), hold_joints, len(targets))

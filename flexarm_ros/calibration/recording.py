@@ -94,7 +94,7 @@ def load(path: str, column_map: dict | None = None, n_joints: int | None = None,
         channels = {}
         for name, exprs in column_map.items():
             _known(name)
-            channels[name] = np.column_stack([_npz_column(arrays, e, name, path) for e in _listed(exprs)])
+            channels[name] = np.column_stack([_npz_column(arrays, e, name, path) for e in sources(exprs)])
     else:
         from ..runs.run_data import read_run
 
@@ -102,20 +102,20 @@ def load(path: str, column_map: dict | None = None, n_joints: int | None = None,
             cols, data = read_run(str(p))
         except (OSError, ValueError) as exc:
             raise ConfigError(f"recording: cannot read {path}: {exc}") from None
-        t = data[:, cols.index("t")] if "t" in cols else None
-        if t is None:
+        if "t" not in cols:
             raise ConfigError(f"recording: {path} has no column 't'")
+        t = data[:, cols.index("t")]
         N = n_joints or sum(1 for c in cols if re.fullmatch(r"theta\d+", c))
         mapping = column_map or {k: [v.format(i=i + 1) for i in range(N)] for k, v in DEFAULT_MAP.items()}
         channels = {}
         for name, names in mapping.items():
             _known(name)
-            missing = [c for c in _listed(names) if c not in cols]
+            missing = [c for c in sources(names) if c not in cols]
             if missing and column_map:
                 raise ConfigError(f"{name}: {path} has no column {missing[0]!r} (it has: {', '.join(cols)})")
             if missing:
                 continue
-            block = np.column_stack([data[:, cols.index(c)] for c in _listed(names)])
+            block = np.column_stack([data[:, cols.index(c)] for c in sources(names)])
             if column_map or np.isfinite(block).any():
                 channels[name] = block
     lengths = {k: v.shape[0] for k, v in channels.items()}
@@ -126,7 +126,8 @@ def load(path: str, column_map: dict | None = None, n_joints: int | None = None,
     return Recording(t, channels, str(path), torque_ends_step=p.suffix != ".npz")
 
 
-def _listed(v) -> list:
+def sources(v) -> list:
+    """'A,B[:,1]' or a list → the per-joint sources (the comma inside KEY[:,j] is not a separator)."""
     return [x.strip() for x in re.split(r",(?![^\[]*\])", v)] if isinstance(v, str) else list(v)
 
 

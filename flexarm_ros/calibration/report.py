@@ -126,7 +126,7 @@ def write_frequency_fit(res: FrequencyFit, out_dir: Path) -> dict:
              f"Target {', '.join(f'{f:g}' for f in res.targets)} Hz, joints {'held' if res.hold_joints else 'free'} "
              f"({res.message}).", ""] + _values_table(res) + [
         "", f"- flexible modes, joints {'held' if res.hold_joints else 'free'}: {_fmt(res.before)} → {_fmt(res.after)} Hz"]
-    other = flexible_frequencies(_applied(res), not res.hold_joints, 2)
+    other = flexible_frequencies(res.configuration(), not res.hold_joints, 2)
     lines.append(f"- with the joints {'free' if res.hold_joints else 'held'} after the fit: {_fmt(other)} Hz")
     text = "\n".join(lines) + "\n"
     (Path(out_dir) / "report.md").write_text(text, encoding="utf-8")
@@ -135,14 +135,3 @@ def write_frequency_fit(res: FrequencyFit, out_dir: Path) -> dict:
     (Path(out_dir) / "result.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
     summary["text"] = text
     return summary
-
-
-def _applied(res: FrequencyFit) -> dict:
-    import copy
-
-    from .identify import set_value
-
-    data = copy.deepcopy(res.base)
-    for n, v in res.values.items():
-        set_value(data, n, v)
-    return data
