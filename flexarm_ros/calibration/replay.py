@@ -45,7 +45,8 @@ class Replay:
 class _Arm:
     """The model, its stepper and its drives (core.actuators: the torque a command gives at the joint)."""
 
-    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None):
+    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None,
+                 setpoint=None):
         from ..core.actuators import Actuators
 
         self.model = model
@@ -53,6 +54,7 @@ class _Arm:
         self.G = gauge_rows(model)
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
+        self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
         self.drives = None
         if drives is not None and drives.active:
             M0 = model.mass_matrix(np.zeros(model.n_dof))
@@ -71,13 +73,37 @@ class _Arm:
         Q0[: self.N] = theta0
         return self.stepper.initial_state(Q0)
 
-    def measure(self, st, setpoint) -> Measurement:
+    def measure(self, st, k: int) -> Measurement:
+        """The measurement at sample k (its set-point row)."""
         return Measurement(st.t, st.Q[: self.N].copy(), st.Qd[: self.N].copy(), self.G @ st.Q, self.V @ st.Q,
-                           np.asarray(setpoint, dtype=float))
+                           self.setpoint[min(k, len(self.setpoint) - 1)])
 
 
-def _record(reps: int, N: int):
-    return {k: np.full((reps, N), np.nan) for k in ("theta", "theta_dot", "gauge_angle", "tip_v", "command")}
+def _run(arm: _Arm, t: np.ndarray, theta0, steps: int, command, output: str = "torque", controller=None) -> Replay:
+    """Step the arm from rest at theta0 over the samples t, `steps` steps per sample, each sample's command
+    command(k, measurement) held over it; the controller's `signals` recorded when one is given."""
+    st = arm.start(np.asarray(theta0, dtype=float))
+    st.t = float(t[0])
+    out = {k: np.full((t.size, arm.N), np.nan) for k in ("theta", "theta_dot", "gauge_angle", "tip_v", "command")}
+    sig: dict[str, list] = {}
+    fault = ""
+    for k in range(t.size):
+        m = arm.measure(st, k)
+        u = command(k, m)
+        out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
+                                                                                         m.gauge_angle, m.tip_v)
+        out["command"][k] = u
+        for name, v in getattr(controller, "signals", {}).items():
+            sig.setdefault(name, []).append(np.array(v, dtype=float))
+        try:
+            for _ in range(steps):
+                arm.step(st, u, output)
+        except SimulationFault as exc:
+            fault = str(exc)
+            break
+    signals = {k: np.array(v + [np.full_like(v[0], np.nan)] * (t.size - len(v))) for k, v in sig.items()}
+    return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], signals,
+                  fault)
 
 
 def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float = 0.001,
@@ -86,34 +112,12 @@ def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarr
     drives: core.actuators.ActuatorParams between the controller's command and the joint (None: ideal)."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations, drives)
+    arm = _Arm(model, dt, rho_inf, max_iterations, drives, setpoint)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
     n = check_controller(controller, dt, arm.N)
-    st = arm.start(theta0)
-    st.t = float(t[0])
-    out = _record(t.size, arm.N)
-    sig: dict[str, list] = {}
-    fault = ""
-    m = arm.measure(st, setpoint[0])
-    controller.reset(m)
-    for k in range(t.size):
-        m = arm.measure(st, setpoint[k])
-        u = controller(m)
-        out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
-                                                                                         m.gauge_angle, m.tip_v)
-        out["command"][k] = u
-        for name, v in getattr(controller, "signals", {}).items():
-            sig.setdefault(name, []).append(np.array(v, dtype=float))
-        try:
-            for _ in range(n):
-                arm.step(st, u, controller.output)
-        except SimulationFault as exc:
-            fault = str(exc)
-            break
-    signals = {k: np.array(v + [np.full_like(v[0], np.nan)] * (t.size - len(v))) for k, v in sig.items()}
-    return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], signals,
-                  fault)
+    controller.reset(arm.measure(arm.start(np.asarray(theta0, dtype=float)), 0))
+    return _run(arm, t, theta0, n, lambda k, m: controller(m), controller.output, controller)
 
 
 def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float = 0.001,
@@ -124,20 +128,4 @@ def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, d
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
     arm = _Arm(model, dt, rho_inf, max_iterations, drives)
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
-    n = max(1, round(spacing / dt))
-    st = arm.start(np.asarray(theta0, dtype=float))
-    st.t = float(t[0])
-    out = _record(t.size, arm.N)
-    fault = ""
-    for k in range(t.size):
-        m = arm.measure(st, np.zeros(arm.N))
-        out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
-                                                                                         m.gauge_angle, m.tip_v)
-        out["command"][k] = torque[k]
-        try:
-            for _ in range(n):
-                arm.step(st, torque[k])
-        except SimulationFault as exc:
-            fault = str(exc)
-            break
-    return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], {}, fault)
+    return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])
