@@ -215,6 +215,9 @@ class SimNode(Node):
         values: dict = {}
 
         def declare(name, default, spec):
+            if isinstance(default, (list, tuple)) and not default:
+                # an empty list carries no type: declared as a double array, unset (read back as None: empty)
+                default = Parameter.Type.DOUBLE_ARRAY
             try:
                 values[name] = self.declare_parameter(name, default, _descriptor(spec, name)).value
             except InvalidParameterTypeException as exc:
@@ -231,9 +234,7 @@ class SimNode(Node):
         for i, lname in enumerate(links):
             base = default_link(i)
             for f, spec in LINK_SPECS.items():
-                default = getattr(base, f)
-                # an empty list carries no type: declared as a double array, unset (core reads None as empty)
-                declare(f"{lname}.{f}", Parameter.Type.DOUBLE_ARRAY if default == () else default, spec)
+                declare(f"{lname}.{f}", getattr(base, f), spec)
         for s in SIM_PARAMETERS:
             if s.name == "links":
                 continue
@@ -241,8 +242,6 @@ class SimNode(Node):
                 default = [float(s.default)] * N
             elif s.name == "joint_names":
                 default = [f"joint{i + 1}" for i in range(N)]
-            elif s.name == "disturbance":  # an empty list carries no type: declared as a double array, unset
-                default = Parameter.Type.DOUBLE_ARRAY
             else:
                 default = s.default
             declare(s.name, default, s)
