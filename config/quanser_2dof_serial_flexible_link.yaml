@@ -73,6 +73,15 @@
       joint_position:
         type: none                 # none | gaussian | gaussian_quantized (SDF <noise>)
         counts_per_revolution: [409600.0, 204800.0]  # 4096 × 100, 4096 × 50: 1.534e-5, 3.07e-5 rad per count
+      # To read what the rig's logger stores (to compare with its logs; Quanser's controller filters
+      # its own inputs, so leave these off for a controller under test), uncomment:
+      # joint_velocity:              # a derivative of the encoder through a 40 Hz, ζ 0.9 filter
+      #   derivative_of_position: true
+      #   lowpass_hz: [40.0, 40.0]
+      #   lowpass_zeta: [0.9, 0.9]
+      # root_wrench:                 # the gauge angle α = M(0)·L/(3EI) through a 2 Hz, ζ 0.9 filter
+      #   lowpass_hz: [2.0, 2.0]
+      #   lowpass_zeta: [0.9, 0.9]
     seed: 0                        # seed of the sensor models' random streams
     publish_ground_truth: true     # exact values on ~/ground_truth/ while a sensor model is on
     # --- simulator (not the arm) ---

@@ -2,8 +2,9 @@
 #   ros2 run flexarm_ros sim --ros-args --params-file config/thin_arm.yaml \
 #       --params-file config/sensor_noise_example.yaml
 # Every sensor has the fields of SDF's <noise> element (type, mean, stddev, bias_mean, bias_stddev,
-# dynamic_bias_stddev, dynamic_bias_correlation_time, precision) and latency_steps; the joint encoders
-# also counts_per_revolution. Per-joint sensors (joint_position, joint_velocity, tip_deflection,
+# dynamic_bias_stddev, dynamic_bias_correlation_time, precision), latency_steps and a second-order
+# low-pass (lowpass_hz, 0: none; lowpass_zeta; shown on joint_velocity, off elsewhere); the joint
+# encoders also counts_per_revolution, joint_velocity also derivative_of_position. Per-joint sensors (joint_position, joint_velocity, tip_deflection,
 # root_wrench) take one value per joint (link); tip_acceleration and end_effector_pose one value.
 # The formulas are in flexarm_ros/core/sensors.py and docs/sensors_actuators.md. While any model is
 # on, the exact values are published under ~/ground_truth/ (publish_ground_truth). The values below
@@ -34,6 +35,9 @@
         dynamic_bias_correlation_time: [0.0, 0.0]
         precision: [0.0, 0.0]
         latency_steps: 2           # filtering delay
+        lowpass_hz: [0.0, 0.0]     # Hz, a second-order low-pass on the reading (0: none)
+        lowpass_zeta: [0.7071, 0.7071]  # its damping ratio (Butterworth)
+        derivative_of_position: false  # true: the filter's derivative of the encoder reading instead
       tip_deflection:              # m, u(L) and v(L) of each link (an optical or strain-based tip sensor)
         type: gaussian_quantized
         mean: [0.0, 0.0]

@@ -81,6 +81,23 @@ def test_readings_are_the_state_through_the_models_and_a_seed_repeats_them_bit_f
     assert 1e-3 < noise.std() < 3e-3  # the configured 2 mrad (and the count's ±0.77 mrad), not exact readings
 
 
+def test_a_filtered_derivative_velocity_is_the_filter_s_rate_of_the_published_positions(probe):
+    """A rig's logged rate (Quanser: a derivative through a 40 Hz, ζ 0.9 filter) through the node."""
+    from flexarm_ros.core.filters import filtered
+
+    fresh(probe)
+    got, truth, _ = lockstep_run(probe, {"sensors.joint_velocity.derivative_of_position": True,
+                                         "sensors.joint_velocity.lowpass_hz": [40.0, 40.0],
+                                         "sensors.joint_velocity.lowpass_zeta": [0.9, 0.9]})
+    ks = range(0, 301)
+    position = np.array([got[k * 1_000_000].position for k in ks])
+    velocity = np.array([got[k * 1_000_000].velocity for k in ks])
+    np.testing.assert_array_equal(position, [truth[k * 1_000_000].position for k in ks])  # no position model
+    np.testing.assert_allclose(velocity, filtered(position, 40.0, 0.9, 0.001)[1], atol=1e-12, rtol=0)
+    true_velocity = np.array([truth[k * 1_000_000].velocity for k in ks])
+    assert np.max(np.abs(velocity - true_velocity)) > 1e-3 * np.max(np.abs(true_velocity))  # it is filtered
+
+
 def voltage(k: int) -> list[float]:
     return [4.0 * math.sin(k / 25.0), -1.0 + 0.5 * math.cos(k / 40.0)]
 
@@ -121,6 +138,8 @@ def test_voltage_commands_are_checked_and_need_a_motor(probe):
     ("sensors.joint_position.stddev", [0.1], "sensors.joint_position.stddev: need 2 values"),
     ("sensors.tip_acceleration.type", "uniform", "sensors.tip_acceleration.type"),
     ("actuator.motor_efficiency", [0.5, 1.5], "actuator.motor_efficiency"),
+    ("sensors.joint_velocity.derivative_of_position", True,
+     "sensors.joint_velocity.lowpass_hz: derivative_of_position needs a cut-off"),
 ])
 def test_a_bad_sensor_or_actuator_parameter_stops_the_start_with_its_name(param, value, message):
     proc = SimProcess(params={param: value})

@@ -165,3 +165,61 @@ def test_sensor_configuration_errors_name_the_field():
         check_noise("joint_velocity", NoiseParams.make(2, counts_per_revolution=100.0), 2)
     with pytest.raises(ConfigError, match="sensors.end_effector_pose.latency_steps"):
         check_noise("end_effector_pose", NoiseParams.make(1, latency_steps=-1), 2)
+
+
+def test_a_lowpass_reading_is_the_filtered_reading_and_a_channel_without_cut_off_passes():
+    """The filter is core.filters' (its step response is tested against the closed form in test_calibration)."""
+    from flexarm_ros.core.filters import filtered
+    dt = 0.002
+    x = np.column_stack([np.sin(2 * np.pi * 3.0 * np.arange(500) * dt), np.cos(np.arange(500) * 0.01)])
+    s = Sensor("s", NoiseParams.make(2, type="none", lowpass_hz=(2.0, 0.0), lowpass_zeta=(0.9, 0.7)), 2,
+               np.arange(2), dt, 1, np.random.Generator(np.random.PCG64(0)))
+    y = readings(s, x)
+    np.testing.assert_allclose(y[:, 0], filtered(x[:, 0], 2.0, 0.9, dt)[0], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(y[:, 1], x[:, 1])
+    # a 3 Hz sine through a 2 Hz, ζ 0.9 filter: |H| = 1/√((1−r²)² + (2ζr)²), r = 1.5 (the last cycles)
+    r = 1.5
+    gain = 1 / math.sqrt((1 - r * r) ** 2 + (2 * 0.9 * r) ** 2)
+    assert abs(np.max(np.abs(y[-200:, 0])) / gain - 1) < 0.01
+
+
+def test_the_derivative_of_position_reads_a_ramp_s_slope_and_is_the_filter_s_rate_of_the_encoder():
+    n, dt, slope = 2, 0.001, 0.7
+    sensors = {"joint_position": NoiseParams.make(n, type="none", counts_per_revolution=(4096.0, 0.0)),
+               "joint_velocity": NoiseParams.make(n, type="none", lowpass_hz=40.0, lowpass_zeta=0.9,
+                                                  derivative_of_position=True)}
+    from flexarm_ros.core.filters import filtered
+    from flexarm_ros.core.sensors import SensorSuite
+    every = {name: 1 for name in ("joint_position", "joint_velocity")}
+    suite = SensorSuite(sensors, n, dt, every, seed=0)
+    theta = slope * np.arange(2000) * dt
+    pos, vel = [], []
+    for k, th in enumerate(theta):
+        Q = np.array([th, -th])
+        suite.after_step(k, Q, np.zeros(2), None)
+        pos.append(suite.readings.joint_position.copy())
+        vel.append(suite.readings.joint_velocity.copy())
+    pos, vel = np.array(pos), np.array(vel)
+    # joint 1's encoder reads whole counts, and each velocity is the filter's rate of its readings
+    count = 2 * np.pi / 4096
+    np.testing.assert_allclose(pos[:, 0] / count, np.round(pos[:, 0] / count), atol=1e-9)
+    np.testing.assert_array_equal(pos[:, 1], -theta)
+    np.testing.assert_allclose(vel, filtered(pos, 40.0, 0.9, dt)[1], rtol=0, atol=1e-9)
+    # past the transient (e^(−ζω_c t) < 1e-12) the exact ramp's filtered derivative is its slope, up to the
+    # held input's staircase: O((ω_c dt)²), ≈ (ω_c dt)²/12 = 0.53 % here
+    w_dt = 2 * np.pi * 40.0 * dt
+    assert np.max(np.abs(vel[-500:, 1] / -slope - 1)) < w_dt ** 2 / 6
+
+
+def test_filter_configuration_errors_name_the_field():
+    with pytest.raises(ConfigError, match=r"sensors.joint_position.lowpass_zeta\[0\]: must be > 0"):
+        check_noise("joint_position", NoiseParams.make(2, lowpass_hz=5.0, lowpass_zeta=0.0), 2)
+    with pytest.raises(ConfigError, match="sensors.tip_deflection.derivative_of_position: only joint_velocity"):
+        check_noise("tip_deflection", NoiseParams.make(2, lowpass_hz=5.0, derivative_of_position=True), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_velocity.lowpass_hz: derivative_of_position needs"):
+        check_noise("joint_velocity", NoiseParams.make(2, lowpass_hz=(5.0, 0.0), derivative_of_position=True), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_velocity.latency_steps: with derivative_of_position"):
+        check_noise("joint_velocity", NoiseParams.make(2, lowpass_hz=5.0, derivative_of_position=True,
+                                                       latency_steps=2), 2)
+    with pytest.raises(ConfigError, match="sensors.root_wrench.lowpass_hz\\[1\\]: must be >= 0"):
+        check_noise("root_wrench", NoiseParams.make(2, lowpass_hz=(1.0, -1.0)), 2)

@@ -14,6 +14,13 @@ turns the exact values x_k of its k-th sample into the reading
     quantise  round to the nearest multiple of `precision` (type gaussian_quantized) and,
          for a joint encoder, to whole counts (2π/counts_per_revolution rad)
 
+and, where ``lowpass_hz`` > 0, reports that reading through a second-order low-pass filter
+(core/filters.py: ω_c = 2π·lowpass_hz, ζ = lowpass_zeta, exact for the reading held over each sample,
+the filter at rest at the first reading): the filtered value, or for ``joint_velocity`` with
+``derivative_of_position`` its filtered derivative of the joint_position reading — what a rig's logger
+stores when it differentiates its encoder through a filter (Quanser's 2-DOF Serial Flexible Link).
+A filtered reading at sample k is the filter's output at that instant, before reading k acts.
+
 The names and the formulas are SDF's ``<noise>`` element as gz-sensors implements it
 (types none / gaussian / gaussian_quantized); two differences, both deliberate: Gazebo
 flips the sign of the drawn bias with probability ½ (here a bias_mean means what it
@@ -35,9 +42,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import ConfigError
+from .filters import SecondOrderFilter
 from .parameters import param
 
 NOISE_TYPES = ("none", "gaussian", "gaussian_quantized")
+SQRT_HALF = math.sqrt(0.5)
 
 #: the sensors, in seeding order; (channels per joint or per arm, unit of the noise)
 SENSORS = {
@@ -74,20 +83,29 @@ class NoiseParams:
     precision: tuple = param((0.0,), "quantisation step (type gaussian_quantized), {unit} (0: none)", "", 0.0, 1e9)
     counts_per_revolution: tuple = param((0.0,), "encoder resolution: readings in whole counts of 2π/counts rad "
                                                  "(0: exact)", "", 0.0, 1e9)
+    lowpass_hz: tuple = param((0.0,), "cut-off of a second-order low-pass filter on the reading, Hz (0: none)",
+                              "", 0.0, 1e9)
+    lowpass_zeta: tuple = param((SQRT_HALF,), "damping ratio of that filter (0.7071: Butterworth)", "", 1e-6, 1e9)
     latency_steps: int = param(0, "the reading describes the state this many integration steps before its stamp",
                                "", 0, 100000)
+    derivative_of_position: bool = param(False, "read the filtered derivative of the joint_position reading "
+                                                "(needs lowpass_hz > 0; the noise fields then act on the position "
+                                                "it differentiates, rad), as a rig differentiates its encoder")
 
     @staticmethod
     def make(n: int = 1, type: str = "gaussian", latency_steps: int = 0, **values) -> "NoiseParams":
-        """A model for n values per field: a scalar value is repeated n times, the rest are zeros."""
+        """A model for n values per field: a scalar value is repeated n times, the rest take their default."""
+        defaults = {f: NoiseParams.__dataclass_fields__[f].default[0] for f in NOISE_FIELDS}
         return NoiseParams(type=type, latency_steps=latency_steps,
-                           **{f: tuple(np.broadcast_to(np.asarray(values.pop(f, 0.0), dtype=float), (n,)).tolist())
+                           **{f: tuple(np.broadcast_to(np.asarray(values.pop(f, defaults[f]), dtype=float),
+                                                       (n,)).tolist())
                               for f in NOISE_FIELDS}, **values)
 
     @property
     def active(self) -> bool:
-        """Does the model change anything (noise, quantisation or latency)?"""
-        if self.latency_steps or any(self.counts_per_revolution):
+        """Does the model change anything (noise, quantisation, latency or a filter)?"""
+        if self.latency_steps or any(self.counts_per_revolution) or any(self.lowpass_hz) \
+                or self.derivative_of_position:
             return True
         return self.type != "none" and any(any(getattr(self, f)) for f in
                                            ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
@@ -95,7 +113,7 @@ class NoiseParams:
 
 
 NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
-                "dynamic_bias_correlation_time", "precision", "counts_per_revolution")
+                "dynamic_bias_correlation_time", "precision", "counts_per_revolution", "lowpass_hz", "lowpass_zeta")
 
 
 class Sensor:
@@ -135,6 +153,12 @@ class Sensor:
                        if q.any()]
         self.white = bool(self.stddev.any())
         self.latency = int(params.latency_steps)
+        f_c = arr("lowpass_hz")
+        self.derivative = bool(params.derivative_of_position)
+        # a channel without a cut-off passes through (its filter is never read)
+        self.lowpass = SecondOrderFilter(np.where(f_c > 0, f_c, 1.0), arr("lowpass_zeta"), sample_dt, n_channels) \
+            if f_c.any() else None
+        self.filtered = f_c > 0
         self.reset()
 
     def reset(self) -> None:
@@ -146,6 +170,7 @@ class Sensor:
         self.beta = np.zeros(self.n)
         self.line: deque = deque()
         self.initial: np.ndarray | None = None  #: what the sensor reads before `latency` steps have passed
+        self.started = False  #: has the filter had its first reading (it starts at rest there)?
 
     def captures_at(self, step: int) -> bool:
         """Must the exact value at this step be kept (it will be read `latency` steps later)?"""
@@ -167,6 +192,14 @@ class Sensor:
         for q, mask in self.quanta:
             r = np.round(y / q) * q
             y = r if mask is None else np.where(mask, r, y)
+        if self.lowpass is not None:
+            f = self.lowpass
+            if not self.started:
+                f.reset(y)
+                self.started = True
+            out = np.where(self.filtered, f.rate if self.derivative else f.value, y)
+            f.update(y)
+            return out
         return y
 
 
@@ -222,6 +255,12 @@ class SensorSuite:
             self.sensors[name] = Sensor(name, p, len(per_channel), per_channel, every[name] * dt, every[name],
                                         np.random.Generator(np.random.PCG64(seeds[k])))
         self.needs_outputs = any(n not in ("joint_position", "joint_velocity") for n in self.sensors)
+        v = self.sensors.get("joint_velocity")
+        #: joint_velocity differentiates the joint_position reading (sampled at the same steps)
+        self.velocity_from_position = v is not None and v.derivative
+        if self.velocity_from_position and every["joint_velocity"] != every["joint_position"]:
+            raise ConfigError("sensors.joint_velocity.derivative_of_position: joint_position and joint_velocity "
+                              "must sample at the same rate")
         self.readings = Readings()
 
     def reset(self) -> None:
@@ -242,6 +281,8 @@ class SensorSuite:
                 if out is None and name not in ("joint_position", "joint_velocity"):
                     out = outputs()
                 x = exact_values(name, Q, Qd, out, self.N)
+                if name == "joint_velocity" and self.velocity_from_position:
+                    x = r.joint_position if "joint_position" in r.fresh else Q[:self.N]
                 if step == 0:
                     s.initial = np.array(x, dtype=float)
                 if s.captures_at(step):
@@ -269,6 +310,20 @@ def check_noise(name: str, p: NoiseParams, n_joints: int) -> NoiseParams:
                 raise ConfigError(f"{where}.{f}[{k}]: must be >= 0, got {x!r}")
     if name != "joint_position" and any(p.counts_per_revolution):
         raise ConfigError(f"{where}.counts_per_revolution: only the joint encoders (joint_position) count")
+    for k, (f_c, zeta) in enumerate(zip(p.lowpass_hz, p.lowpass_zeta)):
+        if f_c > 0 and zeta <= 0:
+            raise ConfigError(f"{where}.lowpass_zeta[{k}]: must be > 0 where lowpass_hz > 0, got {zeta!r}")
+    if not isinstance(p.derivative_of_position, bool):
+        raise ConfigError(f"{where}.derivative_of_position: must be true or false, got {p.derivative_of_position!r}")
+    if p.derivative_of_position:
+        if name != "joint_velocity":
+            raise ConfigError(f"{where}.derivative_of_position: only joint_velocity differentiates a reading")
+        if p.latency_steps:
+            raise ConfigError(f"{where}.latency_steps: with derivative_of_position the delay is joint_position's "
+                              f"(set sensors.joint_position.latency_steps), got {p.latency_steps!r}")
+        if not all(f_c > 0 for f_c in p.lowpass_hz):
+            raise ConfigError(f"{where}.lowpass_hz: derivative_of_position needs a cut-off > 0 for every joint, "
+                              f"got {list(p.lowpass_hz)}")
     if isinstance(p.latency_steps, bool) or not isinstance(p.latency_steps, int) or p.latency_steps < 0:
         raise ConfigError(f"{where}.latency_steps: must be an integer >= 0, got {p.latency_steps!r}")
     return p

@@ -65,13 +65,17 @@ assert {s.name[len("actuator."):] for s in ACTUATOR_SPECS} == set(ActuatorParams
 NOISE_DOC = {f: m.description for f, m in metas(NoiseParams).items()}
 
 
+#: fields of one sensor only
+ONLY = {"counts_per_revolution": "joint_position", "derivative_of_position": "joint_velocity"}
+
+
 def sensor_specs() -> tuple:
     out = []
     noise = declared(NoiseParams)
     for name, (channels, unit) in SENSORS.items():
         per = name in PER_JOINT
-        for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
-            if f == "counts_per_revolution" and name != "joint_position":
+        for f in ("type",) + NOISE_FIELDS + ("latency_steps", "derivative_of_position"):
+            if ONLY.get(f, name) != name:
                 continue
             m, default = noise[f]
             out.append(Spec(f"sensors.{name}.{f}", default[0] if isinstance(default, tuple) else default,
@@ -220,7 +224,9 @@ def sensor_models(values: dict[str, Any], n_joints: int) -> dict:
         if name != "joint_position":
             fields["counts_per_revolution"] = (0.0,) * len(fields["mean"])
         p = check_noise(name, NoiseParams(type=values[f"sensors.{name}.type"],
-                                          latency_steps=values[f"sensors.{name}.latency_steps"], **fields), n_joints)
+                                          latency_steps=values[f"sensors.{name}.latency_steps"],
+                                          derivative_of_position=values.get(f"sensors.{name}.derivative_of_position",
+                                                                            False), **fields), n_joints)
         if p.active:
             out[name] = p
     return out
@@ -323,12 +329,13 @@ def markdown_table() -> str:
              + "; ".join(f"`{n}` ({c}, {u})" for n, (c, u) in SENSORS.items())
              + f". The {', '.join(PER_JOINT)} fields take one value per joint, the others one value.", "",
              "| field | type | default | range / choices | description |", "|---|---|---|---|---|"]
-    for f in ("type",) + NOISE_FIELDS + ("latency_steps",):
-        s = SPEC[f"sensors.joint_position.{f}"]
-        rng = " / ".join(s.choices) if s.choices else f"[{s.low:g}, {s.high:g}]"
+    for f in ("type",) + NOISE_FIELDS + ("latency_steps", "derivative_of_position"):
+        s = SPEC[f"sensors.{ONLY.get(f, 'joint_position')}.{f}"]
+        rng = " / ".join(s.choices) if s.choices else "true / false" if isinstance(s.default, bool) \
+            else f"[{s.low:g}, {s.high:g}]"
         rows.append(f"| `{f}` | {type(s.default).__name__} | `{s.default}` | {rng} | "
                     f"{cell(NOISE_DOC[f].format(unit='sensor unit'))}"
-                    f"{' (joint_position only)' if f == 'counts_per_revolution' else ''} |")
+                    f"{f' ({ONLY[f]} only)' if f in ONLY else ''} |")
     return "\n".join(rows)
 
 
