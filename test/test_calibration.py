@@ -340,3 +340,34 @@ def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
         assert f"→ {hub:.3f}°" in text and f"→ {defl:.1f} %" in text, (stage, hub, defl)
         hub, defl = degrees(sheet[("theta", stage)][0]), 100 * sheet[("gauge_angle", stage)][1]
         assert f"hub RMS {hub:.3f}° →" in text and f"deflection RMS {defl:.1f} % →" in text, (stage, hub, defl)
+
+
+def test_a_recording_reads_the_same_from_csv_mcap_and_sqlite3(tmp_path):
+    """identify's inputs: one run written as CSV, an MCAP bag and a sqlite3 bag (what `ros2 bag record`
+    wrote before Iron) loads as the same channels, by the bag's directory or its storage file."""
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.runs import run_data
+    from flexarm_ros.runs.offline import OfflineOptions, run, write_csv
+
+    cols, data, _ = run(OfflineOptions(t_end=0.2, Ts=0.2))
+    write_csv(str(tmp_path / "run.csv"), cols, data)
+    names = dict(link_names=["link1", "link2"], joint_names=["joint1", "joint2"])
+    run_data.write_bag(str(tmp_path / "mcap"), cols, data, storage="mcap", **names)
+    run_data.write_bag(str(tmp_path / "sqlite"), cols, data, storage="sqlite3", **names)
+    db3 = next((tmp_path / "sqlite").glob("*.db3"))
+    assert db3.read_bytes()[:15] == b"SQLite format 3"  # a real sqlite3 bag, not MCAP renamed
+    ref = load(str(tmp_path / "run.csv"))
+    assert {"theta", "theta_dot", "torque"} <= set(ref.channels) and ref.t.size == data.shape[0]
+    assert np.ptp(ref.channels["theta"][:, 1]) > 1e-3  # the manoeuvre moved joint 2 (7.7 mrad)
+    bag = load(str(tmp_path / "mcap"))
+    for path in (next((tmp_path / "mcap").glob("*.mcap")), tmp_path / "sqlite", db3):
+        rec = load(str(path))
+        np.testing.assert_array_equal(rec.t, bag.t)
+        assert set(rec.channels) == set(bag.channels) == set(ref.channels), path
+        for name in ref.channels:
+            np.testing.assert_array_equal(rec.channels[name], bag.channels[name], err_msg=f"{path}: {name}")
+    np.testing.assert_allclose(bag.t, ref.t, rtol=0, atol=1e-9)  # stamps: whole nanoseconds
+    for name in ref.channels:  # the CSV keeps 10 significant digits
+        np.testing.assert_allclose(bag.channels[name], ref.channels[name], rtol=1e-9, atol=1e-12, err_msg=name)
+    with pytest.raises(ValueError, match="storage: must be one of mcap, sqlite3"):
+        run_data.write_bag(str(tmp_path / "x"), cols, data, storage="db3", **names)

@@ -311,7 +311,6 @@ def closed_loop_with(d: LQGDesign, lin) -> np.ndarray:
     the design left out or from a plant that differs from the design model.
     """
     N = d.target.size
-    n = lin.A.shape[0]
     if lin.B.shape[1] != N:
         raise ValueError("lin: needs the joints free (hold_joints=False) and one input per joint")
     Ap, Bp = zoh(lin.A, lin.B, d.dt)

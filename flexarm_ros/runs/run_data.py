@@ -46,16 +46,23 @@ def _stamp(ts, t: float):
     return ts.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
 
 
-def write_bag(path: str, cols: list[str], data: np.ndarray, link_names, joint_names) -> int:
-    """An offline run (columns as in offline.columns) as a rosbag2 directory with MCAP storage; messages written."""
+def write_bag(path: str, cols: list[str], data: np.ndarray, link_names, joint_names, storage: str = "mcap") -> int:
+    """An offline run (columns as in offline.columns) as a rosbag2 directory; messages written.
+
+    storage: "mcap" (rosbag2's default since Iron) or "sqlite3" (a .db3, as older `ros2 bag` wrote).
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
+
+    plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+    if storage not in plugins:
+        raise ValueError(f"storage: must be one of {', '.join(plugins)}, got {storage!r}")
 
     ts = _typestore()
     T = ts.types
     N = len(joint_names)
     c = {name: k for k, name in enumerate(cols)}
     written = 0
-    with Writer(Path(path), version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    with Writer(Path(path), version=9, storage_plugin=plugins[storage]) as w:
         conns = {topic: w.add_connection(topic, typ, typestore=ts) for topic, typ in recorded_topics(link_names).items()}
         for r in data:
             stamp, ns = _stamp(ts, r[c["t"]])
@@ -189,8 +196,8 @@ def _bag_path(path: str) -> Path | None:
     p = Path(path)
     if p.suffix == ".csv":
         return None
-    if p.suffix == ".mcap" and p.is_file() and (p.parent / "metadata.yaml").exists():
-        return p.parent
+    if p.suffix in (".mcap", ".db3") and p.is_file() and (p.parent / "metadata.yaml").exists():
+        return p.parent  # a bag's storage file names its directory
     if p.suffix == ".mcap" and not p.exists() and (p.with_suffix("") / "metadata.yaml").exists():
         return p.with_suffix("")  # `offline --out run.mcap` wrote the bag directory run/: the name given there
     return p
@@ -203,6 +210,6 @@ def read_csv(path: str) -> tuple[list[str], np.ndarray]:
 
 
 def read_run(path: str) -> tuple[list[str], np.ndarray]:
-    """A CSV file, or a rosbag2 directory / .mcap file (its directory), as (columns, data)."""
+    """A CSV file, or a rosbag2 directory / its .mcap or .db3 file, as (columns, data)."""
     p = _bag_path(path)
     return read_csv(path) if p is None else read_bag(str(p))

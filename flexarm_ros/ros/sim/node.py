@@ -45,7 +45,7 @@ import numpy as np
 from ...core import kernel
 from ...core.chain import ChainModel
 from ...core.config import ConfigError, default_link
-from ...core.simulator import ERROR, INFO, WARN, CommandRefused, Simulator
+from ...core.simulator import ERROR, WARN, CommandRefused, Simulator
 from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
 from ..description import ArmDescription
