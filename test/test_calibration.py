@@ -295,13 +295,13 @@ def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
     assert (tmp_path / "own_fit" / "fit.png").stat().st_size > 10_000
 
 
-def rig_check(preset: str) -> dict:
+def rig_replay(preset: str):
     """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR and
-    logger filters, as config/identify_quanser_2dsfl.yaml sets them: {(channel, stage): (RMS error, relative)}."""
+    logger filters, as config/identify_quanser_2dsfl.yaml sets them: (Problem, simulated channels)."""
     import yaml
 
     from conftest import ROOT
-    from flexarm_ros.calibration.identify import Problem, score
+    from flexarm_ros.calibration.identify import Problem
     from flexarm_ros.calibration.recording import load
     from flexarm_ros.control.quanser_lqr import QuanserLQR
     from flexarm_ros.core.config import parameters_from_yaml
@@ -313,7 +313,15 @@ def rig_check(preset: str) -> dict:
     prob = Problem(parameters_from_yaml(str(ROOT / "config" / preset)), [], rec, [(51.0, 102.17)],
                    controller=QuanserLQR, filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]),
                    dt=job["dt"])
-    return {(r[1], r[2] + 1): (r[4], r[5]) for r in score(prob, prob.simulate()).rows}
+    return prob, prob.simulate()
+
+
+def rig_check(preset: str) -> dict:
+    """rig_replay's RMS errors: {(channel, stage): (RMS error, relative)}."""
+    from flexarm_ros.calibration.identify import score
+
+    prob, sim = rig_replay(preset)
+    return {(r[1], r[2] + 1): (r[4], r[5]) for r in score(prob, sim).rows}
 
 
 def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
@@ -340,6 +348,27 @@ def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
         assert f"→ {hub:.3f}°" in text and f"→ {defl:.1f} %" in text, (stage, hub, defl)
         hub, defl = degrees(sheet[("theta", stage)][0]), 100 * sheet[("gauge_angle", stage)][1]
         assert f"hub RMS {hub:.3f}° →" in text and f"deflection RMS {defl:.1f} % →" in text, (stage, hub, defl)
+
+
+def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
+    """The held-out half's ringing (report.ringing_rows: the damped-sinusoid estimator on every window after a
+    stage-2 step) for the rig, the data-sheet preset and the calibrated one, as docs/lab_arms.md's table gives
+    it; and what that table says of it: the calibrated model rings closer to the rig than the data sheet in
+    frequency (stage 2's gauge) but is damped several times more than the rig."""
+    from conftest import ROOT
+    from flexarm_ros.calibration.report import ringing_rows
+
+    prob, sheet = rig_replay("quanser_2dof_serial_flexible_link_datasheet.yaml")
+    _, cal = rig_replay("quanser_2dof_serial_flexible_link.yaml")
+    rows = [r for r in ringing_rows(prob, sheet, cal, [(51.0, 102.17)]) if r["steps_of"] == 2]
+    assert [r["gauge"] for r in rows] == [1, 2] and all(r["count"] == 10 for r in rows)
+    text = (ROOT / "docs" / "lab_arms.md").read_text()
+    for r in rows:
+        cells = " | ".join(f"{r[k][0]:.3f} Hz, ζ {r[k][1]:.3f}" for k in ("measured", "before", "after"))
+        assert f"| stage {r['gauge']} gauge | {cells} |" in text, cells
+        assert r["after"][1] > 2 * r["measured"][1]  # the calibrated model's ringing is far too damped
+    stage2 = rows[1]
+    assert abs(stage2["after"][0] - stage2["measured"][0]) < abs(stage2["before"][0] - stage2["measured"][0])
 
 
 def test_a_recording_reads_the_same_from_csv_mcap_and_sqlite3(tmp_path):
@@ -371,3 +400,56 @@ def test_a_recording_reads_the_same_from_csv_mcap_and_sqlite3(tmp_path):
         np.testing.assert_allclose(bag.channels[name], ref.channels[name], rtol=1e-9, atol=1e-12, err_msg=name)
     with pytest.raises(ValueError, match="storage: must be one of mcap, sqlite3"):
         run_data.write_bag(str(tmp_path / "x"), cols, data, storage="db3", **names)
+
+
+def test_the_ringing_estimator_recovers_a_damped_sinusoid_on_a_settling_signal():
+    """A closed form: y = c + e·exp(−λt) + A·exp(−ζω_n t)·cos(ω_d t + φ), with white noise of 2 % of A;
+    the fit returns f_d and ζ to 1 % and 0.003 (noise-free: 1e-6)."""
+    from flexarm_ros.calibration.ringing import damped_sinusoid
+
+    f_n, zeta = 1.98, 0.045
+    w_n = 2 * np.pi * f_n
+    w_d = w_n * np.sqrt(1 - zeta ** 2)
+    t = np.arange(0, 2.0, 0.002) + 61.0
+    tau = t - t[0]
+    y = 0.43 + 0.004 * np.exp(-5.0 * tau) + 0.003 * np.exp(-zeta * w_n * tau) * np.cos(w_d * tau + 0.7)
+    exact = damped_sinusoid(t, y)
+    assert abs(exact.frequency - w_d / (2 * np.pi)) < 1e-6 and abs(exact.zeta - zeta) < 1e-6
+    assert abs(exact.amplitude - 0.003) < 1e-7 and exact.residual < 1e-6 and exact.t0 == t[0]
+    noisy = damped_sinusoid(t, y + np.random.default_rng(5).normal(0, 0.02 * 0.003, t.size))
+    assert abs(noisy.frequency / (w_d / (2 * np.pi)) - 1) < 0.01 and abs(noisy.zeta - zeta) < 0.003
+    with pytest.raises(ValueError, match="t, y: need two equal 1-D arrays"):
+        damped_sinusoid(t[:10], y[:10])
+
+
+def test_step_windows_run_from_a_step_s_end_to_the_next_move():
+    from flexarm_ros.calibration.ringing import step_windows
+
+    t = np.arange(0, 20.0, 0.01)
+    ramp = lambda t0: np.clip((t - t0) / 0.5, 0, 1)  # noqa: E731 - a 0.5 s ramp from t0
+    sp = np.column_stack([ramp(2.0) - ramp(12.0), 0.2 * (ramp(5.0) - ramp(15.0))])
+    got = step_windows(t, sp, 1, delay=0.2)
+    # joint 2's steps end at 5.5 and 15.5; joint 1 moves again at 12.0, and nothing moves after 15.5
+    assert [(round(a, 6), round(b, 6)) for a, b in got] == [(5.7, 12.0), (15.7, 19.99)]
+    assert [(round(a, 6), round(b, 6)) for a, b in step_windows(t, sp, 0, delay=0.2)] == [(2.7, 5.0), (12.7, 15.0)]
+    with pytest.raises(ValueError, match="column: the set-point has 2 columns, got 2"):
+        step_windows(t, sp, 2)
+
+
+def test_the_estimator_reads_the_real_rig_s_ringing_as_its_data_readme_states():
+    """test/data/quanser_2dsfl/README.md (damped-sinusoid fits after stage-2 steps of this run and its siblings):
+    1.965 Hz (1.95–1.99), ζ ≈ 0.039 (stage 1) and 1.994 Hz, ζ ≈ 0.032 (stage 2). Ours, on the held-out half's
+    ten windows: within that frequency range (stage 2: ±1.5 %) and ζ within 0.015 (friction makes ζ depend on
+    the window, so two estimators agree only so far)."""
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.calibration.ringing import ringing_after_steps, summary
+
+    from conftest import ROOT
+    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
+               {"theta": ["X1[:,0]", "X2[:,0]"], "gauge_angle": ["X1[:,1]", "X2[:,1]"], "setpoint": ["r1", "r2"]})
+    g, sp = rec.channels["gauge_angle"], rec.channels["setpoint"]
+    f1, z1, n1 = summary(ringing_after_steps(rec.t, g[:, 0], sp, 1, within=(51.0, 102.17)))
+    f2, z2, n2 = summary(ringing_after_steps(rec.t, g[:, 1], sp, 1, within=(51.0, 102.17)))
+    assert n1 == n2 == 10
+    assert 1.95 <= f1 <= 1.99 and abs(z1 - 0.039) < 0.015, (f1, z1)
+    assert abs(f2 / 1.994 - 1) < 0.015 and abs(z2 - 0.032) < 0.015, (f2, z2)

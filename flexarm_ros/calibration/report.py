@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import ringing
 from .identify import FrequencyFit, Result, flexible_frequencies, score
 
 
@@ -68,16 +69,47 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
                      f"{r0[4] * scale:.4g} → {r1[4] * scale:.4g} {unit} | {100 * r0[5]:.1f} → {100 * r1[5]:.1f} % |")
     lines += ["", "## First flexible modes, Hz", "",
               f"- joints held: {_fmt(held0)} → {_fmt(held1)}", f"- joints free: {_fmt(free0)} → {_fmt(free1)}"]
+    rings = ringing_rows(p0, sim0, sim1, windows)
+    if rings:
+        lines += ["", "## Ringing after set-point steps (calibration/ringing.py: a damped sinusoid per window, medians)",
+                  "", "| window | steps of | gauge | windows | measured f_d Hz, ζ | before | after |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in rings:
+            lines.append(f"| {r['window'][0]:g}–{r['window'][1]:g} s | setpoint {r['steps_of']} | {r['gauge']} | "
+                         f"{r['count']} | " + " | ".join(f"{r[k][0]:.4g}, {r[k][1]:.3f}"
+                                                        for k in ("measured", "before", "after")) + " |")
     text = "\n".join(lines) + "\n"
     (out_dir / "report.md").write_text(text, encoding="utf-8")
     _figure(p0, sim0, sim1, out_dir / "fit.png", units)
     summary = {"values": res.values, "start": res.start, "stderr": res.stderr, "not_identifiable": weak,
                "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
                "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
-               "modes_free_after": free1}
+               "modes_free_after": free1, "ringing": rings}
     (out_dir / "result.json").write_text(json.dumps(summary, indent=1, default=_jsonable), encoding="utf-8")
     summary["text"] = text
     return summary
+
+
+def ringing_rows(prob, sim0, sim1, windows) -> list[dict]:
+    """Per window, set-point column and gauge: the median (f_d Hz, ζ) of the measured, before and after
+    ringing after that column's steps; none without a gauge channel or a stepping set-point."""
+    rec = prob.recording
+    if "gauge_angle" not in prob.compare or "setpoint" not in rec.channels:
+        return []
+    t = rec.t[prob.k0:prob.k1]
+    sp = rec.need("setpoint")[prob.k0:prob.k1]
+    measured = rec.need("gauge_angle")[prob.k0:prob.k1]
+    rows = []
+    for w in windows:
+        for c in range(sp.shape[1]):
+            for j in range(measured.shape[1]):
+                got = {k: ringing.summary(ringing.ringing_after_steps(t, y[:, j], sp, c, within=tuple(w)))
+                       for k, y in (("measured", measured), ("before", sim0["gauge_angle"]),
+                                    ("after", sim1["gauge_angle"]))}
+                if got["measured"][2]:
+                    rows.append({"window": list(w), "steps_of": c + 1, "gauge": j + 1, "count": got["measured"][2],
+                                 **{k: list(v[:2]) for k, v in got.items()}})
+    return rows
 
 
 def _fmt(fs) -> str:

@@ -637,6 +637,39 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     return OK if converged else UNCONVERGED
 
 
+@njit(**_JIT)
+def advance(f, ic, Q, Qd, Qdd, a, tau, n, out):
+    """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
+
+    Returns (status of the last step taken, steps completed, unconverged steps among them): on a fault
+    the state is the last valid one, `steps completed` < n and the status says which fault. out holds
+    the outputs of the last completed step (output_layout).
+    """
+    N = ic[I_N]
+    cmd = np.zeros((10, N))
+    for j in range(N):
+        cmd[0, j] = tau[j]
+    unconverged = 0
+    for k in range(n):
+        code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
+        if code == UNCONVERGED:
+            unconverged += 1
+        elif code != OK:
+            return code, k, unconverged
+    return OK, n, unconverged
+
+
+@njit(**_JIT)
+def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, status, done, unconverged):
+    """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
+    out (B, output size); per arm status, done (steps completed), unconverged (B,) written."""
+    for b in range(Q.shape[0]):
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b])
+        status[b] = c
+        done[b] = k
+        unconverged[b] = u
+
+
 # ---------------------------------------------------------------- the on-disk cache
 def cache_is_warm() -> bool:
     """True when every kernel function has an entry in numba's on-disk cache (a start then takes ~1 s,
