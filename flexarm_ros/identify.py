@@ -153,7 +153,7 @@ def _filters_of(items) -> dict:
 
 
 def base_configuration(o: dict) -> dict:
-    from .calibration.identify import set_value
+    from .core.named import set_value
     from .runs.offline import default_config
 
     data = parameters_from_yaml(o.get("config") or default_config())

@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import copy
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
 from ..core.chain import ChainModel
-from ..core.config import CHAIN_FIELDS, LINK_FIELDS, chain_from_mapping
+from ..core.config import chain_from_mapping
+from ..core.named import INDEXED, configured, get_value
 from ..core.filters import filtered
 from ..core.parameters import ConfigError
 from . import replay as _replay
@@ -71,89 +71,6 @@ def parse_free(text: str) -> FreeParameter:
     return FreeParameter(name.strip(), low, high)
 
 
-_INDEXED = re.compile(r"^(?P<base>[a-z_]+)\[(?P<k>\d+)\]$")
-
-
-def get_value(data: dict, name: str) -> Any:
-    """The value of parameter `name` in a parameter mapping (see :func:`set_value`), ConfigError if unknown."""
-    holder, key, k = _locate(data, name)
-    value = holder[key] if key in holder else _default(name, key)
-    if k is None:
-        return value
-    value = list(value or ())
-    if k >= len(value):
-        raise ConfigError(f"{name}: {key} has {len(value)} entries, no [{k}]")
-    return value[k]
-
-
-def set_value(data: dict, name: str, value: Any) -> None:
-    """Set `name` (``payload_mass``, ``link1.root_stiffness``, ``link1.damping_ratios[0]``) in a mapping."""
-    holder, key, k = _locate(data, name)
-    if k is None:
-        holder[key] = value
-        return
-    current = list(holder.get(key) or ())
-    if k >= len(current) and key.startswith("actuator."):
-        raise ConfigError(f"{name}: the arm has {len(current)} joints, no [{k}]")
-    if k >= len(current):
-        fill = get_value(data, name.split(".")[0] + ".damping_ratio") if key == "damping_ratios" else 0.0
-        current += [fill] * (k + 1 - len(current))
-    current[k] = value
-    holder[key] = current
-
-
-def _default(name: str, key: str):
-    """The declared default of a parameter the configuration leaves unset."""
-    from ..core.config import ChainParams, LinkParams
-
-    return getattr(LinkParams() if key in LINK_FIELDS else ChainParams(), key)
-
-
-def _locate(data: dict, name: str):
-    links = list(data.get("links", ["link1", "link2"]))
-    head, dot, tail = name.partition(".")
-    if head == "actuator" and dot:  # actuator.<field>[k]: the drives' per-joint values, flat keys
-        from ..core.actuators import ActuatorParams
-        from ..core.config import actuator_values
-
-        m = _INDEXED.match(tail)
-        key, k = (m["base"], int(m["k"])) if m else (tail, None)
-        if key not in ActuatorParams.__dataclass_fields__:
-            raise ConfigError(f"{name}: unknown actuator parameter (known: "
-                              f"{', '.join(ActuatorParams.__dataclass_fields__)})")
-        values = actuator_values(data)
-        n = len(links)
-        current = values.get(key, getattr(ActuatorParams.make(n), key))
-        data.pop("actuator", None)
-        for f, v in values.items():
-            data[f"actuator.{f}"] = list(v) if isinstance(v, (list, tuple)) else [v] * n
-        data[f"actuator.{key}"] = list(current) if isinstance(current, (list, tuple)) else [current] * n
-        if k is None:
-            raise ConfigError(f"{name}: an actuator value is per joint: name one, e.g. {name}[0]")
-        return data, f"actuator.{key}", k
-    if not dot:
-        if name not in CHAIN_FIELDS:
-            raise ConfigError(f"{name}: unknown parameter (arm: {', '.join(CHAIN_FIELDS)}; a link's as "
-                              f"<link>.<field>, links {', '.join(links)})")
-        return data, name, None
-    if head not in links:
-        raise ConfigError(f"{name}: unknown parameter ({head!r} is not one of the links {', '.join(links)})")
-    m = _INDEXED.match(tail)
-    key, k = (m["base"], int(m["k"])) if m else (tail, None)
-    if key not in LINK_FIELDS:
-        raise ConfigError(f"{name}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
-    data[head] = dict(data.get(head) or {})
-    return data[head], key, k
-
-
-def configured(base: dict, values: dict) -> dict:
-    """A copy of the parameter mapping `base` with `values` ({name: value}) set."""
-    data = copy.deepcopy(base)
-    for name, v in values.items():
-        set_value(data, name, v)
-    return data
-
-
 def overlay_of(base: dict, values: dict) -> dict:
     """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link and
     under ``actuator:`` (an indexed name writes its whole list)."""
@@ -161,13 +78,14 @@ def overlay_of(base: dict, values: dict) -> dict:
     params: dict = {}
     for name in values:
         head, dot, tail = name.partition(".")
-        key = _INDEXED.sub(r"\g<base>", tail)
+        key = INDEXED.sub(r"\g<base>", tail)
         if head == "actuator":
             params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
         elif dot:
             params.setdefault(head, {})[key] = fitted[head][key]
         else:
-            params[name] = fitted[name]
+            key = INDEXED.sub(r"\g<base>", name)
+            params[key] = fitted[key]
     return {"/**": {"ros__parameters": params}}
 
 

@@ -85,20 +85,25 @@ def configure(args) -> ChainParams:
 
 
 def default_config() -> str:
-    """The shipped thin_arm.yaml: the source tree's config/, else an install prefix's share/flexarm_ros/config."""
+    """The shipped thin_arm.yaml (see shipped_config)."""
+    return shipped_config("thin_arm.yaml")
+
+
+def shipped_config(name: str) -> str:
+    """A shipped config/ file: the source tree's config/, else an install prefix's share/flexarm_ros/config."""
     here = Path(__file__).resolve().parents[1]
     # source tree, then an install prefix (<prefix>/lib/pythonX.Y/site-packages/flexarm_ros)
-    candidates = [here.parent / "config" / "thin_arm.yaml"]
-    candidates += [p / "share" / "flexarm_ros" / "config" / "thin_arm.yaml" for p in here.parents[2:4]]
+    candidates = [here.parent / "config" / name]
+    candidates += [p / "share" / "flexarm_ros" / "config" / name for p in here.parents[2:4]]
     for c in candidates:
         if c.is_file():
             return str(c)
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        return str(Path(get_package_share_directory("flexarm_ros")) / "config" / "thin_arm.yaml")
+        return str(Path(get_package_share_directory("flexarm_ros")) / "config" / name)
     except Exception:  # noqa: BLE001
-        raise ConfigError("config: no default thin_arm.yaml found; pass --config") from None
+        raise ConfigError(f"config: no shipped {name} found; pass the path of a parameter file") from None
 
 
 def is_thick(chain: ChainParams) -> bool:

@@ -1,0 +1,222 @@
+"""The Gymnasium environments (flexarm_ros.gym): the API contract, seeding, one physics, the task's terms.
+
+Physics: the env's compiled run loop (core.batch.ArmBatch) is the simulator's step — checked against
+core.simulator.Simulator (the node's path) to 1e-12 — and a vector env's arm i is the single env seeded
+s + i, bit for bit. The reward and the ends are checked against their definitions (gym/task.py) on states
+built by hand.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import gymnasium  # a required dependency: missing, the module fails to import and the run fails
+
+import flexarm_ros.gym  # noqa: F401 - registers the environments
+from flexarm_ros.gym.task import ReachTask, at_goal, goal_point, step_reward
+
+from conftest import ROOT
+
+IDS = ("flexarm_ros.gym:FlexArmReach-v0", "flexarm_ros.gym:FlexArmReachReference-v0")
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_both_environments_pass_gymnasium_s_and_stable_baselines3_s_checkers(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gymnasium.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    obs, info = env.reset(seed=3)
+    assert obs.dtype == np.float32 and obs.shape == (10,) and env.action_space.shape == (2,)
+    assert env.action_space.dtype == np.float32 and np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
+    # at rest at the initial positions, the target in the observation's last N entries
+    np.testing.assert_array_equal(obs[:8], 0.0)
+    np.testing.assert_allclose(obs[8:], info["target"], rtol=1e-7)
+    env.close()
+
+
+def test_a_seed_reproduces_an_episode_bit_for_bit_and_all_randomness_is_the_env_s():
+    def episode(seed):
+        env = gymnasium.make(IDS[0])
+        obs, _ = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        out = [obs]
+        for _ in range(40):
+            obs, r, term, trunc, _ = env.step(env.action_space.sample())
+            out.append(np.append(obs, r))
+        return out
+
+    a, b, c = episode(11), episode(11), episode(12)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+    assert not np.array_equal(a[0], c[0])  # another seed: another target
+    # an unseeded reset continues the env's own stream: a new target, reproducible from the first seed
+    env = gymnasium.make(IDS[0])
+    t1 = env.reset(seed=5)[1]["target"]
+    t2 = env.reset()[1]["target"]
+    env2 = gymnasium.make(IDS[0])
+    env2.reset(seed=5)
+    np.testing.assert_array_equal(env2.reset()[1]["target"], t2)
+    assert not np.array_equal(t1, t2)
+
+
+def test_the_vector_env_is_n_single_envs_to_1e_12_with_next_step_autoreset():
+    n, steps = 3, 330  # past the 3 s (300 steps) truncation: every arm autoresets at least once
+    vec = gymnasium.make_vec(IDS[0], num_envs=n, vectorization_mode="vector_entry_point")
+    singles = [gymnasium.make(IDS[0]) for _ in range(n)]
+    vo, _ = vec.reset(seed=100)
+    so = np.array([s.reset(seed=100 + i)[0] for i, s in enumerate(singles)])
+    np.testing.assert_array_equal(vo, so)
+    rng = np.random.default_rng(0)
+    pending = [False] * n
+    ended = 0
+    for _ in range(steps):
+        act = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        vo, vr, vt, vtr, _ = vec.step(act)
+        for i, s in enumerate(singles):
+            if pending[i]:  # Gymnasium's next-step autoreset: this step is the reset
+                o, _ = s.reset()
+                r, t, tr = 0.0, False, False
+            else:
+                o, r, t, tr, _ = s.step(act[i])
+            pending[i] = t or tr
+            ended += pending[i]
+            np.testing.assert_allclose(vo[i], o, rtol=0, atol=1e-12)
+            assert abs(vr[i] - r) <= 1e-12 and vt[i] == t and vtr[i] == tr
+    assert ended >= n
+
+
+def test_the_compiled_run_loop_is_the_simulator_s_step():
+    """core.batch.ArmBatch (kernel.advance_many: all arms' steps of a period in one call) against Simulator
+    (the node's per-step path) under the same held torques: to 1e-12; and the numpy path alike."""
+    from flexarm_ros.core.batch import ArmBatch
+    from flexarm_ros.core.chain import ChainModel
+    from flexarm_ros.core.simulator import SimSettings, Simulator
+    from flexarm_ros.gym.env import arm_config
+
+    chain = arm_config(None, None).chain
+    model = ChainModel(chain)
+    taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
+    batch = ArmBatch(model, 2)
+    batch.reset(slice(None), [0.2, -0.4])
+    sims = [Simulator(model, SimSettings(initial_positions=(0.2, -0.4), command_timeout=0.0)) for _ in taus]
+    numpy = ArmBatch(ChainModel(chain, compiled=False), 2)
+    numpy.reset(slice(None), [0.2, -0.4])
+    for period in range(30):
+        batch.advance(taus, 10)
+        numpy.advance(taus, 10)
+        for sim, tau in zip(sims, taus):
+            sim.command_torque(tau)
+            for _ in range(10):
+                assert sim.update()
+    for b, sim in enumerate(sims):
+        np.testing.assert_allclose(batch.Q[b], sim.state.Q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.Qd[b], sim.state.Qd, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.tip_v()[b], sim.outputs.tip_v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.tip_position()[b], sim.outputs.tip_position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(numpy.Q, batch.Q, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(numpy.tip_v(), batch.tip_v(), rtol=0, atol=1e-10)
+    assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > 0.01  # they moved, differently
+
+
+def test_a_fault_terminates_with_a_reward_that_never_pays():
+    """Full effort on the file's own limits (10 / 5 N m) bends a tip past 0.5 L within 0.2 s: the episode
+    terminates, the info names the fault, and the reward is −(time left + the step)·(the largest cost rate)."""
+    env = gymnasium.make(IDS[0], config=str(ROOT / "config" / "deluca_siciliano_two_link.yaml")).unwrapped
+    env.reset(seed=0)
+    for k in range(100):
+        obs, r, term, trunc, info = env.step(np.array([1.0, -1.0], dtype=np.float32))
+        if term:
+            break
+    assert term and not trunc and info["fault"].startswith("divergence at t = ")
+    task, arms = env.task, env.arms
+    worst = task.worst_rate(1.0, 2, 0.5 * 0.5)
+    assert worst == pytest.approx(1.0 * 2 * 1.0 + 100.0 * 2 * 2 * 0.25 ** 2 + 0.01)
+    left = (task.episode_steps - (k + 1)) * task.control_period
+    assert r == pytest.approx(-(left + task.control_period) * worst)
+    assert r < -((task.episode_steps - k - 1) * task.control_period) * 2.0  # worse than the worst distance after
+    assert np.all(np.isfinite(obs)) and arms.faulted[0]
+
+
+def test_reward_and_ends_follow_their_definitions():
+    t = ReachTask()
+    L = np.array([0.5, 0.5])
+    np.testing.assert_allclose(goal_point(L, np.array([[0.0, 0.0], [math.pi / 2, -math.pi / 2]])),
+                               [[1.0, 0.0], [0.5, 0.5]], atol=1e-15)
+    d = np.array([0.02])
+    v, vd, a = np.array([[0.01, -0.002]]), np.array([[0.1, 0.0]]), np.array([[0.5, -1.0]])
+    expect = -0.01 * (1.0 * 0.02 + 100.0 * (0.01 ** 2 + 0.002 ** 2 + (0.05 * 0.1) ** 2) + 0.01 * (0.25 + 1.0) / 2)
+    assert step_reward(t, d, v, vd, a)[0] == pytest.approx(expect, rel=1e-12)
+    ref = ReachTask(reward="reference")
+    assert step_reward(ref, d, v, vd, a)[0] == pytest.approx(-0.02 * 0.01, rel=1e-12)
+    near = np.array([0.005])
+    assert at_goal(ref, near, np.array([[3.0, 3.0]]), v)[0]  # the reference asks no settling
+    assert not at_goal(t, near, np.array([[0.1, 0.0]]), np.array([[1e-4, 0.0]]))[0]  # moving
+    assert not at_goal(t, near, np.array([[0.0, 0.0]]), np.array([[2e-3, 0.0]]))[0]  # ringing
+    assert at_goal(t, near, np.array([[0.01, -0.01]]), np.array([[5e-4, 0.0]]))[0]
+    assert not at_goal(t, np.array([0.011]), np.zeros((1, 2)), np.zeros((1, 2)))[0]
+    assert ReachTask().settle_steps == 3 and ReachTask().episode_steps == 300
+
+
+def test_reaching_and_settling_terminates_the_episode():
+    """Started at its own target (target range a single point: θ* = the initial positions) the arm is at the goal
+    and at rest: three steps of zero torque (30 ms) end the episode; the reference task likewise."""
+    for env_id in IDS:
+        env = gymnasium.make(env_id, target_low=(0.0, 0.0), target_high=(0.0, 0.0))
+        obs, info = env.reset(seed=1)
+        assert info["distance"] == pytest.approx(0.0, abs=1e-12)
+        ends = [env.step(np.zeros(2, dtype=np.float32))[2] for _ in range(3)]
+        assert ends == [False, False, True], env_id
+
+
+def test_bad_input_is_refused_naming_it():
+    env = gymnasium.make(IDS[0]).unwrapped
+    with pytest.raises(RuntimeError, match="step: call reset"):
+        env.step(np.zeros(2, dtype=np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action: need shape \(2,\), got \(3,\)"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match=r"action\[1\]: must be finite, got nan"):
+        env.step(np.array([0.0, np.nan]))
+    obs, *_ = env.step(np.zeros(2, dtype=np.float32))  # it keeps running after a refusal
+    assert np.all(np.isfinite(obs))
+    from flexarm_ros.core.config import ConfigError
+
+    with pytest.raises(ValueError, match="not_a_field: not a task field"):
+        gymnasium.make(IDS[0], not_a_field=1)
+    with pytest.raises(ConfigError, match=r"link1\.damping_ratioo: unknown link parameter"):
+        gymnasium.make(IDS[0], set={"link1.damping_ratioo": 0.1})
+    with pytest.raises(ConfigError, match="effort_limit: the action is scaled to it"):
+        gymnasium.make(IDS[0], set={"effort_limit": [0.0, 0.5]})
+    with pytest.raises(ConfigError, match="control_period: 0.0105 s must be a whole multiple of dt"):
+        gymnasium.make(IDS[0], control_period=0.0105)
+    with pytest.raises(ValueError, match="render_mode: must be one of"):
+        gymnasium.make(IDS[0], render_mode="video")
+
+
+def test_rgb_array_draws_the_bent_arm():
+    env = gymnasium.make(IDS[0], render_mode="rgb_array")
+    env.reset(seed=2)
+    first = env.render()
+    for _ in range(30):
+        env.step(np.array([1.0, -1.0], dtype=np.float32))
+    moved = env.render()
+    assert first.shape == (400, 400, 3) and first.dtype == np.uint8
+    assert np.mean(first != moved) > 1e-3  # the arm moved on the picture
+    env.close()
+
+
+def test_a_drive_model_config_runs_through_the_simulator_with_volts():
+    """A preset with DC motors (the Rotary Flexible Link): the action is volts (± voltage_limit), stepped through
+    Simulator with its drives and encoder — the observation's angle is the encoder's whole counts."""
+    env = gymnasium.make(IDS[0], config=str(ROOT / "config" / "quanser_rotary_flexible_link.yaml"),
+                         target_low=0.5, target_high=0.5).unwrapped
+    assert env.arms.voltage and env.arms.sims is not None
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):
+        obs, r, term, trunc, info = env.step(np.array([0.5], dtype=np.float32))
+    count = 2 * math.pi / 4096
+    assert obs[0] > 0.01 and abs(obs[0] / count - round(obs[0] / count)) < 1e-4
+    assert env.arms.sims[0].state.tau[0] != 0.0
