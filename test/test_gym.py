@@ -89,20 +89,23 @@ def test_the_vector_env_is_n_single_envs_to_1e_12_with_next_step_autoreset():
 
 
 def test_the_compiled_run_loop_is_the_simulator_s_step():
-    """core.batch.ArmBatch (kernel.advance_many: all arms' steps of a period in one call) against Simulator
-    (the node's per-step path) under the same held torques: to 1e-12; and the numpy path alike."""
+    """core.batch.ArmBatch (kernel.advance_many: all arms' steps of a period in one call, the joints' Coulomb
+    friction inside) against Simulator (the node's per-step path, core.actuators' friction) under the same
+    held torques: to 1e-12; the numpy path alike."""
     from flexarm_ros.core.batch import ArmBatch
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.simulator import SimSettings, Simulator
     from flexarm_ros.gym.env import arm_config
 
-    chain = arm_config(None, None).chain
-    model = ChainModel(chain)
+    cfg = arm_config(None, None)
+    assert cfg.actuators is not None and any(cfg.actuators.coulomb_friction)
+    model = ChainModel(cfg.chain)
     taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
-    batch = ArmBatch(model, 2)
+    batch = ArmBatch(model, 2, drives=cfg.actuators)
     batch.reset(slice(None), [0.2, -0.4])
-    sims = [Simulator(model, SimSettings(initial_positions=(0.2, -0.4), command_timeout=0.0)) for _ in taus]
-    numpy = ArmBatch(ChainModel(chain, compiled=False), 2)
+    sims = [Simulator(model, SimSettings(initial_positions=(0.2, -0.4), command_timeout=0.0,
+                                         actuators=cfg.actuators)) for _ in taus]
+    numpy = ArmBatch(ChainModel(cfg.chain, compiled=False), 2, drives=cfg.actuators)
     numpy.reset(slice(None), [0.2, -0.4])
     for period in range(30):
         batch.advance(taus, 10)
@@ -119,6 +122,41 @@ def test_the_compiled_run_loop_is_the_simulator_s_step():
     np.testing.assert_allclose(numpy.Q, batch.Q, rtol=0, atol=1e-10)
     np.testing.assert_allclose(numpy.tip_v(), batch.tip_v(), rtol=0, atol=1e-10)
     assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > 0.01  # they moved, differently
+    # without the friction the run differs: the friction acted
+    plain = ArmBatch(model, 2)
+    plain.reset(slice(None), [0.2, -0.4])
+    for _ in range(30):
+        plain.advance(taus, 10)
+    assert np.max(np.abs(plain.Q[:, :2] - batch.Q[:, :2])) > 1e-4
+
+
+def test_the_compiled_env_is_the_simulator_env_with_its_encoders():
+    """The same episodes through the compiled loop and through Simulator (its SensorSuite reading the encoder
+    counts, its drives the friction): observations and rewards to 1e-12."""
+    from flexarm_ros.gym.arms import ReachArms
+    from flexarm_ros.gym.env import arm_config
+
+    cfg = arm_config(None, None)
+    fast, slow = ReachArms(cfg, ReachTask(), 2), ReachArms(cfg, ReachTask(), 2, compiled=False)
+    assert fast.sims is None and slow.sims is not None
+    for arms in (fast, slow):
+        for i in range(2):
+            arms.seed(i, 40 + i)
+            arms.reset(i)
+    rng = np.random.default_rng(1)
+    count = 2 * np.pi / np.array([409600.0, 204800.0])
+    for _ in range(60):
+        act = rng.uniform(-0.3, 0.3, (2, 2))
+        got = []
+        for arms in (fast, slow):
+            arms.act(act)
+            obs = arms.observe()
+            got.append((arms.observation(obs), arms.outcome(obs)[0]))
+        np.testing.assert_allclose(got[0][0], got[1][0], rtol=0, atol=1e-6)  # float32 observations
+        np.testing.assert_allclose(got[0][1], got[1][1], rtol=0, atol=1e-12)
+    theta = fast.observe()["theta"]
+    np.testing.assert_allclose(theta / count, np.round(theta / count), atol=1e-6)  # whole counts
+    np.testing.assert_allclose(fast.observe()["theta"], slow.observe()["theta"], rtol=0, atol=1e-12)
 
 
 def test_a_fault_terminates_with_a_reward_that_never_pays():

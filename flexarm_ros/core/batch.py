@@ -5,12 +5,13 @@ millions of steps (reinforcement learning, Monte-Carlo runs) the loop itself bel
 :meth:`ArmBatch.advance` holds each arm's torques (B, N) for n steps of dt and runs all B × n steps in
 one call to kernel.advance_many (numba, GIL released), or, without the kernel, the same
 generalised-α steps through integrators.GeneralizedAlpha one by one (slow, identical physics to 1e-12).
+The joints' Coulomb friction (actuators.Actuators' law) acts inside the loop; torque sources are otherwise
+ideal (no motor, no lag: those are Simulator's).
 
 State: arrays (B, n_dof) Q, Q̇, Q̈ and the α-method's a, rows = arms, the chain's layout along the
 columns (``ChainModel.layout``: joint angles θ first, then each link's modal coordinates q).
 Outputs of each arm's last completed step: :attr:`out` (B, kernel.output_layout size), read through
-:meth:`tip_v`, :meth:`tip_position`. Ideal torque sources and exact readings only: drive and sensor
-models live in Simulator (its per-step Python is what they need).
+:meth:`tip_v`, :meth:`tip_position`. Exact readings: sensor models live in Simulator.
 
 An arm that faults (non-finite state or a tip past divergence_limit·L) keeps its last valid state;
 its :attr:`status` says which fault, :attr:`done` how many steps it completed.
@@ -30,12 +31,12 @@ STATUS_TEXT = {kernel.OK: "ok", kernel.UNCONVERGED: "ok", kernel.NONFINITE: "non
 class ArmBatch:
     """B copies of `model` (constant) with their own mutable states, stepped by :meth:`advance`.
 
-    dt s, rho_inf, max_iterations, divergence_limit as integrators.GeneralizedAlpha; `compiled` None:
-    the kernel when the model is compiled.
+    dt s, rho_inf, max_iterations, divergence_limit as integrators.GeneralizedAlpha; drives: the joints'
+    ActuatorParams with Coulomb friction only (None: none); the kernel when the model is compiled.
     """
 
     def __init__(self, model: ChainModel, B: int, dt: float = 0.001, rho_inf: float = 0.8,
-                 max_iterations: int = 4, divergence_limit: float = 0.5):
+                 max_iterations: int = 4, divergence_limit: float = 0.5, drives=None):
         if int(B) < 1:
             raise ValueError(f"B: need at least one arm, got {B!r}")
         self.model = model
@@ -55,6 +56,16 @@ class ArmBatch:
         self.done = np.zeros(self.B, dtype=np.int64)
         self.unconverged = np.zeros(self.B, dtype=np.int64)
         self.compiled = self.stepper.packed is not None
+        self.drives = None
+        self.tau_c, self.omega_s = np.zeros(self.N), np.ones(self.N)
+        if drives is not None and drives.active:
+            if drives.motors().any() or any(drives.torque_bandwidth):
+                raise ValueError("drives: ArmBatch steps torque sources with Coulomb friction only; a motor or a "
+                                 "torque lag needs core.simulator.Simulator")
+            from .simulator import drives_for
+
+            self.drives = drives_for(model, drives, self.dt)
+            self.tau_c, self.omega_s = self.drives.tau_c.copy(), self.drives.omega_s.copy()
 
     def reset(self, index, theta0: np.ndarray) -> None:
         """Arms `index` (an int, a slice or an index array) at rest at joint angles theta0 (N,) or (k, N) rad,
@@ -87,6 +98,11 @@ class ArmBatch:
         :attr:`done` its completed steps, :attr:`t` its time.
         """
         tau = np.ascontiguousarray(tau, dtype=float).reshape(self.B, self.N)
+        if active is None and self.compiled:
+            kernel.advance_many(self.stepper.packed.f, self.stepper.packed.i, self.Q, self.Qd, self.Qdd, self.a, tau,
+                                int(n), self.out, self.tau_c, self.omega_s, self.status, self.done, self.unconverged)
+            self.t += self.done * self.dt
+            return
         rows = np.arange(self.B) if active is None else np.flatnonzero(active)
         if not rows.size:
             return
@@ -94,13 +110,14 @@ class ArmBatch:
             if rows.size == self.B:
                 f, ic = self.stepper.packed.f, self.stepper.packed.i
                 kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out,
-                                    self.status, self.done, self.unconverged)
+                                    self.tau_c, self.omega_s, self.status, self.done, self.unconverged)
             else:  # a subset: step it in contiguous copies, then put them back
                 Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a,
                                                                                self.out))
                 status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
                 kernel.advance_many(self.stepper.packed.f, self.stepper.packed.i, Q, Qd, Qdd, a,
-                                    np.ascontiguousarray(tau[rows]), int(n), out, status, done, unc)
+                                    np.ascontiguousarray(tau[rows]), int(n), out, self.tau_c, self.omega_s, status,
+                                    done, unc)
                 self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
                 self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
         else:
@@ -117,7 +134,7 @@ class ArmBatch:
         before = self.stepper.unconverged_steps
         for _ in range(n):
             try:
-                self.stepper.step(st, tau=tau)
+                self.stepper.step(st, tau=tau if self.drives is None else tau + self.drives.friction(st.Qd[:self.N]))
             except SimulationFault as exc:
                 self.status[b] = kernel.DIVERGED if exc.kind == "divergence" else kernel.NONFINITE
                 break

@@ -638,19 +638,25 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
 
 
 @njit(**_JIT)
-def advance(f, ic, Q, Qd, Qdd, a, tau, n, out):
+def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s):
     """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
 
-    Returns (status of the last step taken, steps completed, unconverged steps among them): on a fault
-    the state is the last valid one, `steps completed` < n and the status says which fault. out holds
-    the outputs of the last completed step (output_layout).
+    Each step adds the joints' Coulomb friction −τ_c sat(θ̇/ω_s) at the step's start (actuators.Actuators'
+    law: tau_c, omega_s (N,); τ_c = 0: none). Returns (status of the last step taken, steps completed,
+    unconverged steps among them): on a fault the state is the last valid one, `steps completed` < n and
+    the status says which fault. out holds the outputs of the last completed step (output_layout).
     """
     N = ic[I_N]
     cmd = np.zeros((10, N))
-    for j in range(N):
-        cmd[0, j] = tau[j]
     unconverged = 0
     for k in range(n):
+        for j in range(N):
+            s = Qd[j] / omega_s[j]
+            if s > 1.0:
+                s = 1.0
+            elif s < -1.0:
+                s = -1.0
+            cmd[0, j] = tau[j] - tau_c[j] * s
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
         if code == UNCONVERGED:
             unconverged += 1
@@ -660,11 +666,11 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out):
 
 
 @njit(**_JIT)
-def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, status, done, unconverged):
+def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, status, done, unconverged):
     """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
-    out (B, output size); per arm status, done (steps completed), unconverged (B,) written."""
+    out (B, output size), tau_c, omega_s (N,); per arm status, done (steps completed), unconverged (B,)."""
     for b in range(Q.shape[0]):
-        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b])
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s)
         status[b] = c
         done[b] = k
         unconverged[b] = u

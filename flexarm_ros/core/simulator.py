@@ -94,6 +94,13 @@ class Status:
     events: list = field(default_factory=list)  #: (level, text) to report once, drained by the node
 
 
+def drives_for(model: ChainModel, params: ActuatorParams, dt: float) -> Actuators:
+    """The joints' drives of `model` stepped every dt s (the Coulomb law's linear zone sized by each joint's
+    effective inertia at rest: 1/(M⁻¹)_jj, every other coordinate free)."""
+    M0 = model.mass_matrix(np.zeros(model.n_dof))
+    return Actuators(params, dt, 1.0 / np.diag(np.linalg.inv(M0))[:model.layout.n_joints])
+
+
 class Simulator:
     def __init__(self, model: ChainModel, settings: SimSettings):
         self.model = model
@@ -120,11 +127,8 @@ class Simulator:
         self.kd = np.asarray(settings.kd or (meta(SimSettings, "kd").per_joint,) * N, dtype=float)
         self.set_effort_limit(settings.effort_limit)
         act = settings.actuators
-        if act is not None and act.active:
-            M0 = model.mass_matrix(np.zeros(model.n_dof))
-            self.actuators: Actuators | None = Actuators(act, settings.dt, 1.0 / np.diag(np.linalg.inv(M0))[:N])
-        else:
-            self.actuators = None
+        self.actuators: Actuators | None = drives_for(model, act, settings.dt) if act is not None and act.active \
+            else None
         self.sensors = (SensorSuite(settings.sensors, N, settings.dt, settings.sensor_every, settings.seed)
                         if any(p.active for p in settings.sensors.values()) else None)
         self.disturbance = [(float(a), float(b), np.asarray(tau, dtype=float)) for a, b, tau in settings.disturbance]

@@ -6,10 +6,12 @@ arm: a ∈ [−1, 1]^N, scaled to the joints' effort_limit (N m), or on an arm w
 motor to its voltage_limit (V).
 
 Two ways to step, one physics (test_gym.py checks them against each other and against Simulator):
-- ideal torque drives and exact readings: core.batch.ArmBatch, every arm's control period in one
-  compiled call;
-- drive or sensor models in the configuration: one core.simulator.Simulator per arm (the Python per
-  step they need), its sensors sampled every step and read at the end of the period.
+- torque drives with at most Coulomb friction, readings exact or encoder counts only:
+  core.batch.ArmBatch, every arm's control period in one compiled call (the counts applied to θ as
+  core.sensors does: round(θ/q)·q, q = 2π/counts_per_revolution);
+- any other drive or sensor model (a motor, a lag, noise, latency, a filter): one
+  core.simulator.Simulator per arm (the Python per step they need), its sensors sampled every step
+  and read at the end of the period.
 
 Randomness: each arm draws its targets from its own generator (gymnasium's seeding.np_random), so an
 arm of a vector env seeded s + i is the single env seeded s + i, bit for bit.
@@ -74,6 +76,18 @@ def load_config(path: str, values: dict | None = None) -> ArmConfig:
                      seed=int(data.get("seed", 0)))
 
 
+def _encoder_only(sensors: dict, n_joints: int) -> np.ndarray | None:
+    """The joints' counts per revolution (N,) when the only sensor model is joint_position's encoder counts
+    (no noise, latency or filter: a pure function of θ at the period's end), else None."""
+    if not sensors:
+        return np.zeros(n_joints)
+    p = sensors.get("joint_position")
+    if set(sensors) != {"joint_position"} or p.type != "none" or p.latency_steps or any(p.lowpass_hz) \
+            or p.derivative_of_position:
+        return None
+    return np.asarray(p.counts_per_revolution, dtype=float)
+
+
 def _seeded(seed):
     from gymnasium.utils import seeding
 
@@ -81,9 +95,10 @@ def _seeded(seed):
 
 
 class ReachArms:
-    """B arms of one configuration, each in its own episode of `task`."""
+    """B arms of one configuration, each in its own episode of `task`; compiled None: the compiled loop
+    where the models allow it, False: Simulator whatever they are (for comparisons)."""
 
-    def __init__(self, config: ArmConfig, task: ReachTask, B: int):
+    def __init__(self, config: ArmConfig, task: ReachTask, B: int, compiled: bool | None = None):
         self.config, self.task, self.B = config, task, int(B)
         self.model = ChainModel(config.chain)
         N = self.N = self.model.layout.n_joints
@@ -104,7 +119,9 @@ class ReachArms:
             if not np.all(self.scale > 0):
                 raise ConfigError(f"effort_limit: the action is scaled to it; set one > 0 per joint, got "
                                   f"{list(self.scale)}")
-        self.simulated = drives is not None or bool(config.sensors)
+        self.counts = _encoder_only(config.sensors, N)
+        friction_only = drives is None or not (drives.motors().any() or any(drives.torque_bandwidth))
+        self.simulated = not friction_only or self.counts is None or compiled is False
         if self.simulated:
             settings = SimSettings(dt=config.dt, rho_inf=config.rho_inf, max_iterations=config.max_iterations,
                                    initial_positions=tuple(config.initial_positions), command_timeout=0.0,
@@ -116,7 +133,9 @@ class ReachArms:
         else:
             self.sims = None
             self.batch = ArmBatch(self.model, self.B, config.dt, config.rho_inf, config.max_iterations,
-                                  config.divergence_limit)
+                                  config.divergence_limit, drives=drives)
+            q = np.where(self.counts > 0, 2 * np.pi / np.where(self.counts > 0, self.counts, 1.0), 1.0)
+            self._count = q if self.counts.any() else None
         self.rngs = [_seeded(None) for _ in range(self.B)]
         self.target = np.zeros((self.B, N))
         self.goal = np.zeros((self.B, 2))
@@ -147,22 +166,25 @@ class ReachArms:
     def act(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
         """Apply action (B, N) in [−1, 1] for one control period to the arms `active` (B,) (default all)."""
         a = np.asarray(action, dtype=float).reshape(self.B, self.N)
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             bad = np.argwhere(~np.isfinite(a))[0]
             raise ValueError(f"action[{bad[-1]}]: must be finite, got {float(a[tuple(bad)])!r}")
-        u = np.clip(a, -1.0, 1.0) * self.scale
-        rows = np.arange(self.B) if active is None else np.flatnonzero(active)
+        self.applied = a.clip(-1.0, 1.0)  #: the action of the period, clipped to [−1, 1] (the reward's)
+        u = self.applied * self.scale
         if self.sims is None:
             mask = None if active is None else np.asarray(active, dtype=bool)
             self.batch.advance(u, self.substeps, mask)
-            bad = rows[(self.batch.status[rows] == kernel.NONFINITE) | (self.batch.status[rows] == kernel.DIVERGED)]
-            for b in bad:
+            status = self.batch.status
+            faulted = status >= kernel.NONFINITE
+            if mask is not None:
+                faulted &= mask
+            for b in np.flatnonzero(faulted) if faulted.any() else ():
                 self.faulted[b] = True
                 t = self.batch.t[b] + self.config.dt
                 self.fault_text[b] = (f"{'divergence' if self.batch.status[b] == kernel.DIVERGED else 'non-finite state'}"
                                       f" at t = {t:.6g} s")
         else:
-            for b in rows:
+            for b in np.arange(self.B) if active is None else np.flatnonzero(active):
                 sim = self.sims[b]
                 (sim.command_voltage if self.voltage else sim.command_torque)(u[b])
                 for _ in range(self.substeps):
@@ -170,14 +192,21 @@ class ReachArms:
                         self.faulted[b] = True
                         self.fault_text[b] = sim.status.fault
                         break
-        self.steps[rows] += 1
+        if active is None:
+            self.steps += 1
+        else:
+            self.steps[np.asarray(active, dtype=bool)] += 1
 
     def observe(self) -> dict:
         """Per arm (B, N) arrays: theta, theta_dot, tip_v, tip_v_rate (the readings where a sensor model is
         on, else exact), and (B, 2) tip_position (exact: the reward's)."""
         if self.sims is None:
             b = self.batch
-            return {"theta": b.Q[:, :self.N], "theta_dot": b.Qd[:, :self.N], "tip_v": b.tip_v(),
+            theta = b.Q[:, :self.N]
+            if self._count is not None:
+                q = self._count
+                theta = np.where(self.counts > 0, np.round(theta / q) * q, theta)
+            return {"theta": theta, "theta_dot": b.Qd[:, :self.N], "tip_v": b.tip_v(),
                     "tip_v_rate": b.tip_v_rate(), "tip_position": b.tip_position()}
         rows = {k: [] for k in ("theta", "theta_dot", "tip_v", "tip_v_rate", "tip_position")}
         rates = self.model.tip_deflection_rows
@@ -196,16 +225,17 @@ class ReachArms:
         return np.concatenate([obs["theta"], obs["theta_dot"], obs["tip_v"], obs["tip_v_rate"], self.target],
                               axis=1).astype(np.float32)
 
-    def outcome(self, obs: dict, action: np.ndarray):
-        """(reward, terminated, truncated) (B,) of the period just stepped, and the distance (B,) m."""
+    def outcome(self, obs: dict):
+        """(reward, terminated, truncated) (B,) of the period just stepped (act's action), and the distance (B,) m."""
         task = self.task
-        distance = np.linalg.norm(obs["tip_position"] - self.goal, axis=1)
-        a = np.clip(np.asarray(action, dtype=float).reshape(self.B, self.N), -1.0, 1.0)
-        reward = step_reward(task, distance, obs["tip_v"], obs["tip_v_rate"], a)
+        gap = obs["tip_position"] - self.goal
+        distance = np.sqrt((gap * gap).sum(axis=1))
+        reward = step_reward(task, distance, obs["tip_v"], obs["tip_v_rate"], self.applied)
         ok = at_goal(task, distance, obs["theta_dot"], obs["tip_v"])
         self.at_goal_for = np.where(ok, self.at_goal_for + 1, 0)
         terminated = (self.at_goal_for >= task.settle_steps) | self.faulted
         left = np.maximum(task.episode_steps - self.steps, 0) * task.control_period
-        reward = np.where(self.faulted, -left * self.worst - task.control_period * self.worst, reward)
+        if self.faulted.any():
+            reward = np.where(self.faulted, -left * self.worst - task.control_period * self.worst, reward)
         truncated = ~terminated & (self.steps >= task.episode_steps)
         return reward, terminated, truncated, distance

@@ -1,8 +1,8 @@
 """FlexArmReach: the reach task (gym/task.py) on one flexible arm, as a Gymnasium environment.
 
     import gymnasium as gym
-    env = gym.make("flexarm_ros.gym:FlexArmReach-v0")                 # the De Luca–Siciliano arm
-    env = gym.make("flexarm_ros.gym:FlexArmReach-v0", config="config/quanser_2dof_serial_flexible_link.yaml")
+    env = gym.make("flexarm_ros.gym:FlexArmReach-v0")                 # the Quanser 2-DOF Serial Flexible Link
+    env = gym.make("flexarm_ros.gym:FlexArmReach-v0", config="config/deluca_siciliano_two_link.yaml")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
@@ -10,17 +10,15 @@ Spaces (N joints): action Box(−1, 1, (N,), float32), scaled to effort_limit (N
 motor at every joint); observation Box(−inf, inf, (5N,), float32) = [θ, θ̇, v(L), v̇(L), θ*] (gym/arms.py).
 One step is one control period (task.control_period, default 10 ms) of the simulator's dt steps.
 
-Default arm: config/deluca_siciliano_two_link.yaml — two 0.5 m links, a standard test arm of the
-flexible-manipulator literature, first modes at 0.4–2.7 Hz (well resolved by a 10 ms period), ideal
-drives (so one compiled call steps a period), and small enough that a policy learns to reach in
-minutes; the paper's thin arm (8 m links, a 15 s manoeuvre) is too slow for that. Two values differ
-from the file, set here (DEFAULT_SET) and only when no `config` is given:
-- damping_ratio 0.02 on both links: the paper's arm is undamped, and with no damping a random policy
-  rings its links past the divergence limit (19 of 64 arms within 3 s at ±1/±0.5 N m); 2 % is an
-  aluminium strip's order;
-- effort_limit [1.0, 0.5] N m: the file's 10 / 5 N m bends a tip past 0.5 L within 0.18 s at full
-  torque — a fault that is the physics, not the step (0.182, 0.181, 0.178 s at dt = 1, 0.2, 0.05 ms);
-  at ±1/±0.5 N m no random policy faults (64 arms × 3 s) and a 1 rad reach still takes under a second.
+Default arm: config/quanser_2dof_serial_flexible_link.yaml — a real lab arm (two 0.2 m steel links,
+a heavy elbow stage, harmonic drives), calibrated against a real rig's run (docs/lab_arms.md), first
+modes at 1.7–2.3 Hz (well resolved by a 10 ms period), its Coulomb friction and encoders stepped in the
+compiled loop; small enough that a policy learns to reach in minutes. One value is set here
+(DEFAULT_SET, only when no `config` is given): effort_limit [8.39, 1.044] N m, the rig's amplifier
+limits (0.94 A and 1.2 A at 8.925 and 0.87 N m/A; the preset leaves torques unclamped). Two others
+were tried and not taken: the paper's thin arm (8 m links, a 15 s manoeuvre: too slow to learn on),
+and the De Luca–Siciliano arm, whose joint 2 has almost no inertia of its own (the elbow motor's stator
+has none: 6e-6 kg m² with the links free), so that a 10 ms sampled PD rings it unstable.
 """
 from __future__ import annotations
 
@@ -30,11 +28,13 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from ..control.quanser_lqr import CURRENT_LIMIT, TORQUE_PER_AMP
 from .arms import ReachArms, load_config
 from .task import ReachTask
 
-DEFAULT_CONFIG = "deluca_siciliano_two_link.yaml"
-DEFAULT_SET = {"link1.damping_ratio": 0.02, "link2.damping_ratio": 0.02, "effort_limit": [1.0, 0.5]}
+DEFAULT_CONFIG = "quanser_2dof_serial_flexible_link.yaml"
+#: the rig's amplifier limits as joint torques (control.quanser_lqr: current limit × torque per amp)
+DEFAULT_SET = {"effort_limit": [round(i * k, 6) for i, k in zip(CURRENT_LIMIT, TORQUE_PER_AMP)]}
 TASKS = {"shaped": ReachTask(), "reference": ReachTask(reward="reference")}
 
 
@@ -50,7 +50,7 @@ def make_task(task, overrides: dict) -> ReachTask:
 
 
 def arm_config(config: str | None, values: dict | None):
-    """The environments' ArmConfig: `config` (default: the shipped De Luca–Siciliano arm with DEFAULT_SET)
+    """The environments' ArmConfig: `config` (default: the shipped calibrated Quanser arm with DEFAULT_SET)
     with `values` set on it."""
     from ..runs.offline import shipped_config
 
@@ -60,7 +60,7 @@ def arm_config(config: str | None, values: dict | None):
 
 
 class FlexArmReachEnv(gymnasium.Env):
-    """One arm reaching for a seeded target. config: a parameter YAML (default: the De Luca–Siciliano arm);
+    """One arm reaching for a seeded target. config: a parameter YAML (default: the calibrated Quanser arm);
     set: {parameter name: value} on top of it (e.g. {"payload_mass": 0.2, "link1.damping_ratio": 0.01});
     task: "shaped" or "reference" or a ReachTask; any ReachTask field as a keyword overrides it."""
 
@@ -98,7 +98,7 @@ class FlexArmReachEnv(gymnasium.Env):
             raise ValueError(f"action: need shape ({self.arms.N},), got {a.shape}")
         self.arms.act(a[None, :])
         self._obs = self.arms.observe()
-        reward, terminated, truncated, distance = self.arms.outcome(self._obs, a[None, :])
+        reward, terminated, truncated, distance = self.arms.outcome(self._obs)
         if self.render_mode == "human":
             self.render()
         return (self.arms.observation(self._obs)[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]),

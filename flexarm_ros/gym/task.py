@@ -113,15 +113,15 @@ def step_reward(task: ReachTask, distance, tip_v, tip_v_rate, action) -> np.ndar
     dt = task.control_period
     if task.reward == "reference":
         return -distance * dt
-    vib = np.sum(tip_v * tip_v + (TAU_V * tip_v_rate) ** 2, axis=1)
-    return -dt * (task.w_distance * distance + task.w_vibration * vib + task.w_effort * np.mean(action * action,
-                                                                                              axis=1))
+    rate = TAU_V * tip_v_rate
+    vib = (tip_v * tip_v + rate * rate).sum(axis=1)
+    effort = (action * action).sum(axis=1) / action.shape[1]
+    return -dt * (task.w_distance * distance + task.w_vibration * vib + task.w_effort * effort)
 
 
 def at_goal(task: ReachTask, distance, theta_dot, tip_v) -> np.ndarray:
     """(B,) bool: reached (and for the shaped task settled) at this step."""
     ok = distance < task.reach_tolerance
-    if task.reward == "shaped":
-        ok &= np.all(np.abs(theta_dot) < task.settle_rate, axis=1) & np.all(np.abs(tip_v) < task.settle_deflection,
-                                                                           axis=1)
+    if task.reward == "shaped" and ok.any():
+        ok &= (np.abs(theta_dot) < task.settle_rate).all(axis=1) & (np.abs(tip_v) < task.settle_deflection).all(axis=1)
     return ok

@@ -68,7 +68,7 @@ class FlexArmReachVectorEnv(VectorEnv):
             self.arms.reset(i)
         self.arms.act(a, active=~resetting)
         obs = self.arms.observe()
-        reward, terminated, truncated, distance = self.arms.outcome(obs, a)
+        reward, terminated, truncated, distance = self.arms.outcome(obs)
         reward[resetting] = 0.0
         terminated[resetting] = False
         truncated[resetting] = False
