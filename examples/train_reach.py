@@ -9,7 +9,8 @@ Both controllers run the same 20 seeded episodes (targets drawn by the env's own
 (flexarm_ros.runs.metrics: settling time into ±0.05 rad of the target, residual tip deflection after it)
 plus the task's own: the share of episodes that reach and settle (FlexArmReach's termination) and the
 mean return. Writes <out>/summary.json, <out>/reach.png (one episode: both controllers' end-effector
-distance and tip deflections) and the trained policy <out>/ppo_reach.zip.
+distance and tip deflections), the trained policy <out>/ppo_reach.zip and its observation
+normaliser <out>/vecnormalize.pkl.
 
 The PD is the in-process joint PD (flexarm_ros.control.pd.JointPD) at the env's 10 ms period, its torque
 turned into the env's action (÷ the effort limit), with the best gains of a grid (kp 5–20 / 0.5–2 N m/rad,
@@ -56,6 +57,7 @@ def episode(env, policy, seed: int):
     arms = env.unwrapped.arms
     N = arms.N
     obs, info = env.reset(seed=seed)
+    target = info["target"]
     cols = ["t", *[f"theta{i + 1}" for i in range(N)], *[f"tip_v{i + 1}" for i in range(N)],
             *[f"root_moment{i + 1}" for i in range(N)], *[f"tau{i + 1}" for i in range(N)], "distance"]
     rows, ret, reached = [], 0.0, False
@@ -69,7 +71,7 @@ def episode(env, policy, seed: int):
                      *(np.clip(a, -1, 1) * arms.scale), info["distance"]])
         if "fault" in info:
             break
-    return cols, np.array(rows), ret, reached, info["target"]
+    return cols, np.array(rows), ret, reached, target
 
 
 def evaluate(env, policy, seeds) -> tuple[dict, list]:
@@ -92,7 +94,7 @@ def evaluate(env, policy, seeds) -> tuple[dict, list]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--timesteps", type=int, default=400_000, help="PPO training steps (env steps)")
+    p.add_argument("--timesteps", type=int, default=1_000_000, help="PPO training steps (env steps)")
     p.add_argument("--episodes", type=int, default=20, help="evaluation episodes per controller")
     p.add_argument("--envs", type=int, default=8, help="parallel training envs (SB3 DummyVecEnv)")
     p.add_argument("--seed", type=int, default=0)
@@ -101,20 +103,26 @@ def main() -> None:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    venv = make_vec_env(ENV, n_envs=a.envs, seed=a.seed)
-    model = PPO("MlpPolicy", venv, n_steps=512, batch_size=512, gamma=0.99, gae_lambda=0.95, ent_coef=0.0,
-                learning_rate=3e-4, seed=a.seed, verbose=0, device="cpu")
+    # observations span rad, rad/s and mm of deflection: normalised (running mean and spread), as SB3 advises
+    venv = VecNormalize(make_vec_env(ENV, n_envs=a.envs, seed=a.seed), norm_obs=True, norm_reward=True,
+                        gamma=0.99)
+    model = PPO("MlpPolicy", venv, n_steps=512, batch_size=1024, n_epochs=10, gamma=0.99, gae_lambda=0.95,
+                learning_rate=3e-4, seed=a.seed, verbose=0, device="cpu",
+                policy_kwargs={"log_std_init": -1.0})  # start with ±0.37 of full effort, not ±1 (faults)
     model.learn(total_timesteps=a.timesteps, progress_bar=False)
     train_s = time.perf_counter() - t0
     model.save(out / "ppo_reach.zip")
+    venv.save(str(out / "vecnormalize.pkl"))
+    venv.training = False
     env = gymnasium.make(ENV)
     seeds = list(range(1000, 1000 + a.episodes))
-    ppo, ppo_logs = evaluate(env, lambda o: model.predict(o, deterministic=True)[0], seeds)
+    ppo, ppo_logs = evaluate(env, lambda o: model.predict(venv.normalize_obs(o), deterministic=True)[0], seeds)
     pd, pd_logs = evaluate(env, pd_policy(env), seeds)
     summary = {"timesteps": a.timesteps, "train_seconds": round(train_s, 1), "ppo": ppo, "pd": pd}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))

@@ -258,3 +258,20 @@ def test_a_drive_model_config_runs_through_the_simulator_with_volts():
     count = 2 * math.pi / 4096
     assert obs[0] > 0.01 and abs(obs[0] / count - round(obs[0] / count)) < 1e-4
     assert env.arms.sims[0].state.tau[0] != 0.0
+
+
+def test_the_training_example_runs_as_written(tmp_path):
+    """examples/train_reach.py end to end at a smoke size (the learning itself is measured in docs/gym.md):
+    it trains, evaluates both controllers on the same seeded episodes and writes its summary and figure."""
+    import json
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / "train_reach.py"), "--timesteps", "2048",
+                          "--episodes", "2", "--envs", "2", "--out", str(tmp_path)], capture_output=True, text=True,
+                         timeout=600, cwd=ROOT)
+    assert res.returncode == 0, res.stderr[-2000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["timesteps"] == 2048 and summary["ppo"]["episodes"] == summary["pd"]["episodes"] == 2
+    assert -3.0 < summary["pd"]["mean_return"] < 0 and (tmp_path / "reach.png").stat().st_size > 10_000
+    assert (tmp_path / "ppo_reach.zip").is_file() and (tmp_path / "vecnormalize.pkl").is_file()

@@ -136,6 +136,7 @@ class ReachArms:
                                   config.divergence_limit, drives=drives)
             q = np.where(self.counts > 0, 2 * np.pi / np.where(self.counts > 0, self.counts, 1.0), 1.0)
             self._count = q if self.counts.any() else None
+            self._all_counted = bool(np.all(self.counts > 0))
         self.rngs = [_seeded(None) for _ in range(self.B)]
         self.target = np.zeros((self.B, N))
         self.goal = np.zeros((self.B, 2))
@@ -143,6 +144,7 @@ class ReachArms:
         self.at_goal_for = np.zeros(self.B, dtype=np.int64)
         self.faulted = np.zeros(self.B, dtype=bool)
         self.fault_text = [""] * self.B
+        self._episode_steps, self._settle_steps = task.episode_steps, task.settle_steps
         self.worst = task.worst_rate(float(self.lengths.sum()), N, config.divergence_limit * float(self.lengths.max()))
 
     # ------------------------------------------------------------------ episodes
@@ -205,7 +207,8 @@ class ReachArms:
             theta = b.Q[:, :self.N]
             if self._count is not None:
                 q = self._count
-                theta = np.where(self.counts > 0, np.round(theta / q) * q, theta)
+                counted = np.round(theta / q) * q
+                theta = counted if self._all_counted else np.where(self.counts > 0, counted, theta)
             return {"theta": theta, "theta_dot": b.Qd[:, :self.N], "tip_v": b.tip_v(),
                     "tip_v_rate": b.tip_v_rate(), "tip_position": b.tip_position()}
         rows = {k: [] for k in ("theta", "theta_dot", "tip_v", "tip_v_rate", "tip_position")}
@@ -232,10 +235,12 @@ class ReachArms:
         distance = np.sqrt((gap * gap).sum(axis=1))
         reward = step_reward(task, distance, obs["tip_v"], obs["tip_v_rate"], self.applied)
         ok = at_goal(task, distance, obs["theta_dot"], obs["tip_v"])
-        self.at_goal_for = np.where(ok, self.at_goal_for + 1, 0)
-        terminated = (self.at_goal_for >= task.settle_steps) | self.faulted
-        left = np.maximum(task.episode_steps - self.steps, 0) * task.control_period
+        self.at_goal_for += 1
+        self.at_goal_for *= ok
+        terminated = self.at_goal_for >= self._settle_steps
         if self.faulted.any():
-            reward = np.where(self.faulted, -left * self.worst - task.control_period * self.worst, reward)
-        truncated = ~terminated & (self.steps >= task.episode_steps)
+            terminated |= self.faulted
+            left = np.maximum(self._episode_steps - self.steps, 0) * task.control_period
+            reward = np.where(self.faulted, -(left + task.control_period) * self.worst, reward)
+        truncated = ~terminated & (self.steps >= self._episode_steps)
         return reward, terminated, truncated, distance

@@ -87,8 +87,9 @@ class FlexArmReachEnv(gymnasium.Env):
         self._obs = self.arms.observe()
         if self.render_mode == "human":
             self.render()
-        return self.arms.observation(self._obs)[0], self._info(np.linalg.norm(
-            self._obs["tip_position"][0] - self.arms.goal[0]))
+        info = self._info(float(np.linalg.norm(self._obs["tip_position"][0] - self.arms.goal[0])))
+        info.update(target=self.arms.target[0].copy(), goal=self.arms.goal[0].copy())
+        return self.arms.observation(self._obs)[0], info
 
     def step(self, action):
         if self._obs is None:
@@ -105,9 +106,10 @@ class FlexArmReachEnv(gymnasium.Env):
                 self._info(float(distance[0])))
 
     def _info(self, distance: float) -> dict:
+        """distance m (end effector to the goal point) and time s; at reset also target (N,) rad and goal (2,) m;
+        after a fault its text."""
         arms = self.arms
-        info = {"distance": float(distance), "target": arms.target[0].copy(), "goal": arms.goal[0].copy(),
-                "time": float(arms.steps[0] * self.task.control_period)}
+        info = {"distance": distance, "time": float(arms.steps[0]) * self.task.control_period}
         if arms.faulted[0]:
             info["fault"] = arms.fault_text[0]
         return info

@@ -77,8 +77,8 @@ class FlexArmReachVectorEnv(VectorEnv):
 
     def _info(self, obs, distance) -> dict:
         arms = self.arms
-        info = {"distance": distance.copy(), "target": arms.target.copy(), "goal": arms.goal.copy(),
-                "time": arms.steps * self.task.control_period}
+        info = {"distance": distance, "time": arms.steps * self.task.control_period,
+                "target": arms.target.copy(), "goal": arms.goal.copy()}
         if arms.faulted.any():
             info["fault"] = np.array(arms.fault_text, dtype=object)
             info["_fault"] = arms.faulted.copy()
