@@ -181,6 +181,38 @@ def test_the_pd_recipe_in_lockstep_is_bit_identical_run_to_run_and_beside_a_cpu_
     assert a == b, next(k for k in range(len(a)) if a[k] != b[k])
     assert a == c, next(k for k in range(len(a)) if a[k] != c[k])
     assert a[-1][1] != a[0][1]  # it moved
+    # the same law in process (control.pd.JointPD, the node's pd_torque) on the core: the same run to 1e-12
+    for k, (position, velocity) in enumerate(in_process_pd_run(2000)):
+        np.testing.assert_allclose(a[k + 1][1], position, rtol=0, atol=1e-12, err_msg=f"step {k + 1}")
+        np.testing.assert_allclose(a[k + 1][2], velocity, rtol=0, atol=1e-12, err_msg=f"step {k + 1}")
+
+
+def in_process_pd_run(steps: int) -> list:
+    """The README recipe's PD as an in-process controller: each state answered with JointPD's torque, applied
+    over the next step (what lockstep does), on the node's arm (thick, 1 % damping, its effort limits)."""
+    import math
+    from dataclasses import replace
+
+    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.control.protocol import Measurement
+    from flexarm_ros.core.chain import ChainModel
+    from flexarm_ros.core.config import load_yaml, parameters_from_yaml
+    from flexarm_ros.core.simulator import SimSettings, Simulator
+
+    chain = load_yaml(str(THICK))
+    chain = replace(chain, links=tuple(replace(lk, damping_ratio=0.01) for lk in chain.links))
+    limit = tuple(parameters_from_yaml(str(THICK))["effort_limit"])
+    sim = Simulator(ChainModel(chain), SimSettings(initial_positions=(math.pi / 2, 0.0), command_timeout=0.0,
+                                                   effort_limit=limit))
+    pd = JointPD([5.0, 0.5], [0.2, 0.02], period=0.001)
+    target, zero = np.array([0.6, -0.8]), np.zeros(2)
+    out = []
+    for _ in range(steps):
+        st = sim.state
+        sim.command_torque(pd(Measurement(st.t, st.Q[:2].copy(), st.Qd[:2].copy(), zero, zero, target)))
+        assert sim.update()
+        out.append((sim.state.Q[:2].copy(), sim.state.Qd[:2].copy()))
+    return out
 
 
 def run_controller(kind: str, params: dict, args: list, t_end: float) -> dict:

@@ -21,6 +21,7 @@ import sys
 
 import numpy as np
 
+from ...control.pd import pd_torque
 from ...core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
 from ..sim.commands import CommandError, parse_trajectory
 from ..direct import DirectReader, NeverExecuted
@@ -167,7 +168,7 @@ class PDController(Node):
             th_d, thd_d, _ = self.motion(t - self.t0)
         else:
             th_d, thd_d = self.target, np.zeros_like(self.target)
-        tau = self.kp * (th_d - th) + self.kd * (thd_d - thd) - self.k_tip * self.tip_rate / self.link_lengths
+        tau = pd_torque(self.kp, self.kd, th_d, thd_d, th, thd, self.k_tip, self.tip_rate / self.link_lengths)
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
         self.progress.answered(t, th, thd)
 
