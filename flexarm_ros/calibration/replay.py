@@ -47,7 +47,7 @@ class _Arm:
 
     def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None,
                  setpoint=None):
-        from ..core.actuators import Actuators
+        from ..core.simulator import drives_for
 
         self.model = model
         self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
@@ -55,10 +55,7 @@ class _Arm:
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
-        self.drives = None
-        if drives is not None and drives.active:
-            M0 = model.mass_matrix(np.zeros(model.n_dof))
-            self.drives = Actuators(drives, dt, 1.0 / np.diag(np.linalg.inv(M0))[: self.N])
+        self.drives = drives_for(model, drives, dt) if drives is not None and drives.active else None
 
     def step(self, st, command, output: str = "torque") -> None:
         if self.drives is None:
