@@ -5,13 +5,17 @@
         --free link1.root_stiffness=10:1e5 --segment 0:5
     python -m flexarm_ros.identify --config config/quanser_rotary_flexible_link.yaml --hold-joints \\
         --frequencies 2.94 --free link1.root_stiffness=0.1:100
+    python -m flexarm_ros.identify rig.npz --map gauge_angle=X1[:,1],X2[:,1] --decay 58.2:60.2 --decay 63.2:65.2
 
 A recording is a bag (`record`, `ros2 bag record`, `offline --out`: MCAP or sqlite3), a CSV, or an .npz
 with a column map (--map CHANNEL=SRC,SRC per joint; calibration.recording lists the channels).
 Closed loop (default) replays the recorded set-points through an in-process controller (--controller
 quanser_lqr | pd:KP,KD); --open-loop applies the recorded torques. Outputs are compared through the
 rig's logger filters (--filter CHANNEL=F_C:ZETA; a rate channel is the derivative through its angle's
-filter). Segments (--segment, repeatable) are fitted; --check segments are only scored.
+filter). Segments (--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
+(repeatable) fits nothing: it reads each window of a free decay (or of ringing after a step) as a damped
+sinusoid (calibration/ringing.py) and prints each gauge channel's frequency and damping ratio — the
+numbers to give --frequencies, or to compare a model's replay with.
 
 Writes to --out-dir: overlay.yaml (the fitted values: `sim --params-file BASE --params-file overlay.yaml`,
 or `--config BASE --overlay overlay.yaml` for the offline commands), report.md (values, standard errors,
@@ -82,6 +86,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", help="channels compared, comma separated (default theta,gauge_angle)")
     p.add_argument("--frequencies", help="fit the linear model's first frequencies to these, Hz (comma separated)")
     p.add_argument("--hold-joints", action="store_true", help="with --frequencies: joints held")
+    p.add_argument("--decay", action="append", default=[], metavar="T0:T1",
+                   help="a free-decay window: print its damped frequency and damping ratio per gauge, fit nothing")
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
     p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
@@ -104,7 +110,7 @@ def _options(argv) -> dict:
         if not isinstance(job, dict):
             raise ConfigError(f"--job: {a.job} must hold a mapping of options")
         known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
-                 "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start"}
+                 "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay"}
         unknown = sorted(set(job) - known)
         if unknown:
             raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
@@ -116,7 +122,7 @@ def _options(argv) -> dict:
     for key in ("recording", "config", "controller", "compare", "frequencies", "dt"):
         if getattr(a, key) is not None:
             o[key] = getattr(a, key)
-    for key in ("set", "map", "free", "segment", "check", "filter"):
+    for key in ("set", "map", "free", "segment", "check", "filter", "decay"):
         given = job.get(key, [])
         if isinstance(given, dict):  # a job's mapping; `set` keeps YAML's values (4e-05 would read back a string)
             given = list(given.items()) if key == "set" else [f"{k}={v}" for k, v in given.items()]
@@ -163,6 +169,27 @@ def base_configuration(o: dict) -> dict:
     return data
 
 
+def decays(rec, windows) -> dict:
+    """Each window's damped-sinusoid fit of every gauge channel of `rec`, printed; {"decay": [rows]}."""
+    from .calibration.ringing import damped_sinusoid
+
+    gauge = rec.need("gauge_angle")
+    rows, lines = [], ["| window | gauge | f_d Hz | ζ | amplitude ° | residual / std |", "|---|---|---|---|---|---|"]
+    for t0, t1 in windows:
+        m = (rec.t >= t0) & (rec.t <= t1)
+        if m.sum() < 20:
+            raise ConfigError(f"--decay {t0:g}:{t1:g}: outside the recording or under 20 samples "
+                              f"({rec.t[0]:g}–{rec.t[-1]:g} s)")
+        for j in range(gauge.shape[1]):
+            r = damped_sinusoid(rec.t[m], gauge[m, j])
+            rows.append({"window": [t0, t1], "gauge": j + 1, "frequency": r.frequency, "zeta": r.zeta,
+                         "amplitude": r.amplitude, "residual": r.residual})
+            lines.append(f"| {t0:g}–{t1:g} s | {j + 1} | {r.frequency:.4g} | {r.zeta:.3f} | "
+                         f"{math.degrees(r.amplitude):.3g} | {r.residual:.2f} |")
+    print("\n".join(lines))
+    return {"decay": rows}
+
+
 def run(o: dict) -> dict:
     """Run one identification from options (see _options); returns the result's summary (result.json)."""
     from .calibration import identify as idf
@@ -183,6 +210,8 @@ def run(o: dict) -> dict:
     from .calibration.recording import load
 
     rec = load(o["recording"], _mapping_of(o["map"]) or None)
+    if o["decay"]:
+        return decays(rec, [_range(s, "--decay") for s in o["decay"]])
     mode = "open_loop" if o["open_loop"] else "closed_loop"
     compare = o.get("compare") or "theta,gauge_angle"
     compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)

@@ -453,3 +453,27 @@ def test_the_estimator_reads_the_real_rig_s_ringing_as_its_data_readme_states():
     assert n1 == n2 == 10
     assert 1.95 <= f1 <= 1.99 and abs(z1 - 0.039) < 0.015, (f1, z1)
     assert abs(f2 / 1.994 - 1) < 0.015 and abs(z2 - 0.032) < 0.015, (f2, z2)
+
+
+def test_identify_decay_reads_a_window_s_frequency_and_damping(capsys):
+    """`identify --decay`: the rig's ringing after one stage-2 step (58.23–60.18 s, the window step_windows
+    gives) read per gauge, the same fit as the report's ringing table; a window outside is refused."""
+    from flexarm_ros import identify
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.calibration.ringing import ringing_after_steps
+    from flexarm_ros.core.config import ConfigError
+
+    from conftest import ROOT
+    npz = str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz")
+    args = [npz, "--map", "gauge_angle=X1[:,1],X2[:,1]", "--map", "setpoint=r1,r2", "--map", "theta=X1[:,0],X2[:,0]"]
+    rec = load(npz, {"gauge_angle": ["X1[:,1]", "X2[:,1]"], "setpoint": ["r1", "r2"], "theta": ["X1[:,0]", "X2[:,0]"]})
+    ref = [ringing_after_steps(rec.t, rec.channels["gauge_angle"][:, j], rec.channels["setpoint"], 1,
+                               within=(58.0, 60.5))[0] for j in (0, 1)]
+    out = identify.run(identify._options(args + ["--decay", f"{ref[0].t0}:{ref[0].t1}"]))
+    assert [r["gauge"] for r in out["decay"]] == [1, 2]
+    for r, want in zip(out["decay"], ref):
+        assert r["frequency"] == pytest.approx(want.frequency, rel=1e-9) and r["zeta"] == pytest.approx(want.zeta, rel=1e-9)
+    assert 1.9 < out["decay"][0]["frequency"] < 2.1 and 0.01 < out["decay"][0]["zeta"] < 0.1
+    assert "| f_d Hz | ζ |" in capsys.readouterr().out
+    with pytest.raises(ConfigError, match=r"--decay 200:201: outside the recording"):
+        identify.run(identify._options(args + ["--decay", "200:201"]))
