@@ -96,6 +96,11 @@ class ActuatorParams:
     def active(self) -> bool:
         return bool(any(self.torque_bandwidth) or any(self.torque_constant) or any(self.coulomb_friction))
 
+    @property
+    def friction_only(self) -> bool:
+        """Ideal torque sources but for Coulomb friction (no motor, no lag): what core.batch steps compiled."""
+        return not (self.motors().any() or any(self.torque_bandwidth))
+
     def validated(self, n_joints: int, prefix: str = "actuator") -> "ActuatorParams":
         """ConfigError naming `<prefix>.<field>[k]` unless every field has n_joints valid values."""
         for f in fields(self):

@@ -59,7 +59,7 @@ class ArmBatch:
         self.drives = None
         self.tau_c, self.omega_s = np.zeros(self.N), np.ones(self.N)
         if drives is not None and drives.active:
-            if drives.motors().any() or any(drives.torque_bandwidth):
+            if not drives.friction_only:
                 raise ValueError("drives: ArmBatch steps torque sources with Coulomb friction only; a motor or a "
                                  "torque lag needs core.simulator.Simulator")
             from .simulator import drives_for
@@ -79,10 +79,11 @@ class ArmBatch:
             self.Q[b], self.Qd[b], self.Qdd[b], self.a[b] = st.Q, st.Qd, st.Qdd, st.a
             self.t[b] = 0.0
             self.status[b] = kernel.OK
-            self._outputs(b)
+            self._outputs(b, 0.0)
 
-    def _outputs(self, b: int) -> None:
-        o = self.model.outputs(self.t[b], self.Q[b], self.Qd[b], self.Qdd[b])
+    def _outputs(self, b: int, t: float) -> None:
+        """Arm b's outputs at time t (s) into its row of :attr:`out` (the kernel's step writes them itself)."""
+        o = self.model.outputs(t, self.Q[b], self.Qd[b], self.Qdd[b])
         L = self.layout
         row = self.out[b]
         for name in ("tip_u", "tip_v", "tip_slope", "root_axial", "root_moment", "root_shear"):
@@ -98,28 +99,22 @@ class ArmBatch:
         :attr:`done` its completed steps, :attr:`t` its time.
         """
         tau = np.ascontiguousarray(tau, dtype=float).reshape(self.B, self.N)
-        if active is None and self.compiled:
-            kernel.advance_many(self.stepper.packed.f, self.stepper.packed.i, self.Q, self.Qd, self.Qdd, self.a, tau,
-                                int(n), self.out, self.tau_c, self.omega_s, self.status, self.done, self.unconverged)
+        f, ic = (self.stepper.packed.f, self.stepper.packed.i) if self.compiled else (None, None)
+        if self.compiled and (active is None or np.all(active)):
+            kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out, self.tau_c,
+                                self.omega_s, self.status, self.done, self.unconverged)
             self.t += self.done * self.dt
             return
         rows = np.arange(self.B) if active is None else np.flatnonzero(active)
         if not rows.size:
             return
-        if self.compiled:
-            if rows.size == self.B:
-                f, ic = self.stepper.packed.f, self.stepper.packed.i
-                kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out,
-                                    self.tau_c, self.omega_s, self.status, self.done, self.unconverged)
-            else:  # a subset: step it in contiguous copies, then put them back
-                Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a,
-                                                                               self.out))
-                status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
-                kernel.advance_many(self.stepper.packed.f, self.stepper.packed.i, Q, Qd, Qdd, a,
-                                    np.ascontiguousarray(tau[rows]), int(n), out, self.tau_c, self.omega_s, status,
-                                    done, unc)
-                self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
-                self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
+        if self.compiled:  # a subset: step it in contiguous copies, then put them back
+            Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a, self.out))
+            status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
+            kernel.advance_many(f, ic, Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), int(n), out, self.tau_c,
+                                self.omega_s, status, done, unc)
+            self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
+            self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
         else:
             for b in rows:
                 self._advance_numpy(b, tau[b], int(n))
@@ -141,10 +136,7 @@ class ArmBatch:
             self.done[b] += 1
         self.unconverged[b] = self.stepper.unconverged_steps - before
         self.Q[b], self.Qd[b], self.Qdd[b], self.a[b] = st.Q, st.Qd, st.Qdd, st.a
-        t = self.t[b]
-        self.t[b] = st.t
-        self._outputs(b)
-        self.t[b] = t  # advance() adds the completed steps
+        self._outputs(b, st.t)  # (advance() adds the completed steps to t)
 
     # outputs of the last completed step --------------------------------------------------------
     def tip_v(self) -> np.ndarray:

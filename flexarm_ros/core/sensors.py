@@ -146,11 +146,9 @@ class Sensor:
                                                  * np.expm1(-2 * sample_dt / np.where(drift, tau, 1.0))), 0.0)
         self.has_drift = bool(drift.any())
         precision = arr("precision") if params.type == "gaussian_quantized" else np.zeros(n_channels)
-        counts = arr("counts_per_revolution")
-        count = np.where(counts > 0, 2 * math.pi / np.where(counts > 0, counts, 1.0), 0.0)
-        #: quantisation steps to apply in turn: (step per channel with 1 where none, channels quantised or None: all)
-        self.quanta = [(np.where(q > 0, q, 1.0), None if (q > 0).all() else q > 0) for q in (precision, count)
-                       if q.any()]
+        count = encoder_step(arr("counts_per_revolution"))
+        #: quantisation steps to apply in turn (quantum's pairs)
+        self.quanta = [quantum(q) for q in (precision, count) if q.any()]
         self.white = bool(self.stddev.any())
         self.latency = int(params.latency_steps)
         f_c = arr("lowpass_hz")
@@ -190,8 +188,7 @@ class Sensor:
             y += self.beta
             self.beta = self.phi * self.beta + self.drift_sd * self.rng.standard_normal(self.n)
         for q, mask in self.quanta:
-            r = np.round(y / q) * q
-            y = r if mask is None else np.where(mask, r, y)
+            y = quantise(y, q, mask)
         if self.lowpass is not None:
             f = self.lowpass
             if not self.started:
@@ -201,6 +198,23 @@ class Sensor:
             f.update(y)
             return out
         return y
+
+
+def encoder_step(counts) -> np.ndarray:
+    """rad per count of encoders with `counts` per revolution, per channel (0 where a channel has none)."""
+    counts = np.asarray(counts, dtype=float)
+    return np.where(counts > 0, 2 * math.pi / np.where(counts > 0, counts, 1.0), 0.0)
+
+
+def quantum(step: np.ndarray) -> tuple:
+    """(step per channel with 1 where none, the channels quantised or None: all) for :func:`quantise`."""
+    return np.where(step > 0, step, 1.0), None if (step > 0).all() else step > 0
+
+
+def quantise(y: np.ndarray, q: np.ndarray, mask) -> np.ndarray:
+    """y rounded to the nearest multiple of q on the channels of mask (None: every channel)."""
+    r = np.round(y / q) * q
+    return r if mask is None else np.where(mask, r, y)
 
 
 @dataclass

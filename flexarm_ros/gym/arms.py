@@ -24,11 +24,11 @@ import numpy as np
 
 from ..core import kernel
 from ..core.actuators import ActuatorParams
-from ..core.batch import ArmBatch
+from ..core.batch import STATUS_TEXT, ArmBatch
 from ..core.chain import ChainModel
 from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
 from ..core.named import configured
-from ..core.sensors import SENSORS, models_from_mapping
+from ..core.sensors import SENSORS, encoder_step, models_from_mapping, quantise, quantum
 from ..core.simulator import SimSettings, Simulator
 from .task import ReachTask, at_goal, goal_point, step_reward
 
@@ -120,9 +120,7 @@ class ReachArms:
                 raise ConfigError(f"effort_limit: the action is scaled to it; set one > 0 per joint, got "
                                   f"{list(self.scale)}")
         self.counts = _encoder_only(config.sensors, N)
-        friction_only = drives is None or not (drives.motors().any() or any(drives.torque_bandwidth))
-        self.simulated = not friction_only or self.counts is None or compiled is False
-        if self.simulated:
+        if (drives is not None and not drives.friction_only) or self.counts is None or compiled is False:
             settings = SimSettings(dt=config.dt, rho_inf=config.rho_inf, max_iterations=config.max_iterations,
                                    initial_positions=tuple(config.initial_positions), command_timeout=0.0,
                                    effort_limit=tuple(config.effort_limit), divergence_limit=config.divergence_limit,
@@ -134,9 +132,8 @@ class ReachArms:
             self.sims = None
             self.batch = ArmBatch(self.model, self.B, config.dt, config.rho_inf, config.max_iterations,
                                   config.divergence_limit, drives=drives)
-            q = np.where(self.counts > 0, 2 * np.pi / np.where(self.counts > 0, self.counts, 1.0), 1.0)
-            self._count = q if self.counts.any() else None
-            self._all_counted = bool(np.all(self.counts > 0))
+            #: the encoders' quantum (core.sensors.quantum), None without encoder counts
+            self._count = quantum(encoder_step(self.counts)) if self.counts.any() else None
         self.rngs = [_seeded(None) for _ in range(self.B)]
         self.target = np.zeros((self.B, N))
         self.goal = np.zeros((self.B, 2))
@@ -182,9 +179,7 @@ class ReachArms:
                 faulted &= mask
             for b in np.flatnonzero(faulted) if faulted.any() else ():
                 self.faulted[b] = True
-                t = self.batch.t[b] + self.config.dt
-                self.fault_text[b] = (f"{'divergence' if self.batch.status[b] == kernel.DIVERGED else 'non-finite state'}"
-                                      f" at t = {t:.6g} s")
+                self.fault_text[b] = f"{STATUS_TEXT[status[b]]} at t = {self.batch.t[b] + self.config.dt:.6g} s"
         else:
             for b in np.arange(self.B) if active is None else np.flatnonzero(active):
                 sim = self.sims[b]
@@ -206,9 +201,7 @@ class ReachArms:
             b = self.batch
             theta = b.Q[:, :self.N]
             if self._count is not None:
-                q = self._count
-                counted = np.round(theta / q) * q
-                theta = counted if self._all_counted else np.where(self.counts > 0, counted, theta)
+                theta = quantise(theta, *self._count)
             return {"theta": theta, "theta_dot": b.Qd[:, :self.N], "tip_v": b.tip_v(),
                     "tip_v_rate": b.tip_v_rate(), "tip_position": b.tip_position()}
         rows = {k: [] for k in ("theta", "theta_dot", "tip_v", "tip_v_rate", "tip_position")}
