@@ -161,6 +161,13 @@ class ReachArms:
         else:
             self.batch.reset(index, self.config.initial_positions)
 
+    def state(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """(Q, Q̇) (n_dof,) of arm `index`: θ and the modal coordinates q, exact."""
+        if self.sims is not None:
+            st = self.sims[index].state
+            return st.Q, st.Qd
+        return self.batch.Q[index], self.batch.Qd[index]
+
     # ------------------------------------------------------------------ one control period
     def act(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
         """Apply action (B, N) in [−1, 1] for one control period to the arms `active` (B,) (default all)."""

@@ -116,11 +116,7 @@ class FlexArmReachEnv(gymnasium.Env):
 
     def state_vector(self) -> np.ndarray:
         """The arm's full state [Q, Q̇] (2 n_dof,) (θ, modal coordinates q), for tests and analysis."""
-        arms = self.arms
-        if arms.sims is not None:
-            st = arms.sims[0].state
-            return np.concatenate([st.Q, st.Qd])
-        return np.concatenate([arms.batch.Q[0], arms.batch.Qd[0]])
+        return np.concatenate(self.arms.state(0))
 
     def render(self):
         if self.render_mode is None:
@@ -129,8 +125,7 @@ class FlexArmReachEnv(gymnasium.Env):
 
         if self._renderer is None:
             self._renderer = ArmRenderer(self.arms.model, human=self.render_mode == "human")
-        Q = self.state_vector()[: self.arms.model.n_dof]
-        return self._renderer.draw(Q, self.arms.goal[0], float(self.arms.steps[0] * self.task.control_period))
+        return self._renderer.draw(self.arms.state(0)[0], self.arms.goal[0], float(self.arms.steps[0] * self.task.control_period))
 
     def close(self):
         if self._renderer is not None:

@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .arms import ReachArms
-from .env import FlexArmReachEnv, arm_config, make_task
+from .env import arm_config, make_task
 
 
 class FlexArmReachVectorEnv(VectorEnv):
@@ -91,14 +91,10 @@ class FlexArmReachVectorEnv(VectorEnv):
 
         if self._renderer is None:
             self._renderer = ArmRenderer(self.arms.model, human=False)
-        b = self.arms.batch
-        Q = b.Q[0] if b is not None else self.arms.sims[0].state.Q
-        return self._renderer.draw(Q, self.arms.goal[0], float(self.arms.steps[0] * self.task.control_period))
+        return self._renderer.draw(self.arms.state(0)[0], self.arms.goal[0], float(self.arms.steps[0] * self.task.control_period))
 
     def close_extras(self, **kwargs):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
 
-
-__all__ = ["FlexArmReachVectorEnv", "FlexArmReachEnv"]
