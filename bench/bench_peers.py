@@ -16,8 +16,12 @@ hinge with a large armature J_a driven by u = J_a (θ_d(t + h) − θ − h θ̇
 the prescribed angle (to ~1e-7, the beam's share of the hub inertia), at one mj_step per step. Integrator `discrete`
 (MuJoCo 4; `implicitfast` with this hub drive did not track the hub here, so it is left out).
 
+flexarm_ros runs the manoeuvre through GeneralizedAlpha.run (the loop over steps in the compiled
+kernel, the manoeuvre tabulated first), MuJoCo one mj_step per step from a table of hub angles made
+before its clock starts; each configuration is timed REPEATS times, the fastest kept.
+
 Printed: every configuration with its error and real-time factor (simulated s per wall s, stepping
-loop only, one core), then the ratio of flexarm_ros's best real-time factor to MuJoCo's best at
+loop only, one core), flexarm_ros's compiled loop against a Python call per step, then the ratio of flexarm_ros's best real-time factor to MuJoCo's best at
 equal or lower error.
 """
 from __future__ import annotations
@@ -53,20 +57,33 @@ def reference(modes: int) -> np.ndarray:
     return Q @ m.tip_deflection_rows[0]
 
 
-def flexarm(dt: float, modes: int):
+#: each configuration is timed this many times, the fastest kept (the machines are shared and noisy)
+REPEATS = 3
+
+
+def flexarm(dt: float, modes: int, loop: str = "compiled"):
+    """Tip deflection (n + 1,) and real-time factor; loop "compiled" (GeneralizedAlpha.run: the loop over
+    steps in kernel.run, the manoeuvre tabulated) or "python" (one GeneralizedAlpha.step call per step)."""
     m = ChainModel(beam(modes))
     motion = spinup_maneuver(1, TS, OMEGA)
-    ga = GeneralizedAlpha(m, dt)
-    st = ga.initial_state(np.zeros(m.n_dof), motion=motion)
     n = int(round(T_END / dt))
-    v = np.empty(n + 1)
-    v[0] = 0.0
     row = m.tip_deflection_rows[0]
-    w0 = time.perf_counter()
-    for k in range(n):
-        ga.step(st, motion=motion)
-        v[k + 1] = row @ st.Q
-    return v, T_END / (time.perf_counter() - w0)
+    best = float("inf")
+    for _ in range(REPEATS):
+        ga = GeneralizedAlpha(m, dt)
+        st = ga.initial_state(np.zeros(m.n_dof), motion=motion)
+        v = np.empty(n + 1)
+        v[0] = 0.0
+        w0 = time.perf_counter()
+        if loop == "compiled":
+            _, Q, _, _, _ = ga.run(st, n, motion=motion)
+            v[1:] = Q @ row
+        else:
+            for k in range(n):
+                ga.step(st, motion=motion)
+                v[k + 1] = row @ st.Q
+        best = min(best, time.perf_counter() - w0)
+    return v, T_END / best
 
 
 def mujoco_xml(N: int, dt: float, integrator: str) -> str:
@@ -90,26 +107,29 @@ def mujoco_run(N: int, dt: float, integrator: str):
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(mujoco_xml(N, dt, integrator))
-    data = mujoco.MjData(model)
     Ja = 1e7 + 1.0
     n = int(round(T_END / dt))
-    v = np.empty(n + 1)
     tip = model.site("tip").id
-    w0 = time.perf_counter()
-    for k in range(n):
-        # deadbeat: the semi-implicit step q' = q + h(q̇ + h a) lands on θ(t + h) exactly
-        a = data.qpos[0]
-        th1 = spin_up((k + 1) * dt, TS, OMEGA)[0]
-        data.qfrc_applied[0] = Ja * (th1 - a - dt * data.qvel[0]) / (dt * dt)
-        mujoco.mj_step(model, data)
-        # mj_step's kinematics are those of the state it started from (time k·dt)
-        x, y = data.site_xpos[tip][:2]
-        v[k] = -np.sin(a) * x + np.cos(a) * y
-    wall = time.perf_counter() - w0
+    # the hub angle at every step's end, tabulated before the clock starts, as flexarm_ros's run does
+    th_next = spin_up((np.arange(n) + 1) * dt, TS, OMEGA)[0].tolist()
+    best = float("inf")
+    for _ in range(REPEATS):
+        data = mujoco.MjData(model)
+        v = np.empty(n + 1)
+        w0 = time.perf_counter()
+        for k in range(n):
+            # deadbeat: the semi-implicit step q' = q + h(q̇ + h a) lands on θ(t + h) exactly
+            a = data.qpos[0]
+            data.qfrc_applied[0] = Ja * (th_next[k] - a - dt * data.qvel[0]) / (dt * dt)
+            mujoco.mj_step(model, data)
+            # mj_step's kinematics are those of the state it started from (time k·dt)
+            x, y = data.site_xpos[tip][:2]
+            v[k] = -np.sin(a) * x + np.cos(a) * y
+        best = min(best, time.perf_counter() - w0)
     mujoco.mj_kinematics(model, data)
     x, y = data.site_xpos[tip][:2]
     v[n] = -np.sin(data.qpos[0]) * x + np.cos(data.qpos[0]) * y
-    return v, T_END / wall
+    return v, T_END / best
 
 
 def error(v: np.ndarray, dt: float, ref: np.ndarray) -> float:
@@ -139,10 +159,12 @@ def main() -> None:
     print("|---|---|---|---|---|")
     rows = []
     dts = (0.005, 0.01, 0.02, 0.05, 0.1) if not a.quick else (0.01, 0.05)
+    python_loop = []
     for modes in (1, 2, 3):
         for dt in dts:
             v, rtf = flexarm(dt, modes)
             rows.append(("flexarm_ros", f"eigen+static, {modes} modes", dt, error(v, dt, ref), rtf))
+            python_loop.append((modes, dt, rtf, flexarm(dt, modes, loop="python")[1]))
     Ns = (10, 20, 40) if not a.quick else (20,)
     for integ in ("discrete",):
         for N in Ns:
@@ -156,6 +178,10 @@ def main() -> None:
                 rows.append(("MuJoCo " + __import__("mujoco").__version__, f"{integ}, N = {N}", dt, err, rtf))
     for eng, model, dt, err, rtf in rows:
         print(f"| {eng} | {model} | {1000 * dt:g} | {err:.3f} | {rtf:.0f} |", flush=True)
+    print("\n| flexarm_ros model | dt [ms] | RTF, compiled loop | RTF, a Python call per step | ratio |")
+    print("|---|---|---|---|---|")
+    for modes, dt, rtf_c, rtf_p in python_loop:
+        print(f"| eigen+static, {modes} modes | {1000 * dt:g} | {rtf_c:.0f} | {rtf_p:.0f} | {rtf_c / rtf_p:.1f} |")
     ours = [r for r in rows if r[0] == "flexarm_ros"]
     theirs = [r for r in rows if r[0] != "flexarm_ros"]
     print()

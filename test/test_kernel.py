@@ -142,3 +142,52 @@ def test_kernel_fault_codes_match_reference():
             g.step(st, tau=np.array([np.inf, 0.0]))
         assert exc.value.kind in ("non-finite state", "divergence")
         np.testing.assert_array_equal(st.Q, Q0)
+
+
+@pytest.mark.parametrize("every", [1, 3])
+def test_the_compiled_run_loop_equals_step_by_step(every, monkeypatch):
+    """GeneralizedAlpha.run (the loop over steps in kernel.run) against the same steps one call each: a
+    prescribed manoeuvre over several chunks (CHUNK shrunk to 64 so the chunk seams are crossed) and a
+    held torque, bit for bit in Q, Q̇, t and every kept output."""
+    from flexarm_ros.core.trajectories import paper_maneuver
+
+    monkeypatch.setattr(GeneralizedAlpha, "CHUNK", 64)
+    m = ChainModel(chain(2, "timoshenko", True, "eigen+static", True))
+    motion = paper_maneuver(2, Ts=2.0, omega_s=0.5)
+    for drive in ({"motion": motion}, {"tau": np.array([0.4, -0.1])}):
+        a = GeneralizedAlpha(m, 2e-3)
+        sa = a.initial_state(np.zeros(m.n_dof), **({"motion": motion} if "motion" in drive else {}))
+        sb = copy_state(sa)
+        b = GeneralizedAlpha(m, 2e-3)
+        t, Q, Qd, out, fault = b.run(sb, 200, every=every, **drive)
+        assert fault is None and Q.shape == (200 // every, m.n_dof)
+        for k in range(1, 201):
+            a.step(sa, **drive)
+            if k % every == 0:
+                r = k // every - 1
+                assert t[r] == sa.t
+                np.testing.assert_array_equal(Q[r], sa.Q)
+                np.testing.assert_array_equal(Qd[r], sa.Qd)
+                np.testing.assert_array_equal(out[r], a.last_outputs)
+        for name in ("Q", "Qd", "Qdd", "a", "tau"):
+            np.testing.assert_array_equal(getattr(sb, name), getattr(sa, name), err_msg=name)
+        assert sb.t == sa.t
+
+
+def test_the_compiled_run_loop_stops_at_a_fault_with_the_last_valid_state():
+    """A divergence mid-run: run returns the steps taken, the state of the last valid one and the fault
+    step() raises (same kind, same instant, same text)."""
+    m = ChainModel(chain(2, "euler_bernoulli", True, "eigen", False))
+    tau = np.array([200.0, 20.0])
+    a = GeneralizedAlpha(m, 1e-3, divergence_limit=0.01)
+    sa = a.initial_state(np.zeros(m.n_dof))
+    sb = copy_state(sa)
+    with pytest.raises(SimulationFault) as exc:
+        for _ in range(5000):
+            a.step(sa, tau=tau)
+    b = GeneralizedAlpha(m, 1e-3, divergence_limit=0.01)
+    t, Q, Qd, out, fault = b.run(sb, 5000, tau=tau)
+    assert fault is not None and 0 < len(t) < 5000
+    assert (fault.kind, fault.t, str(fault)) == (exc.value.kind, exc.value.t, str(exc.value))
+    np.testing.assert_array_equal(sb.Q, sa.Q)
+    assert sb.t == sa.t == t[-1]

@@ -96,3 +96,38 @@ def test_the_figures_summary_is_rounded_and_names_its_quantity(tmp_path):
             assert row["quantity"].endswith("]"), (fig, label, row)  # a unit
             for key in ("peak_abs", "final"):
                 assert row[key] == float(f"{row[key]:.3e}"), (fig, label, key, row[key])
+
+
+def test_the_offline_run_loops_in_the_compiled_code_and_equals_step_by_step(root):
+    """offline.integrate on a compiled model (the loop in kernel.run, chunked as with a progress bar)
+    gives the rows of the step-by-step loop bit for bit, on the paper manoeuvre of the thin arm."""
+    from flexarm_ros.core.chain import ChainModel
+    from flexarm_ros.core.config import load_yaml
+    from flexarm_ros.core.integrators import GeneralizedAlpha
+    from flexarm_ros.core.trajectories import paper_maneuver
+    from flexarm_ros.runs import offline as runs_offline
+
+    class Bar:
+        n = 0
+
+        def update(self, k):
+            self.n += k
+
+    model = ChainModel(load_yaml(str(root / "config" / "thin_arm.yaml")))
+    assert model.compiled
+    motion = paper_maneuver(2, 15.0, 1.0)
+    bar = Bar()
+    old = runs_offline.BAR_CHUNK
+    runs_offline.BAR_CHUNK = 70
+    try:
+        rows, fault, _ = runs_offline.integrate(model, motion, 0.01, 3.0, 1, bar)
+    finally:
+        runs_offline.BAR_CHUNK = old
+    assert fault == "" and bar.n == 300 and len(rows) == 301
+    ga = GeneralizedAlpha(model, 0.01)
+    st = ga.initial_state(np.zeros(model.n_dof), motion=motion)
+    ref = [runs_offline.row(model, st.t, st.Q, st.Qd, st.tau)]
+    for _ in range(300):
+        ga.step(st, motion=motion)
+        ref.append(runs_offline.row(model, st.t, st.Q, st.Qd, st.tau))
+    np.testing.assert_array_equal(np.array(rows), np.array(ref))

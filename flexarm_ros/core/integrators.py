@@ -44,6 +44,14 @@ class SimulationFault(RuntimeError):
 Motion = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
+def motion_table(motion: Motion, t: np.ndarray) -> np.ndarray:
+    """(θ, θ̇, θ̈) of a motion at the instants t (k,) s: (k, 3, N); motion.table(t) when it has one."""
+    table = getattr(motion, "table", None)
+    if table is not None:
+        return table(t)
+    return np.array([np.stack(motion(float(tk))) for tk in t])
+
+
 @dataclass
 class StepState:
     """Mutable state of the stepper: t (s), Q, Q̇, Q̈ (n_dof,) and the α-method's pseudo-acceleration."""
@@ -234,6 +242,57 @@ class GeneralizedAlpha:
         st.Qdd = x
         st.tau = np.array(tau_out, dtype=float)
         return st
+
+    #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × 10 × N floats)
+    CHUNK = 8192
+
+    def run(self, st: StepState, n: int, motion: Motion | None = None, tau: np.ndarray | None = None,
+            every: int = 1):
+        """n steps of an input known in advance — prescribed (motion) or a held joint torque (tau, N m) —
+        with the loop over steps in the compiled code (kernel.run, one call per CHUNK steps); st advanced
+        in place. Returns (t (k,), Q (k, n_dof), Q̇ (k, n_dof), outputs (k, size: kernel.output_layout),
+        fault: SimulationFault or None) of every `every`-th step taken; on a fault st is the last valid
+        state. Equal to n calls of :meth:`step` bit for bit (tested). Needs a compiled model.
+        """
+        if self.packed is None:
+            raise ValueError("run: needs a compiled model (ChainModel(..., compiled=True) and numba)")
+        if every < 1:
+            raise ValueError(f"every: must be >= 1, got {every!r}")
+        N, nd = self.model.layout.n_joints, self.model.n_dof
+        mode = kernel.PRESCRIBED if motion is not None else kernel.TORQUE
+        size = self.packed.layout["size"]
+        m = n // every
+        keep_Q, keep_Qd, keep_out = np.empty((m, nd)), np.empty((m, nd)), np.empty((m, size))
+        out = np.empty(size)
+        keep_t = np.empty(m)
+        done, fault = 0, None
+        while done < n and fault is None:
+            c = min((self.CHUNK - self.CHUNK % every) or every, n - done)
+            # t accumulated step by step, as step() does, so that the motion is read at the same instants
+            t1 = np.add.accumulate(np.concatenate([[st.t], np.full(c, self.dt)]))[1:]
+            cmds = np.zeros((c, 10, N))
+            if motion is not None:
+                cmds[:, 1:4, :] = motion_table(motion, t1)
+            else:
+                cmds[:, 0, :] = tau
+            r0 = done // every
+            code, k, unconv = kernel.run(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmds, mode,
+                                         every, keep_Q[r0:], keep_Qd[r0:], keep_out[r0:], out)
+            self.unconverged_steps += unconv
+            kept = k // every
+            keep_t[r0:r0 + kept] = t1[every - 1:kept * every:every]
+            done += k
+            if k:
+                st.t = float(t1[k - 1])
+                st.tau = out[:N].copy()
+                self.last_outputs = out.copy()
+            if code == kernel.NONFINITE:
+                fault = SimulationFault("non-finite state", float(t1[k]), "NaN or Inf in the generalised coordinates")
+            elif code == kernel.DIVERGED:
+                fault = SimulationFault("divergence", float(t1[k]),
+                                        _divergence_detail(int(out[-3]), float(out[-2]), self.divergence_limit))
+        r = done // every
+        return keep_t[:r], keep_Q[:r], keep_Qd[:r], keep_out[:r], fault
 
     def _step_compiled(self, st: StepState, tau, motion, servo) -> StepState:
         """The same step through kernel.step (one call, GIL released); outputs kept in last_outputs."""

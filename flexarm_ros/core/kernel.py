@@ -676,6 +676,34 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, status, done
         unconverged[b] = u
 
 
+@njit(**_JIT)
+def run(f, ic, Q, Qd, Qdd, a, cmds, mode, every, keep_Q, keep_Qd, keep_out, out):
+    """The loop over steps inside the compiled code: len(cmds) steps of one mode, in place.
+
+    cmds (n, 10, N): each step's command (:func:`step`'s rows; for PRESCRIBED θ, θ̇, θ̈ at the step's
+    end). Every `every`-th step's Q, Q̇ (rad, m; rad/s, m/s) and outputs (output_layout) go to row
+    k // every − 1 of keep_Q, keep_Qd (n // every, n_dof) and keep_out (n // every, size); out (size,)
+    holds the last step's outputs (on a fault its fault_link, fault_ratio). Returns (status of the last
+    step taken, steps completed, unconverged steps): on a fault the state is the last valid one and
+    the rows past the steps completed are left as they were.
+    """
+    unconverged = 0
+    for k in range(cmds.shape[0]):
+        code = step(f, ic, Q, Qd, Qdd, a, cmds[k], mode, out)
+        if code == UNCONVERGED:
+            unconverged += 1
+        elif code != OK:
+            return code, k, unconverged
+        if (k + 1) % every == 0:
+            r = (k + 1) // every - 1
+            for q in range(Q.size):
+                keep_Q[r, q] = Q[q]
+                keep_Qd[r, q] = Qd[q]
+            for j in range(out.size):
+                keep_out[r, j] = out[j]
+    return OK, cmds.shape[0], unconverged
+
+
 # ---------------------------------------------------------------- the on-disk cache
 def cache_is_warm() -> bool:
     """True when every kernel function has an entry in numba's on-disk cache (a start then takes ~1 s,

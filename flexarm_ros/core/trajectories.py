@@ -14,33 +14,58 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 
-def spin_up(t: float, Ts: float, omega_s: float) -> tuple[float, float, float]:
+def spin_up(t, Ts: float, omega_s: float):
     """Kane–Ryan–Banerjee spin-up law (the paper's θ2): 0 → ω_s over T_s, then constant rate.
 
     θ = (ω_s/T_s)[t²/2 + (T_s/2π)²(cos(2πt/T_s) − 1)] for t < T_s, ω_s(t − T_s/2) after.
+    t s, a scalar or an array: (θ, θ̇, θ̈) of t's shape (rad, rad/s, rad/s²).
     """
-    if t < 0:
-        return 0.0, 0.0, 0.0
-    if t >= Ts:
-        return omega_s * (t - Ts / 2), omega_s, 0.0
+    t = np.asarray(t, dtype=float)
     w = 2 * math.pi / Ts
     k = omega_s / Ts
-    return (k * (t * t / 2 + (math.cos(w * t) - 1) / (w * w)),
-            k * (t - math.sin(w * t) / w),
-            k * (1 - math.cos(w * t)))
+    tc = np.clip(t, 0.0, Ts)
+    c, s = np.cos(w * tc), np.sin(w * tc)
+    before, after = t < 0, t >= Ts
+    return (np.where(before, 0.0, np.where(after, omega_s * (t - Ts / 2), k * (tc * tc / 2 + (c - 1) / (w * w)))),
+            np.where(before, 0.0, np.where(after, omega_s, k * (tc - s / w))),
+            np.where(before | after, 0.0, k * (1 - c)))
 
 
-def deploy(t: float, Ts: float, theta0: float, theta_s: float) -> tuple[float, float, float]:
-    """The paper's joint-1 deployment θ0 → θ_s: θ̇ = −((θ0 − θ_s)/T_s)(1 − cos(2πt/T_s)) for t < T_s."""
-    if t < 0:
-        return theta0, 0.0, 0.0
-    if t >= Ts:
-        return theta_s, 0.0, 0.0
+def deploy(t, Ts: float, theta0: float, theta_s: float):
+    """The paper's joint-1 deployment θ0 → θ_s: θ̇ = −((θ0 − θ_s)/T_s)(1 − cos(2πt/T_s)) for t < T_s.
+
+    t s, a scalar or an array: (θ, θ̇, θ̈) of t's shape (rad, rad/s, rad/s²).
+    """
+    t = np.asarray(t, dtype=float)
     w = 2 * math.pi / Ts
     k = (theta0 - theta_s) / Ts
-    return (theta0 - k * (t - math.sin(w * t) / w),
-            -k * (1 - math.cos(w * t)),
-            -k * w * math.sin(w * t))
+    tc = np.clip(t, 0.0, Ts)
+    c, s = np.cos(w * tc), np.sin(w * tc)
+    before, after = t < 0, t >= Ts
+    return (np.where(before, theta0, np.where(after, theta_s, theta0 - k * (tc - s / w))),
+            np.where(before | after, 0.0, -k * (1 - c)),
+            np.where(before | after, 0.0, -k * w * s))
+
+
+def _tabulated(n_joints: int, laws):
+    """A motion from per-joint laws {joint: law(t) → (θ, θ̇, θ̈)} (other joints at 0): motion(t) → three
+    (N,) arrays, and motion.table(t (k,)) → (k, 3, N), the same numbers for many instants in one call."""
+
+    def table(t):
+        t = np.asarray(t, dtype=float)
+        out = np.zeros((t.size, 3, n_joints))
+        for j, law in laws.items():
+            out[:, :, j] = np.stack(law(t.ravel()), axis=1)
+        return out
+
+    def motion(t: float):
+        out = np.zeros((3, n_joints))
+        for j, law in laws.items():
+            out[:, j] = law(t)
+        return out[0], out[1], out[2]
+
+    motion.table = table
+    return motion
 
 
 def paper_maneuver(n_joints: int, Ts: float = 15.0, omega_s: float = 1.0,
@@ -48,14 +73,7 @@ def paper_maneuver(n_joints: int, Ts: float = 15.0, omega_s: float = 1.0,
     """Joint 1 deploys θ0 → θ_s, joint 2 spins up to ω_s; further joints stay at 0."""
     if n_joints < 2:
         raise ValueError("n_joints: the paper manoeuvre needs at least 2 joints")
-
-    def motion(t: float):
-        out = np.zeros((3, n_joints))
-        out[:, 0] = deploy(t, Ts, theta0, theta_s)
-        out[:, 1] = spin_up(t, Ts, omega_s)
-        return out[0], out[1], out[2]
-
-    return motion
+    return _tabulated(n_joints, {0: lambda t: deploy(t, Ts, theta0, theta_s), 1: lambda t: spin_up(t, Ts, omega_s)})
 
 
 def min_jerk_move(theta0, target, duration: float):
@@ -81,13 +99,7 @@ def min_jerk_move(theta0, target, duration: float):
 
 def spinup_maneuver(n_joints: int, Ts: float = 15.0, omega_s: float = 1.0):
     """Joint 1 follows the spin-up law (the one-link benchmark); other joints stay at 0."""
-
-    def motion(t: float):
-        out = np.zeros((3, n_joints))
-        out[:, 0] = spin_up(t, Ts, omega_s)
-        return out[0], out[1], out[2]
-
-    return motion
+    return _tabulated(n_joints, {0: lambda t: spin_up(t, Ts, omega_s)})
 
 
 class TrajectoryError(ValueError):

@@ -131,11 +131,14 @@ def row(model: ChainModel, t, Q, Qd, tau) -> list[float]:
 
 
 def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None):
-    """Fixed-step run: (rows of `row`, fault text, unconverged steps)."""
+    """Fixed-step run: (rows of `row`, fault text, unconverged steps). On a compiled model the loop over
+    steps runs in the compiled code (GeneralizedAlpha.run, equal to the step-by-step loop bit for bit)."""
     n_steps = int(round(t_end / dt))
     ga = GeneralizedAlpha(model, dt)
     st = ga.initial_state(np.zeros(model.n_dof), motion=motion)
     rows = [row(model, st.t, st.Q, st.Qd, st.tau)]
+    if ga.packed is not None:
+        return _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows)
     fault = ""
     try:
         for k in range(1, n_steps + 1):
@@ -147,6 +150,28 @@ def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1
     except SimulationFault as exc:
         fault = str(exc)
     return rows, fault, ga.unconverged_steps
+
+
+#: steps per compiled call when a progress bar is shown (it moves between calls)
+BAR_CHUNK = 2000
+
+
+def _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows):
+    N = model.layout.n_joints
+    lay = ga.packed.layout
+    chunk = n_steps if bar is None else max(every, BAR_CHUNK - BAR_CHUNK % every)
+    done, fault, parts = 0, "", [np.array(rows)]
+    while done < n_steps and not fault:
+        n = min(chunk, n_steps - done)
+        t, Q, Qd, out, exc = ga.run(st, n, motion=motion, every=every)
+        parts.append(np.column_stack([t, Q[:, :N], Qd[:, :N], out[:, lay["tau"]], out[:, lay["tip_u"]],
+                                      out[:, lay["tip_v"]], out[:, lay["root_moment"]], out[:, lay["root_shear"]],
+                                      out[:, lay["tip_position"]]]))
+        done += n
+        fault = str(exc) if exc is not None else ""
+        if bar is not None:
+            bar.update(n)
+    return list(np.concatenate(parts)), fault, ga.unconverged_steps
 
 
 def step_doubling_error(cols, fine: np.ndarray, coarse: np.ndarray) -> float:
