@@ -54,3 +54,62 @@ def test_lqr_controller_configuration_errors_name_the_field():
     assert r.returncode == 1 and "target: need 1" in r.stderr
     r = run("-p", "config:=/nonexistent.yaml", "-p", "target:=[0.5]")
     assert r.returncode == 1 and "no such file" in r.stderr
+
+
+def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_context):
+    """One law, two hosts: lqr_controller over DDS in lockstep against control.lqg.LQG called in process on
+    core.simulator (the sim's own configuration from the same file), a 2 s planned move of the beam with
+    its tips fed back at every sample: every state of 2 500 steps to 1e-12."""
+    import numpy as np
+
+    from flexarm_ros.control.lqg import LQG
+    from flexarm_ros.control.protocol import Measurement
+    from flexarm_ros.core import lqg
+    from flexarm_ros.core.chain import ChainModel
+    from flexarm_ros.core.simulator import Simulator
+    from flexarm_ros.ros.sim.params import build_configuration, values_from_file
+
+    from helpers import by_stamp
+    from rosutil import EVENT_CAP, Probe, SimProcess, stamp_s
+
+    arm, steps = beam_config(tmp_path), 2500
+    probe = Probe("flexarm_lqg_equality_probe")
+    sim = SimProcess(params_file=arm, params={"lockstep": True, "command_timeout": 0.0, "end_time": steps * 1e-3})
+    ctl = None
+    try:
+        probe.wait_for_sim(sim)
+        ctl = SimProcess(module="flexarm_ros.lqr_controller",
+                         params={"config": arm, "target": [0.5], "move_time": 2.0})
+        try:
+            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= steps * 1e-3 - 1e-9, EVENT_CAP,
+                             "the end of the run")
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\n--- controller:\n{ctl.tail()}\n--- sim:\n{sim.tail()}") from None
+    finally:
+        for p in (ctl, sim):
+            if p is not None:
+                p.stop()
+        probe.destroy_node()
+    node_run = by_stamp(probe.states)
+    assert sorted(node_run) == [k * 1_000_000 for k in range(steps + 1)]
+
+    chain, settings, _ = build_configuration(values_from_file(arm))
+    model = ChainModel(chain)
+    law = LQG(lqg.design(model, [0.5], settings.dt), settings.effort_limit, move_time=2.0)
+    s = Simulator(model, settings)
+    zero = np.zeros(1)
+
+    def measure():
+        st = s.state
+        return Measurement(st.t, st.Q[:1].copy(), st.Qd[:1].copy(), zero, s.outputs.tip_v.copy(), zero)
+
+    law.reset(measure())
+    moved = 0.0
+    for k in range(1, steps + 1):
+        s.command_torque(law(measure()))
+        assert s.update()
+        m = node_run[k * 1_000_000]
+        np.testing.assert_allclose(m.position, s.state.Q[:1], rtol=0, atol=1e-12, err_msg=f"step {k}")
+        np.testing.assert_allclose(m.velocity, s.state.Qd[:1], rtol=0, atol=1e-12, err_msg=f"step {k}")
+        moved = max(moved, abs(s.state.Q[0]))
+    assert moved > 0.45  # it made the move

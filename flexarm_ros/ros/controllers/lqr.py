@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from ...control.lqg import tip_due
 from ...core import lqg
 from ...core.chain import ChainModel
 from ...core.config import ConfigError
@@ -28,27 +29,29 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+_W = lqg.LQGWeights()  # the design's defaults, defined once (core.lqg)
+
 #: (name, default, description); a default of None (or []) means "from the config file" where one exists
 PARAMETERS = (
     ("config", "", "the arm's parameter file (the one the sim runs with); required"),
     ("target", [0.0], "joint targets, rad (one per joint)"),
     ("move_time", 2.0, "s of the planned move from the first state to the target (0: a step)"),
     ("modes", 4, "bending modes kept in the design model (the lowest clamped-joint ones)"),
-    ("theta_max", 0.01, "rad, joint error that costs as much as tau_max (Bryson)"),
-    ("tip_max", 0.01, "m, tip deflection that costs as much as tau_max"),
-    ("tip_rate_max", 0.3, "m/s, tip-deflection rate that costs as much as tau_max"),
-    ("tau_max", [20.0], "N m, torque cost scale, one per joint or one for all"),
+    ("theta_max", _W.theta_max, "rad, joint error that costs as much as tau_max (Bryson)"),
+    ("tip_max", _W.tip_max, "m, tip deflection that costs as much as tau_max"),
+    ("tip_rate_max", _W.tip_rate_max, "m/s, tip-deflection rate that costs as much as tau_max"),
+    ("tau_max", list(_W.tau_max), "N m, torque cost scale, one per joint or one for all"),
     ("effort_limit", [-1.0], "N m per joint, the clamp the estimator assumes ([-1]: the config's effort_limit)"),
     ("use_tip", True, "feed back the tip deflections (else joints only)"),
     ("sensor_rate", -1.0, "Hz of the sim's tip_deflection topics (-1: the config's sensor_rate); a tip sample is "
                           "expected at every stamp that is a multiple of 1/sensor_rate"),
     ("publish_rate", -1.0, "Hz of the sim's joint_states, the controller's sample rate (-1: the config's)"),
-    ("sigma_theta", 1e-5, "rad, encoder noise assumed by the estimator"),
-    ("sigma_theta_dot", 0.1, "rad/s, joint-rate noise assumed (large: the rate carries unmodelled modes)"),
-    ("sigma_tip", 1e-5, "m, tip-deflection noise assumed"),
-    ("sigma_tau", 1.0, "N m, torque disturbance assumed per joint"),
-    ("design_damping", 0.005, "modal damping ratio the design assumes at least (an undamped model is ill-posed)"),
-    ("sigma_state", 1e-4, "m or rad per sample, model error assumed on every state (estimator speed)"),
+    ("sigma_theta", _W.sigma_theta, "rad, encoder noise assumed by the estimator"),
+    ("sigma_theta_dot", _W.sigma_theta_dot, "rad/s, joint-rate noise assumed (large: the rate carries unmodelled modes)"),
+    ("sigma_tip", _W.sigma_tip, "m, tip-deflection noise assumed"),
+    ("sigma_tau", _W.sigma_tau, "N m, torque disturbance assumed per joint"),
+    ("design_damping", _W.design_damping, "modal damping ratio the design assumes at least (an undamped model is ill-posed)"),
+    ("sigma_state", _W.sigma_state, "m or rad per sample, model error assumed on every state (estimator speed)"),
     ("tip_wait", 0.5, "s of wall time to wait for a due tip sample before answering with the joints alone"),
     ("sim_node", "/flexarm_sim", "the simulator node whose topics to use"),
 )
@@ -122,8 +125,7 @@ class LQRController(Node):
 
     # ------------------------------------------------------------------
     def _tip_due(self, stamp_ns: int) -> bool:
-        r = stamp_ns % self.tip_period_ns
-        return self.design.use_tip and min(r, self.tip_period_ns - r) < 1000
+        return self.design.use_tip and tip_due(stamp_ns, self.tip_period_ns)
 
     def _on_tip(self, i: int, msg) -> None:
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
