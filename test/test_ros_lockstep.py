@@ -188,31 +188,29 @@ def test_the_pd_recipe_in_lockstep_is_bit_identical_run_to_run_and_beside_a_cpu_
 
 
 def in_process_pd_run(steps: int) -> list:
-    """The README recipe's PD as an in-process controller: each state answered with JointPD's torque, applied
-    over the next step (what lockstep does), on the node's arm (thick, 1 % damping, its effort limits)."""
+    """The README recipe's PD as an in-process controller (runs.closed_loop: each state answered with
+    JointPD's torque, applied over the next step, as lockstep does) on the node's arm (thick, 1 % damping,
+    its effort limits); [(θ, θ̇)] of steps 1 … steps."""
     import math
     from dataclasses import replace
 
     from flexarm_ros.control.pd import JointPD
-    from flexarm_ros.control.protocol import Measurement
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.config import load_yaml, parameters_from_yaml
     from flexarm_ros.core.simulator import SimSettings, Simulator
+    from flexarm_ros.runs import closed_loop
 
     chain = load_yaml(str(THICK))
     chain = replace(chain, links=tuple(replace(lk, damping_ratio=0.01) for lk in chain.links))
     limit = tuple(parameters_from_yaml(str(THICK))["effort_limit"])
     sim = Simulator(ChainModel(chain), SimSettings(initial_positions=(math.pi / 2, 0.0), command_timeout=0.0,
                                                    effort_limit=limit))
-    pd = JointPD([5.0, 0.5], [0.2, 0.02], period=0.001)
-    target, zero = np.array([0.6, -0.8]), np.zeros(2)
-    out = []
-    for _ in range(steps):
-        st = sim.state
-        sim.command_torque(pd(Measurement(st.t, st.Q[:2].copy(), st.Qd[:2].copy(), zero, zero, target)))
-        assert sim.update()
-        out.append((sim.state.Q[:2].copy(), sim.state.Qd[:2].copy()))
-    return out
+    cols, data, fault = closed_loop.run(sim, JointPD([5.0, 0.5], [0.2, 0.02], period=0.001), steps * 1e-3,
+                                        setpoint=[0.6, -0.8])
+    assert fault == "" and len(data) == steps + 1
+    th = data[1:, [cols.index("theta1"), cols.index("theta2")]]
+    thd = data[1:, [cols.index("theta_dot1"), cols.index("theta_dot2")]]
+    return list(zip(th, thd))
 
 
 def run_controller(kind: str, params: dict, args: list, t_end: float) -> dict:

@@ -58,15 +58,15 @@ def test_lqr_controller_configuration_errors_name_the_field():
 
 def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_context):
     """One law, two hosts: lqr_controller over DDS in lockstep against control.lqg.LQG called in process on
-    core.simulator (the sim's own configuration from the same file), a 2 s planned move of the beam with
+    core.simulator by runs.closed_loop (the sim's own configuration from the same file), a 2 s planned move of the beam with
     its tips fed back at every sample: every state of 2 500 steps to 1e-12."""
     import numpy as np
 
     from flexarm_ros.control.lqg import LQG
-    from flexarm_ros.control.protocol import Measurement
     from flexarm_ros.core import lqg
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.simulator import Simulator
+    from flexarm_ros.runs import closed_loop
     from flexarm_ros.ros.sim.params import build_configuration, values_from_file
 
     from helpers import by_stamp
@@ -96,20 +96,10 @@ def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_c
     chain, settings, _ = build_configuration(values_from_file(arm))
     model = ChainModel(chain)
     law = LQG(lqg.design(model, [0.5], settings.dt), settings.effort_limit, move_time=2.0)
-    s = Simulator(model, settings)
-    zero = np.zeros(1)
-
-    def measure():
-        st = s.state
-        return Measurement(st.t, st.Q[:1].copy(), st.Qd[:1].copy(), zero, s.outputs.tip_v.copy(), zero)
-
-    law.reset(measure())
-    moved = 0.0
-    for k in range(1, steps + 1):
-        s.command_torque(law(measure()))
-        assert s.update()
-        m = node_run[k * 1_000_000]
-        np.testing.assert_allclose(m.position, s.state.Q[:1], rtol=0, atol=1e-12, err_msg=f"step {k}")
-        np.testing.assert_allclose(m.velocity, s.state.Qd[:1], rtol=0, atol=1e-12, err_msg=f"step {k}")
-        moved = max(moved, abs(s.state.Q[0]))
-    assert moved > 0.45  # it made the move
+    cols, data, fault = closed_loop.run(Simulator(model, settings), law, steps * settings.dt, setpoint=[0.5])
+    assert fault == "" and len(data) == steps + 1
+    node = np.array([(node_run[k * 1_000_000].position[0], node_run[k * 1_000_000].velocity[0])
+                     for k in range(steps + 1)])
+    np.testing.assert_allclose(data[:, cols.index("theta1")], node[:, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data[:, cols.index("theta_dot1")], node[:, 1], rtol=0, atol=1e-12)
+    assert np.abs(node[:, 0]).max() > 0.45  # it made the move
