@@ -1,0 +1,231 @@
+"""Sweeps: the cases a sweep file makes, one case in process and across processes, and the sweep on Ray —
+a local cluster, a two-node cluster, a node killed mid-sweep, errors and timeouts retried once, a rerun
+that skips what finished. Every Ray cluster runs inside a loopback-only network namespace
+(test/ray_sweeps.py through harness.netns), as these machines require; where one cannot be made the
+tests fail, never skip."""
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from flexarm_ros.core.config import ConfigError
+from flexarm_ros.harness.netns import loopback_command
+from flexarm_ros.sweep.cases import VOLATILE, run_case
+from flexarm_ros.sweep.runner import read_journal
+from flexarm_ros.sweep.spec import load_spec, spec_from_mapping
+
+from conftest import ROOT
+
+BASE = {
+    "config": "thick_arm.yaml",
+    "scenario": {"target": [0.6, -0.8], "duration": 1.5, "initial_positions": [1.5707963267948966, 0.0]},
+    "controller": {"in_process": "pd", "kp": [5.0, 0.5], "kd": [0.2, 0.02]},
+    "axes": {"payload_mass": {"grid": [0.0, 0.05]}, "link1.damping_ratio": {"uniform": [0.002, 0.02]}},
+    "samples": 4, "seed": 3, "maxima": {"settling_time": 1.2, "faults": 0}, "cases_per_task": 3,
+}
+
+
+def spec_file(tmp_path, name, **changes):
+    doc = {**BASE, **changes}
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))  # the axes in the order written
+    return str(path)
+
+
+def ray_run(mode, out, *specs):
+    cmd = loopback_command([sys.executable, str(ROOT / "test" / "ray_sweeps.py"), mode, str(out), *specs])
+    assert cmd is not None, "Ray may run here only in a loopback-only network namespace: needs root, unshare and ip"
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=1800)
+    assert r.returncode == 0, r.stderr[-4000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def table(out):
+    with open(out / "results.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def same(a, b):
+    """Two rows' values (CSV text or numbers) equal, NaN equal to NaN, the volatile columns aside."""
+    keys = (set(a) | set(b)) - set(VOLATILE)
+    for k in keys:
+        x, y = a.get(k, ""), b.get(k, "")
+        try:
+            fx, fy = float(x) if x != "" else math.nan, float(y) if y != "" else math.nan
+        except (TypeError, ValueError):
+            assert str(x) == str(y), (k, x, y)
+            continue
+        assert fx == fy or (math.isnan(fx) and math.isnan(fy)), (k, x, y)
+
+
+def direct_rows(path):
+    """Each case of a sweep file run alone in this process (no Ray), as CSV text would hold it."""
+    spec = load_spec(path)
+    return [{k: ("" if v is None else str(v)) for k, v in run_case(spec, c).items()} for c in spec.cases()]
+
+
+# ---------------------------------------------------------------- the sweep file
+def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_path):
+    spec = load_spec(spec_file(tmp_path, "s"))
+    cases = spec.cases()
+    assert len(cases) == 2 * 4 and [c["case"] for c in cases] == list(range(8))
+    assert cases == load_spec(spec_file(tmp_path, "s")).cases()                 # the same file, the same list
+    assert [c["link1.damping_ratio"] for c in load_spec(spec_file(tmp_path, "t", seed=4)).cases()] != \
+        [c["link1.damping_ratio"] for c in cases]
+    for payload in (0.0, 0.05):   # Latin hypercube: one draw in each quarter of the range, per grid value
+        x = [c["link1.damping_ratio"] for c in cases if c["payload_mass"] == payload]
+        strata = sorted(int((v - 0.002) / (0.018 / 4)) for v in x)
+        assert strata == [0, 1, 2, 3]
+    assert len({c["seed"] for c in cases}) == 8
+    spec = load_spec(spec_file(tmp_path, "u", axes={"seed": {"values": [5, 6]}, "payload_mass": {"grid": [0.0, 0.1]}}))
+    assert [(c["seed"], c["payload_mass"]) for c in spec.cases()] == [(5, 0.0), (5, 0.1), (6, 0.0), (6, 0.1)]
+
+
+@pytest.mark.parametrize("change,message", [
+    ({"colour": 1}, "colour: unknown key"),
+    ({"axes": {"link9.damping_ratio": {"grid": [0.01]}}}, "axes.link9.damping_ratio:"),
+    ({"axes": {"link1.damping_ratio": {"grid": [-1.0]}}}, "axes.link1.damping_ratio: link1.damping_ratio"),
+    ({"axes": {"payload_mass": {"between": [0, 1]}}}, "axes.payload_mass: one of grid"),
+    ({"axes": {"payload_mass": {"uniform": [1.0, 0.0]}}}, "axes.payload_mass.uniform: need [low, high]"),
+    ({"maxima": {"settle": 1.0}}, "maxima.settle: unknown metric"),
+    ({"controller": {"in_process": "mpc"}}, "controller.in_process: must be one of pd, lqg"),
+    ({"controller": {}}, "controller: give either"),
+    ({"config": "no_such_arm.yaml"}, "config: no such file"),
+    ({"sampling": "sobol"}, "sampling: must be one of"),
+])
+def test_a_bad_sweep_file_is_refused_naming_the_key(tmp_path, change, message):
+    with pytest.raises(ConfigError) as exc:
+        spec_from_mapping({**BASE, **change}, source=str(tmp_path / "s.yaml"))
+    assert message in str(exc.value)
+
+
+def test_the_sweep_command_exits_2_on_a_bad_file_naming_the_key(tmp_path):
+    path = spec_file(tmp_path, "bad", axes={"link1.dampingratio": {"grid": [0.01]}})
+    r = subprocess.run([sys.executable, "-m", "flexarm_ros.sweep", path, "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 2 and "axes.link1.dampingratio" in r.stderr, r.stderr
+
+
+# ---------------------------------------------------------------- one case
+def test_an_axis_reaches_the_arm(tmp_path):
+    """A heavier payload and a stiffer link change the run; the same case twice gives the same row."""
+    spec = load_spec(spec_file(tmp_path, "s", axes={}))
+    case = spec.cases()[0]
+    a, b = run_case(spec, case), run_case(spec, case)
+    same(a, b)
+    heavy = run_case(spec, {**case, "payload_mass": 0.5})
+    stiff = run_case(spec, {**case, "link2.youngs_modulus": 2 * 7.1e10})
+    for other in (heavy, stiff):
+        assert other["peak_root_moment"] != a["peak_root_moment"]
+    assert a["verdict"] in ("pass", "fail") and a["error"] == ""
+
+
+def test_an_in_process_lqg_case_grades_as_the_lqr_controller_node_in_lockstep(tmp_path):
+    """The same case in process (control.lqg on core.simulator) and across processes (`evaluate` with the
+    lqr_controller node over DDS): the runs agree to 1e-12 (test_ros_lqr_controller), so do their metrics."""
+    doc = yaml.safe_load((ROOT / "config" / "spinup_beam.yaml").read_text())
+    p = doc["/**"]["ros__parameters"]
+    p["link1"]["damping_ratio"] = 0.01
+    p["sensor_rate"] = p["publish_rate"]
+    arm = tmp_path / "beam.yaml"
+    arm.write_text(yaml.safe_dump(doc))
+    common = {"config": str(arm), "scenario": {"target": [0.5], "duration": 3.0}, "axes": {},
+              "maxima": {"settling_time": 2.8}}
+    inp = spec_from_mapping({**common, "controller": {"in_process": "lqg", "move_time": 2.0}})
+    node = spec_from_mapping({**common, "controller": {
+        "command": f"{sys.executable} -m flexarm_ros.lqr_controller --ros-args -p config:={arm} "
+                   "-p target:='{target}' -p move_time:=2.0"}})
+    case = {"case": 0, "payload_mass": 0.2, "seed": 0}
+    a = run_case(inp, case)
+    b = run_case(node, case, out_dir=str(tmp_path / "node"))
+    assert a["error"] == "" and b["error"] == "", (a["error"], b["error"])
+    assert a["verdict"] == b["verdict"]
+    for m in ("settling_time", "rise_time", "overshoot", "steady_state_error", "residual_tip_rms",
+              "residual_tip_peak", "peak_root_moment", "peak_torque"):
+        assert a[m] == pytest.approx(b[m], rel=1e-9, abs=1e-12), m
+
+
+# ---------------------------------------------------------------- on Ray
+def test_a_local_sweep_on_ray_equals_its_cases_run_alone_retries_errors_and_timeouts_and_resumes(tmp_path):
+    base = spec_file(tmp_path, "base")
+    broken = spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0], "kd": [0.2, 0.02]},
+                       axes={"payload_mass": {"grid": [0.0, 0.05]}})
+    slow = spec_file(tmp_path, "slow", timeout=0.01, axes={"payload_mass": {"grid": [0.0]}},
+                     scenario={**BASE["scenario"], "duration": 20.0})
+    ray_run("local", tmp_path / "out", base, broken, slow)
+    rows = table(tmp_path / "out" / "0")
+    direct = direct_rows(base)
+    assert len(rows) == len(direct) == 8
+    for r, d in zip(rows, direct):
+        same(r, d)
+    assert {r["verdict"] for r in rows} <= {"pass", "fail"}
+    import pyarrow.parquet as pq
+
+    pt = pq.read_table(tmp_path / "out" / "0" / "results.parquet").to_pylist()
+    for r, p in zip(rows, pt):
+        same(r, {k: ("" if v is None else v) for k, v in p.items()})
+    for r in table(tmp_path / "out" / "1"):   # a case that raises: recorded with its message, tried twice
+        assert r["verdict"] == "error" and r["attempts"] == "2" and "controller.kp: need 2 gains" in r["error"]
+    for r in table(tmp_path / "out" / "2"):   # a case past its timeout: cancelled, tried twice, recorded
+        assert r["verdict"] == "error" and r["attempts"] == "2" and "timeout" in r["error"]
+    # resumable: a journal that lost its last three rows (a crash) runs only those again
+    journal = tmp_path / "out" / "0" / "journal.jsonl"
+    lines = journal.read_text().splitlines()
+    journal.write_text("\n".join(lines[:-3]) + "\n")
+    (tmp_path / "out" / "0" / "results.csv").unlink()
+    ray_run("local", tmp_path / "out", base)
+    assert len(journal.read_text().splitlines()) == len(lines)
+    for r, d in zip(table(tmp_path / "out" / "0"), direct):
+        same(r, d)
+
+
+def test_a_sweep_on_a_two_node_cluster_runs_on_both_and_equals_the_local_table(tmp_path):
+    base = spec_file(tmp_path, "base", cases_per_task=1)
+    res = ray_run("two_nodes", tmp_path / "out", base)
+    rows = table(tmp_path / "out")
+    assert len(res["nodes"]) == 2 and {r["node"] for r in rows} == set(res["nodes"])
+    for r, d in zip(rows, direct_rows(base)):
+        same(r, d)
+
+
+def test_a_node_killed_mid_sweep_costs_only_its_cases_which_run_elsewhere(tmp_path):
+    base = spec_file(tmp_path, "base", cases_per_task=1, samples=6,
+                     scenario={**BASE["scenario"], "duration": 3.0})
+    res = ray_run("kill", tmp_path / "out", base)
+    rows = table(tmp_path / "out")
+    assert res["finished_before"] < 12, "the node was removed after the sweep ended"
+    assert sorted(int(r["case"]) for r in rows) == list(range(12))
+    assert {r["verdict"] for r in rows} <= {"pass", "fail"}, [r["error"] for r in rows if r["error"]]
+    assert len(read_journal(tmp_path / "out")) == 12
+
+
+def test_the_readme_sweep_runs_reports_and_replays_its_worst_case(tmp_path):
+    """The README's command as written (it isolates itself), then the report's first replay command."""
+    out = tmp_path / "sweep_out"
+    r = subprocess.run([sys.executable, "-m", "flexarm_ros.sweep", "config/sweep_example.yaml", "--out", str(out),
+                        "--quiet"], capture_output=True, text=True, cwd=ROOT, timeout=1800)
+    assert r.returncode in (0, 1), r.stderr[-3000:]
+    rows = table(out)
+    assert len(rows) == len(load_spec(str(ROOT / "config" / "sweep_example.yaml")).cases())
+    assert r.returncode == (0 if all(x["verdict"] == "pass" for x in rows) else 1)
+    report = (out / "report.md").read_text()
+    assert (out / "robustness.png").stat().st_size > 10_000
+    n_pass = sum(x["verdict"] == "pass" for x in rows)
+    assert f"**{n_pass} pass" in report
+    replay = next(line for line in report.splitlines() if "--replay" in line).split("`")[1]
+    argv = replay.split()
+    assert argv[:3] == ["python", "-m", "flexarm_ros.sweep"]
+    rr = subprocess.run([sys.executable, *argv[1:]], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    case = int(argv[argv.index("--replay") + 1])
+    row = next(x for x in rows if int(x["case"]) == case)
+    assert rr.returncode == (0 if row["verdict"] == "pass" else 1), rr.stderr
+    replay_out = out / f"replay_{case:05d}"
+    assert argv[argv.index("--out") + 1] == str(replay_out)
+    metrics = json.loads((replay_out / "metrics.json").read_text())["metrics"]
+    for m in ("settling_time", "residual_tip_rms", "peak_torque"):   # the replay is the case, bit for bit
+        assert (metrics[m] is None and row[m] == "inf") or float(row[m]) == metrics[m], m
+    assert (replay_out / "bag").is_dir() and (replay_out / "run.png").is_file()
