@@ -155,7 +155,7 @@ def test_a_local_sweep_on_ray_equals_its_cases_run_alone_retries_errors_and_time
     broken = spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0], "kd": [0.2, 0.02]},
                        axes={"payload_mass": {"grid": [0.0, 0.05]}})
     slow = spec_file(tmp_path, "slow", timeout=0.01, axes={"payload_mass": {"grid": [0.0]}},
-                     scenario={**BASE["scenario"], "duration": 20.0})
+                     scenario={**BASE["scenario"], "duration": 5.0})
     ray_run("local", tmp_path / "out", base, broken, slow)
     rows = table(tmp_path / "out" / "0")
     direct = direct_rows(base)

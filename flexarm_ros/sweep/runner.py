@@ -45,10 +45,6 @@ def read_journal(out_dir: str | Path) -> dict[int, dict]:
     return rows
 
 
-def _clean(row: dict) -> dict:
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
-
-
 def write_table(out_dir: str | Path, rows: list[dict]) -> tuple[Path, Path]:
     """results.csv and results.parquet (pyarrow) from rows, sorted by case; their paths."""
     import csv
@@ -138,7 +134,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, address: str | None = None, 
     def record(rows):
         for r in rows:
             done[int(r["case"])] = r
-            journal.write(json.dumps(_clean(r)) + "\n")
+            journal.write(json.dumps(r) + "\n")  # NaN / Infinity kept (Python's JSON): never settled ≠ n/a
         journal.flush()
         if bar is not None:
             bar.update(len(rows))
@@ -156,9 +152,15 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, address: str | None = None, 
         launch()
         while pending or queue:
             launch()
-            ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+            deadline = {ref: t0 + spec.timeout * len(batch) for ref, (batch, _, t0) in pending.items()}
+            wait = min(1.0, max(0.0, min(deadline.values()) - time.monotonic())) if deadline else 1.0
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=wait)
+            now = time.monotonic()
             for ref in ready:
                 batch, attempt, _ = pending.pop(ref)
+                if now > deadline[ref]:  # done, but past its timeout: a timeout all the same
+                    retry_or_record(batch, attempt, f"timeout: over {spec.timeout:g} s per case")
+                    continue
                 try:
                     rows = ray.get(ref)
                 except Exception as exc:  # noqa: BLE001 - the task died twice (worker or node lost)
@@ -169,9 +171,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, address: str | None = None, 
                 if attempt == 1:
                     for r in errors:
                         submit([next(c for c in batch if c["case"] == r["case"])], 2)
-            now = time.monotonic()
-            for ref, (batch, attempt, t0) in list(pending.items()):
-                if now - t0 > spec.timeout * len(batch):
+            for ref, (batch, attempt, _) in list(pending.items()):
+                if now > deadline[ref]:
                     ray.cancel(ref, force=True)
                     pending.pop(ref)
                     retry_or_record(batch, attempt, f"timeout: over {spec.timeout:g} s per case")
