@@ -35,6 +35,7 @@ setup(
             "linearize = flexarm_ros.linearize:main",
             "frequencies = flexarm_ros.frequencies:main",
             "identify = flexarm_ros.identify:main",
+            "sweep = flexarm_ros.sweep.cli:main",
         ],
     },
 )
