@@ -84,7 +84,8 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="fewer cases")
     a = p.parse_args()
-    if not only_loopback():
+    if not only_loopback() and not os.environ.get("FLEXARM_BENCH_ISOLATED"):
+        os.environ["FLEXARM_BENCH_ISOLATED"] = "1"  # the child runs as it is, whatever it finds
         cmd = loopback_command([sys.executable, *sys.argv])
         if cmd is not None:
             import subprocess

@@ -229,3 +229,12 @@ def test_the_readme_sweep_runs_reports_and_replays_its_worst_case(tmp_path):
     for m in ("settling_time", "residual_tip_rms", "peak_torque"):   # the replay is the case, bit for bit
         assert (metrics[m] is None and row[m] == "inf") or float(row[m]) == metrics[m], m
     assert (replay_out / "bag").is_dir() and (replay_out / "run.png").is_file()
+
+
+def test_the_loopback_namespace_has_only_loopback():
+    """harness.netns: a command run through loopback_command sees lo alone (asked of the kernel)."""
+    cmd = loopback_command([sys.executable, "-c", "from flexarm_ros.harness.netns import only_loopback; "
+                            "import socket; print(only_loopback(), [n for _, n in socket.if_nameindex()])"])
+    assert cmd is not None
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert r.returncode == 0 and r.stdout.split()[0] == "True", (r.stdout, r.stderr)

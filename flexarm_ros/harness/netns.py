@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import os
 import shutil
-from pathlib import Path
+import socket
 
 
 def only_loopback() -> bool:
-    """True when this process sees no network interface but lo."""
+    """True when this process's network namespace has no interface but lo (asked of the kernel: /sys/class/net
+    shows the namespace that mounted /sys, not ours)."""
     try:
-        return [p.name for p in Path("/sys/class/net").iterdir()] == ["lo"]
+        return [name for _, name in socket.if_nameindex()] == ["lo"]
     except OSError:
         return False
 
