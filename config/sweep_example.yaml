@@ -27,3 +27,11 @@ maxima:                         # fail above (evaluate's --max): any metric of `
 minima: {}                      # fail below (evaluate's --min)
 timeout: 300                    # s of wall time per case before it is an error (then retried once)
 cases_per_task: 6               # in-process cases per Ray task
+search:                         # the gain search (--search): these controller values, log-uniform in [low, high]
+  parameters:                   # name: the controller key, [index] for one joint's
+    kp[0]: [1.0, 50.0]          # N m/rad
+    kp[1]: [0.1, 5.0]
+    kd[0]: [0.02, 2.0]          # N m s/rad
+    kd[1]: [0.002, 0.2]
+  objective: settling_time      # minimise its worst value over the cases (every case must pass)
+  trials: 30                    # Optuna TPE trials (seeded by seed), each running every case

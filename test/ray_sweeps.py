@@ -4,6 +4,7 @@ binds nowhere else. Each mode prints one JSON document on its last line.
     ray_sweeps.py local OUT SPEC...       one local cluster (2 CPUs), each spec swept into OUT/<k>
     ray_sweeps.py two_nodes OUT SPEC      a head and a second node (1 CPU each), ray.cluster_utils.Cluster
     ray_sweeps.py kill OUT SPEC           three nodes; the third removed once three cases have finished
+    ray_sweeps.py search OUT SPEC         the file's gain search on a local cluster (2 CPUs)
 """
 import json
 import sys
@@ -20,7 +21,16 @@ from flexarm_ros.sweep.spec import load_spec
 def main() -> None:
     mode, out, specs = sys.argv[1], Path(sys.argv[2]), sys.argv[3:]
     result = {}
-    if mode == "local":
+    if mode == "search":
+        from flexarm_ros.sweep.search import search
+
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        try:
+            res = search(load_spec(specs[0]), out, progress=False)
+        finally:
+            ray.shutdown()
+        result = {k: v for k, v in res.items() if k != "trials"}
+    elif mode == "local":
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         try:
             for k, s in enumerate(specs):

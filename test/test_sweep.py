@@ -238,3 +238,33 @@ def test_the_loopback_namespace_has_only_loopback():
     assert cmd is not None
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert r.returncode == 0 and r.stdout.split()[0] == "True", (r.stdout, r.stderr)
+
+
+def test_a_gain_search_finds_gains_that_beat_the_recipes(tmp_path):
+    """The recipe's PD gains do not settle a 0.1 kg payload in 5 s; ten seeded TPE trials on Ray find gains
+    that settle both the bare arm and the payload (the search is deterministic: seeded sampler, in-process
+    runs). The best is then checked alone, in this process, without Ray."""
+    from flexarm_ros.sweep.search import PENALTY, score, with_values
+
+    path = spec_file(tmp_path, "search", axes={"payload_mass": {"grid": [0.0, 0.1]}}, seed=1, cases_per_task=1,
+                     scenario={**BASE["scenario"], "duration": 6.0},
+                     maxima={"settling_time": 5.0, "residual_tip_rms": 1e-3, "faults": 0},
+                     search={"parameters": {"kp[0]": [1.0, 50.0], "kp[1]": [0.1, 5.0], "kd[0]": [0.02, 2.0],
+                                            "kd[1]": [0.002, 0.2]}, "objective": "settling_time", "trials": 10})
+    res = ray_run("search", tmp_path / "out", path)
+    assert res["baseline_score"] >= PENALTY and res["baseline_passed"] == 1
+    assert res["best_score"] < PENALTY and res["best_passed"] == 2
+    spec = with_values(load_spec(path), res["best"])
+    rows = [run_case(spec, c) for c in spec.cases()]
+    assert score(rows, "settling_time") == res["best_score"]
+    assert "beat the file's gains" in (tmp_path / "out" / "search.md").read_text()
+
+
+def test_a_search_block_is_checked_naming_the_key(tmp_path):
+    base = {**BASE, "search": {"parameters": {"kp[2]": [1.0, 2.0]}}}
+    with pytest.raises(ConfigError, match=r"search.parameters.kp\[2\]: controller.kp has no element 2"):
+        spec_from_mapping(base)
+    with pytest.raises(ConfigError, match="search.parameters.gain: not a key of the controller"):
+        spec_from_mapping({**BASE, "search": {"parameters": {"gain": [1.0, 2.0]}}})
+    with pytest.raises(ConfigError, match="search.objective: unknown metric"):
+        spec_from_mapping({**BASE, "search": {"parameters": {"kp[0]": [1.0, 2.0]}, "objective": "speed"}})

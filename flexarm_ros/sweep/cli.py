@@ -4,6 +4,7 @@ cases' replay commands.
     python -m flexarm_ros.sweep config/sweep_example.yaml --out sweep_out
     python -m flexarm_ros.sweep my_sweep.yaml --address auto          # join the running Ray cluster
     python -m flexarm_ros.sweep my_sweep.yaml --replay 17 --out one    # one case alone: bag, plot, metrics
+    python -m flexarm_ros.sweep config/sweep_example.yaml --search --out search_out   # the file's gain search
 
 Without --address a local Ray cluster is started for the run and stopped after it. On a host where
 processes must stay on loopback (these machines: root, util-linux's unshare), the command re-runs itself
@@ -51,6 +52,7 @@ def main(argv=None) -> int:
     p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local cluster (default: every core)")
     p.add_argument("--replay", type=int, default=None, metavar="CASE", help="run this one case alone, in this "
                                                                             "process, writing its bag and plot")
+    p.add_argument("--search", action="store_true", help="run the file's gain search (its search: block) instead")
     p.add_argument("--isolate", choices=("auto", "on", "off"), default="auto",
                    help="run inside a loopback-only network namespace (auto: for a local cluster, where possible)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -64,9 +66,22 @@ def main(argv=None) -> int:
         return 2
     if a.replay is not None:
         return replay(spec, a.replay, Path(a.out))
+    if a.search and spec.search is None:
+        print(f"sweep: {a.file}: --search: the file has no search: block", file=sys.stderr)
+        return 2
     rc = _isolate(a.isolate, a.address, argv)
     if rc is not None:
         return rc
+    if a.search:
+        from .search import PENALTY, search
+
+        try:
+            res = search(spec, a.out, address=a.address, num_cpus=a.num_cpus, progress=not a.quiet)
+        except KeyboardInterrupt:
+            print(f"sweep: interrupted; the trials so far are in {a.out}/trials.jsonl", file=sys.stderr)
+            return 130
+        print((Path(a.out) / "search.md").read_text())
+        return 0 if res["best_score"] < PENALTY else 1
     from .report import write_report
     from .runner import run_sweep
 

@@ -38,7 +38,17 @@ IN_PROCESS = ("pd", "lqg")
 #: axes that are not sim parameters
 SCENARIO_AXES = ("disturbance_scale",)
 KEYS = ("config", "scenario", "controller", "axes", "samples", "sampling", "seed", "maxima", "minima", "timeout",
-        "cases_per_task")
+        "cases_per_task", "search")
+
+
+@dataclass
+class SearchSpec:
+    """A gain search (sweep --search): controller values by name (`kp[0]`, `move_time`) each drawn log-uniform
+    in [low, high]; the worst value of `objective` over the sweep's cases is minimised in `trials` trials."""
+
+    parameters: dict       #: {name: (low, high)}
+    objective: str         #: a metric of evaluate (lower is better)
+    trials: int = 30
 
 
 @dataclass
@@ -55,6 +65,7 @@ class SweepSpec:
     timeout: float = 600.0
     cases_per_task: int = 8
     source: str = ""                        #: the sweep file's path (for the replay commands)
+    search: SearchSpec | None = None        #: the gain search, when the file has one
 
     @property
     def in_process(self) -> bool:
@@ -167,8 +178,40 @@ def spec_from_mapping(doc: Any, source: str = "") -> SweepSpec:
             if not isinstance(v, (int, float)):
                 raise ConfigError(f"{key}.{m}: must be a number, got {v!r}")
     check_axes(spec)
+    if doc.get("search") is not None:
+        spec.search = search_from_mapping(doc["search"], spec)
     return spec
 
+
+def search_from_mapping(doc: Any, spec: SweepSpec) -> SearchSpec:
+    """The search block; ConfigError naming search.<key>."""
+    if not isinstance(doc, dict) or set(doc) - {"parameters", "objective", "trials"}:
+        raise ConfigError("search: a mapping of parameters, objective, trials")
+    if not spec.in_process:
+        raise ConfigError("search: needs an in_process controller (its gains are what is searched)")
+    params = {}
+    for name, rng in (doc.get("parameters") or {}).items():
+        key, _, index = str(name).partition("[")
+        if key not in spec.controller or key == "in_process":
+            raise ConfigError(f"search.parameters.{name}: not a key of the controller ({', '.join(spec.controller)})")
+        current = spec.controller[key]
+        if index:
+            k = index.rstrip("]")
+            if not k.isdigit() or not isinstance(current, list) or int(k) >= len(current):
+                raise ConfigError(f"search.parameters.{name}: controller.{key} has no element {k}")
+        lo, hi = _number_list(f"search.parameters.{name}", rng, 2)
+        if not (isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and 0 < lo < hi):
+            raise ConfigError(f"search.parameters.{name}: need [low, high] with 0 < low < high (log-uniform)")
+        params[str(name)] = (float(lo), float(hi))
+    if not params:
+        raise ConfigError("search.parameters: name at least one controller value to search")
+    objective = doc.get("objective", "settling_time")
+    if objective not in METRICS:
+        raise ConfigError(f"search.objective: unknown metric {objective!r} (known: {', '.join(METRICS)})")
+    trials = doc.get("trials", 30)
+    if not isinstance(trials, int) or trials < 1:
+        raise ConfigError(f"search.trials: must be an integer >= 1, got {trials!r}")
+    return SearchSpec(params, objective, trials)
 
 def resolve_config(name: str, source: str = "") -> str:
     """A parameter file by its path (relative to the working directory or to the sweep file) or a shipped
