@@ -33,12 +33,16 @@ class DirectReader:
     """Waits for samples on a fixed set of subscriptions and takes them (one thread only).
 
     subscriptions: (rclpy Subscription in a NeverExecuted group, user data) pairs; take_all() hands
-    each queued sample to handler(user data, message, message info).
+    each queued sample to handler(user data, message, message info). newest_only: indices of the
+    subscriptions of which only the newest queued sample is handed on (a controller late in real time
+    answers the state that is, not the ones that were); ``skipped`` counts the older ones dropped.
     """
 
-    def __init__(self, context, subscriptions):
+    def __init__(self, context, subscriptions, newest_only=()):
         self.context = context
         self.subs = list(subscriptions)
+        self.newest_only = frozenset(newest_only)
+        self.skipped = 0
         self.guard = _rclpy.GuardCondition(context.handle)
         self.wait_set = _rclpy.WaitSet(len(self.subs), 1, 0, 0, 0, 0, context.handle)
 
@@ -57,11 +61,20 @@ class DirectReader:
             ws.wait(max(0, int(timeout * 1e9)))
 
     def take_all(self, handler) -> int:
-        """Every sample queued, oldest first per subscription, to handler(data, msg, info); how many."""
+        """Every sample queued (of a newest_only subscription its newest), oldest first per subscription, to
+        handler(data, msg, info); how many were handed on."""
         n = 0
-        for sub, data in self.subs:
+        for k, (sub, data) in enumerate(self.subs):
+            newest = None
             with sub.handle:
                 while (got := sub.handle.take_message(sub.msg_type, False)) is not None:
+                    if k in self.newest_only:
+                        self.skipped += newest is not None
+                        newest = got
+                        continue
                     handler(data, *got)
                     n += 1
+            if newest is not None:
+                handler(data, *newest)
+                n += 1
         return n

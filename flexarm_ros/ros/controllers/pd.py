@@ -104,7 +104,10 @@ class PDController(Node):
             latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
             subs.append((self.create_subscription(JointTrajectory, self.reference_topic, self._on_reference, latched,
                                                   callback_group=group), self._on_reference))
-        self.reader = DirectReader(self.context, subs)
+        # the newest joint_states only: late in real time, answering the queued older states first would send
+        # torques for states that are gone (in lockstep one state is queued at a time: nothing is skipped)
+        self.reader = DirectReader(self.context, subs, newest_only=(0,))
+        self._warned_skip = False
         self._answered = None  #: (stamp, θ, θ̇) of the last state answered
         self.t0 = None
         self.motion = None
@@ -115,7 +118,14 @@ class PDController(Node):
                 if self.reference_topic else "tracking the paper's manoeuvre" if self.mode == "paper" else
                 f"target {fmt(self.target)} rad" + (f" after a {self.move_time:g} s move" if self.move_time else ""))
         self.get_logger().info(f"{what} for [{', '.join(self.joint_names)}], kp {fmt(self.kp)}, kd {fmt(self.kd)}; "
-                               f"answering every joint_states sample on {sim}/effort_commands")
+                               f"answering the newest joint_states sample on {sim}/effort_commands")
+
+    def on_idle(self) -> None:
+        """Called by the loop between waits: say once that states are being skipped (the loop is late)."""
+        if self.reader.skipped and not self._warned_skip:
+            self._warned_skip = True
+            self.get_logger().warning("answering the newest joint_states sample only: older ones queued behind it "
+                                      "are skipped (this controller is slower than the sim's publish rate)")
 
     def _on_tip(self, i: int, msg) -> None:
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
