@@ -51,3 +51,30 @@ def test_a_newest_only_subscription_hands_on_its_newest_sample_and_counts_the_re
     got.clear()
     r.take_all(lambda d, m, i: got.append((d, m)))
     assert got == [("state", 4)] and r.skipped == 2      # one queued: nothing skipped
+
+
+def test_a_commands_age_runs_from_the_newest_published_state_to_the_step_that_applies_it():
+    """ros/sim/command_age.py on a fake clock: exact ages, one per command, the last state before it counted."""
+    from flexarm_ros.ros.sim.command_age import CommandAge
+
+    now = [0.0]
+    age = CommandAge(clock=lambda: now[0])
+    age.applying()                      # no command yet: nothing
+    assert age.applied_count == 0 and all(x != x for x in age.percentiles_ms())
+    age.published()                     # state at 0 ms
+    now[0] = 0.001
+    age.published()                     # state at 1 ms: the newest
+    now[0] = 0.0015
+    age.arrived()                       # a command answering it
+    now[0] = 0.004
+    age.applying()                      # applied at 4 ms: 3 ms old
+    age.applying()                      # no new command: nothing
+    now[0] = 0.005
+    age.published()
+    now[0] = 0.006
+    age.arrived()
+    now[0] = 0.0065
+    age.applying()                      # 1.5 ms old
+    assert age.applied_count == 2
+    p50, p99, top = age.percentiles_ms()
+    assert abs(top - 3.0) < 1e-9 and abs(p50 - 2.25) < 1e-9 and 2.25 < p99 <= 3.0

@@ -279,3 +279,23 @@ def test_joint_state_commands_drive_the_servo_like_joint_state_topic_hardware_in
     finally:
         proc.stop()
     np.testing.assert_allclose(probe.states[-1].position, [1.2, 0.2], atol=0.01)
+
+
+def test_real_time_diagnostics_give_the_age_of_the_commands_as_they_are_applied(probe):
+    """In real time /diagnostics reports how old each command is when a step applies it (from the newest
+    /joint_states sample before it: ros/sim/command_age.py): a controller answering every sample gives
+    finite, ordered ages; before any command they are NaN. What real time guarantees is asserted (order,
+    presence), not how small they are on this machine."""
+    proc = start(probe, {"command_timeout": 0.0, "diagnostics_rate": 10.0}, THICK)
+    try:
+        probe.spin_until(lambda: "command_age_ms_p50" in probe.last_diag(), 20, "diagnostics")
+        assert probe.last_diag()["command_age_ms_p50"] == "nan"
+        eff = probe.publisher(Float64MultiArray, "/flexarm_sim/effort_commands")
+        probe.create_subscription(JointState, "/joint_states",
+                                  lambda m: eff.publish(Float64MultiArray(data=[0.0, 0.0])), 10)
+        probe.spin_until(lambda: probe.last_diag().get("command_age_ms_p50", "nan") != "nan", 30, "a command's age")
+        d = probe.last_diag()
+        p50, p99, top = (float(d[f"command_age_ms_{k}"]) for k in ("p50", "p99", "max"))
+        assert 0.0 < p50 <= p99 <= top, d
+    finally:
+        proc.stop()

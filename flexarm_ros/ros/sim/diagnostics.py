@@ -25,9 +25,10 @@ class Snapshot:
     callback_errors: int
 
 
-def report(s: Snapshot, loop, gate, target_rtf: float) -> tuple[str, str, dict]:
-    """(level ok / warn / error, message, {key: value}) of a snapshot, the stepping loop's counters (loop.PacedLoop)
-    and, in lockstep, the gate's (lockstep.LockstepGate; None in real time)."""
+def report(s: Snapshot, loop, gate, target_rtf: float, command_age_ms=(float("nan"),) * 3) -> tuple[str, str, dict]:
+    """(level ok / warn / error, message, {key: value}) of a snapshot, the stepping loop's counters (loop.PacedLoop),
+    in lockstep the gate's (lockstep.LockstepGate; None in real time), and in real time the commands' ages
+    (command_age.CommandAge: p50, p99, max ms)."""
     if s.state == "fault":
         level, msg = "error", bounded(f"fault: {s.fault}; call ~/reset")
     elif s.watchdog_tripped:
@@ -47,6 +48,8 @@ def report(s: Snapshot, loop, gate, target_rtf: float) -> tuple[str, str, dict]:
           "callback_errors": str(s.callback_errors),
           "watchdog_tripped": str(s.watchdog_tripped), "unconverged_steps": str(s.unconverged_steps),
           "fault": bounded(s.fault)}
+    if gate is None:
+        kv.update({f"command_age_ms_{k}": f"{v:.3f}" for k, v in zip(("p50", "p99", "max"), command_age_ms)})
     if gate is not None:
         rt50, rt99 = gate.round_trip_ms()
         kv["target_real_time_factor"] = "lockstep"

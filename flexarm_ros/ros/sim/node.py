@@ -53,6 +53,7 @@ from ..direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
 from .params import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, build_configuration, check_value
+from .command_age import CommandAge
 from .diagnostics import Snapshot, report
 from .guards import MAX_TEXT, CallbackGuards, bounded
 from .publishers import LEVELS, SimPublishers, stamp_ns
@@ -126,6 +127,7 @@ class SimNode(Node):
                     f"{a.omega_s[k]:.3g} rad/s at {self.joint_names[k]}" for k in a.raised)
                 + f": a narrower linear zone would make the friction chatter at dt = {settings.dt:g} s")
 
+        self.command_age = CommandAge()  #: real time: each command's age as it is applied (/diagnostics)
         commands = ((Float64MultiArray, "~/effort_commands", self._parse_effort),
                     (JointTrajectory, "~/joint_trajectory", self._parse_trajectory),
                     (JointState, "~/joint_commands", self._parse_joint_command),
@@ -329,6 +331,8 @@ class SimNode(Node):
             parsed = parse(msg)
             if parsed is not None:
                 self.apply_command(parsed[1], parsed[2])
+                with self.lock:
+                    self.command_age.arrived()
         on_message.__name__ = parse.__name__.replace("_parse", "_on")
         return on_message
 
@@ -432,6 +436,7 @@ class SimNode(Node):
         if self._inject_fault_at and self.sim.status.steps >= self._inject_fault_at:
             raise RuntimeError(f"injected fault at step {self.sim.status.steps} (FLEXARM_INJECT_LOOP_FAULT)")
         with self.lock:
+            self.command_age.applying()
             stepped = self.sim.update()
             if stepped:
                 self.stepped_locked(open_gate)
@@ -447,9 +452,12 @@ class SimNode(Node):
         groups due published (every group if force)."""
         if open_gate is not None:
             self._open_gate_locked(open_gate)
+        states_due = force or self.sim.status.steps % self.cfg["every"]["joint_states"] == 0
         if self.action is not None:
-            self.action.after_step_locked(force or self.sim.status.steps % self.cfg["every"]["joint_states"] == 0)
+            self.action.after_step_locked(states_due)
         self.pubs.publish(self.sim, force=force)
+        if states_due:
+            self.command_age.published()
 
     def publish_now(self) -> None:
         with self.lock:
@@ -501,7 +509,8 @@ class SimNode(Node):
             st = self.sim.status
             snap = Snapshot(self.sim.t, st.state, st.fault, st.mode, st.watchdog_tripped, st.steps,
                             self.sim.stepper.unconverged_steps, self.rejected, self.last_rejection, self.callback_guards.errors)
-        level, msg, kv = report(snap, self.loop, self.gate, self.cfg["real_time_factor"])
+            ages = self.command_age.percentiles_ms()
+        level, msg, kv = report(snap, self.loop, self.gate, self.cfg["real_time_factor"], ages)
         return level, msg, kv, snap.t
 
     def publish_diagnostics(self) -> None:
