@@ -1,13 +1,17 @@
-"""The README's controller-in-the-loop recipe, exactly as written, N times: how many reach the target.
+"""The README's controller-in-the-loop recipe, exactly as written, N times: how many hold the target.
 
-    python bench/controller_runs.py [--runs 10] [--seconds 12]              # real time (the machine's delay)
-    python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]  # lockstep (a delay you choose)
+    python bench/controller_runs.py [--runs 10] [--seconds 10] [--move-time 2]   # real time (the machine's delay)
+    python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]     # lockstep (a delay you choose)
 
 Each run starts `sim` (thick_arm.yaml, 1 % modal damping on both links, real time, 1 kHz) and
-`pd_controller` (target [0.6, -0.8] rad, kp [5.0, 0.5], kd [0.2, 0.02]) as two processes, as the
-README shows, and watches /joint_states and /diagnostics from a third. A run succeeds when both
-joints are within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s) before --seconds of wall
-time, with no fault reported. Prints one line per run and the count.
+`pd_controller` (target [0.6, -0.8] rad, kp [5.0, 0.5], kd [0.2, 0.02]; with --move-time T a
+minimum-jerk move of T s, as the README's real-time recipe) as two processes, as the README shows,
+and watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
+simulation time after the controller's first answer). A run succeeds when no fault is reported, the
+arm ends within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s), and once there it never left
+that band. Each run's line gives the worst state it went through (the largest |θ − target| after
+the first second, the fastest joint rate, the largest |θ2|) and, in real time, the commands' age
+p50 / p99 / max from /diagnostics (the loop delay the controller's process added). Then the count.
 
 --lockstep: the sim waits for pd_controller's answer to every state (lockstep: true, end_time 10 s);
 success is judged in simulation time (settled within the 10 s), and the final states of the runs
@@ -47,39 +51,56 @@ PD_PARAMS = {"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]}
 
 
 class Watch(Node):
+    """Every /joint_states sample and /diagnostics of a run: when it first settled, whether it left the band
+    after, its worst state, the last diagnostics."""
+
     def __init__(self):
         super().__init__("flexarm_controller_watch")
-        self.last = None
-        self.fault = ""
-        self.t = 0.0  #: simulation time of the last state
-        self.settled_at = None  #: simulation time at which the arm first was at the target, at rest
-        self.create_subscription(JointState, "/joint_states", self._js, 100)
+        self.reset()
+        self.create_subscription(JointState, "/joint_states", self._js, 1000)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10)
 
-    def reset(self):
-        self.last, self.fault, self.t, self.settled_at = None, "", 0.0, None
+    def reset(self, t_start: float | None = None):
+        self.last, self.fault, self.t, self.settled_at, self.left_at = None, "", 0.0, None, None
+        self.t_start = t_start  #: simulation time of the controller's start (None: not yet)
+        self.worst_err = self.worst_rate = self.worst_theta2 = 0.0
+        self.diag: dict = {}
 
     def _js(self, m):
         self.last = (np.array(m.position), np.array(m.velocity))
         self.t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         th, thd = self.last
-        if self.settled_at is None and np.abs(th - TARGET).max() < 5e-3 and np.abs(thd).max() < 1e-2:
+        if self.t_start is None:
+            return
+        inside = np.abs(th - TARGET).max() < 5e-3 and np.abs(thd).max() < 1e-2
+        if self.settled_at is None and inside:
             self.settled_at = self.t
+        elif self.settled_at is not None and self.left_at is None and np.abs(th - TARGET).max() >= 5e-3:
+            self.left_at = self.t
+        self.worst_rate = max(self.worst_rate, float(np.abs(thd).max()))
+        self.worst_theta2 = max(self.worst_theta2, float(abs(th[1])))
+        if self.t - self.t_start > 1.0:
+            self.worst_err = max(self.worst_err, float(np.abs(th - TARGET).max()))
 
     def _diag(self, m):
         st = m.status[0]
         level = st.level if isinstance(st.level, int) else ord(st.level)
+        self.diag = {kv.key: kv.value for kv in st.values}
         if level == 2:
             self.fault = st.message
+
+    def worst(self) -> str:
+        return (f"worst after 1 s: |θ − target| {self.worst_err:.3g} rad; fastest joint {self.worst_rate:.3g} rad/s; "
+                f"largest |θ2| {self.worst_theta2:.3g} rad")
 
 
 LOCKSTEP_END = 10.0  #: s of simulation time of a lockstep run
 
 
 def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0,
-                     end: float = LOCKSTEP_END) -> tuple[bool, str, tuple]:
+                     end: float = LOCKSTEP_END, pd_params: dict = PD_PARAMS) -> tuple[bool, str, tuple]:
     """(success, why, final (θ, θ̇)) of the recipe in lockstep to `end` s of simulation time."""
-    watch.reset()
+    watch.reset(t_start=0.0)
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
                      params={**SIM_PARAMS, "lockstep": True, "end_time": end, "command_delay_steps": delay_steps})
     pd = None
@@ -89,7 +110,7 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
             time.sleep(0.05)
         if watch.last is None:
             return False, f"no joint states from the sim within 120 s:\n{sim.output()[-2000:]}", ()
-        pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
+        pd = SimProcess(params=pd_params, module="flexarm_ros.pd_controller")
         t0 = time.monotonic()
         while time.monotonic() - t0 < wall_cap and watch.t < end - 1e-9 and not watch.fault:
             time.sleep(0.05)
@@ -99,18 +120,21 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
             return False, f"fault at t = {watch.t:.3f} s: {watch.fault}", final
         if watch.t < end - 1e-9:
             return False, f"only t = {watch.t:.3f} s after {wall_cap:g} s of wall time", final
-        if watch.settled_at is None:
-            th, _ = watch.last
+        th, thd = watch.last
+        if watch.left_at is not None:
+            return False, f"left the target at t = {watch.left_at:.3f} s; {watch.worst()}", final
+        if watch.settled_at is None or np.abs(th - TARGET).max() >= 5e-3 or np.abs(thd).max() >= 1e-2:
             return False, f"not at the target at t = {end:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
-        return True, (f"at the target at t = {watch.settled_at:.3f} s (simulation time; "
-                      f"{end / wall:.2f}x real time)"), final
+        return True, (f"at the target at t = {watch.settled_at:.3f} s and held (simulation time; "
+                      f"{end / wall:.2f}x real time); {watch.worst()}"), final
     finally:
         if pd is not None:
             pd.stop()
         sim.stop()
 
 
-def one_run(watch: Watch, seconds: float) -> tuple[bool, str]:
+def one_run(watch: Watch, seconds: float, pd_params: dict) -> tuple[bool, str]:
+    """(success, why) of one real-time run watched for `seconds` of simulation time after the controller starts."""
     watch.reset()
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml", params=SIM_PARAMS)
     pd = None
@@ -120,17 +144,27 @@ def one_run(watch: Watch, seconds: float) -> tuple[bool, str]:
             time.sleep(0.05)
         if watch.last is None:
             return False, f"no joint states from the sim within 60 s:\n{sim.output()[-2000:]}"
-        pd = SimProcess(params=PD_PARAMS, module="flexarm_ros.pd_controller")
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < seconds:
+        pd = SimProcess(params=pd_params, module="flexarm_ros.pd_controller")
+        while "first answer" not in pd.output() and time.monotonic() - t0 < 120:
+            time.sleep(0.02)
+        watch.t_start = watch.t
+        end = watch.t_start + seconds
+        t_wall = time.monotonic()
+        while watch.t < end and not watch.fault and time.monotonic() - t_wall < 3 * seconds + 30:
             time.sleep(0.05)
-            if watch.fault:
-                return False, f"fault: {watch.fault}"
-            th, thd = watch.last
-            if np.abs(th - TARGET).max() < 5e-3 and np.abs(thd).max() < 1e-2:
-                return True, f"at the target after {time.monotonic() - t0:.1f} s"
-        th, _ = watch.last
-        return False, f"not at the target after {seconds:g} s (error {np.abs(th - TARGET).max():.3g} rad)"
+        time.sleep(1.5)  # one more /diagnostics period (2 Hz) with this run's command ages
+        d = watch.diag
+        ages = (f"; command age p50 / p99 / max {d.get('command_age_ms_p50')} / {d.get('command_age_ms_p99')} / "
+                f"{d.get('command_age_ms_max')} ms")
+        th, thd = watch.last
+        if watch.fault:
+            return False, f"fault at t = {watch.t - watch.t_start:.3f} s: {watch.fault}; {watch.worst()}{ages}"
+        if watch.left_at is not None:
+            return False, (f"left the target at {watch.left_at - watch.t_start:.3f} s after settling at "
+                           f"{watch.settled_at - watch.t_start:.3f} s; {watch.worst()}{ages}")
+        if np.abs(th - TARGET).max() >= 5e-3 or np.abs(thd).max() >= 1e-2:
+            return False, f"not at the target at the end (error {np.abs(th - TARGET).max():.3g} rad); {watch.worst()}{ages}"
+        return True, f"at the target at {watch.settled_at - watch.t_start:.3f} s and held; {watch.worst()}{ages}"
     finally:
         if pd is not None:
             pd.stop()
@@ -140,7 +174,8 @@ def one_run(watch: Watch, seconds: float) -> tuple[bool, str]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=10)
-    p.add_argument("--seconds", type=float, default=12.0)
+    p.add_argument("--seconds", type=float, default=10.0, help="real time: s of simulation time watched per run")
+    p.add_argument("--move-time", type=float, default=0.0, help="pd_controller move_time, s (0: a step)")
     p.add_argument("--lockstep", action="store_true", help="lockstep runs (10 s of simulation time each)")
     p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
     p.add_argument("--sim-seconds", type=float, default=LOCKSTEP_END, help="lockstep: simulated seconds per run")
@@ -158,10 +193,11 @@ def main() -> None:
     try:
         for k in range(a.runs):
             if a.lockstep:
-                success, why, final = one_lockstep_run(watch, a.delay_steps, end=a.sim_seconds)
+                success, why, final = one_lockstep_run(watch, a.delay_steps, end=a.sim_seconds,
+                                                       pd_params={**PD_PARAMS, "move_time": a.move_time})
                 finals.add(final)
             else:
-                success, why = one_run(watch, a.seconds)
+                success, why = one_run(watch, a.seconds, {**PD_PARAMS, "move_time": a.move_time})
             ok += success
             print(f"run {k + 1}: {'ok' if success else 'FAILED'} ({why})", flush=True)
     finally:
@@ -170,8 +206,8 @@ def main() -> None:
         ex.shutdown()
         watch.destroy_node()
     how = (f"lockstep, command_delay_steps {a.delay_steps}" if a.lockstep else "real time")
-    print(f"{ok} of {a.runs} runs reached the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
-          f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']})")
+    print(f"{ok} of {a.runs} runs held the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
+          f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']}, move_time {a.move_time:g} s)")
     print("at the target: the first sample within 5e-3 rad of it and at rest (|θ̇| < 1e-2 rad/s); evaluate's "
           "settling_time asks only that the angles stay in the band, so it is earlier (1.052 s on this recipe)")
     if a.lockstep:

@@ -26,7 +26,8 @@ CASES = {
                      r"\| `record`"),
     # real time: whether the one run reaches the target depends on the machine; that it reports does not
     "controller_runs": (["bench/controller_runs.py", "--runs", "1", "--seconds", "2"],
-                        r"[01] of 1 runs reached the target"),
+                        r"run 1: (ok|FAILED) \(.*worst after 1 s: \|θ − target\| .* command age p50 / p99 / max "
+                        r"\S+ / \S+ / \S+ ms\)\n[01] of 1 runs held the target"),
     "controller_runs_lockstep": (["bench/controller_runs.py", "--lockstep", "--runs", "1", "--sim-seconds", "0.3"],
                                  r"final states at t = 0\.3 s: 1 distinct over 1 runs"),
     "bench_lockstep": (["bench/bench_lockstep.py", "--seconds", "0.5", "--runs", "1"],

@@ -8,7 +8,7 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import ChainParams, LinkParams
 from flexarm_ros.core.simulator import SimSettings, Simulator
 
-from conftest import thick_links
+from conftest import ROOT, thick_links
 
 
 def make(**kw):
@@ -169,3 +169,32 @@ def test_the_servos_rigid_body_feedforward_makes_a_nearly_rigid_arm_track_with_w
     exact = run("exact", True)
     assert np.abs(run("servo", True) - exact).max() < 2e-3
     assert np.abs(run("servo", False) - exact).max() > 0.1
+
+
+def test_a_divergence_at_high_spin_is_the_step_and_the_fault_says_so():
+    """The thick arm under the PD recipe with 40 ms of loop delay (beyond its 20 ms margin): the saturated,
+    delayed loop spins the joints past 1 000 rad/s at any step size (physics of that loop), and at dt = 1 ms
+    the step then diverges (joint 2 turning > 2 rad per step) where dt = 0.25 ms does not: the fault puts it
+    down to the step and says a smaller dt resolves it."""
+    from dataclasses import replace
+
+    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.core.config import load_yaml, parameters_from_yaml
+    from flexarm_ros.runs import closed_loop
+
+    thick = str(ROOT / "config" / "thick_arm.yaml")
+    chain = load_yaml(thick)
+    chain = replace(chain, links=tuple(replace(lk, damping_ratio=0.01) for lk in chain.links))
+    limit = tuple(parameters_from_yaml(thick)["effort_limit"])
+    runs = {}
+    for dt in (1e-3, 2.5e-4):
+        sim = Simulator(ChainModel(chain), SimSettings(dt=dt, initial_positions=(math.pi / 2, 0.0),
+                                                       command_timeout=0.0, effort_limit=limit))
+        cols, data, fault = closed_loop.run(sim, JointPD([5.0, 0.5], [0.2, 0.02], period=1e-3), 2.5,
+                                            setpoint=[0.6, -0.8], delay_steps=round(0.04 / dt),
+                                            every=round(1e-3 / dt))
+        runs[dt] = (np.abs(data[:, cols.index("theta_dot2")]).max(), fault)
+    (spin_coarse, fault_coarse), (spin_fine, fault_fine) = runs[1e-3], runs[2.5e-4]
+    assert spin_coarse > 1000 and spin_fine > 1000
+    assert fault_fine == ""
+    assert "divergence" in fault_coarse and "joint 2 turned" in fault_coarse and "a smaller dt does" in fault_coarse

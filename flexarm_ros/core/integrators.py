@@ -64,19 +64,36 @@ class StepState:
     tau: np.ndarray  #: joint torques of the last step (applied or, prescribed, required), N m
 
 
-def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float, limit: float) -> None:
-    """Raise SimulationFault if the state is non-finite or a tip deflects more than limit·L."""
+def divergence_check(model: ChainModel, Q: np.ndarray, Qd: np.ndarray, t: float, limit: float, theta_dot=None,
+                     dt: float = 0.0) -> None:
+    """Raise SimulationFault if the state is non-finite or a tip deflects more than limit·L (theta_dot, dt: the
+    joint rates at the step's start and its size, for the fault's text)."""
     if not (math.isfinite(float(Q.sum())) and math.isfinite(float(Qd.sum()))):
         raise SimulationFault("non-finite state", t, "NaN or Inf in the generalised coordinates")
     ratio = np.abs(model.tip_deflection_rows @ Q) / model.link_lengths
     if ratio.max() > limit:
         i = int(ratio.argmax())
-        raise SimulationFault("divergence", t, _divergence_detail(i, float(ratio[i]), limit))
+        raise SimulationFault("divergence", t, _divergence_detail(i, float(ratio[i]), limit, theta_dot, dt))
 
 
-def _divergence_detail(i: int, ratio: float, limit: float) -> str:
-    return (f"link {i + 1} tip deflection {ratio:.3g} × its length exceeds {limit:g} (typical causes: the "
-            "un-stiffened model spun above its first bending frequency, or an unstable control loop)")
+#: rad a joint may turn in one step before a divergence is put down to the step: measured on the thick
+#: arm spun up to ~3 800 rad/s by a delayed, saturated PD (3.8 rad per 1 ms step), the step diverged at
+#: dt = 1 ms and not at 0.25 ms, the spin itself the same at both (docs/operation.md)
+TURN_PER_STEP = 0.5
+
+
+def _divergence_detail(i: int, ratio: float, limit: float, theta_dot=None, dt: float = 0.0) -> str:
+    """The fault text; theta_dot (N,) rad/s at the step's start and dt s say when the step was too coarse."""
+    text = f"link {i + 1} tip deflection {ratio:.3g} × its length exceeds {limit:g}"
+    if theta_dot is not None and dt > 0:
+        rates = np.abs(np.asarray(theta_dot, dtype=float))
+        j = int(rates.argmax())
+        if rates[j] * dt > TURN_PER_STEP:
+            return (f"{text}: joint {j + 1} turned {rates[j] * dt:.2g} rad in the step ({rates[j]:.3g} rad/s), more than "
+                    f"a step of dt = {dt:g} s resolves — a smaller dt does (what drove the joint that fast is "
+                    "the commands' doing: an unstable or saturated loop)")
+    return (f"{text} (typical causes: the un-stiffened model spun above its first bending frequency, or an "
+            "unstable control loop)")
 
 
 @dataclass
@@ -229,7 +246,7 @@ class GeneralizedAlpha:
         self.last_iterations = it + 1
         if not converged:
             self.unconverged_steps += 1
-        divergence_check(m, Qp, Qdp, t1, self.divergence_limit)
+        divergence_check(m, Qp, Qdp, t1, self.divergence_limit, st.Qd[:m.layout.n_joints], self.dt)
         if motion is not None:
             tau_out = M[:N] @ x + hv[:N]
         elif servo is not None:
@@ -289,8 +306,8 @@ class GeneralizedAlpha:
             if code == kernel.NONFINITE:
                 fault = SimulationFault("non-finite state", float(t1[k]), "NaN or Inf in the generalised coordinates")
             elif code == kernel.DIVERGED:
-                fault = SimulationFault("divergence", float(t1[k]),
-                                        _divergence_detail(int(out[-3]), float(out[-2]), self.divergence_limit))
+                fault = SimulationFault("divergence", float(t1[k]), _divergence_detail(
+                    int(out[-3]), float(out[-2]), self.divergence_limit, st.Qd[:N], self.dt))
         r = done // every
         return keep_t[:r], keep_Q[:r], keep_Qd[:r], keep_out[:r], fault
 
@@ -319,7 +336,8 @@ class GeneralizedAlpha:
             raise SimulationFault("non-finite state", t1, "NaN or Inf in the generalised coordinates")
         if code == kernel.DIVERGED:
             i, ratio = int(out[-3]), float(out[-2])
-            raise SimulationFault("divergence", t1, _divergence_detail(i, ratio, self.divergence_limit))
+            raise SimulationFault("divergence", t1, _divergence_detail(i, ratio, self.divergence_limit, st.Qd[:N],
+                                                                       self.dt))
         if code == kernel.UNCONVERGED:
             self.unconverged_steps += 1
         st.t = t1
