@@ -1,0 +1,108 @@
+"""Mutation testing of the core: mutmut mutates one core module at a time and runs the tests that cover it;
+a mutant the tests do not notice (survived) is a claim no test backs. Slow: not in CI.
+
+    pip install -r bench/requirements-bench.txt -c constraints.txt     # mutmut (bench only)
+    python bench/bench_mutation.py [--modules goals trajectories ...] [--max-children 2] [--list-survivors]
+
+Each module is run in a scratch copy of the checkout (flexarm_ros/, test/, config/; mutmut's own
+mutants/ inside it), so the checkout is never touched. Printed: per module the mutants, killed,
+survived, timed out, other, and the score killed / (killed + survived + timed out), with the
+machine it ran on; --list-survivors names each surviving mutant (`mutmut show NAME` in the scratch
+directory shows its diff; the directory is kept with --keep).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+from machine import machine  # noqa: E402
+
+#: module of flexarm_ros/core → the tests that exercise it (physics only: no ROS process per mutant)
+TESTS = {
+    "config": ["test/test_config.py", "test/test_presets.py"],
+    "modes": ["test/test_modes.py"],
+    "link": ["test/test_modes.py", "test/test_dynamics.py"],
+    "chain": ["test/test_dynamics.py", "test/test_kernel.py"],
+    "integrators": ["test/test_dynamics.py", "test/test_kernel.py", "test/test_simulator.py"],
+    "trajectories": ["test/test_trajectories.py"],
+    "goals": ["test/test_goals.py"],
+    "sensors": ["test/test_sensors.py"],
+    "actuators": ["test/test_actuators.py"],
+    "linear": ["test/test_linear.py", "test/test_spectra.py"],
+    "lqg": ["test/test_lqg.py"],
+}
+#: mutmut's exit codes (its stats.status_by_exit_code)
+KILLED, SURVIVED, TIMEOUT = {1, 3}, {0}, {36, 24, -24, 152}
+
+
+def run_module(module: str, children: int, keep: bool) -> dict:
+    work = Path(tempfile.mkdtemp(prefix=f"mutation_{module}_"))
+    for d in ("flexarm_ros", "test", "config"):
+        shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    tests = TESTS[module]
+    (work / "setup.cfg").write_text(
+        "[mutmut]\nsource_paths=flexarm_ros/\n"
+        f"only_mutate=flexarm_ros/core/{module}.py\n"
+        "pytest_add_cli_args_test_selection=" + ",".join(tests) + "\n"
+        "also_copy=config/\n")
+    env = dict(os.environ)
+    # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in env.get("PYTHONPATH", "").split(os.pathsep)
+                                        if p and Path(p).resolve() != ROOT)
+    mutmut = shutil.which("mutmut") or str(Path(sys.executable).parent / "mutmut")
+    w0 = time.perf_counter()
+    r = subprocess.run([mutmut, "run", "--max-children", str(children)], cwd=work, env=env,
+                       capture_output=True, text=True)
+    wall = time.perf_counter() - w0
+    meta = work / "mutants" / "flexarm_ros" / "core" / f"{module}.py.meta"
+    if not meta.is_file():
+        raise RuntimeError(f"{module}: mutmut wrote no results (exit {r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    codes = json.loads(meta.read_text())["exit_code_by_key"]
+    count = Counter("killed" if c in KILLED else "survived" if c in SURVIVED else "timeout" if c in TIMEOUT
+                    else "other" for c in codes.values())
+    survivors = sorted(k for k, c in codes.items() if c in SURVIVED)
+    if not keep:
+        shutil.rmtree(work, ignore_errors=True)
+    return {"module": module, "mutants": len(codes), **count, "survivors": survivors, "wall_s": wall,
+            "work": str(work) if keep else ""}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--modules", nargs="+", default=list(TESTS), choices=list(TESTS))
+    p.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--list-survivors", action="store_true")
+    p.add_argument("--keep", action="store_true", help="keep each module's scratch directory")
+    a = p.parse_args()
+    print(machine(), flush=True)
+    print("| module | tests | mutants | killed | survived | timeout | other | score | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    results = []
+    for m in a.modules:
+        res = run_module(m, a.max_children, a.keep)
+        results.append(res)
+        k, s, t = res.get("killed", 0), res.get("survived", 0), res.get("timeout", 0)
+        score = 100.0 * k / max(k + s + t, 1)
+        print(f"| {m} | {', '.join(Path(x).name for x in TESTS[m])} | {res['mutants']} | {k} | {s} | {t} | "
+              f"{res.get('other', 0)} | {score:.1f} % | {res['wall_s']:.0f} |", flush=True)
+    if a.list_survivors:
+        for res in results:
+            print(f"\n{res['module']}: {len(res['survivors'])} survived" + (f" (in {res['work']})" if res["work"] else ""))
+            for name in res["survivors"]:
+                print(f"  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
