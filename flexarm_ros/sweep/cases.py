@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..core.config import ConfigError
 from ..runs.metrics import METRICS, check, run_metrics
-from .spec import SCENARIO_AXES, SweepSpec
+from .spec import SCENARIO_AXES, SweepSpec, arm_values
 
 #: the columns of the table besides the axes and the metrics
 #: the columns that say where and how long a case ran, not what it gave (differ between two runs of one sweep)
@@ -39,17 +39,6 @@ def case_scenario(spec: SweepSpec, case: dict):
 def sim_overrides(case: dict) -> dict:
     """The case's sim parameters (every axis but the scenario axes, and its seed)."""
     return {k: v for k, v in case.items() if k not in ("case", *SCENARIO_AXES)}
-
-
-def arm_values(spec: SweepSpec, overrides: dict, scenario=None) -> dict:
-    """Every value the sim runs with for the spec's file, the scenario's parameters and `overrides` (flat
-    sim parameter names); ConfigError naming an unknown or invalid one."""
-    from ..ros.sim.params import build_configuration, values_from_file
-
-    sc = spec.scenario if scenario is None else scenario
-    values = values_from_file(spec.config, {**sc.parameters(), **overrides})
-    build_configuration(values)  # validates every value (names the field)
-    return values
 
 
 def in_process_controller(spec: SweepSpec, period: float, effort_limit, scenario):

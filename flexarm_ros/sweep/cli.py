@@ -110,7 +110,8 @@ def replay(spec, case_id: int, out: Path) -> int:
     if spec.in_process:
         from ..runs.plots import plot_run
         from ..runs.run_data import write_bag
-        from .cases import arm_values, case_scenario, sim_overrides
+        from .cases import case_scenario, sim_overrides
+        from .spec import arm_values
 
         metrics, failed, cols, data = run_in_process(spec, case)
         values = arm_values(spec, sim_overrides(case), case_scenario(spec, case))

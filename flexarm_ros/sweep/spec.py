@@ -230,8 +230,6 @@ def resolve_config(name: str, source: str = "") -> str:
 def check_axes(spec: SweepSpec) -> None:
     """ConfigError naming the first axis that is not a sim parameter (or a scenario axis) or whose values the
     sim refuses (each grid value and both ends of a range are checked)."""
-    from .cases import arm_values
-
     for name, (kind, v) in spec.axes.items():
         if name in SCENARIO_AXES:
             continue
@@ -240,3 +238,14 @@ def check_axes(spec: SweepSpec) -> None:
                 arm_values(spec, {name: x})
             except ConfigError as exc:
                 raise ConfigError(f"axes.{name}: {exc}") from None
+
+
+def arm_values(spec: SweepSpec, overrides: dict, scenario=None) -> dict:
+    """Every value the sim runs with for the spec's file, the scenario's parameters and `overrides` (flat
+    sim parameter names); ConfigError naming an unknown or invalid one."""
+    from ..ros.sim.params import build_configuration, values_from_file
+
+    sc = spec.scenario if scenario is None else scenario
+    values = values_from_file(spec.config, {**sc.parameters(), **overrides})
+    build_configuration(values)  # validates every value (names the field)
+    return values
