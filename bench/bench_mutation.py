@@ -5,10 +5,11 @@ a mutant the tests do not notice (survived) is a claim no test backs. Slow: not 
     python bench/bench_mutation.py [--modules goals trajectories ...] [--max-children 2] [--list-survivors]
 
 Each module is run in a scratch copy of the checkout (flexarm_ros/, test/, config/; mutmut's own
-mutants/ inside it), so the checkout is never touched. Printed: per module the mutants, killed,
-survived, timed out, other, and the score killed / (killed + survived + timed out), with the
-machine it ran on; --list-survivors names each surviving mutant (`mutmut show NAME` in the scratch
-directory shows its diff; the directory is kept with --keep).
+mutants/ inside it), so the checkout is never touched. Printed, with the machine it ran on: per
+module the mutants, killed, survived, not reached (in a function the selected tests never call),
+timed out, other, and the score killed / (killed + survived + not reached + timed out);
+--list-survivors names each surviving or unreached mutant (`mutmut show NAME` in the scratch
+directory shows its diff; --keep keeps the directory).
 """
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ TESTS = {
     "lqg": ["test/test_lqg.py"],
 }
 #: mutmut's exit codes (its stats.status_by_exit_code)
-KILLED, SURVIVED, TIMEOUT = {1, 3}, {0}, {36, 24, -24, 152}
+KILLED, SURVIVED, TIMEOUT, NO_TESTS = {1, 3}, {0}, {36, 24, -24, 152}, {5, 33}
 
 
 def run_module(module: str, children: int, keep: bool) -> dict:
@@ -70,8 +71,8 @@ def run_module(module: str, children: int, keep: bool) -> dict:
         raise RuntimeError(f"{module}: mutmut wrote no results (exit {r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
     codes = json.loads(meta.read_text())["exit_code_by_key"]
     count = Counter("killed" if c in KILLED else "survived" if c in SURVIVED else "timeout" if c in TIMEOUT
-                    else "other" for c in codes.values())
-    survivors = sorted(k for k, c in codes.items() if c in SURVIVED)
+                    else "no tests" if c in NO_TESTS else "other" for c in codes.values())
+    survivors = sorted(k for k, c in codes.items() if c in SURVIVED | NO_TESTS)
     if not keep:
         shutil.rmtree(work, ignore_errors=True)
     return {"module": module, "mutants": len(codes), **count, "survivors": survivors, "wall_s": wall,
@@ -86,15 +87,15 @@ def main() -> int:
     p.add_argument("--keep", action="store_true", help="keep each module's scratch directory")
     a = p.parse_args()
     print(machine(), flush=True)
-    print("| module | tests | mutants | killed | survived | timeout | other | score | wall [s] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| module | tests | mutants | killed | survived | not reached by the tests | timeout | other | score | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     results = []
     for m in a.modules:
         res = run_module(m, a.max_children, a.keep)
         results.append(res)
-        k, s, t = res.get("killed", 0), res.get("survived", 0), res.get("timeout", 0)
-        score = 100.0 * k / max(k + s + t, 1)
-        print(f"| {m} | {', '.join(Path(x).name for x in TESTS[m])} | {res['mutants']} | {k} | {s} | {t} | "
+        k, s, t, n = (res.get(x, 0) for x in ("killed", "survived", "timeout", "no tests"))
+        score = 100.0 * k / max(k + s + t + n, 1)
+        print(f"| {m} | {', '.join(Path(x).name for x in TESTS[m])} | {res['mutants']} | {k} | {s} | {n} | {t} | "
               f"{res.get('other', 0)} | {score:.1f} % | {res['wall_s']:.0f} |", flush=True)
     if a.list_survivors:
         for res in results:
