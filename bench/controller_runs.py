@@ -1,6 +1,6 @@
 """The README's controller-in-the-loop recipe, exactly as written, N times: how many hold the target.
 
-    python bench/controller_runs.py [--runs 10] [--seconds 10] [--move-time 2]   # real time (the machine's delay)
+    python bench/controller_runs.py [--runs 10] [--seconds 10] [--move-time T]   # real time (the machine's delay)
     python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]     # lockstep (a delay you choose)
 
 Each run starts `sim` (thick_arm.yaml, 1 % modal damping on both links, real time, 1 kHz) and

@@ -35,6 +35,10 @@ CASES = {
     "bench_lockstep_sweep": (["bench/bench_lockstep.py", "--sweep-delay", "--max", "1", "--sim-seconds", "0.3"],
                              r"\| command_delay_steps \|"),
     "soak_node": (["bench/soak_node.py", "--minutes", "0.05"], r"samples lost"),
+    # Ray inside a loopback-only namespace (the bench makes it), a local and a two-node cluster
+    "bench_sweep": (["bench/bench_sweep.py", "--quick"],
+                    rf"\| in process, one node \| {NUM} \| 12 \| {NUM} \| {NUM} \| {NUM} \|(.|\n)*"
+                    rf"\| in process, two nodes \(1 CPU each, one machine\) \| 2 \| 12 \| {NUM} \| {NUM} \| {NUM} \|"),
     "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"],
                           rf"ratios PD / LQR: residual_tip_rms {NUM}, tip_vibration_after_move (?:{NUM}|nan), "
                           rf"settling_time (?:{NUM}|nan|inf)"),
@@ -56,6 +60,16 @@ def test_bench_peers_runs_where_mujoco_is_installed():
                          text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
     assert not (ROOT / "MUJOCO_LOG.TXT").exists(), "MuJoCo's warning log was written into the checkout"
+
+
+def test_bench_mutation_runs_where_mutmut_is_installed():
+    """One small module's mutation score (mutmut is bench-only: bench/requirements-bench.txt)."""
+    pytest.importorskip("mutmut", reason="optional dependency: mutmut, bench-only (bench/requirements-bench.txt)")
+    res = subprocess.run([sys.executable, "bench/bench_mutation.py", "--modules", "goals", "--max-children", "1"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert re.search(rf"\| goals \| test_goals.py \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} % \|",
+                     res.stdout), res.stdout[-2000:]
 
 
 def test_controller_recording_script_draws_the_figure(tmp_path):
