@@ -268,3 +268,34 @@ def test_a_search_block_is_checked_naming_the_key(tmp_path):
         spec_from_mapping({**BASE, "search": {"parameters": {"gain": [1.0, 2.0]}}})
     with pytest.raises(ConfigError, match="search.objective: unknown metric"):
         spec_from_mapping({**BASE, "search": {"parameters": {"kp[0]": [1.0, 2.0]}, "objective": "speed"}})
+
+
+def test_ctrl_c_stops_a_sweep_cleanly_and_keeps_what_finished(tmp_path):
+    """SIGINT to the sweep command's process group (what Ctrl-C in a terminal sends), once some cases are in
+    the journal: exit 130, the finished rows in results.csv, no traceback; a rerun finishes the rest."""
+    import os
+    import signal
+    import time
+
+    path = spec_file(tmp_path, "long", cases_per_task=1, samples=10, scenario={**BASE["scenario"], "duration": 4.0})
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm_ros.sweep", path, "--out", str(out), "--quiet"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        while len(read_journal(out)) < 2 and proc.poll() is None:   # waits for the event, whatever the speed
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()[1][-3000:]
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    finished = read_journal(out)
+    assert proc.returncode == 130 and "interrupted" in stderr and "Traceback" not in stderr, stderr[-3000:]
+    rows = table(out)
+    assert 2 <= len(rows) == len(finished) < 20
+    r = subprocess.run([sys.executable, "-m", "flexarm_ros.sweep", path, "--out", str(out), "--quiet"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert r.returncode in (0, 1), r.stderr[-3000:]
+    assert sorted(int(x["case"]) for x in table(out)) == list(range(20))

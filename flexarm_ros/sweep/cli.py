@@ -38,7 +38,12 @@ def _isolate(mode: str, address: str | None, argv: list[str]) -> int | None:
 
     print("sweep: running inside a loopback-only network namespace (Ray binds to loopback alone; --isolate off "
           "to run as is)", file=sys.stderr)
-    return subprocess.call(cmd)
+    proc = subprocess.Popen(cmd)
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:  # Ctrl-C reached the child too: it writes what finished and exits
+            continue
 
 
 def main(argv=None) -> int:
