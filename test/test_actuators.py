@@ -191,3 +191,51 @@ def test_the_watchdog_zeroes_the_voltage_and_the_motor_brakes_on_its_back_emf():
         sim.update()
     assert sim.state.tau[0] == pytest.approx(-GAIN * EMF * w, rel=1e-12)  # zero volts: the back-EMF brakes
     assert any("no command for 0.05 s: zero volts" in text for _, text in sim.status.events)
+
+
+# ---------------------------------------------------------------- what mutation testing found unbacked
+def mixed_drives(**extra):
+    """Joint 1 the SRV02 (a ±5 V amplifier, a 50 Hz lag), joint 2 an ideal torque source: every per-joint
+    switch (motor or not, lag or not, friction or not) sees both of its sides."""
+    p = {k: (v, 0.0 if k == "torque_constant" else (1.0 if k in ("resistance", "gear_ratio", "motor_efficiency",
+                                                                       "gear_efficiency") else 0.0))
+         for k, v in SRV02.items()}
+    p.update({"voltage_limit": (5.0, 0.0), "torque_bandwidth": (50.0, 0.0), **extra})
+    return Actuators(ActuatorParams.make(2, **p), 1e-3, [0.01, 0.01])
+
+
+def test_per_joint_switches_leave_the_other_joints_alone():
+    a = mixed_drives(coulomb_friction=(0.0, 0.2), coulomb_velocity=(0.01, 0.01))
+    alpha = -math.expm1(-2 * math.pi * 50.0 * 1e-3)
+    np.testing.assert_allclose(a.drive_gain, [GAIN, 1.0])
+    np.testing.assert_allclose(a.lag_alpha, [alpha, 1.0])
+    np.testing.assert_allclose(a.omega_s, [1.0, 0.04])   # raised on joint 2: 2 τ_c dt / J = 0.04 rad/s
+    assert a.raised == [1]
+    tau = a.torque(np.zeros(2), tau_cmd=np.array([0.1, 0.3]))
+    np.testing.assert_allclose(tau, [alpha * 0.1, 0.3])   # joint 1 lags, joint 2 is delivered at once
+    tau = a.torque(np.array([0.0, -1.0]), tau_cmd=np.array([0.1, 0.3]))
+    np.testing.assert_allclose(tau[1], 0.3 + 0.2)          # friction opposes a negative rate, saturated at τ_c
+    v = a.drive_torque(np.zeros(2), voltage=np.array([2.0, 2.0]))
+    np.testing.assert_allclose(v, [GAIN * 2.0, 0.0])       # a voltage moves only a motor
+
+
+def test_the_voltage_limit_clamps_both_signs_and_a_limit_below_one_volt():
+    a = mixed_drives(voltage_limit=(0.5, 0.0))
+    np.testing.assert_allclose(a.stall_torque(np.array([-3.0, 0.0])), [-GAIN * 0.5, 0.0])
+    np.testing.assert_allclose(a.stall_torque(np.array([3.0, 0.0])), [GAIN * 0.5, 0.0])
+    np.testing.assert_allclose(a.no_load_speed(np.array([-3.0, 1.0]))[0], -0.5 / EMF)
+    np.testing.assert_allclose(a.no_load_speed(np.array([3.0, 1.0]))[0], 0.5 / EMF)
+    assert math.isnan(a.no_load_speed(np.array([1.0, 1.0]))[1])           # no motor, no no-load speed
+    np.testing.assert_allclose(a.drive_torque(np.zeros(2), voltage=np.array([-3.0, 0.0]))[0], -GAIN * 0.5)
+    np.testing.assert_allclose(a.drive_torque(np.zeros(2), tau_cmd=np.array([-1.0, -1.0])), [-GAIN * 0.5, -1.0])
+
+
+def test_drives_from_a_parameter_mapping_repeat_a_scalar_and_name_a_wrong_length():
+    d = ActuatorParams.from_mapping({"actuator.coulomb_friction": 0.3, "actuator.torque_bandwidth": [10.0, 0.0]}, 2)
+    assert d.coulomb_friction == (0.3, 0.3) and d.torque_bandwidth == (10.0, 0.0) and d.resistance == (1.0, 1.0)
+    with pytest.raises(ConfigError) as exc:
+        ActuatorParams.from_mapping({"actuator.coulomb_friction": [0.3, 0.1, 0.2]}, 2)
+    assert str(exc.value) == "actuator.coulomb_friction: need 2 values (one per joint), got 3"
+    with pytest.raises(ConfigError, match=r"actuator.resistance\[1\]"):
+        ActuatorParams.from_mapping({"actuator.resistance": [1.0, -1.0]}, 2)
+    assert ActuatorParams.from_mapping({}, 3) == ActuatorParams.make(3)
