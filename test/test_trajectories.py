@@ -96,3 +96,64 @@ def test_long_trajectory_is_prepared_once_and_started_cheaply():
     np.testing.assert_allclose(tr(5.0)[1], [0.0, 0.2])
     np.testing.assert_allclose(tr(5.0 + times[1000])[0], P[1000], atol=1e-12)
     np.testing.assert_allclose(tr(25.0)[0], P[-1])
+
+
+# ---------------------------------------------------------------- what mutation testing found unbacked
+def test_the_minimum_jerk_move_against_its_closed_form():
+    """θ = θ0 + Δ(10s³ − 15s⁴ + 6s⁵), s = t/T clamped to [0, 1]: rest to rest, half way at T/2 with the peak
+    rate 15Δ/(8T), the acceleration's extremes ±10Δ/(√3 T²) at s = ½ ∓ √3/6, held before and after."""
+    from flexarm_ros.core.trajectories import min_jerk_move
+
+    th0, target, T = np.array([0.2, -1.0]), np.array([1.2, 0.5]), 2.0
+    d = target - th0
+    m = min_jerk_move(th0, target, T)
+    for t, (p, v, a) in ((-1.0, (th0, 0 * d, 0 * d)), (0.0, (th0, 0 * d, 0 * d)), (T, (target, 0 * d, 0 * d)),
+                         (5.0, (target, 0 * d, 0 * d)), (T / 2, (th0 + d / 2, 15 * d / (8 * T), 0 * d))):
+        got = m(t)
+        np.testing.assert_allclose(got[0], p, atol=1e-15)
+        np.testing.assert_allclose(got[1], v, atol=1e-15)
+        np.testing.assert_allclose(got[2], a, atol=1e-14)
+    s = 0.5 - math.sqrt(3) / 6
+    np.testing.assert_allclose(m(s * T)[2], 10 * d / (math.sqrt(3) * T * T), rtol=1e-12)
+    np.testing.assert_allclose(m((1 - s) * T)[2], -10 * d / (math.sqrt(3) * T * T), rtol=1e-12)
+    np.testing.assert_allclose(m(0.3 * T)[0], th0 + d * (10 * 0.3**3 - 15 * 0.3**4 + 6 * 0.3**5), rtol=1e-14)
+    with pytest.raises(ValueError, match="duration: must be > 0 s"):
+        min_jerk_move(th0, target, 0.0)
+
+
+def test_the_laws_hold_before_and_after_and_take_arrays_as_scalars():
+    """spin_up: 0 before t = 0, ω_s(t − T_s/2) at rate ω_s after T_s; deploy: θ0 before, θ_s after, at rest;
+    an array of instants gives, element for element, the scalar values (the compiled run loop's table)."""
+    Ts, w, th0, ths = 4.0, 3.0, 1.5, -0.5
+    assert [float(x) for x in spin_up(-0.5, Ts, w)] == [0.0, 0.0, 0.0]
+    np.testing.assert_allclose([float(x) for x in spin_up(6.0, Ts, w)], [w * (6.0 - Ts / 2), w, 0.0])
+    np.testing.assert_allclose([float(x) for x in spin_up(Ts, Ts, w)], [w * Ts / 2, w, 0.0], atol=1e-15)
+    np.testing.assert_allclose([float(x) for x in spin_up(Ts / 2, Ts, w)],        # half way: θ̈ peaks at 2ω_s/T_s
+                               [w / Ts * (Ts * Ts / 8 - 2 * (Ts / (2 * math.pi)) ** 2), w / 2, 2 * w / Ts])
+    assert [float(x) for x in deploy(-0.5, Ts, th0, ths)] == [th0, 0.0, 0.0]
+    assert [float(x) for x in deploy(6.0, Ts, th0, ths)] == [ths, 0.0, 0.0]
+    np.testing.assert_allclose([float(x) for x in deploy(Ts / 2, Ts, th0, ths)],
+                               [(th0 + ths) / 2, -2 * (th0 - ths) / Ts, 0.0], atol=1e-15)
+    np.testing.assert_allclose(float(deploy(Ts / 4, Ts, th0, ths)[2]), -(th0 - ths) / Ts * 2 * math.pi / Ts)
+    t = np.array([-1.0, 0.0, 0.7, Ts / 2, Ts - 1e-9, Ts, 9.0])
+    for law in (lambda x: spin_up(x, Ts, w), lambda x: deploy(x, Ts, th0, ths)):
+        arr = np.stack(law(t))
+        one = np.array([[float(v) for v in law(float(x))] for x in t]).T
+        np.testing.assert_array_equal(arr, one)
+
+
+def test_a_manoeuvres_table_is_its_motion_at_each_instant():
+    from flexarm_ros.core.trajectories import spinup_maneuver
+
+    t = np.linspace(-0.5, 20.0, 41)
+    for m, N in ((paper_maneuver(3, 8.0, 2.0, theta0=1.0, theta_s=0.25), 3), (spinup_maneuver(2, 8.0, 2.0), 2)):
+        tab = m.table(t)
+        assert tab.shape == (t.size, 3, N)
+        for k, tk in enumerate(t):
+            np.testing.assert_array_equal(tab[k], np.stack(m(float(tk))))
+    sp = spinup_maneuver(2, 8.0, 2.0)
+    assert np.all(sp.table(t)[:, :, 1] == 0.0) and sp(9.0)[1][0] == 2.0      # joint 1 spins, joint 2 stays
+    pm = paper_maneuver(3, 8.0, 2.0, theta0=1.0, theta_s=0.25)
+    assert pm(0.0)[0][0] == 1.0 and pm(9.0)[0][0] == 0.25 and np.all(pm.table(t)[:, :, 2] == 0.0)
+    with pytest.raises(ValueError, match="n_joints: the paper manoeuvre needs at least 2 joints"):
+        paper_maneuver(1)
