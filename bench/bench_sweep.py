@@ -52,6 +52,7 @@ def spec_for(kind: str, n: int):
     doc = yaml.safe_load((ROOT / "config" / "sweep_example.yaml").read_text())
     doc["axes"] = {"payload_mass": {"uniform": [0.0, 0.2]}}
     doc["samples"] = n
+    doc.pop("search", None)  # the example's gain search is for its in-process PD
     if kind == "process":
         doc["controller"] = {"command": f"{sys.executable} -m flexarm_ros.pd_controller --ros-args "
                                         "-p target:='{target}' -p kp:='[5.0, 0.5]' -p kd:='[0.2, 0.02]'"}
