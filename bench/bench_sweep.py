@@ -126,6 +126,8 @@ def main() -> int:
     ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False)
     rate2, _ = per_minute(inp)
     rows.append(("in process, two nodes (1 CPU each, one machine)", 2, len(inp.cases()), rate2, seq))
+    rate2p, _ = per_minute(proc)
+    rows.append(("across processes, two nodes (1 CPU each, one machine)", 2, len(proc.cases()), rate2p, seq_p))
     ray.shutdown()
     cluster.shutdown()
     print(f"memory of Ray's processes during the in-process sweep: {busy_mb:.0f} MB")

@@ -113,7 +113,8 @@ def run_across_processes(spec: SweepSpec, case: dict, out: Path):
 
 def run_case(spec: SweepSpec, case: dict, out_dir: str | None = None, attempt: int = 1) -> dict:
     """One row of the table: the case's values, every metric, verdict (pass / fail / error), the thresholds
-    missed, the error (its last lines) if it raised, attempt number, wall time s, host."""
+    missed, the error (the traceback's last 2 000 characters) if it raised, attempt number, wall time s,
+    host. An across-process case's logs (sim, controller, record) are in <out_dir>/cases/."""
     row = {**case, **{m: math.nan for m in METRICS}, "verdict": "error", "failed": "", "error": "",
            "attempts": attempt, "host": socket.gethostname()}
     w0 = time.perf_counter()
@@ -127,7 +128,8 @@ def run_case(spec: SweepSpec, case: dict, out_dir: str | None = None, attempt: i
         row["verdict"] = "fail" if failed else "pass"
         row["failed"] = "; ".join(failed)
     except Exception as exc:  # noqa: BLE001 - a case that raises is recorded, never dropped
-        row["error"] = "".join(traceback.format_exception_only(type(exc), exc)).strip()[-2000:]
+        # its log: the exception and where it was raised (the last 2 000 characters of the traceback)
+        row["error"] = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).strip()[-2000:]
     row["wall_s"] = time.perf_counter() - w0
     return row
 

@@ -79,7 +79,7 @@ def write_report(spec: SweepSpec, rows: list[dict], out_dir) -> str:
               "|---|" + "---|" * len(spec.axes) + "---|---|---|"]
     for r in worst:
         vals = " | ".join(f"{r.get(a):.4g}" if isinstance(r.get(a), float) else str(r.get(a)) for a in spec.axes)
-        missed = r.get("failed") or r.get("error") or ""
+        missed = r.get("failed") or (str(r.get("error") or "").strip().splitlines() or [""])[-1]  # the exception
         lines.append(f"| {r['case']} | {vals} | {r.get('verdict')} | {str(missed).replace('|', '/')[:160]} | "
                      f"`{replay_command(spec, r['case'], out_dir)}` |")
     text = "\n".join(lines) + "\n"
