@@ -223,3 +223,34 @@ def test_filter_configuration_errors_name_the_field():
                                                        latency_steps=2), 2)
     with pytest.raises(ConfigError, match="sensors.root_wrench.lowpass_hz\\[1\\]: must be >= 0"):
         check_noise("root_wrench", NoiseParams.make(2, lowpass_hz=(1.0, -1.0)), 2)
+
+
+# ---------------------------------------------------------------- what mutation testing found unbacked
+def test_sensor_models_from_a_parameter_mapping():
+    """models_from_mapping (the gym's and calibration's reader of a file's nested sensors: block): a scalar is
+    repeated per joint, a missing field is its default, an inactive model is left out, every refusal names
+    sensors.<sensor>[.<field>]."""
+    from flexarm_ros.core.sensors import models_from_mapping
+
+    got = models_from_mapping({"sensors": {"joint_position": {"type": "gaussian", "stddev": 1e-3},
+                                           "tip_acceleration": {"type": "gaussian", "stddev": [0.2]},
+                                           "joint_velocity": {"type": "none"}}}, 2)
+    assert set(got) == {"joint_position", "tip_acceleration"}
+    assert got["joint_position"].stddev == (1e-3, 1e-3) and got["joint_position"].mean == (0.0, 0.0)
+    assert got["joint_position"].lowpass_zeta == (math.sqrt(0.5), math.sqrt(0.5))
+    assert got["tip_acceleration"].stddev == (0.2,)              # one value: not per joint
+    assert models_from_mapping({}, 2) == {} and models_from_mapping({"sensors": None}, 2) == {}
+    for block, message in (
+            ([1, 2], "sensors: must be a mapping of sensor names, got list"),
+            ({"joint_angle": {}}, "sensors.joint_angle: unknown sensor (known: "),
+            ({"joint_position": 3}, "sensors.joint_position: must be a mapping of fields, got int"),
+            ({"joint_position": {"stdev": 1.0}}, "sensors.joint_position.stdev: unknown field (known: "),
+            ({"joint_position": {"type": "gaussian", "stddev": [1.0, 2.0, 3.0]}},
+             "sensors.joint_position.stddev: need 2 values (one per joint), got 3"),
+            ({"tip_acceleration": {"type": "gaussian", "stddev": [1.0, 2.0]}},
+             "sensors.tip_acceleration.stddev: need 1 value, got 2"),
+            ({"joint_position": {"type": "gaussian", "stddev": -1.0}}, "sensors.joint_position.stddev[0]: must be >= 0"),
+            ({"joint_position": {"type": "laplace"}}, "sensors.joint_position.type: must be one of")):
+        with pytest.raises(ConfigError) as exc:
+            models_from_mapping({"sensors": block}, 2)
+        assert str(exc.value).startswith(message), (str(exc.value), message)
