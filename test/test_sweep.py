@@ -122,6 +122,15 @@ def test_an_axis_reaches_the_arm(tmp_path):
     for other in (heavy, stiff):
         assert other["peak_root_moment"] != a["peak_root_moment"]
     assert a["verdict"] in ("pass", "fail") and a["error"] == ""
+    # a sensor's noise (a scalar: every joint's) reaches what the controller reads; a disturbance is scaled
+    noisy = run_case(spec, {**case, "sensors.joint_position.type": "gaussian", "sensors.joint_position.stddev": 1e-3})
+    assert noisy["error"] == "" and noisy["peak_torque"] != a["peak_torque"]
+    pulsed = load_spec(spec_file(tmp_path, "p", axes={}, scenario={
+        **BASE["scenario"], "disturbances": [{"start": 0.5, "end": 0.55, "torque": [1.0, 0.1]}]}))
+    c0 = pulsed.cases()[0]
+    none, twice = run_case(pulsed, {**c0, "disturbance_scale": 0.0}), run_case(pulsed, {**c0, "disturbance_scale": 2.0})
+    assert none["steady_state_error"] == pytest.approx(a["steady_state_error"], rel=1e-12)   # scale 0: no pulse
+    assert twice["steady_state_error"] != none["steady_state_error"]
 
 
 def test_an_in_process_lqg_case_grades_as_the_lqr_controller_node_in_lockstep(tmp_path):

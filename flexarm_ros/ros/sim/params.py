@@ -149,6 +149,8 @@ def check_value(spec: Spec, value: Any, n_joints: int) -> None:
     if spec.choices and value not in spec.choices:
         raise ConfigError(f"{name}: must be one of {', '.join(spec.choices)}, got {value!r}")
     if spec.per_joint:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{name}: need {n_joints} values (one per joint), got {value!r}")
         vals = list(value)
         if len(vals) != n_joints:
             raise ConfigError(f"{name}: need {n_joints} values (one per joint), got {len(vals)}")
