@@ -102,17 +102,29 @@ def _figure(spec: SweepSpec, rows: list[dict], path: Path) -> None:
     fig, grid = plt.subplots(len(metrics), len(axes), figsize=(3.2 * len(axes), 2.4 * len(metrics)), squeeze=False)
     colour = {"pass": "tab:green", "fail": "tab:red", "error": "black"}
     for i, m in enumerate(metrics):
+        ys = np.array([float(r[m]) if r.get(m) is not None else np.nan for r in rows], dtype=float)
+        finite = ys[np.isfinite(ys)]
+        lims = [v for v in (spec.maxima.get(m), spec.minima.get(m)) if v is not None]
+        top = max([*finite.tolist(), *lims, 1e-300]) * 1.3
+        # a metric over decades (a residual RMS of 1e-9 against a 1e-3 threshold) reads on a log scale
+        log = finite.size > 0 and finite.min() > 0 and max(top, finite.max()) / finite.min() > 100
         for j, a in enumerate(axes):
             ax = grid[i][j]
-            for v in ("pass", "fail", "error"):
-                pts = [(r.get(a), r.get(m)) for r in rows if r.get("verdict") == v]
-                pts = [(float(x), float(y) if y is not None else np.nan) for x, y in pts]
-                if pts:
-                    x, y = np.array(pts).T
-                    ax.plot(x, y, "x" if v == "error" else "o", ms=4, color=colour[v], label=v, alpha=0.8)
-            for lim in (spec.maxima.get(m), spec.minima.get(m)):
-                if lim is not None:
-                    ax.axhline(lim, color="0.4", ls="--", lw=0.8)
+            xs = np.array([float(r.get(a)) for r in rows])
+            for v in ("fail", "error", "pass"):  # the passes last: on top where they coincide
+                sel = np.array([r.get("verdict") == v for r in rows])
+                if not sel.any():
+                    continue
+                ok = sel & np.isfinite(ys)
+                ax.plot(xs[ok], ys[ok], "x" if v == "error" else "o", ms=4, color=colour[v], label=v, alpha=0.8)
+                never = sel & np.isinf(ys)  # never reached (settling_time inf): drawn at the top, as a triangle
+                if never.any():
+                    ax.plot(xs[never], np.full(never.sum(), top), "^", ms=5, color=colour[v],
+                            label=f"{v}: never (inf)", alpha=0.8)
+            for lim in lims:
+                ax.axhline(lim, color="0.4", ls="--", lw=0.8)
+            if log:
+                ax.set_yscale("log")
             if i == len(metrics) - 1:
                 ax.set_xlabel(a)
             if j == 0:
