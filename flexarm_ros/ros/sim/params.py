@@ -149,7 +149,7 @@ def check_value(spec: Spec, value: Any, n_joints: int) -> None:
     if spec.choices and value not in spec.choices:
         raise ConfigError(f"{name}: must be one of {', '.join(spec.choices)}, got {value!r}")
     if spec.per_joint:
-        if not isinstance(value, (list, tuple)):
+        if isinstance(value, str) or not hasattr(value, "__len__"):  # a scalar (rclpy gives arrays as array('d'))
             raise ConfigError(f"{name}: need {n_joints} values (one per joint), got {value!r}")
         vals = list(value)
         if len(vals) != n_joints:
