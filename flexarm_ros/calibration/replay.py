@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.protocol import Measurement, check_controller
+from ..control.protocol import Measurement, check_controller, gauge_per_moment
 from ..core.chain import ChainModel
 from ..core.integrators import GeneralizedAlpha, SimulationFault
 
@@ -23,8 +23,8 @@ from ..core.integrators import GeneralizedAlpha, SimulationFault
 def gauge_rows(model: ChainModel) -> np.ndarray:
     """(N, n_dof): α = rows @ Q, the root strain gauge's angle M(0)·L/(3EI) of each link, rad."""
     rows = np.zeros((model.layout.n_joints, model.n_dof))
-    for i, lk in enumerate(model.links):
-        rows[i, model.layout.link(i)] = lk.root_moment * lk.params.length / (3.0 * lk.EI)
+    for i, (lk, per_moment) in enumerate(zip(model.links, gauge_per_moment(model))):
+        rows[i, model.layout.link(i)] = lk.root_moment * per_moment
     return rows
 
 

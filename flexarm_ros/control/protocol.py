@@ -39,6 +39,12 @@ class Measurement:
     setpoint: np.ndarray      #: (N,) rad, the recorded (or scheduled) joint set-points
 
 
+def gauge_per_moment(model) -> np.ndarray:
+    """(N,) rad per N m: a root strain gauge's angle α = M(0)·L/(3EI) per unit root bending moment, per link
+    of a core.chain.ChainModel."""
+    return np.array([lk.params.length / (3.0 * lk.EI) for lk in model.links])
+
+
 @runtime_checkable
 class Controller(Protocol):
     period: float

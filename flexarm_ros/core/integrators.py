@@ -303,13 +303,20 @@ class GeneralizedAlpha:
                 st.t = float(t1[k - 1])
                 st.tau = out[:N].copy()
                 self.last_outputs = out.copy()
-            if code == kernel.NONFINITE:
-                fault = SimulationFault("non-finite state", float(t1[k]), "NaN or Inf in the generalised coordinates")
-            elif code == kernel.DIVERGED:
-                fault = SimulationFault("divergence", float(t1[k]), _divergence_detail(
-                    int(out[-3]), float(out[-2]), self.divergence_limit, st.Qd[:N], self.dt))
+            if code != kernel.OK:  # kernel.run stops at a fault, step k of this chunk
+                fault = self._kernel_fault(code, float(t1[k]), out, st.Qd[:N])
         r = done // every
         return keep_t[:r], keep_Q[:r], keep_Qd[:r], keep_out[:r], fault
+
+    def _kernel_fault(self, code: int, t1: float, out: np.ndarray, theta_dot: np.ndarray) -> SimulationFault | None:
+        """The SimulationFault of a kernel status (None for OK / UNCONVERGED): the failed step ends at t1, s;
+        out holds its fault_link and fault_ratio; theta_dot (N,) rad/s the joint rates at its start."""
+        if code == kernel.NONFINITE:
+            return SimulationFault("non-finite state", t1, "NaN or Inf in the generalised coordinates")
+        if code == kernel.DIVERGED:
+            return SimulationFault("divergence", t1, _divergence_detail(int(out[-3]), float(out[-2]),
+                                                                        self.divergence_limit, theta_dot, self.dt))
+        return None
 
     def _step_compiled(self, st: StepState, tau, motion, servo) -> StepState:
         """The same step through kernel.step (one call, GIL released); outputs kept in last_outputs."""
@@ -332,12 +339,9 @@ class GeneralizedAlpha:
         # unchanged on a fault
         code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, out)
         self.last_iterations = int(out[-1])
-        if code == kernel.NONFINITE:
-            raise SimulationFault("non-finite state", t1, "NaN or Inf in the generalised coordinates")
-        if code == kernel.DIVERGED:
-            i, ratio = int(out[-3]), float(out[-2])
-            raise SimulationFault("divergence", t1, _divergence_detail(i, ratio, self.divergence_limit, st.Qd[:N],
-                                                                       self.dt))
+        fault = self._kernel_fault(code, t1, out, st.Qd[:N])
+        if fault is not None:
+            raise fault
         if code == kernel.UNCONVERGED:
             self.unconverged_steps += 1
         st.t = t1

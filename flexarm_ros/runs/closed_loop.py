@@ -17,7 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from ..control.protocol import Measurement, check_controller
+from ..control.protocol import Measurement, check_controller, gauge_per_moment
 from ..core.simulator import Simulator
 from . import run_data
 
@@ -31,11 +31,9 @@ def _measure(sim: Simulator, setpoint: np.ndarray, gauge_scale: np.ndarray) -> M
     return Measurement(st.t, theta, rate, moment * gauge_scale, tip_v, setpoint)
 
 
-def _row(sim: Simulator) -> list[float]:
-    st, o = sim.state, sim.outputs
-    N = sim.N
-    return [st.t, *st.Q[:N], *st.Qd[:N], *st.tau, *o.tip_u, *o.tip_v, *o.root_moment, *o.root_shear,
-            *o.tip_position]
+def _row(sim: Simulator) -> np.ndarray:
+    st, N = sim.state, sim.N
+    return run_data.row(st.t, st.Q[:N], st.Qd[:N], st.tau, sim.outputs)
 
 
 def run(sim: Simulator, controller, t_end: float, setpoint=None, delay_steps: int = 0,
@@ -52,9 +50,7 @@ def run(sim: Simulator, controller, t_end: float, setpoint=None, delay_steps: in
         raise ValueError(f"setpoint: need {N} joint angles, got shape {setpoint.shape}")
     if delay_steps < 0 or every < 1:
         raise ValueError(f"delay_steps: must be >= 0 and every >= 1, got {delay_steps}, {every}")
-    lengths = sim.model.link_lengths
-    EI = np.array([lk.youngs_modulus * lk.inertia for lk in sim.model.params.links])
-    gauge_scale = lengths / (3.0 * EI)
+    gauge_scale = gauge_per_moment(sim.model)
     controller.reset(_measure(sim, setpoint, gauge_scale))
     queue: deque = deque([np.zeros(N)] * delay_steps)
     rows = [_row(sim)]

@@ -15,6 +15,7 @@ import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -125,9 +126,10 @@ def motion_for(args, chain: ChainParams):
 columns = run_data.columns
 
 
-def row(model: ChainModel, t, Q, Qd, tau) -> list[float]:
+def row(model: ChainModel, t, Q, Qd, tau) -> np.ndarray:
+    """One row of `columns` at a state (its outputs assembled)."""
     o = model.outputs(t, Q, Qd)
-    return [t, *o.theta, *o.theta_dot, *tau, *o.tip_u, *o.tip_v, *o.root_moment, *o.root_shear, *o.tip_position]
+    return run_data.row(t, o.theta, o.theta_dot, tau, o)
 
 
 def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None):
@@ -164,9 +166,9 @@ def _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows):
     while done < n_steps and not fault:
         n = min(chunk, n_steps - done)
         t, Q, Qd, out, exc = ga.run(st, n, motion=motion, every=every)
-        parts.append(np.column_stack([t, Q[:, :N], Qd[:, :N], out[:, lay["tau"]], out[:, lay["tip_u"]],
-                                      out[:, lay["tip_v"]], out[:, lay["root_moment"]], out[:, lay["root_shear"]],
-                                      out[:, lay["tip_position"]]]))
+        o = SimpleNamespace(**{k: out[:, lay[k]] for k in ("tip_u", "tip_v", "root_moment", "root_shear",
+                                                           "tip_position")})
+        parts.append(run_data.rows(t, Q[:, :N], Qd[:, :N], out[:, lay["tau"]], o))
         done += n
         fault = str(exc) if exc is not None else ""
         if bar is not None:

@@ -163,6 +163,22 @@ def columns(N: int) -> list[str]:
     return cols + ["tip_x", "tip_y"]
 
 
+def _after_t(theta, theta_dot, tau, o) -> tuple:
+    """The values of :func:`columns` after t, in its order (o: a chain.Outputs or arrays like its fields)."""
+    return theta, theta_dot, tau, o.tip_u, o.tip_v, o.root_moment, o.root_shear, o.tip_position
+
+
+def row(t: float, theta, theta_dot, tau, o) -> np.ndarray:
+    """One row of :func:`columns`: t s, θ, θ̇, τ (N,) and the state's outputs o (chain.Outputs)."""
+    return np.concatenate([[t], *_after_t(theta, theta_dot, tau, o)])
+
+
+def rows(t, theta, theta_dot, tau, o) -> np.ndarray:
+    """Rows of :func:`columns` for k steps: t (k,) s, θ, θ̇, τ (k, N), o with tip_u, tip_v, root_moment,
+    root_shear (k, N) and tip_position (k, 2)."""
+    return np.column_stack([t, *_after_t(theta, theta_dot, tau, o)])
+
+
 def diagnostics(path) -> list[tuple[float, int, dict]]:
     """[(stamp s of simulation time, level 0 OK / 1 WARN / 2 ERROR, {key: value})] of a bag's /diagnostics
     (the sim's status, first entry of each array), in order."""

@@ -101,8 +101,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, address: str | None = None, 
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "sweep.json").write_text(json.dumps({"source": spec.source, "cases": len(spec.cases())}))
     cases = spec.cases()
+    (out_dir / "sweep.json").write_text(json.dumps({"source": spec.source, "cases": len(cases)}))
     done = read_journal(out_dir)
     todo = [c for c in cases if done.get(c["case"], {}).get("verdict") not in ("pass", "fail")]
     started_here = not ray.is_initialized()

@@ -246,10 +246,11 @@ def arm_values(spec: SweepSpec, overrides: dict, scenario=None) -> dict:
     from ..ros.sim.params import SPEC, build_configuration, values_from_file
 
     sc = spec.scenario if scenario is None else scenario
-    n = len(values_from_file(spec.config)["links"])
-    # a scalar for a per-joint parameter (sensors.joint_position.stddev: 1e-3) is every joint's value
-    overrides = {k: [v] * n if k in SPEC and SPEC[k].per_joint and not isinstance(v, (list, tuple)) else v
-                 for k, v in overrides.items()}
     values = values_from_file(spec.config, {**sc.parameters(), **overrides})
+    # a scalar for a per-joint parameter (sensors.joint_position.stddev: 1e-3) is every joint's value
+    n = len(values["links"])
+    for k, v in overrides.items():
+        if k in SPEC and SPEC[k].per_joint and not isinstance(v, (list, tuple)):
+            values[k] = [v] * n
     build_configuration(values)  # validates every value (names the field)
     return values

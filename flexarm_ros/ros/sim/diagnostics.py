@@ -50,7 +50,7 @@ def report(s: Snapshot, loop, gate, target_rtf: float, command_age_ms=(float("na
           "fault": bounded(s.fault)}
     if gate is None:
         kv.update({f"command_age_ms_{k}": f"{v:.3f}" for k, v in zip(("p50", "p99", "max"), command_age_ms)})
-    if gate is not None:
+    else:
         rt50, rt99 = gate.round_trip_ms()
         kv["target_real_time_factor"] = "lockstep"
         kv.update({"lockstep_state": gate.state, "lockstep_answers": str(gate.answers),
