@@ -3,6 +3,7 @@ trip, where the time goes, and the loop delay the README recipe tolerates.
 
     python bench/bench_lockstep.py [--seconds 5] [--runs 3]      # throughput (simulated seconds per run)
     python bench/bench_lockstep.py --sweep-delay [--max 64]       # largest command_delay_steps that still settles
+    python bench/bench_lockstep.py --sweep-delay --recipe geared --max 256   # the same for the real-time recipe
 
 Throughput: the sim (thick arm, 1 % damping, lockstep, 1 kHz) and pd_controller (the README recipe)
 as two processes, nothing else on the loop: every figure comes from the sim's /diagnostics (10 Hz).
@@ -17,7 +18,7 @@ topics too (as it did at every step before it subscribed them only with tip feed
 subscriber to every /joint_states sample (as a recorder is), and prints the step period it sees:
 what an observer costs on a 2-core machine.
 
-Sweep: the recipe with command_delay_steps d (each answer applied d steps after the state it
+Sweep: a recipe (controller_runs.RECIPES; default the lockstep one, `direct`) with command_delay_steps d (each answer applied d steps after the state it
 answers), 10 s of simulation time (--sim-seconds); d doubles until two in a row fail, then the gap is bisected;
 prints the largest d that settles — "stable up to d ms of loop delay" at dt = 1 ms.
 Every figure says which machine it came from (the speed of a 10⁷-iteration Python loop).
@@ -53,7 +54,9 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from controller_runs import PD_PARAMS, SIM_PARAMS, Watch, one_lockstep_run  # noqa: E402
+from controller_runs import RECIPES, Watch, one_lockstep_run  # noqa: E402
+
+SIM_PARAMS, PD_PARAMS, _ = RECIPES["direct"]  #: throughput: the README's lockstep recipe
 from machine import machine  # noqa: E402
 
 # controller_runs reserved a domain of its own on import: ours (and the echo child's) wins
@@ -179,12 +182,14 @@ def throughput(node: Listener, seconds: float, pd_params: dict = PD_PARAMS) -> d
     return r
 
 
-def sweep(watch: Watch, d_max: int, end: float) -> None:
+def sweep(watch: Watch, d_max: int, end: float, recipe: str = "direct") -> None:
     results: dict[int, bool] = {}
+    sim_params, pd_params, what = RECIPES[recipe]
+    print(f"recipe {recipe}: thick arm, {what}, pd_controller kp {pd_params['kp']}, kd {pd_params['kd']}")
 
     def trial(d: int) -> bool:
         if d not in results:
-            ok, why, _ = one_lockstep_run(watch, d, end=end)
+            ok, why, _ = one_lockstep_run(watch, sim_params, pd_params, d, end=end)
             results[d] = ok
             print(f"| {d} | {d} ms | {'settles' if ok else 'FAILS'} | {why} |", flush=True)
         return results[d]
@@ -206,7 +211,7 @@ def sweep(watch: Watch, d_max: int, end: float) -> None:
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if trial(mid) else (lo, mid)
     best = lo  # the largest delay that settles below the first one that fails
-    print(f"\nthe README recipe settles with up to {best} steps = {best} ms of loop delay "
+    print(f"\nthe README recipe {recipe} settles with up to {best} steps = {best} ms of loop delay "
           f"(lockstep, deterministic; first failure tried: {hi if hi is not None else f'none up to {d_max}'})")
 
 
@@ -222,6 +227,7 @@ def main() -> None:
     p.add_argument("--sweep-delay", action="store_true")
     p.add_argument("--max", type=int, default=64, help="sweep: largest command_delay_steps tried")
     p.add_argument("--sim-seconds", type=float, default=10.0, help="sweep: simulated seconds per trial")
+    p.add_argument("--recipe", choices=sorted(RECIPES), default="direct", help="sweep: the README recipe")
     p.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     a = p.parse_args()
     if a.echo:
@@ -234,7 +240,7 @@ def main() -> None:
     spinner = spin_in_thread(ex)
     try:
         if a.sweep_delay:
-            sweep(node, a.max, a.sim_seconds)
+            sweep(node, a.max, a.sim_seconds, a.recipe)
             return
         print(f"thick arm, 1 % damping, lockstep at every 1 ms step, pd_controller in another process, "
               f"{a.seconds:g} s of simulation time per run"

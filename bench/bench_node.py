@@ -21,7 +21,6 @@ import argparse
 import multiprocessing
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -137,7 +136,7 @@ def measure(a) -> dict:
         spin.join(5.0)
         node.destroy_node()
     arr = np.array([w[:3] for w in window])
-    t, stamps, eff = arr[:, 0], arr[:, 1], arr[:, 2]
+    t, stamps = arr[:, 0], arr[:, 1]
     received_ns = np.array([w[3] for w in window], dtype=np.int64)
     first, first_dds = {}, {}
     for tw, _, e, rx in window:

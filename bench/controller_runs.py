@@ -1,12 +1,16 @@
-"""The README's controller-in-the-loop recipe, exactly as written, N times: how many hold the target.
+"""The README's controller-in-the-loop recipes, exactly as written, N times: how many hold the target.
 
     python bench/controller_runs.py [--runs 10] [--seconds 10] [--move-time T]   # real time (the machine's delay)
     python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]     # lockstep (a delay you choose)
+    python bench/controller_runs.py --recipe direct                              # the lockstep recipe in real time
 
-Each run starts `sim` (thick_arm.yaml, 1 % modal damping on both links, real time, 1 kHz) and
-`pd_controller` (target [0.6, -0.8] rad, kp [5.0, 0.5], kd [0.2, 0.02]; with --move-time T a
-minimum-jerk move of T s, as the README's real-time recipe) as two processes, as the README shows,
-and watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
+Two recipes (RECIPES), both the thick arm (thick_arm.yaml, 1 % modal damping on both links, 1 kHz) and
+`pd_controller` to the target [0.6, -0.8] rad, each started as its own process as the README shows:
+``direct`` (the lockstep recipe: the joints driven directly, kp [5.0, 0.5], kd [0.2, 0.02]; tolerates
+20 ms of loop delay) and ``geared`` (the real-time recipe: geared motors at the joints, hub_inertia
+0.05 / 0.005 kg m², kp [1.0, 0.1], kd [0.3, 0.03]; tolerates 130 ms). Real-time runs take the geared
+recipe, lockstep runs the direct one, unless --recipe says otherwise; with --move-time T the
+controller makes a minimum-jerk move of T s. A third process watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
 simulation time after the controller's first answer). A run succeeds when no fault is reported, the
 arm ends within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s), and once there it never left
 that band. Each run's line gives the worst state it went through (the largest |θ − target| after
@@ -29,6 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "test"))
+sys.path.insert(0, str(ROOT / "bench"))
 
 from flexarm_ros.harness.loopback import ensure_loopback  # noqa: E402
 
@@ -43,11 +48,10 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from recipes import RECIPES  # noqa: E402
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 TARGET = np.array([0.6, -0.8])
-SIM_PARAMS = {"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01}
-PD_PARAMS = {"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]}
 
 
 class Watch(Node):
@@ -97,12 +101,12 @@ class Watch(Node):
 LOCKSTEP_END = 10.0  #: s of simulation time of a lockstep run
 
 
-def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0,
-                     end: float = LOCKSTEP_END, pd_params: dict = PD_PARAMS) -> tuple[bool, str, tuple]:
-    """(success, why, final (θ, θ̇)) of the recipe in lockstep to `end` s of simulation time."""
+def one_lockstep_run(watch: Watch, sim_params: dict, pd_params: dict, delay_steps: int = 0, wall_cap: float = 600.0,
+                     end: float = LOCKSTEP_END) -> tuple[bool, str, tuple]:
+    """(success, why, final (θ, θ̇)) of a recipe in lockstep to `end` s of simulation time."""
     watch.reset(t_start=0.0)
     sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml",
-                     params={**SIM_PARAMS, "lockstep": True, "end_time": end, "command_delay_steps": delay_steps})
+                     params={**sim_params, "lockstep": True, "end_time": end, "command_delay_steps": delay_steps})
     pd = None
     try:
         t0 = time.monotonic()
@@ -133,10 +137,10 @@ def one_lockstep_run(watch: Watch, delay_steps: int = 0, wall_cap: float = 600.0
         sim.stop()
 
 
-def one_run(watch: Watch, seconds: float, pd_params: dict) -> tuple[bool, str]:
+def one_run(watch: Watch, seconds: float, sim_params: dict, pd_params: dict) -> tuple[bool, str]:
     """(success, why) of one real-time run watched for `seconds` of simulation time after the controller starts."""
     watch.reset()
-    sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml", params=SIM_PARAMS)
+    sim = SimProcess(params_file=ROOT / "config" / "thick_arm.yaml", params=sim_params)
     pd = None
     try:
         t0 = time.monotonic()
@@ -179,7 +183,12 @@ def main() -> None:
     p.add_argument("--lockstep", action="store_true", help="lockstep runs (10 s of simulation time each)")
     p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
     p.add_argument("--sim-seconds", type=float, default=LOCKSTEP_END, help="lockstep: simulated seconds per run")
+    p.add_argument("--recipe", choices=sorted(RECIPES), default=None,
+                   help="the README's recipe to run (default: geared in real time, direct in lockstep)")
     a = p.parse_args()
+    recipe = a.recipe or ("direct" if a.lockstep else "geared")
+    sim_params, pd_params, what = RECIPES[recipe]
+    pd_params = {**pd_params, "move_time": a.move_time}
     from machine import machine
 
     print(machine(), flush=True)
@@ -193,11 +202,10 @@ def main() -> None:
     try:
         for k in range(a.runs):
             if a.lockstep:
-                success, why, final = one_lockstep_run(watch, a.delay_steps, end=a.sim_seconds,
-                                                       pd_params={**PD_PARAMS, "move_time": a.move_time})
+                success, why, final = one_lockstep_run(watch, sim_params, pd_params, a.delay_steps, end=a.sim_seconds)
                 finals.add(final)
             else:
-                success, why = one_run(watch, a.seconds, {**PD_PARAMS, "move_time": a.move_time})
+                success, why = one_run(watch, a.seconds, sim_params, pd_params)
             ok += success
             print(f"run {k + 1}: {'ok' if success else 'FAILED'} ({why})", flush=True)
     finally:
@@ -206,10 +214,11 @@ def main() -> None:
         ex.shutdown()
         watch.destroy_node()
     how = (f"lockstep, command_delay_steps {a.delay_steps}" if a.lockstep else "real time")
-    print(f"{ok} of {a.runs} runs held the target without a fault (thick arm, 1 % damping, {how}, 1 kHz; "
-          f"pd_controller kp {PD_PARAMS['kp']}, kd {PD_PARAMS['kd']}, move_time {a.move_time:g} s)")
+    print(f"{ok} of {a.runs} runs held the target without a fault (recipe {recipe}: thick arm, {what}, "
+          f"1 % damping, {how}, 1 kHz; pd_controller kp {pd_params['kp']}, kd {pd_params['kd']}, "
+          f"move_time {a.move_time:g} s)")
     print("at the target: the first sample within 5e-3 rad of it and at rest (|θ̇| < 1e-2 rad/s); evaluate's "
-          "settling_time asks only that the angles stay in the band, so it is earlier (1.052 s on this recipe)")
+          "settling_time asks only that the angles stay in the band, so it is earlier")
     if a.lockstep:
         print(f"final states at t = {a.sim_seconds:g} s: {len(finals)} distinct over {a.runs} runs "
               f"({'identical' if len(finals) == 1 else 'NOT identical'})")
