@@ -55,8 +55,8 @@ def run_module(module: str, children: int, keep: bool) -> dict:
     (work / "setup.cfg").write_text(
         "[mutmut]\nsource_paths=flexarm_ros/\n"
         f"only_mutate=flexarm_ros/core/{module}.py\n"
-        "pytest_add_cli_args_test_selection=" + ",".join(tests) + "\n"
-        "also_copy=config/\n")
+        "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests)  # a list: a line each
+        + "also_copy=config/\n")
     env = dict(os.environ)
     # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)
     env["PYTHONPATH"] = os.pathsep.join(p for p in env.get("PYTHONPATH", "").split(os.pathsep)

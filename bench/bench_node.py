@@ -43,6 +43,7 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from machine import burn  # noqa: E402 (bench/)
 from rosutil import SimProcess, spin_in_thread, stamp_s  # noqa: E402
 
 
@@ -50,13 +51,6 @@ def cpu_seconds(pid: int) -> float:
     with open(f"/proc/{pid}/stat") as fh:
         fields = fh.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def burn(stop) -> None:
-    x = 0.0
-    while not stop.is_set():
-        for k in range(100000):
-            x += k * 1e-9
 
 
 class Listener(Node):

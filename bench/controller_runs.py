@@ -3,6 +3,7 @@
     python bench/controller_runs.py [--runs 10] [--seconds 10] [--move-time T]   # real time (the machine's delay)
     python bench/controller_runs.py --lockstep [--runs 10] [--delay-steps D]     # lockstep (a delay you choose)
     python bench/controller_runs.py --recipe direct                              # the lockstep recipe in real time
+    python bench/controller_runs.py --load 2                                     # beside two busy neighbours
 
 Two recipes (RECIPES), both the thick arm (thick_arm.yaml, 1 % modal damping on both links, 1 kHz) and
 `pd_controller` to the target [0.6, -0.8] rad, each started as its own process as the README shows:
@@ -10,7 +11,8 @@ Two recipes (RECIPES), both the thick arm (thick_arm.yaml, 1 % modal damping on 
 20 ms of loop delay) and ``geared`` (the real-time recipe: geared motors at the joints, hub_inertia
 0.05 / 0.005 kg m², kp [1.0, 0.1], kd [0.3, 0.03]; tolerates 130 ms). Real-time runs take the geared
 recipe, lockstep runs the direct one, unless --recipe says otherwise; with --move-time T the
-controller makes a minimum-jerk move of T s. A third process watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
+controller makes a minimum-jerk move of T s; with --load N, N more processes keep a core busy each
+(a loaded machine: the loop delay's tail grows). A third process watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
 simulation time after the controller's first answer). A run succeeds when no fault is reported, the
 arm ends within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s), and once there it never left
 that band. Each run's line gives the worst state it went through (the largest |θ − target| after
@@ -183,15 +185,17 @@ def main() -> None:
     p.add_argument("--lockstep", action="store_true", help="lockstep runs (10 s of simulation time each)")
     p.add_argument("--delay-steps", type=int, default=0, help="lockstep: command_delay_steps")
     p.add_argument("--sim-seconds", type=float, default=LOCKSTEP_END, help="lockstep: simulated seconds per run")
+    p.add_argument("--load", type=int, default=0, help="processes that keep a core busy each beside the runs")
     p.add_argument("--recipe", choices=sorted(RECIPES), default=None,
                    help="the README's recipe to run (default: geared in real time, direct in lockstep)")
     a = p.parse_args()
     recipe = a.recipe or ("direct" if a.lockstep else "geared")
     sim_params, pd_params, what = RECIPES[recipe]
     pd_params = {**pd_params, "move_time": a.move_time}
-    from machine import machine
+    from machine import machine, start_load
 
     print(machine(), flush=True)
+    load = start_load(a.load) if a.load else None
     rclpy.init()
     watch = Watch()
     ex = SingleThreadedExecutor()
@@ -209,11 +213,14 @@ def main() -> None:
             ok += success
             print(f"run {k + 1}: {'ok' if success else 'FAILED'} ({why})", flush=True)
     finally:
+        if load is not None:
+            load.set()
         rclpy.try_shutdown()
         spinner.join(5.0)
         ex.shutdown()
         watch.destroy_node()
     how = (f"lockstep, command_delay_steps {a.delay_steps}" if a.lockstep else "real time")
+    how += f", {a.load} busy processes beside it" if a.load else ""
     print(f"{ok} of {a.runs} runs held the target without a fault (recipe {recipe}: thick arm, {what}, "
           f"1 % damping, {how}, 1 kHz; pd_controller kp {pd_params['kp']}, kd {pd_params['kd']}, "
           f"move_time {a.move_time:g} s)")

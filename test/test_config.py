@@ -93,3 +93,150 @@ def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
     sim = Simulator(ChainModel(ChainParams(links=THIN_LINKS)), SimSettings())
     assert list(sim.kp) == [SPEC["servo_kp"].default] * 2 and list(sim.kd) == [SPEC["servo_kd"].default] * 2
     assert SPEC["servo_kp"].read_only is False and SPEC["dt"].read_only is True  # Simulator.RUNTIME_SETTINGS
+
+
+# --- what mutation testing found unbacked (bench/bench_mutation.py --modules config): each message in full,
+# both sides of every bound and switch, every mapping form a parameter file can take
+
+def _message(fn, *args, **kw) -> str:
+    with pytest.raises(ConfigError) as exc:
+        fn(*args, **kw)
+    return str(exc.value)
+
+
+def test_a_number_is_checked_on_both_sides_of_each_bound():
+    from flexarm_ros.core.config import _check_number as number
+
+    assert number("x", 2) == 2.0 and type(number("x", 2)) is float
+    assert number("x", -5.0) == -5.0  # no bound given: any finite number
+    assert number("x", 0.0, low=0.0) == 0.0  # low is inclusive unless strict
+    assert number("x", 5.0, low=0.0, strict_low=True) == 5.0
+    assert number("x", 1.0, high=1.0) == 1.0  # high is inclusive
+    assert _message(number, "x", 0.0, low=0.0, strict_low=True) == "x: must be > 0.0, got 0.0"
+    assert _message(number, "x", -1e-9, low=0.0) == "x: must be >= 0.0, got -1e-09"
+    assert _message(number, "x", 1.5, high=1.0) == "x: must be <= 1.0, got 1.5"
+    assert _message(number, "x", True) == "x: must be a number, got True"  # a YAML true is not 1
+    assert _message(number, "x", "1") == "x: must be a number, got '1'"
+    assert _message(number, "x", float("nan")) == "x: must be finite, got nan"
+
+
+def test_a_choice_names_its_choices():
+    from flexarm_ros.core.config import BASES, _check_choice
+
+    assert _check_choice("b", "eigen", BASES) == "eigen"
+    assert _message(_check_choice, "b", "fourier", BASES) == "b: must be one of eigen, eigen+static, got 'fourier'"
+
+
+def test_a_link_names_itself_link_unless_told_and_root_damping_needs_a_compliant_clamp():
+    assert LinkParams().validated() == LinkParams()
+    assert _message(LinkParams(modes=0).validated) == "link.modes: must be in [1, 12], got 0"
+    assert _message(LinkParams(modes=2.5).validated) == "link.modes: must be an integer from 1 to 12, got 2.5"
+    assert _message(LinkParams(root_damping=0.1).validated) == (
+        "link.root_damping: needs a compliant clamp (link.root_stiffness > 0), got root_damping 0.1 with a rigid clamp")
+    assert LinkParams(root_damping=0.1, root_stiffness=5.0, hub_inertia=1e-3).validated().root_damping == 0.1
+
+
+def test_a_chains_messages_name_the_field_alone():
+    assert _message(ChainParams(links=()).validated) == "links: need at least one link"
+    assert _message(ChainParams(links=("link1",)).validated) == "links[0]: must be a LinkParams, got str"
+    assert _message(ChainParams(gravity=-1.0).validated).startswith("gravity: ")  # no prefix on a chain field
+
+
+def test_a_compliant_clamp_needs_inertia_on_the_hubs_side_a_hub_or_a_rotor():
+    clamp = LinkParams(root_stiffness=0.5)  # below 1 N m/rad too: any compliant clamp
+    need = "links[0].root_stiffness: a compliant clamp needs inertia on the hub's side"
+    assert _message(ChainParams(links=(clamp,)).validated).startswith(need)
+    # the rotor's J_m (the pair's first value), not its gear ratio, is the inertia
+    assert _message(ChainParams(links=(clamp,), rotors=((0.0, 50.0),)).validated).startswith(need)
+    assert ChainParams(links=(clamp,), rotors=((1e-4, 50.0),)).validated().rotors == ((1e-4, 50.0),)
+    assert ChainParams(links=(replace_link(clamp, hub_inertia=1e-3),)).validated().links[0].hub_inertia == 1e-3
+
+
+def replace_link(link, **changes):
+    import dataclasses
+
+    return dataclasses.replace(link, **changes)
+
+
+def test_rotors_are_one_pair_per_joint_of_non_negative_numbers():
+    two = (LinkParams(), LinkParams())
+    assert ChainParams(links=two, rotors=((1e-4, 10.0), (2e-4, 20.0))).validated().rotors[1] == (2e-4, 20.0)
+    assert _message(ChainParams(links=two, rotors=((1e-4, 10.0),)).validated) == (
+        "rotors: need 2 (J_m, K_g) pairs (one per joint), got 1")
+    one = (LinkParams(),)
+    assert _message(ChainParams(links=one, rotors=((1e-4,),)).validated) == "rotors[0]: need (J_m, K_g), got (0.0001,)"
+    assert _message(ChainParams(links=one, rotors=((-1.0, 10.0),)).validated) == "rotors[0].J_m: must be >= 0.0, got -1.0"
+    assert _message(ChainParams(links=one, rotors=((1e-4, -2.0),)).validated) == "rotors[0].K_g: must be >= 0.0, got -2.0"
+    assert ChainParams(links=one, rotors=((0.0, 0.0),)).validated().rotors == ((0.0, 0.0),)  # zero is allowed
+
+
+def test_with_links_changes_every_link_and_validates():
+    chain = ChainParams(links=(LinkParams(length=1.0), LinkParams(length=2.0)), payload_mass=0.5)
+    both = chain.with_links(theory="timoshenko")
+    assert [lk.theory for lk in both.links] == ["timoshenko", "timoshenko"]
+    assert [lk.length for lk in both.links] == [1.0, 2.0] and both.payload_mass == 0.5
+    assert _message(chain.with_links, length=-1.0).startswith("links[0].length")
+
+
+def test_a_mapping_builds_the_chain_it_says():
+    from flexarm_ros.core.config import LINK_FIELDS
+
+    assert _message(chain_from_mapping, [1]) == "parameters: must be a mapping, got list"
+    # without `links`, the links are link1 and link2
+    chain = chain_from_mapping({"link1": {"length": 2.0}, "link2": {"length": 3.0}})
+    assert [lk.length for lk in chain.links] == [2.0, 3.0]
+    assert _message(chain_from_mapping, {"links": ["a"], "a": 5}) == "a: must be a mapping of link parameters, got 5"
+    assert f"(known: {', '.join(LINK_FIELDS)})" in _message(chain_from_mapping, {"links": ["a"], "a": {"x": 1}})
+    ratios = chain_from_mapping({"links": ["a"], "a": {"damping_ratios": [0.01, 0.02]}}).links[0].damping_ratios
+    assert ratios == (0.01, 0.02)
+    assert chain_from_mapping({"links": ["a"], "a": {"damping_ratios": None}}).links[0].damping_ratios == ()
+    assert _message(chain_from_mapping, {"links": ["a"], "a": {"damping_ratios": "x"}}) == (
+        "a.damping_ratios: must be a list of ratios, got 'x'")
+    chain = chain_from_mapping({"links": ["a", "b"], "gravity": 9.81, "payload_mass": 0.2,
+                                "actuator": {"rotor_inertia": [1e-4, 2e-4], "gear_ratio": [50, 100]}})
+    assert (chain.gravity, chain.payload_mass) == (9.81, 0.2)
+    assert chain.rotors == ((1e-4, 50.0), (2e-4, 100.0))
+
+
+def test_actuator_values_flat_keys_over_the_block():
+    from flexarm_ros.core.config import actuator_values
+
+    assert actuator_values({"actuator": {"a": 1, "b": 2}, "actuator.b": 3, "other": 4}) == {"a": 1, "b": 3}
+    assert actuator_values({"actuator": 5, "actuator.c": 6}) == {"c": 6}
+
+
+def test_rotors_from_the_actuator_values():
+    from flexarm_ros.core.config import rotors_from
+
+    assert rotors_from({}, 2) == ()
+    assert rotors_from({"actuator.rotor_inertia": 1e-4}, 2) == ((1e-4, 1.0), (1e-4, 1.0))  # gear ratio 1 unless said
+    assert rotors_from({"actuator": {"rotor_inertia": [1e-4, 0.0], "gear_ratio": 50}}, 2) == ((1e-4, 50.0), (0.0, 50.0))
+    need = "actuator.rotor_inertia, actuator.gear_ratio: need 2 values (one per joint)"
+    assert _message(rotors_from, {"actuator.rotor_inertia": [1e-4]}, 2) == need
+    assert _message(rotors_from, {"actuator.rotor_inertia": 1e-4, "actuator.gear_ratio": [1, 2, 3]}, 2) == need
+
+
+def test_a_parameter_file_unwraps_its_node_or_its_wildcard(tmp_path):
+    from flexarm_ros.core.config import parameters_from_yaml
+
+    def read(text):
+        p = tmp_path / "p.yaml"
+        p.write_text(text, encoding="utf-8")
+        return parameters_from_yaml(str(p))
+
+    assert read("flexarm_sim:\n  ros__parameters:\n    gravity: 1.0  # m/s², a non-ASCII comment\n") == {"gravity": 1.0}
+    assert read("gravity: 1.0\n") == {"gravity": 1.0}  # a plain mapping of one value stays as it is
+    assert read("a: {b: 1}\n") == {"a": {"b": 1}}
+    assert read("/**:\n  ros__parameters:\n    gravity: 2.0\nother: 1\n") == {"gravity": 2.0}
+    p = tmp_path / "list.yaml"
+    p.write_text("- 1\n- 2\n")
+    assert _message(parameters_from_yaml, str(p)) == f"config: {p} must hold a mapping, got list"
+
+
+def test_assignments_read_name_value_as_yaml():
+    from flexarm_ros.core.config import assignments
+
+    assert assignments(["a=1", "b=[1, 2]", "c=x=y"]) == {"a": 1, "b": [1, 2], "c": "x=y"}
+    assert assignments(None) == {} and assignments([]) == {}
+    assert _message(assignments, ["a"]) == "--set 'a': write NAME=VALUE"
+    assert _message(assignments, ["=1"], option="-p") == "-p '=1': write NAME=VALUE"
