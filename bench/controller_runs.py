@@ -9,7 +9,7 @@ Two recipes (RECIPES), both the thick arm (thick_arm.yaml, 1 % modal damping on 
 `pd_controller` to the target [0.6, -0.8] rad, each started as its own process as the README shows:
 ``direct`` (the lockstep recipe: the joints driven directly, kp [5.0, 0.5], kd [0.2, 0.02]; tolerates
 20 ms of loop delay) and ``geared`` (the real-time recipe: geared motors at the joints, hub_inertia
-0.05 / 0.005 kg m², kp [1.0, 0.1], kd [0.3, 0.03]; tolerates 130 ms). Real-time runs take the geared
+0.05 / 0.005 kg m², kp [1.0, 0.1], kd [0.3, 0.03]; tolerates 133 ms). Real-time runs take the geared
 recipe, lockstep runs the direct one, unless --recipe says otherwise; with --move-time T the
 controller makes a minimum-jerk move of T s; with --load N, N more processes keep a core busy each
 (a loaded machine: the loop delay's tail grows). A third process watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of

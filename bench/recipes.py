@@ -5,7 +5,7 @@ test that holds them to the README (test/test_recipes.py).
 - ``direct``, the lockstep recipe: the joints driven directly (no hub inertia: with the links free each
   joint turns almost nothing, 8.8e-6 / 3.2e-7 kg m²), so its rate loop is fast and tolerates 20 ms of delay;
 - ``geared``, the real-time recipe: geared motors at the joints (a rotor inertia reflected through its
-  gear, hub_inertia 0.05 / 0.005 kg m²) and gains 5× softer, which tolerate 130 ms — several times the
+  gear, hub_inertia 0.05 / 0.005 kg m²) and gains 5× softer, which tolerate 133 ms — several times the
   loop delay a busy two-core machine adds in real time.
 
 {name: (sim parameters over thick_arm.yaml, pd_controller parameters, what it is)}
