@@ -148,12 +148,15 @@ def test_the_compiled_env_is_the_simulator_env_with_its_encoders():
     for _ in range(60):
         act = rng.uniform(-0.3, 0.3, (2, 2))
         got = []
-        for arms in (fast, slow):
+        for arms in (fast, slow):  # the compiled period end against observe + outcome in Python
             arms.act(act)
-            obs = arms.observe()
-            got.append((arms.observation(obs), arms.outcome(obs)[0]))
+            got.append(arms.period_end())
+        np.testing.assert_array_equal(got[0][0], fast.observation(fast.observe()))
         np.testing.assert_allclose(got[0][0], got[1][0], rtol=0, atol=1e-6)  # float32 observations
-        np.testing.assert_allclose(got[0][1], got[1][1], rtol=0, atol=1e-12)
+        for k in (1, 4):  # reward, distance
+            np.testing.assert_allclose(got[0][k], got[1][k], rtol=0, atol=1e-12)
+        for k in (2, 3):  # terminated, truncated
+            np.testing.assert_array_equal(got[0][k], got[1][k])
     theta = fast.observe()["theta"]
     np.testing.assert_allclose(theta / count, np.round(theta / count), atol=1e-6)  # whole counts
     np.testing.assert_allclose(fast.observe()["theta"], slow.observe()["theta"], rtol=0, atol=1e-12)

@@ -18,6 +18,7 @@ arm of a vector env seeded s + i is the single env seeded s + i, bit for bit.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,60 @@ from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
 from ..core.named import configured
 from ..core.sensors import SENSORS, encoder_step, models_from_mapping, quantise, quantum
 from ..core.simulator import SimSettings, Simulator
-from .task import ReachTask, at_goal, goal_point, step_reward
+from .task import ReachTask, _reward_and_reached, distances, goal_point, reward_and_reached
+
+
+@kernel.njit(**kernel._JIT)
+def _period_end(Q, Qd, out, i_v, i_p, rows, q_step, target, goal, x, distance):
+    """The compiled arms' readings after a period, in one call: x (B, 5N) = [θ (counts applied where
+    q_step > 0: round(θ/q)·q, as core.sensors.quantise), θ̇, v(L) (out[:, i_v:]), v̇(L) = rows·Q̇, θ*], and
+    distance (B,) m from the tip (out[:, i_p:i_p+2]) to goal."""
+    B, N = x.shape[0], rows.shape[0]
+    for b in range(B):
+        for i in range(N):
+            th = Q[b, i]
+            if q_step[i] > 0.0:
+                th = np.rint(th / q_step[i]) * q_step[i]
+            x[b, i] = th
+            x[b, N + i] = Qd[b, i]
+            x[b, 2 * N + i] = out[b, i_v + i]
+            r = 0.0
+            for j in range(rows.shape[1]):
+                r += rows[i, j] * Qd[b, j]
+            x[b, 3 * N + i] = r
+            x[b, 4 * N + i] = target[b, i]
+        dx, dy = out[b, i_p] - goal[b, 0], out[b, i_p + 1] - goal[b, 1]
+        distance[b] = math.sqrt(dx * dx + dy * dy)
+
+
+@kernel.njit(**kernel._JIT)
+def _episode_ends(at_goal_for, ok, settle_steps, faulted, steps, episode_steps, period, worst, reward,
+                  terminated, truncated):
+    """Per arm: the count of periods at the goal (reset where not ok), terminated (settled that long, or a
+    fault: then reward = −(time left + the period)·worst, so that a fault never pays), truncated (the time
+    limit reached, not terminated)."""
+    for b in range(reward.shape[0]):
+        at_goal_for[b] = at_goal_for[b] + 1 if ok[b] else 0
+        done = at_goal_for[b] >= settle_steps
+        if faulted[b]:
+            done = True
+            reward[b] = -(max(episode_steps - steps[b], 0) * period + period) * worst
+        terminated[b] = done
+        truncated[b] = not done and steps[b] >= episode_steps
+
+
+@kernel.njit(**kernel._JIT)
+def _scaled_action(a, scale, applied, u):
+    """applied = a clipped to [−1, 1], u = applied·scale (B, N); the flat index of the first non-finite
+    entry of a, or −1."""
+    for b in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            v = a[b, i]
+            if not math.isfinite(v):
+                return b * a.shape[1] + i
+            applied[b, i] = min(max(v, -1.0), 1.0)
+            u[b, i] = applied[b, i] * scale[i]
+    return -1
 
 
 @dataclass(frozen=True)
@@ -134,7 +188,16 @@ class ReachArms:
                                   config.divergence_limit, drives=drives)
             #: the encoders' quantum (core.sensors.quantum), None without encoder counts
             self._count = quantum(encoder_step(self.counts)) if self.counts.any() else None
+            self._q_step = encoder_step(self.counts)  #: rad per count (N,), 0: exact θ (for _period_end)
+            layout = self.batch.layout
+            self._i_v, self._i_p = layout["tip_v"].start, layout["tip_position"].start
+            self._rows = np.ascontiguousarray(self.model.tip_deflection_rows, dtype=float)
+            self._x = np.zeros((self.B, 5 * N))
+            self._distance, self._reward = np.zeros(self.B), np.zeros(self.B)
+            self._reached = np.zeros(self.B, dtype=np.bool_)
         self.rngs = [_seeded(None) for _ in range(self.B)]
+        #: the last period's action, clipped to [−1, 1] (the reward's); _u its efforts, N m or V
+        self.applied, self._u = np.zeros((self.B, N)), np.zeros((self.B, N))
         self.target = np.zeros((self.B, N))
         self.goal = np.zeros((self.B, 2))
         self.steps = np.zeros(self.B, dtype=np.int64)
@@ -171,26 +234,24 @@ class ReachArms:
     # ------------------------------------------------------------------ one control period
     def act(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
         """Apply action (B, N) in [−1, 1] for one control period to the arms `active` (B,) (default all)."""
-        a = np.asarray(action, dtype=float).reshape(self.B, self.N)
-        if not np.isfinite(a).all():
-            bad = np.argwhere(~np.isfinite(a))[0]
-            raise ValueError(f"action[{bad[-1]}]: must be finite, got {float(a[tuple(bad)])!r}")
-        self.applied = a.clip(-1.0, 1.0)  #: the action of the period, clipped to [−1, 1] (the reward's)
-        u = self.applied * self.scale
+        a = np.ascontiguousarray(action, dtype=float).reshape(self.B, self.N)
+        u = self._u
+        bad = _scaled_action(a, self.scale, self.applied, u)
+        if bad >= 0:
+            raise ValueError(f"action[{bad % self.N}]: must be finite, got {float(a.flat[bad])!r}")
         if self.sims is None:
             mask = None if active is None else np.asarray(active, dtype=bool)
             self.batch.advance(u, self.substeps, mask)
             status = self.batch.status
-            faulted = status >= kernel.NONFINITE
-            if mask is not None:
-                faulted &= mask
-            for b in np.flatnonzero(faulted) if faulted.any() else ():
+            faulted = () if status.max() < kernel.NONFINITE else np.flatnonzero(
+                (status >= kernel.NONFINITE) & (True if mask is None else mask))
+            for b in faulted:
                 self.faulted[b] = True
                 self.fault_text[b] = f"{STATUS_TEXT[status[b]]} at t = {self.batch.t[b] + self.config.dt:.6g} s"
         else:
             for b in np.arange(self.B) if active is None else np.flatnonzero(active):
                 sim = self.sims[b]
-                (sim.command_voltage if self.voltage else sim.command_torque)(u[b])
+                (sim.command_voltage if self.voltage else sim.command_torque)(u[b].copy())
                 for _ in range(self.substeps):
                     if not sim.update():
                         self.faulted[b] = True
@@ -230,17 +291,32 @@ class ReachArms:
 
     def outcome(self, obs: dict):
         """(reward, terminated, truncated) (B,) of the period just stepped (act's action), and the distance (B,) m."""
-        task = self.task
-        gap = obs["tip_position"] - self.goal
-        distance = np.sqrt((gap * gap).sum(axis=1))
-        reward = step_reward(task, distance, obs["tip_v"], obs["tip_v_rate"], self.applied)
-        ok = at_goal(task, distance, obs["theta_dot"], obs["tip_v"])
-        self.at_goal_for += 1
-        self.at_goal_for *= ok
-        terminated = self.at_goal_for >= self._settle_steps
-        if self.faulted.any():
-            terminated |= self.faulted
-            left = np.maximum(self._episode_steps - self.steps, 0) * task.control_period
-            reward = np.where(self.faulted, -(left + task.control_period) * self.worst, reward)
-        truncated = ~terminated & (self.steps >= self._episode_steps)
-        return reward, terminated, truncated, distance
+        distance = distances(obs["tip_position"], self.goal)
+        reward, ok = reward_and_reached(self.task, distance, obs["tip_v"], obs["tip_v_rate"], obs["theta_dot"],
+                                        self.applied)
+        return self._ends(reward, ok) + (distance,)
+
+    def period_end(self):
+        """(observation (B, 5N) float32, reward, terminated, truncated, distance (B,) m) of the period just
+        stepped: observe, observation and outcome in one, the compiled arms' in two compiled calls (the
+        Python between the physics' calls is the single env's overhead)."""
+        if self.sims is not None:
+            obs = self.observe()
+            return (self.observation(obs),) + self.outcome(obs)
+        b, task, x, distance = self.batch, self.task, self._x, self._distance
+        _period_end(b.Q, b.Qd, b.out, self._i_v, self._i_p, self._rows, self._q_step, self.target, self.goal,
+                    x, distance)
+        N = self.N
+        _reward_and_reached(task.reward == "reference", task.control_period, task.w_distance, task.w_vibration,
+                            task.w_effort, task.reach_tolerance, task.settle_rate, task.settle_deflection,
+                            distance, x[:, 2 * N:3 * N], x[:, 3 * N:4 * N], x[:, N:2 * N], self.applied,
+                            self._reward, self._reached)
+        return (x.astype(np.float32),) + self._ends(self._reward.copy(), self._reached) + (distance.copy(),)
+
+    def _ends(self, reward, ok):
+        """(reward, terminated, truncated) from this period's reward and reached flags (B,): the settle
+        count, the fault's reward, the time limit (reward is changed in place)."""
+        terminated, truncated = np.empty(self.B, dtype=np.bool_), np.empty(self.B, dtype=np.bool_)
+        _episode_ends(self.at_goal_for, ok, self._settle_steps, self.faulted, self.steps, self._episode_steps,
+                      self.task.control_period, self.worst, reward, terminated, truncated)
+        return reward, terminated, truncated

@@ -98,12 +98,10 @@ class FlexArmReachEnv(gymnasium.Env):
         if a.shape != (self.arms.N,):
             raise ValueError(f"action: need shape ({self.arms.N},), got {a.shape}")
         self.arms.act(a[None, :])
-        self._obs = self.arms.observe()
-        reward, terminated, truncated, distance = self.arms.outcome(self._obs)
+        obs, reward, terminated, truncated, distance = self.arms.period_end()
         if self.render_mode == "human":
             self.render()
-        return (self.arms.observation(self._obs)[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]),
-                self._info(float(distance[0])))
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info(float(distance[0]))
 
     def _info(self, distance: float) -> dict:
         """distance m (end effector to the goal point) and time s; at reset also target (N,) rad and goal (2,) m;

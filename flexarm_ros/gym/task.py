@@ -42,6 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.kernel import _JIT, njit
+
 TAU_V = 0.05  #: s, the rate weight of the vibration term (v̇·τ_v is a deflection)
 
 
@@ -108,20 +110,72 @@ def goal_point(lengths: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.stack([np.sum(lengths * np.cos(phi), axis=-1), np.sum(lengths * np.sin(phi), axis=-1)], axis=-1)
 
 
+# The per-step arithmetic of B arms in one compiled call each (numba, as the physics kernel; plain Python
+# where the kernel is off): some thirty numpy calls on (B, N) arrays were a fifth of a single env's step.
+@njit(**_JIT)
+def _distances(tip_position, goal, out):
+    """out (B,) m = ‖tip_position − goal‖ per arm ((B, 2) each)."""
+    for b in range(tip_position.shape[0]):
+        dx, dy = tip_position[b, 0] - goal[b, 0], tip_position[b, 1] - goal[b, 1]
+        out[b] = math.sqrt(dx * dx + dy * dy)
+
+
+@njit(**_JIT)
+def _reward_and_reached(reference, dt, w_distance, w_vibration, w_effort, reach_tolerance, settle_rate,
+                        settle_deflection, distance, tip_v, tip_v_rate, theta_dot, action, reward, reached):
+    """reward (B,) and reached (B,) bool of each arm: the module docstring's formulas."""
+    N, M = tip_v.shape[1], action.shape[1]
+    for b in range(tip_v.shape[0]):
+        d = distance[b]
+        if reference:
+            reward[b] = -d * dt
+        else:
+            vib = 0.0
+            for i in range(N):
+                r = TAU_V * tip_v_rate[b, i]
+                vib += tip_v[b, i] * tip_v[b, i] + r * r
+            effort = 0.0
+            for i in range(M):
+                effort += action[b, i] * action[b, i]
+            reward[b] = -dt * (w_distance * d + w_vibration * vib + w_effort * (effort / M))
+        ok = d < reach_tolerance
+        if ok and not reference:
+            for i in range(N):
+                if not (abs(theta_dot[b, i]) < settle_rate and abs(tip_v[b, i]) < settle_deflection):
+                    ok = False
+        reached[b] = ok
+
+
+def _evaluate(task: ReachTask, distance, tip_v, tip_v_rate, theta_dot, action) -> tuple[np.ndarray, np.ndarray]:
+    B = len(distance)
+    reward, reached = np.empty(B), np.empty(B, dtype=np.bool_)
+    f = np.ascontiguousarray
+    _reward_and_reached(task.reward == "reference", task.control_period, task.w_distance, task.w_vibration,
+                        task.w_effort, task.reach_tolerance, task.settle_rate, task.settle_deflection,
+                        f(distance, dtype=float), f(tip_v, dtype=float), f(tip_v_rate, dtype=float),
+                        f(theta_dot, dtype=float), f(action, dtype=float), reward, reached)
+    return reward, reached
+
+
+def distances(tip_position, goal) -> np.ndarray:
+    """(B,) m: the end effector's distance to the goal, tip_position and goal (B, 2) m."""
+    out = np.empty(len(tip_position))
+    _distances(np.ascontiguousarray(tip_position, dtype=float), np.ascontiguousarray(goal, dtype=float), out)
+    return out
+
+
 def step_reward(task: ReachTask, distance, tip_v, tip_v_rate, action) -> np.ndarray:
     """(B,) the reward of one step: distance (B,) m, tip_v and tip_v_rate (B, N) m and m/s, action (B, N)."""
-    dt = task.control_period
-    if task.reward == "reference":
-        return -distance * dt
-    rate = TAU_V * tip_v_rate
-    vib = (tip_v * tip_v + rate * rate).sum(axis=1)
-    effort = (action * action).sum(axis=1) / action.shape[1]
-    return -dt * (task.w_distance * distance + task.w_vibration * vib + task.w_effort * effort)
+    tip_v = np.asarray(tip_v, dtype=float)
+    return _evaluate(task, distance, tip_v, tip_v_rate, np.zeros_like(tip_v), action)[0]
 
 
 def at_goal(task: ReachTask, distance, theta_dot, tip_v) -> np.ndarray:
     """(B,) bool: reached (and for the shaped task settled) at this step."""
-    ok = distance < task.reach_tolerance
-    if task.reward == "shaped" and ok.any():
-        ok &= (np.abs(theta_dot) < task.settle_rate).all(axis=1) & (np.abs(tip_v) < task.settle_deflection).all(axis=1)
-    return ok
+    tip_v = np.asarray(tip_v, dtype=float)
+    return _evaluate(task, distance, tip_v, np.zeros_like(tip_v), theta_dot, np.zeros((len(tip_v), 1)))[1]
+
+
+def reward_and_reached(task: ReachTask, distance, tip_v, tip_v_rate, theta_dot, action):
+    """(reward (B,), reached (B,) bool) of one step in one call: step_reward and at_goal together."""
+    return _evaluate(task, distance, tip_v, tip_v_rate, theta_dot, action)

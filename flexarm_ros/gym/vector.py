@@ -55,7 +55,7 @@ class FlexArmReachVectorEnv(VectorEnv):
         self._needs_reset[:] = False
         self._started = True
         obs = self.arms.observe()
-        return self.arms.observation(obs), self._info(obs, np.linalg.norm(obs["tip_position"] - self.arms.goal, axis=1))
+        return self.arms.observation(obs), self._info(np.linalg.norm(obs["tip_position"] - self.arms.goal, axis=1))
 
     def step(self, actions):
         if not self._started:
@@ -67,15 +67,14 @@ class FlexArmReachVectorEnv(VectorEnv):
         for i in np.flatnonzero(resetting):
             self.arms.reset(i)
         self.arms.act(a, active=~resetting)
-        obs = self.arms.observe()
-        reward, terminated, truncated, distance = self.arms.outcome(obs)
+        obs, reward, terminated, truncated, distance = self.arms.period_end()
         reward[resetting] = 0.0
         terminated[resetting] = False
         truncated[resetting] = False
         self._needs_reset = terminated | truncated
-        return self.arms.observation(obs), reward, terminated, truncated, self._info(obs, distance)
+        return obs, reward, terminated, truncated, self._info(distance)
 
-    def _info(self, obs, distance) -> dict:
+    def _info(self, distance) -> dict:
         arms = self.arms
         info = {"distance": distance, "time": arms.steps * self.task.control_period,
                 "target": arms.target.copy(), "goal": arms.goal.copy()}
