@@ -1,11 +1,14 @@
 """Gymnasium environment benchmark: env steps per second, single and vector, against SyncVectorEnv.
 
-    python bench/bench_env.py [--seconds 3] [--sizes 1,64,1024]
+    python bench/bench_env.py [--seconds 3] [--rounds 5] [--sizes 1,64,1024]
 
-FlexArmReach-v0 on its default arm (De Luca–Siciliano, 14 degrees of freedom, dt 1 ms, a 10 ms
-control period: 10 integration steps per env step), random actions from a seeded generator. Prints:
+FlexArmReach-v0 on its default arm (the calibrated Quanser 2-DOF Serial Flexible Link, 14 coordinates,
+dt 1 ms, a 10 ms control period: 10 integration steps per env step), random actions from a seeded
+generator. Prints:
 - the single env: env steps/s, µs per step, and how much of a step is not the physics — the Python
-  overhead, against the same period stepped by core.batch.ArmBatch alone (one compiled call);
+  overhead, against the same period stepped by core.batch.ArmBatch alone (one compiled call); the two
+  are timed in alternating windows (--rounds pairs), so that a shared machine's drift hits both alike,
+  and the overhead is the median of the rounds' (its range beside it);
 - the vector env (one compiled call per period for N arms) and gymnasium's SyncVectorEnv of N single
   envs, for each N: arm-steps/s and their ratio (per core: both run on one core).
 Single core, a shared machine: indicative figures; the machine line says how fast this one was.
@@ -41,6 +44,7 @@ def rate(step, seconds: float) -> tuple[float, int]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seconds", type=float, default=3.0, help="timing window per figure, s")
+    p.add_argument("--rounds", type=int, default=5, help="alternating env / physics windows for the overhead")
     p.add_argument("--sizes", default="1,64,1024", help="vector sizes N, comma-separated")
     a = p.parse_args()
     print(machine())
@@ -55,7 +59,6 @@ def main() -> None:
         if term or trunc:
             env.reset()
 
-    r_env, _ = rate(single, a.seconds)
     batch = env.arms.batch
     tau = np.zeros((1, N))
 
@@ -65,14 +68,23 @@ def main() -> None:
         if batch.status[0] >= 2:
             batch.reset(0, env.arms.config.initial_positions)
 
-    env.reset(seed=0)
-    r_phys, _ = rate(physics, a.seconds)
-    step_us, phys_us = 1e6 / r_env, 1e6 / r_phys
-    print(f"single env: {r_env:,.0f} env steps/s, {step_us:.0f} µs per step ({substeps} integration steps of "
+    window, start = a.seconds / a.rounds, rng.bit_generator.state
+    pairs = []
+    for _ in range(a.rounds):  # alternating windows: env, then physics alone, the same start and actions
+        env.reset(seed=0)
+        rng.bit_generator.state = start
+        r_env, _ = rate(single, window)
+        env.reset(seed=0)
+        rng.bit_generator.state = start
+        r_phys, _ = rate(physics, window)
+        pairs.append((1e6 / r_env, 1e6 / r_phys))
+    step_us, phys_us = (float(np.median([p[k] for p in pairs])) for k in (0, 1))
+    share = sorted(100 * (e - p) / e for e, p in pairs)
+    print(f"single env: {1e6 / step_us:,.0f} env steps/s, {step_us:.0f} µs per step ({substeps} integration steps of "
           f"{env.arms.config.dt * 1e3:g} ms); the physics alone (ArmBatch, one compiled call): {phys_us:.0f} µs; "
-          f"Python overhead {step_us - phys_us:.0f} µs = {100 * (step_us - phys_us) / step_us:.0f} % of a step "
-          f"(goal: under 25 %)")
-    print("N | vector env arm-steps/s | SyncVectorEnv arm-steps/s | ratio vector / sync")
+          f"Python overhead {float(np.median(share)):.0f} % of a step, median of {a.rounds} paired rounds "
+          f"(range {share[0]:.0f}–{share[-1]:.0f} %; goal: under 25 %)")
+    print("| N | vector env arm-steps/s | SyncVectorEnv arm-steps/s | ratio vector / sync |\n|---|---|---|---|")
     for n in [int(x) for x in a.sizes.split(",")]:
         vec = gymnasium.make_vec("flexarm_ros.gym:FlexArmReach-v0", num_envs=n, vectorization_mode="vector_entry_point")
         sync = gymnasium.make_vec("flexarm_ros.gym:FlexArmReach-v0", num_envs=n, vectorization_mode="sync")
@@ -82,7 +94,7 @@ def main() -> None:
             r, _ = rate(lambda: v.step(rng.uniform(-1, 1, (n, N)).astype(np.float32)), a.seconds)
             out.append(r * n)
             v.close()
-        print(f"{n} | {out[0]:,.0f} | {out[1]:,.0f} | {out[0] / out[1]:.2f}")
+        print(f"| {n} | {out[0]:,.0f} | {out[1]:,.0f} | {out[0] / out[1]:.2f} |")
 
 
 if __name__ == "__main__":

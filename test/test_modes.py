@@ -84,3 +84,128 @@ def test_timoshenko_shapes_satisfy_clamped_free_conditions():
     assert np.all(np.abs(p1d) < 1e-8 * (1 + np.abs(modes.timoshenko_shapes(L, sec, n, np.linspace(0, L, 50), 1)[1]).max(0)))
     assert np.all(np.abs(v1d - p1) < 1e-8 * (1 + np.abs(p1)))  # no shear at the tip
     assert np.all(v1 > 0)
+
+
+# --------------------------------------------------------------------------- what mutation testing found unbacked
+def _gauss(L, n=96):
+    x, w = np.polynomial.legendre.leggauss(n)
+    return (x + 1) * L / 2, w * L / 2
+
+
+def test_euler_bernoulli_roots_refuse_no_modes_and_give_the_first_alone():
+    with pytest.raises(ValueError, match="n must be >= 1, got 0"):
+        modes.euler_bernoulli_roots(0)
+    np.testing.assert_allclose(modes.euler_bernoulli_roots(1), BETA_REF[:1], rtol=1e-13)
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 3])
+def test_stretch_shapes_are_the_clamped_free_rod_modes(order):
+    """φ_k = sin(k_k x), k_k = (2k − 1)π/2L: the rod's eigenfunctions (u(0) = 0, u'(L) = 0, u'' = −k² u),
+    orthogonal with ∫ φ_i φ_j = L/2 δ_ij; the order-th derivative of the closed form, term by term."""
+    L, n = 0.7, 5
+    k = (2 * np.arange(1, n + 1) - 1) * np.pi / (2 * L)
+    x = np.linspace(0.0, L, 13)
+    closed = [np.sin(np.outer(x, k)), np.cos(np.outer(x, k)) * k, -np.sin(np.outer(x, k)) * k ** 2,
+              -np.cos(np.outer(x, k)) * k ** 3]
+    np.testing.assert_allclose(modes.stretch_shapes(x, L, n, order), closed[order], rtol=0, atol=1e-12 * k[-1] ** order)
+    assert np.abs(modes.stretch_shapes([0.0], L, n)).max() < 1e-15                       # clamped root
+    assert np.abs(modes.stretch_shapes([L], L, n, 1)).max() < 1e-12 * k[-1]              # free tip: no force
+    xg, wg = _gauss(L)
+    phi = modes.stretch_shapes(xg, L, n)
+    np.testing.assert_allclose((phi * wg[:, None]).T @ phi, np.eye(n) * L / 2, atol=1e-13)
+
+
+@pytest.mark.parametrize("shear_flex", [0.0, 2.5e-3])
+def test_static_shapes_are_the_cantilevers_tip_force_and_tip_moment_deflections(shear_flex):
+    """Closed forms (strength of materials, a cantilever of length L, EI = 1, shear flexibility c = EI/μGA):
+    tip force F = 1: ψ = Lx − x²/2, v = cx + Lx²/2 − x³/6; tip moment M = 1: ψ = x, v = x²/2; each pair
+    divided by its own tip deflection v(L) (so φ_v(L) = 1), and the order-th derivatives of those."""
+    L, c = 0.4, shear_flex
+    x = np.linspace(0.0, L, 9)
+    sF, sM = c * L + L ** 3 / 3, L ** 2 / 2
+    vF = [c * x + L * x ** 2 / 2 - x ** 3 / 6, c + L * x - x ** 2 / 2, L - x, -np.ones_like(x)]
+    pF = [L * x - x ** 2 / 2, L - x, -np.ones_like(x), np.zeros_like(x)]
+    vM = [x ** 2 / 2, x, np.ones_like(x), np.zeros_like(x)]
+    pM = [x, np.ones_like(x), np.zeros_like(x), np.zeros_like(x)]
+    for order in range(4):
+        phv, php = modes.static_shapes(x, L, c, order)
+        np.testing.assert_allclose(phv, np.column_stack([vF[order] / sF, vM[order] / sM]), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(php, np.column_stack([pF[order] / sF, pM[order] / sM]), rtol=1e-13, atol=1e-13)
+    phv, php = modes.static_shapes(np.array([L]), L, c)
+    np.testing.assert_allclose(phv, [[1.0, 1.0]], rtol=1e-14)
+    # the shear strain v' − ψ: F/μGA along a force-loaded link (c/sF here), none under a pure moment
+    d1, _ = modes.static_shapes(x, L, c, 1)
+    _, p0 = modes.static_shapes(x, L, c)
+    np.testing.assert_allclose(d1 - p0, np.column_stack([np.full_like(x, c / sF), np.zeros_like(x)]), atol=1e-13)
+
+
+def _fe_timoshenko(r2: float, s2: float, n: int, elements: int) -> np.ndarray:
+    """First n nondimensional frequencies b of a clamped-free Timoshenko beam (L = EI = ρA = 1, rotary inertia
+    r², shear stiffness 1/s²) by finite elements: two-node elements, linear w and ψ, the shear term on one
+    Gauss point (no locking), consistent mass. An independent route to the spectrum, converging as h²."""
+    import scipy.linalg
+
+    h, nd = 1.0 / elements, 2 * (elements + 1)
+    K, M = np.zeros((nd, nd)), np.zeros((nd, nd))
+    kb = np.zeros((4, 4))
+    kb[1, 1] = kb[3, 3] = 1 / h
+    kb[1, 3] = kb[3, 1] = -1 / h
+    g = np.array([-1 / h, -0.5, 1 / h, -0.5])  # w' − ψ at the element's midpoint, dofs (w1, ψ1, w2, ψ2)
+    ke = kb + np.outer(g, g) * h / s2
+    me = np.zeros((4, 4))
+    mc = h / 6 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    me[np.ix_([0, 2], [0, 2])], me[np.ix_([1, 3], [1, 3])] = mc, r2 * mc
+    for e in range(elements):
+        i = np.arange(2 * e, 2 * e + 4)
+        K[np.ix_(i, i)] += ke
+        M[np.ix_(i, i)] += me
+    lam = scipy.linalg.eigh(K[2:, 2:], M[2:, 2:], eigvals_only=True, subset_by_index=[0, n - 1])
+    return np.sqrt(lam)
+
+
+@pytest.mark.parametrize("slenderness", [5, 10])
+def test_timoshenko_spectrum_is_complete_past_the_cutoff_against_finite_elements(slenderness):
+    """Every frequency, none skipped or doubled, both families (slenderness 5: the cut-off b_c = 14.15 lies
+    between the 2nd and 3rd), against a finite-element solution Richardson-extrapolated from 200 and 400
+    elements (its error there: < 1e-7 of b, from the h² convergence)."""
+    r2 = 1.0 / slenderness ** 2
+    sec = modes.TimoshenkoSection(r2=r2, s2=3.12 * r2)
+    fe = (4 * _fe_timoshenko(r2, 3.12 * r2, 6, 400) - _fe_timoshenko(r2, 3.12 * r2, 6, 200)) / 3
+    np.testing.assert_allclose(sec.frequencies(6), fe, rtol=1e-6)
+    assert (sec.frequencies(6) > sec.cutoff).sum() == (4 if slenderness == 5 else 2)
+
+
+def test_timoshenko_shapes_are_orthogonal_and_their_rayleigh_quotients_are_the_frequencies():
+    """The eigenmodes (φ_v, φ_ψ) of a clamped-free Timoshenko beam are orthogonal in mass
+    ∫ (ρA φ_v,i φ_v,j + ρI φ_ψ,i φ_ψ,j) dx and in stiffness ∫ (EI φ_ψ,i' φ_ψ,j' + μGA γ_i γ_j) dx, γ = φ_v' − φ_ψ,
+    with K_ii / M_ii = ω_i² = (b_i/L²)² EI/ρA; ∫ φ_v² = L; each derivative order against central differences."""
+    L, A, I, E, G, mu, n = 0.25, 3.84e-4, 1.5e-7, 68.952e9, 68.952e9 / 2.66, 5 / 6, 6
+    sec = modes.timoshenko_section(L, A, I, E, G, mu)
+    xg, wg = _gauss(L)
+    v, p = modes.timoshenko_shapes(L, sec, n, xg)
+    v1, p1 = modes.timoshenko_shapes(L, sec, n, xg, 1)
+    rho = 2710.0
+    M = (v * wg[:, None]).T @ v * rho * A + (p * wg[:, None]).T @ p * rho * I
+    gam = v1 - p
+    K = (p1 * wg[:, None]).T @ p1 * E * I + (gam * wg[:, None]).T @ gam * mu * G * A
+    np.testing.assert_allclose(np.diag((v * wg[:, None]).T @ v), L, rtol=1e-12)
+    off = ~np.eye(n, dtype=bool)
+    assert np.abs(M[off]).max() < 1e-9 * np.diag(M).min()
+    assert np.abs(K[off]).max() < 1e-8 * np.diag(K).min()
+    omega2 = (sec.frequencies(n) / L ** 2) ** 2 * E * I / (rho * A)
+    np.testing.assert_allclose(np.diag(K) / np.diag(M), omega2, rtol=1e-9)
+    x, h = np.linspace(0.02, 0.23, 8), 1e-5
+    for order in (1, 2, 3):
+        lo, hi = modes.timoshenko_shapes(L, sec, n, x - h, order - 1), modes.timoshenko_shapes(L, sec, n, x + h, order - 1)
+        got = modes.timoshenko_shapes(L, sec, n, x, order)
+        for j in range(2):
+            fd = (hi[j] - lo[j]) / (2 * h)
+            np.testing.assert_allclose(got[j], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_euler_bernoulli_shape_derivatives_against_central_differences(order):
+    L, n, h = 1.3, 6, 1e-5
+    x = np.linspace(0.05, 1.25, 9)
+    fd = (modes.euler_bernoulli_shapes(x + h, L, n, order - 1) - modes.euler_bernoulli_shapes(x - h, L, n, order - 1)) / (2 * h)
+    np.testing.assert_allclose(modes.euler_bernoulli_shapes(x, L, n, order), fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())

@@ -242,9 +242,10 @@ def timoshenko_shapes(L: float, section: TimoshenkoSection, n: int, x: np.ndarra
 def static_shapes(x: np.ndarray, L: float, shear_flex: float, order: int = 0):
     """Static deflection of a cantilever under a tip force and a tip moment.
 
-    Returns (φ_v, φ_ψ), each (len(x), 2), normalised to unit tip deflection
-    (force) and unit tip slope × L (moment). shear_flex = EI/(μGA) (m²); 0 for
-    Euler–Bernoulli, where φ_ψ = φ_v'.
+    Returns (φ_v, φ_ψ), each (len(x), 2): column 0 the tip force's, column 1
+    the tip moment's, each normalised to unit tip deflection φ_v(L) = 1 (φ_ψ in
+    1/m; `order` x-derivatives, 1/m^order more). shear_flex = EI/(μGA) (m²); 0
+    for Euler–Bernoulli, where φ_ψ = φ_v'.
     Force F:  ψ = F(Lx − x²/2)/EI,  v = F[(Lx²/2 − x³/6)/EI + x/(μGA)];
     moment M: ψ = Mx/EI,           v = Mx²/(2EI).
     """
