@@ -254,3 +254,136 @@ def test_sensor_models_from_a_parameter_mapping():
         with pytest.raises(ConfigError) as exc:
             models_from_mapping({"sensors": block}, 2)
         assert str(exc.value).startswith(message), (str(exc.value), message)
+
+
+def test_a_model_is_active_exactly_when_it_changes_a_reading():
+    """`active` decides whether a sensor exists at all (SensorSuite leaves the inactive ones out): every field
+    that changes a reading makes it active, and type none keeps the noise fields out."""
+    assert not NoiseParams.make(2, type="none").active
+    assert not NoiseParams.make(2, type="gaussian").active                       # all zero
+    assert not NoiseParams.make(2, type="none", stddev=1.0, mean=1.0, bias_mean=1.0).active  # none: no noise
+    assert not NoiseParams.make(2, type="gaussian", dynamic_bias_correlation_time=1.0, lowpass_zeta=0.3).active
+    for field in ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev", "precision"):
+        assert NoiseParams.make(2, type="gaussian", **{field: (0.0, 0.1)}).active, field
+    for kw in ({"latency_steps": 1}, {"counts_per_revolution": (0.0, 10.0)}, {"lowpass_hz": (0.0, 3.0)},
+               {"derivative_of_position": True}):
+        assert NoiseParams.make(2, type="none", **kw).active, kw
+
+
+def test_type_none_reads_the_exact_value_whatever_its_noise_fields_say():
+    x = np.linspace(-1.0, 1.0, 50)
+    s = sensor(type="none", mean=0.3, stddev=0.2, bias_mean=0.1, bias_stddev=0.1, dynamic_bias_stddev=0.5,
+               dynamic_bias_correlation_time=1.0, precision=0.25)
+    np.testing.assert_array_equal(readings(s, x)[:, 0], x)
+
+
+def test_a_constant_bias_mean_is_added_as_said_and_mean_plus_bias_offset_every_reading():
+    x = np.linspace(0.0, 1.0, 11)
+    np.testing.assert_allclose(readings(sensor(bias_mean=-0.25, mean=0.05), x)[:, 0], x - 0.2, rtol=0, atol=1e-15)
+
+
+def test_precision_and_encoder_counts_apply_in_turn_and_only_on_their_channels():
+    """gaussian_quantized: rounded to precision, then (joint encoders) to whole counts; a channel whose value
+    is 0 is left exact (quantum's mask)."""
+    x = np.column_stack([np.linspace(-1.0, 1.0, 401), np.linspace(-2.0, 2.0, 401)])
+    s = Sensor("s", NoiseParams.make(2, type="gaussian_quantized", precision=(0.01, 0.0),
+                                     counts_per_revolution=(0.0, 1000.0)), 2, np.arange(2), 0.001, 1,
+               np.random.Generator(np.random.PCG64(0)))
+    y = readings(s, x)
+    np.testing.assert_array_equal(y[:, 0], np.round(x[:, 0] / 0.01) * 0.01)
+    step = 2 * math.pi / 1000.0
+    np.testing.assert_array_equal(y[:, 1], np.round(x[:, 1] / step) * step)
+    both = Sensor("s", NoiseParams.make(1, type="gaussian_quantized", precision=0.01, counts_per_revolution=100.0),
+                  1, np.zeros(1, dtype=int), 0.001, 1, np.random.Generator(np.random.PCG64(0)))
+    q = 2 * math.pi / 100.0
+    np.testing.assert_array_equal(readings(both, x[:, 0])[:, 0], np.round(np.round(x[:, 0] / 0.01) * 0.01 / q) * q)
+
+
+def test_the_drift_is_the_exact_gauss_markov_discretisation_step_by_step():
+    """β_{k+1} = φβ_k + N(0, σ_b²τ/2 (1 − φ²)): the first reading has no drift (β_0 = 0), the second reads β_1,
+    whose variance over many channels is σ_b²τ/2 (1 − e^{−2Δt/τ}); and β_2 / β_1 regresses on φ."""
+    channels, dt, tau, sigma_b = 20000, 0.01, 0.2, 0.4
+    s = sensor(n=channels, sample_dt=dt, dynamic_bias_stddev=sigma_b, dynamic_bias_correlation_time=tau)
+    y = readings(s, np.zeros((3, channels)))
+    assert np.all(y[0] == 0.0)
+    var1 = sigma_b ** 2 * tau / 2 * -math.expm1(-2 * dt / tau)
+    assert abs(y[1].var() / var1 - 1) < 4 * math.sqrt(2 / channels)
+    phi = math.exp(-dt / tau)
+    slope = float(y[1] @ y[2] / (y[1] @ y[1]))
+    assert abs(slope - phi) < 4 * math.sqrt((1 - phi ** 2) / channels)
+
+
+class _Out:
+    """Outputs with distinct values per channel, to see each sensor's channel order."""
+    tip_u, tip_v = np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    root_axial, root_shear, root_moment = np.array([5.0, 6.0]), np.array([7.0, 8.0]), np.array([9.0, 10.0])
+    tip_acceleration, tip_position, tip_angle = [11.0, 12.0], np.array([13.0, 14.0]), 15.0
+
+
+def test_each_sensor_reads_its_channels_in_the_documented_order():
+    from flexarm_ros.core.sensors import exact_values
+
+    Q, Qd = np.array([0.1, 0.2, 9.0]), np.array([0.3, 0.4, 9.0])
+    expect = {"joint_position": [0.1, 0.2], "joint_velocity": [0.3, 0.4],
+              "tip_deflection": [1.0, 3.0, 2.0, 4.0],               # per link: u, v
+              "root_wrench": [5.0, 7.0, 9.0, 6.0, 8.0, 10.0],        # per link: axial, shear, moment
+              "tip_acceleration": [11.0, 12.0], "end_effector_pose": [13.0, 14.0, 15.0]}
+    for name, values in expect.items():
+        np.testing.assert_array_equal(exact_values(name, Q, Qd, _Out, 2), values, err_msg=name)
+
+
+def test_the_suite_samples_each_sensor_at_its_rate_with_its_shape_and_asks_for_outputs_only_when_needed():
+    from flexarm_ros.core.sensors import SensorSuite
+
+    calls = []
+
+    def outputs():
+        calls.append(1)
+        return _Out
+
+    models = {"joint_position": NoiseParams.make(2, type="none", latency_steps=1),
+              "tip_deflection": NoiseParams.make(2, type="none", latency_steps=1),
+              "root_wrench": NoiseParams.make(2, type="none", latency_steps=1),
+              "joint_velocity": NoiseParams.make(2, type="none")}    # inactive: left out
+    every = {"joint_position": 1, "joint_velocity": 1, "tip_deflection": 3, "root_wrench": 3}
+    suite = SensorSuite(models, 2, 0.001, every, seed=0)
+    assert set(suite.sensors) == {"joint_position", "tip_deflection", "root_wrench"} and suite.needs_outputs
+    fresh = []
+    for k in range(7):
+        suite.after_step(k, np.array([k, -k, 0.0]), np.zeros(3), outputs)
+        fresh.append(set(suite.readings.fresh))
+    assert fresh[0] == fresh[3] == fresh[6] == {"joint_position", "tip_deflection", "root_wrench"}
+    assert fresh[1] == fresh[2] == fresh[4] == {"joint_position"}
+    r = suite.readings
+    np.testing.assert_array_equal(r.joint_position, [5.0, -5.0])    # one step of latency
+    assert r.tip_deflection.shape == (2, 2) and r.root_wrench.shape == (2, 3)
+    np.testing.assert_array_equal(r.root_wrench, [[5.0, 7.0, 9.0], [6.0, 8.0, 10.0]])
+    assert len(calls) == 3  # at step 0 and at the captures for steps 3 and 6 (steps 2 and 5): once each
+    suite.reset()
+    assert suite.readings.joint_position is None and suite.readings.fresh == set()
+    enc = SensorSuite({"joint_position": NoiseParams.make(2, type="none", counts_per_revolution=100.0)}, 2, 0.001,
+                      {"joint_position": 1}, seed=0)
+    assert not enc.needs_outputs
+    with pytest.raises(ConfigError, match="derivative_of_position: joint_position and joint_velocity must sample "
+                                          "at the same rate"):
+        SensorSuite({"joint_velocity": NoiseParams.make(2, type="none", lowpass_hz=5.0, derivative_of_position=True)},
+                    2, 0.001, {"joint_position": 1, "joint_velocity": 2}, seed=0)
+
+
+def test_more_configuration_errors_name_the_field():
+    with pytest.raises(ConfigError, match=r"sensors.joint_position.mean\[1\]: must be finite, got nan"):
+        check_noise("joint_position", NoiseParams.make(2, mean=(0.0, float("nan"))), 2)
+    check_noise("joint_position", NoiseParams.make(2, mean=-1.0, bias_mean=-1.0), 2)  # offsets may be negative
+    with pytest.raises(ConfigError, match=r"sensors.joint_position.bias_stddev\[0\]: must be >= 0, got -1.0"):
+        check_noise("joint_position", NoiseParams.make(2, bias_stddev=-1.0), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_velocity.derivative_of_position: must be true or false, "
+                                          "got 'yes'"):
+        check_noise("joint_velocity", NoiseParams.make(2, lowpass_hz=5.0, derivative_of_position="yes"), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_position.latency_steps: must be an integer >= 0, got True"):
+        check_noise("joint_position", NoiseParams.make(2, latency_steps=True), 2)
+    with pytest.raises(ConfigError, match="sensors.joint_position.latency_steps: must be an integer >= 0, got 1.5"):
+        check_noise("joint_position", NoiseParams.make(2, latency_steps=1.5), 2)
+    with pytest.raises(ConfigError, match=r"sensors.tip_acceleration.mean: need 1 value, got 2"):
+        check_noise("tip_acceleration", NoiseParams.make(2), 2)
+    ok = NoiseParams.make(2, lowpass_hz=(5.0, 5.0), derivative_of_position=True)
+    assert check_noise("joint_velocity", ok, 2) is ok
