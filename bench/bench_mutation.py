@@ -43,6 +43,9 @@ TESTS = {
     "linear": ["test/test_linear.py", "test/test_spectra.py"],
     "lqg": ["test/test_lqg.py"],
 }
+#: the tests marked slow (over ~28 s each) are left out: hours per module otherwise; a mutant only they
+#: would kill counts as survived, so the score is a lower bound
+SELECT = ["-m", "not slow"]
 #: mutmut's exit codes (its stats.status_by_exit_code)
 KILLED, SURVIVED, TIMEOUT, NO_TESTS = {1, 3}, {0}, {36, 24, -24, 152}, {5, 33}
 
@@ -55,7 +58,7 @@ def run_module(module: str, children: int, keep: bool) -> dict:
     (work / "setup.cfg").write_text(
         "[mutmut]\nsource_paths=flexarm_ros/\n"
         f"only_mutate=flexarm_ros/core/{module}.py\n"
-        "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests)  # a list: a line each
+        "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests + SELECT)  # a line each
         + "also_copy=config/\n")
     env = dict(os.environ)
     # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)

@@ -250,6 +250,7 @@ def test_the_voltage_model_spins_at_the_motors_steady_speed():
     assert with_drives(plain, drives, "torque") is plain
 
 
+@pytest.mark.slow  # over 28 s on a fresh clone (docs/benchmarks.md)
 def test_the_drive_models_follow_the_nonlinear_arm_with_its_actuators():
     """A small voltage pulse on the rotary link (motor + a 20 Hz torque lag), linear (with_drives) against the
     nonlinear arm driven through core.actuators' own drive law and the lag's ODE: within 1e-3 of the peak."""

@@ -171,8 +171,13 @@ def test_timoshenko_spectrum_is_complete_past_the_cutoff_against_finite_elements
     r2 = 1.0 / slenderness ** 2
     sec = modes.TimoshenkoSection(r2=r2, s2=3.12 * r2)
     fe = (4 * _fe_timoshenko(r2, 3.12 * r2, 6, 400) - _fe_timoshenko(r2, 3.12 * r2, 6, 200)) / 3
-    np.testing.assert_allclose(sec.frequencies(6), fe, rtol=1e-6)
-    assert (sec.frequencies(6) > sec.cutoff).sum() == (4 if slenderness == 5 else 2)
+    found = sec._scan_frequencies(6)  # the search itself: frequencies() is its cached result
+    np.testing.assert_allclose(found, fe, rtol=1e-6)
+    np.testing.assert_array_equal(sec.frequencies(6), found)
+    assert (found > sec.cutoff).sum() == (4 if slenderness == 5 else 2)
+    # each is a zero of the frequency function (the column-normalised determinant, O(1) between roots)
+    assert max(abs(sec.frequency_function(b)) for b in found) < 1e-9
+    assert min(abs(sec.frequency_function(b)) for b in 0.5 * (found[1:] + found[:-1])) > 1e-3
 
 
 def test_timoshenko_shapes_are_orthogonal_and_their_rayleigh_quotients_are_the_frequencies():

@@ -387,3 +387,80 @@ def test_more_configuration_errors_name_the_field():
         check_noise("tip_acceleration", NoiseParams.make(2), 2)
     ok = NoiseParams.make(2, lowpass_hz=(5.0, 5.0), derivative_of_position=True)
     assert check_noise("joint_velocity", ok, 2) is ok
+
+
+def test_every_channel_draws_its_own_noise_and_bias():
+    s = sensor(n=2, stddev=1.0, bias_stddev=1.0)
+    y = readings(s, np.zeros((50, 2)))
+    assert np.all(y[:, 0] != y[:, 1])
+    assert s.bias[0] != s.bias[1]
+
+
+def test_a_drift_on_one_channel_adds_to_the_value_and_leaves_the_other_exact():
+    x = np.column_stack([np.linspace(1.0, 2.0, 200), np.linspace(-1.0, 1.0, 200)])
+    s = Sensor("s", NoiseParams.make(2, dynamic_bias_stddev=(0.5, 0.0), dynamic_bias_correlation_time=(0.1, 0.0)),
+               2, np.arange(2), 0.001, 1, np.random.Generator(np.random.PCG64(3)))
+    y = readings(s, x)
+    np.testing.assert_array_equal(y[:, 1], x[:, 1])
+    beta = y[:, 0] - x[:, 0]
+    assert beta[0] == 0.0 and np.all(beta[1:] != 0.0)        # β_0 = 0, then the walk
+    assert np.abs(beta).max() < 0.5 * math.sqrt(0.1 / 2) * 5  # within 5σ of its stationary spread
+
+
+@pytest.mark.parametrize("f_c", [0.5, 20.0])
+def test_a_lowpass_starts_at_rest_at_its_first_reading_whatever_its_cut_off(f_c):
+    """A constant reading through the filter is that constant from the first sample on (no start-up
+    transient), and a cut-off below 1 Hz is a filter too (against core.filters.filtered)."""
+    from flexarm_ros.core.filters import filtered
+
+    dt = 0.01
+    s = sensor(type="none", sample_dt=dt, lowpass_hz=f_c, lowpass_zeta=0.8)
+    np.testing.assert_allclose(readings(s, np.full(20, 0.7))[:, 0], 0.7, rtol=0, atol=1e-15)
+    x = np.sin(np.arange(300) * 0.05) + 0.3
+    s = sensor(type="none", sample_dt=dt, lowpass_hz=f_c, lowpass_zeta=0.8)
+    np.testing.assert_allclose(readings(s, x)[:, 0], filtered(x, f_c, 0.8, dt)[0], rtol=0, atol=1e-12)
+
+
+def test_what_check_noise_accepts_and_what_it_names():
+    from flexarm_ros.core.sensors import encoder_step
+
+    check_noise("joint_position", NoiseParams.make(2, counts_per_revolution=4096.0), 2)   # the encoders count
+    check_noise("joint_position", NoiseParams.make(2, lowpass_zeta=0.0), 2)   # ζ is unread without a cut-off
+    check_noise("joint_velocity", NoiseParams.make(2, lowpass_hz=0.5, derivative_of_position=True), 2)
+    with pytest.raises(ConfigError, match=r"sensors.joint_position.lowpass_zeta\[1\]: must be > 0 where lowpass_hz"):
+        check_noise("joint_position", NoiseParams.make(2, lowpass_hz=0.5, lowpass_zeta=(0.7, 0.0)), 2)
+    with pytest.raises(ConfigError, match="type: must be one of none, gaussian, gaussian_quantized, got 'x'"):
+        check_noise("joint_position", NoiseParams.make(2, type="x"), 2)
+    np.testing.assert_allclose(encoder_step([1.0, 0.0, 4.0]), [2 * math.pi, 0.0, math.pi / 2], rtol=1e-15)
+
+
+def test_models_from_mapping_defaults_the_type_to_none_and_names_a_bad_value():
+    from flexarm_ros.core.sensors import models_from_mapping
+
+    got = models_from_mapping({"sensors": {"joint_position": {"counts_per_revolution": 100}}}, 2)
+    assert got["joint_position"].type == "none" and got["joint_position"].counts_per_revolution == (100.0, 100.0)
+    with pytest.raises(ConfigError, match=r"^sensors.joint_position: could not convert string to float"):
+        models_from_mapping({"sensors": {"joint_position": {"stddev": "much"}}}, 2)
+    with pytest.raises(ConfigError, match=r"known: joint_position, joint_velocity, tip_deflection"):
+        models_from_mapping({"sensors": {"gyro": {}}}, 2)
+    with pytest.raises(ConfigError, match=r"known: type, mean, stddev, bias_mean"):
+        models_from_mapping({"sensors": {"joint_position": {"sigma": 1.0}}}, 2)
+
+
+def test_a_derivative_of_position_differentiates_the_exact_angle_without_an_encoder_model_and_touches_no_other():
+    from flexarm_ros.core.filters import filtered
+    from flexarm_ros.core.sensors import SensorSuite
+
+    dt = 0.001
+    vel = NoiseParams.make(2, type="none", lowpass_hz=30.0, derivative_of_position=True)
+    assert not SensorSuite({"joint_velocity": vel}, 2, dt, {"joint_position": 1, "joint_velocity": 1},
+                           seed=0).needs_outputs
+    suite = SensorSuite({"joint_velocity": vel, "tip_deflection": NoiseParams.make(2, type="none", latency_steps=1)},
+                        2, dt, {"joint_position": 1, "joint_velocity": 1, "tip_deflection": 1}, seed=0)
+    theta = np.column_stack([np.sin(np.arange(400) * 0.01), 0.5 * np.arange(400) * dt])
+    got = []
+    for k, th in enumerate(theta):
+        suite.after_step(k, np.concatenate([th, [0.0]]), np.zeros(3), lambda: _Out)
+        got.append(suite.readings.joint_velocity.copy())
+    np.testing.assert_allclose(np.array(got), filtered(theta, 30.0, 0.7071067811865476, dt)[1], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(suite.readings.tip_deflection, [[1.0, 3.0], [2.0, 4.0]])

@@ -42,7 +42,7 @@ def euler_bernoulli_roots(n: int) -> np.ndarray:
                      for k, g in enumerate(guesses)])
 
 
-def _cosh_minus_sigma_sinh(z: np.ndarray, beta: float, sigma_tail: float, order: int) -> np.ndarray:
+def _cosh_minus_sigma_sinh(z: np.ndarray, sigma_tail: float, order: int) -> np.ndarray:
     """d^m/dz^m [cosh z − σ sinh z], stable for z ≤ β with 1 − σ = sigma_tail.
 
     cosh z − σ sinh z = ½[(1 − σ) e^z + (1 + σ) e^{−z}]; (1 − σ) ~ e^{−β} is
@@ -69,7 +69,7 @@ def euler_bernoulli_shapes(x: np.ndarray, L: float, n: int, order: int = 0) -> n
         tail = (np.sin(b) - np.cos(b) - np.exp(-b)) * np.exp(-b) / den
         sigma = 1.0 - tail
         z = b * x.ravel() / L
-        hyp = _cosh_minus_sigma_sinh(z, b, tail, order)
+        hyp = _cosh_minus_sigma_sinh(z, tail, order)
         # trig part: −cos z + σ sin z, differentiated `order` times
         trig = -np.cos(z + order * np.pi / 2) + sigma * np.sin(z + order * np.pi / 2)
         out[:, k] = (hyp + trig) * (b / L) ** order
