@@ -390,10 +390,11 @@ def test_more_configuration_errors_name_the_field():
 
 
 def test_every_channel_draws_its_own_noise_and_bias():
-    s = sensor(n=2, stddev=1.0, bias_stddev=1.0)
-    y = readings(s, np.zeros((50, 2)))
+    y = readings(sensor(n=2, stddev=1.0), np.zeros((50, 2)))  # white noise alone
     assert np.all(y[:, 0] != y[:, 1])
-    assert s.bias[0] != s.bias[1]
+    s = sensor(n=2, bias_stddev=1.0)                              # the bias alone
+    y = readings(s, np.zeros((5, 2)))
+    assert s.bias[0] != s.bias[1] and np.all(y[:, 0] == s.bias[0]) and np.all(y[:, 1] == s.bias[1])
 
 
 def test_a_drift_on_one_channel_adds_to_the_value_and_leaves_the_other_exact():
