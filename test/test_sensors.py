@@ -390,6 +390,7 @@ def test_more_configuration_errors_name_the_field():
 
 
 def test_every_channel_draws_its_own_noise_and_bias():
+    assert NoiseParams.make(stddev=0.1).stddev == (0.1,)       # one value per field unless told
     y = readings(sensor(n=2, stddev=1.0), np.zeros((50, 2)))  # white noise alone
     assert np.all(y[:, 0] != y[:, 1])
     s = sensor(n=2, bias_stddev=1.0)                              # the bias alone
