@@ -277,7 +277,7 @@ def plan_move(d: LQGDesign, theta_start, duration: float, n_basis: int = 16) -> 
     phi = np.sin(np.outer(t, np.arange(1, n_basis + 1)) * np.pi / (K * d.dt))       # (K, n_basis)
     dphi = np.diff(phi, axis=0, prepend=0.0)
     # final state x_K = Ad^K x0 + Σ_k Ad^(K−1−k) Bd u_k: the impulse responses once, backwards
-    imp = np.empty((K, n, N))
+    imp = np.zeros((K, n, N))  # zeros, not empty: a fill that went wrong reads as no response, not as old memory
     M = d.Bd.copy()
     for k in range(K - 1, -1, -1):
         imp[k] = M
