@@ -31,7 +31,8 @@ from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
 from ..core.named import configured
 from ..core.sensors import SENSORS, encoder_step, models_from_mapping, quantise, quantum
 from ..core.simulator import SimSettings, Simulator
-from .task import ReachTask, _reward_and_reached, distances, goal_point, reward_and_reached
+from .task import (ReachTask, _distances, _reward_and_reached, distances, goal_point, reward_and_reached,
+                   task_constants)
 
 
 @kernel.njit(**kernel._JIT)
@@ -53,8 +54,7 @@ def _period_end(Q, Qd, out, i_v, i_p, rows, q_step, target, goal, x, distance):
                 r += rows[i, j] * Qd[b, j]
             x[b, 3 * N + i] = r
             x[b, 4 * N + i] = target[b, i]
-        dx, dy = out[b, i_p] - goal[b, 0], out[b, i_p + 1] - goal[b, 1]
-        distance[b] = math.sqrt(dx * dx + dy * dy)
+    _distances(out[:, i_p:i_p + 2], goal, distance)
 
 
 @kernel.njit(**kernel._JIT)
@@ -187,14 +187,15 @@ class ReachArms:
             self.batch = ArmBatch(self.model, self.B, config.dt, config.rho_inf, config.max_iterations,
                                   config.divergence_limit, drives=drives)
             #: the encoders' quantum (core.sensors.quantum), None without encoder counts
-            self._count = quantum(encoder_step(self.counts)) if self.counts.any() else None
             self._q_step = encoder_step(self.counts)  #: rad per count (N,), 0: exact θ (for _period_end)
+            self._count = quantum(self._q_step) if self.counts.any() else None
             layout = self.batch.layout
             self._i_v, self._i_p = layout["tip_v"].start, layout["tip_position"].start
             self._rows = np.ascontiguousarray(self.model.tip_deflection_rows, dtype=float)
             self._x = np.zeros((self.B, 5 * N))
             self._distance, self._reward = np.zeros(self.B), np.zeros(self.B)
             self._reached = np.zeros(self.B, dtype=np.bool_)
+            self._task_constants = task_constants(task)
         self.rngs = [_seeded(None) for _ in range(self.B)]
         #: the last period's action, clipped to [−1, 1] (the reward's); _u its efforts, N m or V
         self.applied, self._u = np.zeros((self.B, N)), np.zeros((self.B, N))
@@ -303,14 +304,11 @@ class ReachArms:
         if self.sims is not None:
             obs = self.observe()
             return (self.observation(obs),) + self.outcome(obs)
-        b, task, x, distance = self.batch, self.task, self._x, self._distance
+        b, x, distance, N = self.batch, self._x, self._distance, self.N
         _period_end(b.Q, b.Qd, b.out, self._i_v, self._i_p, self._rows, self._q_step, self.target, self.goal,
                     x, distance)
-        N = self.N
-        _reward_and_reached(task.reward == "reference", task.control_period, task.w_distance, task.w_vibration,
-                            task.w_effort, task.reach_tolerance, task.settle_rate, task.settle_deflection,
-                            distance, x[:, 2 * N:3 * N], x[:, 3 * N:4 * N], x[:, N:2 * N], self.applied,
-                            self._reward, self._reached)
+        _reward_and_reached(*self._task_constants, distance, x[:, 2 * N:3 * N], x[:, 3 * N:4 * N], x[:, N:2 * N],
+                            self.applied, self._reward, self._reached)
         return (x.astype(np.float32),) + self._ends(self._reward.copy(), self._reached) + (distance.copy(),)
 
     def _ends(self, reward, ok):

@@ -146,14 +146,18 @@ def _reward_and_reached(reference, dt, w_distance, w_vibration, w_effort, reach_
         reached[b] = ok
 
 
+def task_constants(task: ReachTask) -> tuple:
+    """The task's numbers in the order _reward_and_reached takes them (its first eight arguments)."""
+    return (task.reward == "reference", task.control_period, task.w_distance, task.w_vibration, task.w_effort,
+            task.reach_tolerance, task.settle_rate, task.settle_deflection)
+
+
 def _evaluate(task: ReachTask, distance, tip_v, tip_v_rate, theta_dot, action) -> tuple[np.ndarray, np.ndarray]:
     B = len(distance)
     reward, reached = np.empty(B), np.empty(B, dtype=np.bool_)
     f = np.ascontiguousarray
-    _reward_and_reached(task.reward == "reference", task.control_period, task.w_distance, task.w_vibration,
-                        task.w_effort, task.reach_tolerance, task.settle_rate, task.settle_deflection,
-                        f(distance, dtype=float), f(tip_v, dtype=float), f(tip_v_rate, dtype=float),
-                        f(theta_dot, dtype=float), f(action, dtype=float), reward, reached)
+    _reward_and_reached(*task_constants(task), f(distance, dtype=float), f(tip_v, dtype=float),
+                        f(tip_v_rate, dtype=float), f(theta_dot, dtype=float), f(action, dtype=float), reward, reached)
     return reward, reached
 
 
