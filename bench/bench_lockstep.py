@@ -18,9 +18,9 @@ topics too (as it did at every step before it subscribed them only with tip feed
 subscriber to every /joint_states sample (as a recorder is), and prints the step period it sees:
 what an observer costs on a 2-core machine.
 
-Sweep: a recipe (controller_runs.RECIPES; default the lockstep one, `direct`) with command_delay_steps d (each answer applied d steps after the state it
-answers), 10 s of simulation time (--sim-seconds); d doubles until two in a row fail, then the gap is bisected;
-prints the largest d that settles — "stable up to d ms of loop delay" at dt = 1 ms.
+Sweep: a recipe (bench/recipes.py; default the lockstep one, `direct`) with command_delay_steps d
+(each answer applied d steps after the state it answers), 10 s of simulation time (--sim-seconds); d
+doubles until two in a row fail, then the gap is bisected; prints the largest d that settles — "stable up to d ms of loop delay" at dt = 1 ms.
 Every figure says which machine it came from (the speed of a 10⁷-iteration Python loop).
 """
 from __future__ import annotations
@@ -55,9 +55,9 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from controller_runs import RECIPES, Watch, one_lockstep_run  # noqa: E402
+from machine import machine  # noqa: E402
 
 SIM_PARAMS, PD_PARAMS, _ = RECIPES["direct"]  #: throughput: the README's lockstep recipe
-from machine import machine  # noqa: E402
 
 # controller_runs reserved a domain of its own on import: ours (and the echo child's) wins
 os.environ["ROS_DOMAIN_ID"] = DOMAIN

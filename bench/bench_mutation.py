@@ -5,8 +5,8 @@ a mutant the tests do not notice (survived) is a claim no test backs. Slow: not 
     python bench/bench_mutation.py [--modules goals trajectories ...] [--max-children 2] [--list-survivors]
 
 Each module is run in a scratch copy of the checkout (flexarm_ros/, test/, config/; mutmut's own
-mutants/ inside it), so the checkout is never touched; the tests marked slow are left out (SELECT). Printed, with the machine it ran on: per
-module the mutants, killed, survived, not reached (in a function the selected tests never call),
+mutants/ inside it), so the checkout is never touched; the tests marked slow are left out (SELECT).
+Printed, with the machine it ran on: per module the mutants, killed, survived, not reached (in a function the selected tests never call),
 timed out, other, and the score killed / (killed + survived + not reached + timed out);
 --list-survivors names each surviving or unreached mutant (`mutmut show NAME` in the scratch
 directory shows its diff; --keep keeps the directory).

@@ -12,7 +12,8 @@ Two recipes (RECIPES), both the thick arm (thick_arm.yaml, 1 % modal damping on 
 0.05 / 0.005 kg m², kp [1.0, 0.1], kd [0.3, 0.03]; tolerates 133 ms). Real-time runs take the geared
 recipe, lockstep runs the direct one, unless --recipe says otherwise; with --move-time T the
 controller makes a minimum-jerk move of T s; with --load N, N more processes keep a core busy each
-(a loaded machine: the loop delay's tail grows). A third process watches /joint_states and /diagnostics from a third for the **whole run** (--seconds of
+(a loaded machine: the loop delay's tail grows). A third process watches /joint_states and /diagnostics
+for the **whole run** (--seconds of
 simulation time after the controller's first answer). A run succeeds when no fault is reported, the
 arm ends within 5e-3 rad of the target and at rest (|θ̇| < 1e-2 rad/s), and once there it never left
 that band. Each run's line gives the worst state it went through (the largest |θ − target| after
@@ -50,10 +51,10 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from recipes import RECIPES  # noqa: E402
+from recipes import RECIPES, TARGET as RECIPE_TARGET  # noqa: E402
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
-TARGET = np.array([0.6, -0.8])
+TARGET = np.array(RECIPE_TARGET)  #: rad, the recipes' (bench/recipes.py)
 
 
 class Watch(Node):

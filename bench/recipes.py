@@ -10,12 +10,13 @@ test that holds them to the README (test/test_recipes.py).
 
 {name: (sim parameters over thick_arm.yaml, pd_controller parameters, what it is)}
 """
+TARGET = [0.6, -0.8]  #: rad, both recipes' pd_controller target
 _DAMPED = {"link1.damping_ratio": 0.01, "link2.damping_ratio": 0.01}
 
 RECIPES = {
-    "direct": (_DAMPED, {"target": [0.6, -0.8], "kp": [5.0, 0.5], "kd": [0.2, 0.02]},
+    "direct": (_DAMPED, {"target": TARGET, "kp": [5.0, 0.5], "kd": [0.2, 0.02]},
                "joints driven directly"),
     "geared": ({**_DAMPED, "link1.hub_inertia": 0.05, "link2.hub_inertia": 0.005},
-               {"target": [0.6, -0.8], "kp": [1.0, 0.1], "kd": [0.3, 0.03]},
+               {"target": TARGET, "kp": [1.0, 0.1], "kd": [0.3, 0.03]},
                "geared motors, hub_inertia 0.05 / 0.005 kg m²"),
 }
