@@ -11,8 +11,8 @@ A recording is a bag (`record`, `ros2 bag record`, `offline --out`: MCAP or sqli
 with a column map (--map CHANNEL=SRC,SRC per joint; calibration.recording lists the channels).
 Closed loop (default) replays the recorded set-points through an in-process controller (--controller
 quanser_lqr | pd:KP,KD); --open-loop applies the recorded torques. Outputs are compared through the
-rig's logger filters (--filter CHANNEL=F_C:ZETA; a rate channel is the derivative through its angle's
-filter). Segments (--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
+rig's logger filters (--filter CHANNEL=F_C:ZETA[:zoh|euler]; a rate channel is the derivative through
+its angle's filter; euler: the discretisation of a Simulink logger under ode1, core.filters). Segments (--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
 (repeatable) fits nothing: it reads each window of a free decay (or of ringing after a step) as a damped
 sinusoid (calibration/ringing.py) and prints each gauge channel's frequency and damping ratio — the
 numbers to give --frequencies, or to compare a model's replay with.
@@ -39,13 +39,26 @@ UNITS = {"theta": (180 / math.pi, "°"), "gauge_angle": (180 / math.pi, "°"), "
 
 
 def controller_factory(spec: str | None):
-    """'quanser_lqr' | 'pd:KP,KD[,PERIOD]' (one value or one per joint, ';' between joints) → a factory."""
+    """'quanser_lqr[:rig | :C1,C2]' | 'pd:KP,KD[,PERIOD]' (one value or one per joint, ';' between joints) → a
+    factory; quanser_lqr's suffix is its amplifiers' current offsets (A): the recorded rig's, or given."""
     if spec is None:
         return None
-    if spec == "quanser_lqr":
-        from .control.quanser_lqr import QuanserLQR
+    if spec == "quanser_lqr" or spec.startswith("quanser_lqr:"):
+        from functools import partial
 
-        return QuanserLQR
+        from .control.quanser_lqr import RIG_CURRENT_OFFSET, QuanserLQR
+
+        rest = spec.partition(":")[2]
+        if not rest:
+            return QuanserLQR
+        try:
+            offset = RIG_CURRENT_OFFSET if rest == "rig" else tuple(float(x) for x in rest.split(","))
+        except ValueError:
+            offset = ()
+        if len(offset) != 2:
+            raise ConfigError(f"--controller {spec!r}: write quanser_lqr, quanser_lqr:rig (the recorded rig's "
+                              "amplifier offsets) or quanser_lqr:C1,C2 (each amplifier's current offset, A)")
+        return partial(QuanserLQR, current_offset=offset)
     if spec.startswith("pd:"):
         from .control.pd import JointPD
 
@@ -58,7 +71,7 @@ def controller_factory(spec: str | None):
             raise ConfigError(f"--controller {spec!r}: write pd:KP,KD or pd:KP,KD,PERIOD (';' between joints)")
         period = vals[2][0] if len(vals) == 3 else 0.001
         return lambda: JointPD(vals[0], vals[1], period)
-    raise ConfigError(f"--controller {spec!r}: one of quanser_lqr, pd:KP,KD")
+    raise ConfigError(f"--controller {spec!r}: one of quanser_lqr[:rig | :C1,C2], pd:KP,KD")
 
 
 def _range(text: str, option: str) -> tuple[float, float]:
@@ -77,12 +90,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="the starting parameter file (a preset)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="change a starting value")
     p.add_argument("--map", action="append", default=[], metavar="CHANNEL=SRC,SRC", help="where a channel is")
-    p.add_argument("--controller", help="quanser_lqr | pd:KP,KD (closed-loop replay)")
+    p.add_argument("--controller", help="quanser_lqr[:rig | :C1,C2] | pd:KP,KD (closed-loop replay; quanser_lqr's "
+                   "suffix: its amplifiers' current offsets, A, the recorded rig's or given)")
     p.add_argument("--open-loop", action="store_true", help="replay the recorded torques instead")
     p.add_argument("--free", action="append", default=[], metavar="NAME=LOW:HIGH", help="a parameter to fit")
     p.add_argument("--segment", action="append", default=[], metavar="T0:T1", help="a window to fit, s")
     p.add_argument("--check", action="append", default=[], metavar="T0:T1", help="a window only scored, s")
-    p.add_argument("--filter", action="append", default=[], metavar="CHANNEL=F_C:ZETA", help="logger filter")
+    p.add_argument("--filter", action="append", default=[], metavar="CHANNEL=F_C:ZETA[:METHOD]",
+                   help="logger filter (METHOD zoh, the default, or euler: core.filters)")
     p.add_argument("--compare", help="channels compared, comma separated (default theta,gauge_angle)")
     p.add_argument("--frequencies", help="fit the linear model's first frequencies to these, Hz (comma separated)")
     p.add_argument("--hold-joints", action="store_true", help="with --frequencies: joints held")
@@ -150,11 +165,14 @@ def _filters_of(items) -> dict:
     out = {}
     for item in items:
         name, eq, spec = str(item).partition("=")
-        f, colon, z = spec.partition(":")
+        parts = spec.split(":")
         try:
-            out[name.strip()] = (float(f), float(z))
+            if len(parts) not in (2, 3):
+                raise ValueError
+            out[name.strip()] = (float(parts[0]), float(parts[1])) + tuple(parts[2:])
         except ValueError:
-            raise ConfigError(f"--filter {item!r}: write CHANNEL=F_C:ZETA, e.g. gauge_angle=2:0.9") from None
+            raise ConfigError(f"--filter {item!r}: write CHANNEL=F_C:ZETA[:METHOD], e.g. gauge_angle=2:0.9 or "
+                              "gauge_angle=2:0.9:euler (METHOD zoh, the default, or euler)") from None
     return out
 
 

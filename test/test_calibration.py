@@ -161,9 +161,58 @@ def test_filter_gain_at_the_rigs_ringing_frequency():
     assert amp == pytest.approx(gain, rel=2e-3)
 
 
-def test_filter_rejects_a_bad_corner():
+def test_filter_rejects_a_bad_corner_an_unknown_method_and_an_unstable_euler_step():
     with pytest.raises(ValueError, match="f_c: must be > 0"):
         SecondOrderFilter(0.0, 0.9, 0.002, 1)
+    with pytest.raises(ValueError, match="method: must be one of zoh, euler, got 'tustin'"):
+        SecondOrderFilter(2.0, 0.9, 0.002, 1, "tustin")
+    # forward Euler's poles are 1 + s·dt: outside the unit circle once ω_c·dt ≳ 2ζ (here 2π·200·0.002 = 2.5)
+    with pytest.raises(ValueError, match="f_c: forward Euler is unstable at 200 Hz"):
+        SecondOrderFilter(200.0, 0.9, 0.002, 1, "euler")
+    SecondOrderFilter(200.0, 0.9, 0.002, 1, "zoh")  # the exact discretisation is stable at any dt
+
+
+def test_euler_filter_is_the_forward_euler_recursion_of_the_continuous_filter():
+    """method euler: x_{k+1} = x_k + dt·(A_c x_k + B_c u_k) with A_c = [[0, 1], [−ω², −2ζω]], B_c = [0, ω²],
+    stepped here by hand on a random input; and it approaches the exact (zoh) filter as dt → 0 (first order:
+    the error halves with dt)."""
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=300)
+    f_c, zeta, dt = 40.0, 0.9, 0.002
+    w = 2 * np.pi * f_c
+    x = np.array([u[0], 0.0])
+    ref = []
+    for uk in u:
+        ref.append(x.copy())
+        x = x + dt * np.array([x[1], -w * w * x[0] - 2 * zeta * w * x[1] + w * w * uk])
+    y, yd = filtered(u, f_c, zeta, dt, "euler")
+    np.testing.assert_allclose(np.column_stack([y, yd]), np.array(ref), rtol=0, atol=1e-12 * w)
+    errs = []
+    for step in (4e-4, 2e-4):
+        k = np.arange(0, 0.5, step)
+        sig = np.sin(2 * np.pi * 5 * k)
+        errs.append(np.abs(filtered(sig, f_c, zeta, step, "euler")[0] - filtered(sig, f_c, zeta, step)[0]).max())
+    assert errs[1] / errs[0] == pytest.approx(0.5, abs=0.05)
+
+
+def test_the_rig_s_logged_filters_are_forward_euler_at_its_period():
+    """The real rig (test/data/quanser_2dsfl): its logged hub rate is the logged hub angle through the 40 Hz,
+    ζ 0.9 rate filter discretised by forward Euler at 2 ms, to the float32 the log keeps (measured 2e-6 of the
+    signal), where the exact (zoh) discretisation is 2–4 % off; and its filtered gauge angle and rate obey
+    Euler's first row, y_{k+1} = y_k + dt·ẏ_k, to float32 (6e-8 of the peak; with ẏ_{k+1}: 4e-4)."""
+    from conftest import ROOT
+    from flexarm_ros.control.quanser_lqr import FILTER_METHOD, FILTER_ZETA, PERIOD, RATE_FILTER_HZ
+
+    assert FILTER_METHOD == "euler"
+    d = np.load(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz")
+    for j in (1, 2):
+        X = d[f"X{j}"].astype(float)
+        for method, low, high in (("euler", 0.0, 1e-5), ("zoh", 0.02, 0.05)):
+            _, rate = filtered(X[:, 0], RATE_FILTER_HZ, FILTER_ZETA, PERIOD, method)
+            rel = np.sqrt(np.mean((rate[50:] - X[50:, 2]) ** 2)) / np.std(X[:, 2])
+            assert low <= rel < high, (j, method, rel)
+        euler_row = X[1:, 1] - X[:-1, 1] - PERIOD * X[:-1, 3]
+        assert np.abs(euler_row).max() < 1e-6 * np.abs(X[:, 1]).max(), j
 
 
 # ---------------------------------------------------------------------- identification
@@ -248,6 +297,52 @@ def test_identify_refuses_bad_free_parameters_naming_them(free, match):
         Problem(_arm_mapping(), [parse_free(free)], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002))
 
 
+@pytest.mark.parametrize("controller, match", [
+    ("quanser_lqr:-0.01", r"--controller 'quanser_lqr:-0\.01': write quanser_lqr, quanser_lqr:rig"),
+    ("quanser_lqr:a,b", r"--controller 'quanser_lqr:a,b': write quanser_lqr, quanser_lqr:rig"),
+    ("lqr", r"--controller 'lqr': one of quanser_lqr\[:rig \| :C1,C2\], pd:KP,KD"),
+])
+def test_identify_refuses_a_bad_controller_naming_it(controller, match):
+    from flexarm_ros.identify import controller_factory
+
+    with pytest.raises(ConfigError, match=match):
+        controller_factory(controller)
+
+
+def test_identify_s_quanser_lqr_suffix_is_its_amplifiers_current_offset():
+    """quanser_lqr: as designed (no offset); :rig, the recorded rig's measured offsets; :C1,C2 given ones: the
+    torque at rest with a zero command is k_τ·c."""
+    from flexarm_ros.control.protocol import Measurement
+    from flexarm_ros.control.quanser_lqr import RIG_CURRENT_OFFSET, TORQUE_PER_AMP
+    from flexarm_ros.identify import controller_factory
+
+    m = Measurement(0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
+    for spec, offset in (("quanser_lqr", (0.0, 0.0)), ("quanser_lqr:rig", RIG_CURRENT_OFFSET),
+                         ("quanser_lqr:0.1,-0.2", (0.1, -0.2))):
+        ctl = controller_factory(spec)()
+        ctl.reset(m)
+        np.testing.assert_allclose(ctl(m), np.multiply(TORQUE_PER_AMP, offset), rtol=0, atol=1e-15, err_msg=spec)
+
+
+@pytest.mark.parametrize("item, match", [
+    ("gauge_angle=2:0.9:tustin", r"filters\.gauge_angle: need a channel of .* and a method of zoh, euler"),
+    ("gauge_angle=2", r"--filter 'gauge_angle=2': write CHANNEL=F_C:ZETA\[:METHOD\]"),
+    ("gauge_angle=2:0.9:euler:x", r"--filter 'gauge_angle=2:0\.9:euler:x': write CHANNEL=F_C:ZETA\[:METHOD\]"),
+])
+def test_identify_refuses_a_bad_logger_filter_naming_it(item, match):
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.identify import _filters_of
+
+    t = np.arange(0, 1, 0.002)
+    rec = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
+                        "setpoint": np.zeros((t.size, 1))}, "r")
+    with pytest.raises(ConfigError, match=match):
+        Problem(_arm_mapping(), [], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002),
+                filters=_filters_of([item]))
+
+
 def test_identify_refuses_a_segment_outside_the_recording_and_a_missing_channel(tmp_path):
     from flexarm_ros.calibration.identify import Problem
     from flexarm_ros.calibration.recording import Recording, load
@@ -296,22 +391,22 @@ def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
 
 
 def rig_replay(preset: str):
-    """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR and
-    logger filters, as config/identify_quanser_2dsfl.yaml sets them: (Problem, simulated channels)."""
+    """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR, its
+    amplifiers and logger filters, as config/identify_quanser_2dsfl.yaml sets them: (Problem, simulated channels)."""
     import yaml
 
     from conftest import ROOT
     from flexarm_ros.calibration.identify import Problem
     from flexarm_ros.calibration.recording import load
-    from flexarm_ros.control.quanser_lqr import QuanserLQR
     from flexarm_ros.core.config import parameters_from_yaml
-    from flexarm_ros.identify import _filters_of, _mapping_of
+    from flexarm_ros.identify import _filters_of, _mapping_of, controller_factory
 
     job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
     rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
                _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
     prob = Problem(parameters_from_yaml(str(ROOT / "config" / preset)), [], rec, [(51.0, 102.17)],
-                   controller=QuanserLQR, filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]),
+                   controller=controller_factory(job["controller"]),
+                   filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]),
                    dt=job["dt"])
     return prob, prob.simulate()
 
@@ -477,3 +572,32 @@ def test_identify_decay_reads_a_window_s_frequency_and_damping(capsys):
     assert "| f_d Hz | ζ |" in capsys.readouterr().out
     with pytest.raises(ConfigError, match=r"--decay 200:201: outside the recording"):
         identify.run(identify._options(args + ["--decay", "200:201"]))
+
+
+def test_the_rig_s_logged_currents_are_its_lqr_s_commands_and_its_amplifiers_follow_them():
+    """The real rig's currents (test/data/quanser_2dsfl I1, I2: t, commanded, measured; t = 82.17–102.17 s):
+    the commanded current is control.quanser_lqr's law on the logged states, u = K₀r − K·X clipped, to the
+    float32 the log keeps (1e-6 A); the measured one follows it with gain 1 (±2 %) and a constant offset,
+    RIG_CURRENT_OFFSET (to 2e-4 A, the mean of 10 000 samples quantised at 6.1e-4 A), one sample's delay
+    leaving a residual under 8 % of the signal (6.1 and 1.4 %) — so the amplifier adds an offset, not a lag that matters at
+    the 2 Hz ringing (a one-sample delay is 1.4° there)."""
+    from conftest import ROOT
+    from flexarm_ros.control.quanser_lqr import CURRENT_LIMIT, GAINS, RIG_CURRENT_OFFSET
+
+    d = np.load(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz")
+    t = d["t"].astype(float)
+    for i in range(2):
+        X, r, cur = d[f"X{i + 1}"].astype(float), d[f"r{i + 1}"].astype(float), d[f"I{i + 1}"].astype(float)
+        k0 = int(np.searchsorted(t, cur[0, 0] - 1e-4))
+        rows = slice(k0, k0 + cur.shape[0])
+        np.testing.assert_allclose(t[rows], cur[:, 0], atol=1e-5)
+        K = np.asarray(GAINS[i])
+        law = np.clip(K[0] * r[rows] - X[rows] @ K, -CURRENT_LIMIT[i], CURRENT_LIMIT[i])
+        commanded, measured = cur[:, 1], cur[:, 2]
+        assert np.abs(law - commanded).max() < 1e-6, i
+        assert np.ptp(commanded) > 0.5, i  # the window holds steps, not a rest
+        gain, offset = np.polyfit(commanded[:-1], measured[1:], 1)
+        assert abs(gain - 1) < 0.02, (i, gain)
+        assert abs(np.mean(measured - commanded) - RIG_CURRENT_OFFSET[i]) < 2e-4, i
+        residual = measured[1:] - (commanded[:-1] + RIG_CURRENT_OFFSET[i])
+        assert np.sqrt(np.mean(residual ** 2)) < 0.08 * np.std(measured), i

@@ -28,6 +28,7 @@ import numpy as np
 from ..core.chain import ChainModel
 from ..core.config import chain_from_mapping
 from ..core.named import INDEXED, configured, get_value
+from ..core.filters import METHODS as FILTER_METHODS
 from ..core.filters import filtered
 from ..core.parameters import ConfigError
 from . import replay as _replay
@@ -110,7 +111,7 @@ class Problem:
     mode: str = "closed_loop"
     controller: Callable[[], Any] | None = None    #: a factory of a fresh in-process controller
     compare: dict = field(default_factory=lambda: {"theta": 1.0, "gauge_angle": 1.0})  #: channel → weight
-    filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ): the rig's logger filters
+    filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ[, method]): the rig's logger filters
     dt: float = 0.001
     rho_inf: float = 0.8
     start: float | None = None
@@ -124,9 +125,10 @@ class Problem:
             if c not in _SOURCE:
                 raise ConfigError(f"compare: {c!r} is not a channel a replay gives (one of {', '.join(_SOURCE)})")
             self.recording.need(c)
-        for c, (f_c, z) in self.filters.items():
-            if c not in _SOURCE or not (f_c > 0 and z > 0):
-                raise ConfigError(f"filters.{c}: need a channel of {', '.join(_SOURCE)} and f_c > 0 Hz, ζ > 0")
+        for c, (f_c, z, *method) in self.filters.items():
+            if c not in _SOURCE or not (f_c > 0 and z > 0) or len(method) > 1 or not set(method) <= set(FILTER_METHODS):
+                raise ConfigError(f"filters.{c}: need a channel of {', '.join(_SOURCE)}, f_c > 0 Hz, ζ > 0 "
+                                  f"and a method of {', '.join(FILTER_METHODS)} (default zoh)")
         self.recording.need("setpoint" if self.mode == "closed_loop" else "torque")
         if not self.segments:
             raise ConfigError("segments: need at least one T0:T1")
@@ -180,7 +182,7 @@ class Problem:
                 y = x if rate is None else np.gradient(x, spacing, axis=0)
             else:
                 y = np.full_like(x, np.nan)
-                v, d = filtered(x[ok], spec[0], spec[1], spacing)
+                v, d = filtered(x[ok], spec[0], spec[1], spacing, *spec[2:])
                 y[ok] = v if rate is None else d
             out[c] = y
         out["_fault"] = rep.fault

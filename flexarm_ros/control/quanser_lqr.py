@@ -5,8 +5,11 @@ Per stage i, every 2 ms (../shared/data/quanser_2dsfl/README.md; it reproduces t
     y_i = [θ_i, α̃_i, θ̃̇_i, α̃̇_i]          α̃, α̃̇: the gauge angle through ω_c²/(s² + 2·0.9·ω_c s + ω_c²),
                                            f_c = 2 Hz, and its rate (the same filter times s);
                                            θ̃̇: the hub angle's derivative through the same filter at 40 Hz
+                                           (both discretised by forward Euler, as the rig runs them)
     u_i = K_i[0]·r_i − K_i·y_i             current command, A, saturated at ±0.94 (stage 1), ±1.2 (stage 2)
-    τ_i = 8.925 · u_1, 0.87 · u_2           N m: the current-mode amplifier (0.75·K_t·K_g)
+    τ_i = 8.925 · (u_1 + c_1), 0.87 · (u_2 + c_2)
+                                           N m: the current-mode amplifier (0.75·K_t·K_g), c its current
+                                           offset (A; zero as designed, RIG_CURRENT_OFFSET as measured)
 
 `signals["y"]` is y (N, 4) at the last call: the rows are what the rig's logger stored as X1, X2.
 """
@@ -23,7 +26,13 @@ GAINS = ((15.8113883, -42.93126603, 2.18252832, -0.70654135),
 CURRENT_LIMIT = (0.94, 1.2)        #: A
 TORQUE_PER_AMP = (8.925, 0.87)     #: N m/A at the joint
 GAUGE_FILTER_HZ, RATE_FILTER_HZ, FILTER_ZETA = 2.0, 40.0, 0.9
+#: the rig runs its filters as continuous blocks under Simulink's fixed-step ode1: forward Euler (its logged
+#: states are that recursion to float32; test_calibration checks it on them)
+FILTER_METHOD = "euler"
 PERIOD = 0.002                     #: s
+#: A, the rig's amplifiers: measured current − commanded current, the mean over the 20 s its currents were
+#: logged (test/data/quanser_2dsfl, I1 and I2; test_calibration derives it again from them)
+RIG_CURRENT_OFFSET = (-0.0159, -0.0231)
 
 
 class QuanserLQR:
@@ -33,16 +42,17 @@ class QuanserLQR:
 
     def __init__(self, gains=GAINS, current_limit=CURRENT_LIMIT, torque_per_amp=TORQUE_PER_AMP,
                  period: float = PERIOD, gauge_hz: float = GAUGE_FILTER_HZ, rate_hz: float = RATE_FILTER_HZ,
-                 zeta: float = FILTER_ZETA):
+                 zeta: float = FILTER_ZETA, current_offset=(0.0, 0.0), filter_method: str = FILTER_METHOD):
         self.K = np.asarray(gains, dtype=float)
         self.n_joints = self.K.shape[0]
         if self.K.shape != (self.n_joints, 4):
             raise ValueError(f"gains: need one row of 4 gains per stage, got shape {self.K.shape}")
         self.limit = np.broadcast_to(np.asarray(current_limit, dtype=float), (self.n_joints,)).copy()
         self.k_tau = np.broadcast_to(np.asarray(torque_per_amp, dtype=float), (self.n_joints,)).copy()
+        self.offset = np.broadcast_to(np.asarray(current_offset, dtype=float), (self.n_joints,)).copy()
         self.period = float(period)
-        self.gauge = SecondOrderFilter(gauge_hz, zeta, self.period, self.n_joints)
-        self.hub = SecondOrderFilter(rate_hz, zeta, self.period, self.n_joints)
+        self.gauge = SecondOrderFilter(gauge_hz, zeta, self.period, self.n_joints, filter_method)
+        self.hub = SecondOrderFilter(rate_hz, zeta, self.period, self.n_joints, filter_method)
         self.signals: dict[str, np.ndarray] = {}
 
     def reset(self, m: Measurement) -> None:
@@ -57,4 +67,4 @@ class QuanserLQR:
         self.signals = {"y": y, "current": current}
         self.gauge.update(m.gauge_angle)
         self.hub.update(m.theta)
-        return self.k_tau * current
+        return self.k_tau * (current + self.offset)

@@ -3,12 +3,18 @@
     H(s) = ω_c² / (s² + 2ζω_c s + ω_c²)          (the filtered value y)
     s·H(s)                                          (its rate ẏ: a derivative through the filter)
 
-One continuous state x = [y, ẏ] per channel, discretised exactly for an input held over each sample
-(zero-order hold, scipy.signal.cont2discrete): x_{k+1} = A x_k + B u_k. At the sample instant the filter
-reports x_k, the state before the new input acts, so a reading is the filter's output at that instant
-(a real analogue filter's, sampled). Both outputs come from the one state: a rig that filters a gauge
-angle and differentiates it through the same filter (Quanser's 2-DOF Serial Flexible Link) is one
-filter here, reading y and ẏ.
+One continuous state x = [y, ẏ] per channel, ẋ = A_c x + B_c u, discretised for an input held over
+each sample, x_{k+1} = A x_k + B u_k, by one of two methods:
+
+- ``zoh``: exactly (zero-order hold, scipy.signal.cont2discrete) — a real analogue filter, sampled;
+- ``euler``: forward Euler, A = I + dt·A_c, B = dt·B_c — what a Simulink model of continuous blocks
+  computes under the fixed-step ode1 solver, as Quanser's 2-DOF Serial Flexible Link's controller and
+  logger do (its logged outputs are this recursion to float32: test/data/quanser_2dsfl). At 40 Hz and
+  2 ms the two differ by 2 % of the signal, and the Euler filter lags less above ~10 Hz.
+
+At the sample instant the filter reports x_k, the state before the new input acts. Both outputs come
+from the one state: a rig that filters a gauge angle and differentiates it through the same filter
+(the 2-DOF Serial Flexible Link) is one filter here, reading y and ẏ.
 
 ω_c = 2π·f_c (f_c in Hz), ζ dimensionless. At DC the gain is 1 and the derivative exact.
 """
@@ -18,8 +24,14 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 
-def second_order_matrices(f_c: float, zeta: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(A (2, 2), B (2,)): the ZOH discretisation over dt (s) of ẋ = [[0, 1], [−ω², −2ζω]] x + [0, ω²] u."""
+METHODS = ("zoh", "euler")  #: the discretisations (module docstring)
+
+
+def second_order_matrices(f_c: float, zeta: float, dt: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
+    """(A (2, 2), B (2,)): the discretisation over dt (s) of ẋ = [[0, 1], [−ω², −2ζω]] x + [0, ω²] u by
+    `method` (METHODS); forward Euler is refused where it is unstable (ω_c·dt too large for ζ)."""
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     if not (np.isfinite(f_c) and f_c > 0):
         raise ValueError(f"f_c: must be > 0 Hz, got {f_c!r}")
     if not (np.isfinite(zeta) and zeta > 0):
@@ -29,21 +41,27 @@ def second_order_matrices(f_c: float, zeta: float, dt: float) -> tuple[np.ndarra
     w = 2.0 * np.pi * f_c
     Ac = np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]])
     Bc = np.array([[0.0], [w * w]])
+    if method == "euler":
+        A = np.eye(2) + dt * Ac
+        if np.abs(np.linalg.eigvals(A)).max() >= 1.0:
+            raise ValueError(f"f_c: forward Euler is unstable at {f_c:g} Hz, ζ {zeta:g}, dt {dt:g} s "
+                             f"(ω_c·dt = {w * dt:.3g}); lower f_c or dt, or use method zoh")
+        return A, dt * Bc[:, 0]
     A, B, *_ = cont2discrete((Ac, Bc, np.eye(2), np.zeros((2, 1))), dt, method="zoh")
     return A, B[:, 0]
 
 
 class SecondOrderFilter:
-    """n channels of H(s) and s·H(s), sampled every dt (s).
+    """n channels of H(s) and s·H(s), sampled every dt (s), discretised by `method` (METHODS).
 
     value (n,), rate (n,) are the outputs at the last sample; :meth:`reset` sets the filter at rest at
     an input (y = u, ẏ = 0), so a run that starts at an offset does not see a start-up transient.
     """
 
-    def __init__(self, f_c, zeta, dt: float, n: int):
+    def __init__(self, f_c, zeta, dt: float, n: int, method: str = "zoh"):
         f_c = np.broadcast_to(np.asarray(f_c, dtype=float), (n,))
         zeta = np.broadcast_to(np.asarray(zeta, dtype=float), (n,))
-        mats = [second_order_matrices(f, z, dt) for f, z in zip(f_c, zeta)]
+        mats = [second_order_matrices(f, z, dt, method) for f, z in zip(f_c, zeta)]
         self.A = np.array([m[0] for m in mats])   # (n, 2, 2)
         self.B = np.array([m[1] for m in mats])   # (n, 2)
         self.x = np.zeros((n, 2))
@@ -69,11 +87,11 @@ class SecondOrderFilter:
         x[:, 0], x[:, 1] = y0, y1
 
 
-def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
     """(y, ẏ) of a whole sampled signal u (K,) or (K, n), filter at rest at u[0]; y[k] is before u[k] acts."""
     u = np.asarray(u, dtype=float)
     flat = u.reshape(u.shape[0], -1)
-    f = SecondOrderFilter(f_c, zeta, dt, flat.shape[1])
+    f = SecondOrderFilter(f_c, zeta, dt, flat.shape[1], method)
     f.reset(flat[0])
     y = np.empty_like(flat)
     yd = np.empty_like(flat)
