@@ -143,6 +143,52 @@ def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time():
     assert narrow.actuators.omega_s[0] == pytest.approx(2 * tau_c * 1e-3 / 0.0022851, rel=1e-3)
 
 
+def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the_coulomb_level_above():
+    """The Stribeck law τ_f = −sat(θ̇/ω_s)(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)) on the stiff strip's rigid arm:
+    a torque τ between τ_c and τ_s held from rest leaves the arm creeping at the law's root θ̇* of
+    τ = (θ̇/ω_s)·level(θ̇) (inside the zone: ≈ ω_s τ/τ_s, a stuck hub to within it), where the Coulomb law
+    alone would accelerate it; a torque above τ_s breaks it away and, far above v_s, accelerates it at
+    (τ − τ_c)/J (closed form, to 1e-4)."""
+    from scipy.optimize import brentq
+
+    link = strip(stiff=1e4)
+    tau_c, tau_s, v_s, ws = 0.02, 0.05, 0.5, 0.05  # ω_s above 2 τ_s dt / J = 0.044: kept as given
+    drives = ActuatorParams.make(1, coulomb_friction=tau_c, static_friction=tau_s, stribeck_velocity=v_s,
+                                 coulomb_velocity=ws)
+    J = rigid_inertia(link)
+
+    def run(tau, seconds):
+        sim = sim_of(link, drives)
+        assert sim.actuators.omega_s[0] == ws and not sim.actuators.raised
+        sim.command_torque(np.array([tau]))
+        w = []
+        for _ in range(int(round(seconds / sim.settings.dt))):
+            sim.update()
+            w.append(sim.state.Qd[0])
+        return np.array(w), sim.settings.dt
+
+    tau = 0.04
+    w, _ = run(tau, 1.0)
+    creep = brentq(lambda x: x / ws * (tau_c + (tau_s - tau_c) * math.exp(-(x / v_s) ** 2)) - tau, 0.0, ws)
+    assert creep < ws and creep == pytest.approx(ws * tau / tau_s, rel=0.01)
+    assert w[-1] == pytest.approx(creep, rel=1e-3)
+    sim = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=ws))
+    sim.command_torque(np.array([tau]))
+    for _ in range(1000):
+        sim.update()
+    assert sim.state.Qd[0] > 10 * creep  # without the breakaway peak the same torque spins it up
+    tau = 0.08
+    w, dt = run(tau, 1.0)
+    fast = w > 5 * v_s  # exp(−25): the excess is gone
+    assert fast.sum() > 200
+    k = np.flatnonzero(fast)
+    accel = (w[k[-1]] - w[k[0]]) / ((k[-1] - k[0]) * dt)
+    assert accel == pytest.approx((tau - tau_c) / J, rel=1e-4)
+    with pytest.raises(ConfigError, match=r"actuator\.static_friction\[0\]: 0\.01 N m is below "
+                                          r"actuator\.coulomb_friction\[0\] = 0\.02 N m"):
+        ActuatorParams.make(1, coulomb_friction=0.02, static_friction=0.01).validated(1)
+
+
 def test_geared_rotors_add_their_reflected_inertia_with_the_stator_rotation():
     Jm, Kg = 3e-6, 50.0
     base = ChainModel(ChainParams(links=thick_links()))

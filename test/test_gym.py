@@ -88,10 +88,13 @@ def test_the_vector_env_is_n_single_envs_to_1e_12_with_next_step_autoreset():
     assert ended >= n
 
 
-def test_the_compiled_run_loop_is_the_simulator_s_step():
+@pytest.mark.parametrize("breakaway", [False, True])
+def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
     """core.batch.ArmBatch (kernel.advance_many: all arms' steps of a period in one call, the joints' Coulomb
-    friction inside) against Simulator (the node's per-step path, core.actuators' friction) under the same
-    held torques: to 1e-12; the numpy path alike."""
+    friction inside, and a breakaway peak with its Stribeck decay when set) against Simulator (the node's
+    per-step path, core.actuators' friction) under the same held torques: to 1e-12; the numpy path alike."""
+    import dataclasses
+
     from flexarm_ros.core.batch import ArmBatch
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.simulator import SimSettings, Simulator
@@ -99,6 +102,9 @@ def test_the_compiled_run_loop_is_the_simulator_s_step():
 
     cfg = arm_config(None, None)
     assert cfg.actuators is not None and any(cfg.actuators.coulomb_friction)
+    if breakaway:  # peaks between the torques held below, v_s within the rates they reach
+        cfg = dataclasses.replace(cfg, actuators=dataclasses.replace(
+            cfg.actuators, static_friction=(0.5, 0.3), stribeck_velocity=(0.3, 0.5)).validated(2))
     model = ChainModel(cfg.chain)
     taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
     batch = ArmBatch(model, 2, drives=cfg.actuators)
@@ -121,7 +127,7 @@ def test_the_compiled_run_loop_is_the_simulator_s_step():
         np.testing.assert_allclose(batch.tip_position()[b], sim.outputs.tip_position, rtol=0, atol=1e-12)
     np.testing.assert_allclose(numpy.Q, batch.Q, rtol=0, atol=1e-10)
     np.testing.assert_allclose(numpy.tip_v(), batch.tip_v(), rtol=0, atol=1e-10)
-    assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > 0.01  # they moved, differently
+    assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > 1e-3  # they moved, differently
     # without the friction the run differs: the friction acted
     plain = ArmBatch(model, 2)
     plain.reset(slice(None), [0.2, -0.4])

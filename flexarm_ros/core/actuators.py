@@ -26,11 +26,18 @@ First-order lag (``torque_bandwidth`` f_c > 0, Hz): the delivered torque follows
 torque with time constant 1/(2π f_c), discretised exactly over a step (it also stands for the
 armature's L/R).
 
-Coulomb friction at the output (``coulomb_friction`` τ_c, N m): −τ_c sat(θ̇/ω_s), linear within
-±ω_s = ``coulomb_velocity`` so that the explicit evaluation over a step cannot chatter; ω_s is
-raised at construction to the least value that keeps τ_c/ω_s · dt / J below ½ (J: the joint's
-effective inertia), and the value used is reported. Viscous friction at the output is the
-link's ``joint_friction`` (in the model, implicit).
+Coulomb friction at the output (``coulomb_friction`` τ_c, N m), with a breakaway peak at rest
+(``static_friction`` τ_s ≥ τ_c, N m; 0: none) that falls to τ_c as the joint speeds up (the Stribeck
+law, ``stribeck_velocity`` v_s, rad/s):
+
+    τ_f = −sat(θ̇/ω_s) · (τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²))
+
+linear within ±ω_s = ``coulomb_velocity`` so that the explicit evaluation over a step cannot chatter;
+ω_s is raised at construction to the least value that keeps τ_peak/ω_s · dt / J below ½ (τ_peak the
+larger of τ_s, τ_c; J: the joint's effective inertia), and the value used is reported. Below τ_s a
+joint creeps at no more than ω_s·τ/τ_s (a stuck hub, to within the zone); with τ_s unset the law is
+the Coulomb one alone. Viscous friction at the output is the link's ``joint_friction`` (in the model,
+implicit).
 
 Everything is evaluated at the start of a step and held over it (a digital drive's zero-order
 hold); the state is the lag's torque (N,).
@@ -67,6 +74,10 @@ class ActuatorParams:
                                     0.0, 1e6)
     coulomb_velocity: tuple = param((0.01,), "width of the Coulomb law's linear zone (raised, with a warning, to "
                                              "what the step needs)", "rad/s", 1e-9, 1e3)
+    static_friction: tuple = param((0.0,), "breakaway friction at rest, the Stribeck law's peak (≥ coulomb_friction; "
+                                           "0: none, the Coulomb law alone)", "N m", 0.0, 1e6)
+    stribeck_velocity: tuple = param((0.1,), "Stribeck velocity: the breakaway excess falls as exp(−(θ̇/v_s)²)",
+                                     "rad/s", 1e-9, 1e3)
 
     @staticmethod
     def make(n_joints: int, **values) -> "ActuatorParams":
@@ -94,11 +105,12 @@ class ActuatorParams:
 
     @property
     def active(self) -> bool:
-        return bool(any(self.torque_bandwidth) or any(self.torque_constant) or any(self.coulomb_friction))
+        return bool(any(self.torque_bandwidth) or any(self.torque_constant) or any(self.coulomb_friction)
+                    or any(self.static_friction))
 
     @property
     def friction_only(self) -> bool:
-        """Ideal torque sources but for Coulomb friction (no motor, no lag): what core.batch steps compiled."""
+        """Ideal torque sources but for friction (no motor, no lag): what core.batch steps compiled."""
         return not (self.motors().any() or any(self.torque_bandwidth))
 
     def validated(self, n_joints: int, prefix: str = "actuator") -> "ActuatorParams":
@@ -109,9 +121,20 @@ class ActuatorParams:
                 raise ConfigError(f"{prefix}.{f.name}: need {n_joints} values (one per joint), got {len(v)}")
             for k, x in enumerate(v):
                 check(f"{prefix}.{f.name}[{k}]", x, f.metadata["meta"])
+        for k, (ts, tc) in enumerate(zip(self.static_friction, self.coulomb_friction)):
+            if 0 < ts < tc:
+                raise ConfigError(f"{prefix}.static_friction[{k}]: {ts:g} N m is below {prefix}.coulomb_friction[{k}] "
+                                  f"= {tc:g} N m: the breakaway peak is at least the sliding level (or 0: none)")
         # the declared ranges keep R_m, K_g, the efficiencies (≤ 1) and ω_s > 0: a motor and the Coulomb
         # law are well defined wherever they are on
         return self
+
+
+def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
+    """The friction's magnitude outside the linear zone (N,), N m: τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²), exactly τ_c
+    where τ_s = τ_c (the Coulomb law; core.kernel.advance computes the same per joint)."""
+    excess = tau_s - tau_c
+    return tau_c + np.where(excess != 0, excess * np.exp(-np.square(theta_dot / v_s)), 0.0)
 
 
 class Actuators:
@@ -136,14 +159,17 @@ class Actuators:
         self.lag = fc > 0
         self.lag_alpha = np.where(self.lag, -np.expm1(-2 * math.pi * fc * dt), 1.0)  # exact ZOH of the lag
         self.tau_c = p["coulomb_friction"]
+        #: N m, the law's peak at rest (τ_c where no breakaway is set); rad/s, its Stribeck velocity
+        self.tau_s = np.where(p["static_friction"] > 0, p["static_friction"], self.tau_c)
+        self.v_s = p["stribeck_velocity"]
         J = np.asarray(inertia, dtype=float)
-        #: the Coulomb law's linear zone actually used (raised where explicit stepping would chatter)
-        self.omega_s = np.where(self.tau_c > 0, np.maximum(p["coulomb_velocity"], 2.0 * self.tau_c * dt / J), 1.0)
-        self.raised = [k for k in range(N) if self.tau_c[k] > 0 and self.omega_s[k] > p["coulomb_velocity"][k]]
+        #: the law's linear zone actually used (raised where explicit stepping would chatter)
+        self.omega_s = np.where(self.tau_s > 0, np.maximum(p["coulomb_velocity"], 2.0 * self.tau_s * dt / J), 1.0)
+        self.raised = [k for k in range(N) if self.tau_s[k] > 0 and self.omega_s[k] > p["coulomb_velocity"][k]]
         self.active = params.active
         # per-step constants: which parts act, and the current-mode drive's torque per volt (1 without a motor)
         self.any_motor, self.any_lag, self.any_friction = bool(self.motor.any()), bool(self.lag.any()), \
-            bool(self.tau_c.any())
+            bool(self.tau_s.any())
         self.drive_gain = np.where(self.motor, self.gain, 1.0)
         self.reset()
 
@@ -170,10 +196,11 @@ class Actuators:
         return np.where(self.motor, self.gain * (v - self.emf * theta_dot), 0.0)
 
     def friction(self, theta_dot) -> np.ndarray:
-        """Coulomb friction torque at the output (N,), N m (zero where there is none)."""
+        """Friction torque at the output (N,), N m (zero where there is none): the module's law."""
         if not self.any_friction:
             return np.zeros(self.N)
-        return -self.tau_c * np.clip(theta_dot / self.omega_s, -1.0, 1.0)
+        return -friction_level(theta_dot, self.tau_c, self.tau_s, self.v_s) * np.clip(theta_dot / self.omega_s,
+                                                                                      -1.0, 1.0)
 
     def torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
         """The joint torque (N,), N m, held over the coming step; advances the lag."""

@@ -5,8 +5,8 @@ millions of steps (reinforcement learning, Monte-Carlo runs) the loop itself bel
 :meth:`ArmBatch.advance` holds each arm's torques (B, N) for n steps of dt and runs all B × n steps in
 one call to kernel.advance_many (numba, GIL released), or, without the kernel, the same
 generalised-α steps through integrators.GeneralizedAlpha one by one (slow, identical physics to 1e-12).
-The joints' Coulomb friction (actuators.Actuators' law) acts inside the loop; torque sources are otherwise
-ideal (no motor, no lag: those are Simulator's).
+The joints' friction (actuators.Actuators' law: Coulomb, breakaway) acts inside the loop; torque sources
+are otherwise ideal (no motor, no lag: those are Simulator's).
 
 State: arrays (B, n_dof) Q, Q̇, Q̈ and the α-method's a, rows = arms, the chain's layout along the
 columns (``ChainModel.layout``: joint angles θ first, then each link's modal coordinates q).
@@ -32,7 +32,7 @@ class ArmBatch:
     """B copies of `model` (constant) with their own mutable states, stepped by :meth:`advance`.
 
     dt s, rho_inf, max_iterations, divergence_limit as integrators.GeneralizedAlpha; drives: the joints'
-    ActuatorParams with Coulomb friction only (None: none); the kernel when the model is compiled.
+    ActuatorParams with friction only (None: none); the kernel when the model is compiled.
     """
 
     def __init__(self, model: ChainModel, B: int, dt: float = 0.001, rho_inf: float = 0.8,
@@ -58,14 +58,16 @@ class ArmBatch:
         self.compiled = self.stepper.packed is not None
         self.drives = None
         self.tau_c, self.omega_s = np.zeros(self.N), np.ones(self.N)
+        self.tau_s, self.v_s = np.zeros(self.N), np.ones(self.N)
         if drives is not None and drives.active:
             if not drives.friction_only:
-                raise ValueError("drives: ArmBatch steps torque sources with Coulomb friction only; a motor or a "
+                raise ValueError("drives: ArmBatch steps torque sources with friction only; a motor or a "
                                  "torque lag needs core.simulator.Simulator")
             from .simulator import drives_for
 
             self.drives = drives_for(model, drives, self.dt)
             self.tau_c, self.omega_s = self.drives.tau_c.copy(), self.drives.omega_s.copy()
+            self.tau_s, self.v_s = self.drives.tau_s.copy(), self.drives.v_s.copy()
 
     def reset(self, index, theta0: np.ndarray) -> None:
         """Arms `index` (an int, a slice or an index array) at rest at joint angles theta0 (N,) or (k, N) rad,
@@ -102,7 +104,7 @@ class ArmBatch:
         f, ic = (self.stepper.packed.f, self.stepper.packed.i) if self.compiled else (None, None)
         if self.compiled and (active is None or np.all(active)):
             kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out, self.tau_c,
-                                self.omega_s, self.status, self.done, self.unconverged)
+                                self.omega_s, self.tau_s, self.v_s, self.status, self.done, self.unconverged)
             self.t += self.done * self.dt
             return
         rows = np.arange(self.B) if active is None else np.flatnonzero(active)
@@ -112,7 +114,7 @@ class ArmBatch:
             Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a, self.out))
             status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
             kernel.advance_many(f, ic, Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), int(n), out, self.tau_c,
-                                self.omega_s, status, done, unc)
+                                self.omega_s, self.tau_s, self.v_s, status, done, unc)
             self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
             self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
         else:

@@ -638,11 +638,11 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
 
 
 @njit(**_JIT)
-def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s):
+def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
     """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
 
-    Each step adds the joints' Coulomb friction −τ_c sat(θ̇/ω_s) at the step's start (actuators.Actuators'
-    law: tau_c, omega_s (N,); τ_c = 0: none). Returns (status of the last step taken, steps completed,
+    Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)) at the step's start
+    (actuators.Actuators' law: tau_c, omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none). Returns (status of the last step taken, steps completed,
     unconverged steps among them): on a fault the state is the last valid one, `steps completed` < n and
     the status says which fault. out holds the outputs of the last completed step (output_layout).
     """
@@ -656,7 +656,11 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s):
                 s = 1.0
             elif s < -1.0:
                 s = -1.0
-            cmd[0, j] = tau[j] - tau_c[j] * s
+            level = tau_c[j]
+            if tau_s[j] != tau_c[j]:
+                r = Qd[j] / v_s[j]
+                level += (tau_s[j] - tau_c[j]) * np.exp(-r * r)
+            cmd[0, j] = tau[j] - level * s
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
         if code == UNCONVERGED:
             unconverged += 1
@@ -666,11 +670,12 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s):
 
 
 @njit(**_JIT)
-def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, status, done, unconverged):
+def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, status, done, unconverged):
     """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
-    out (B, output size), tau_c, omega_s (N,); per arm status, done (steps completed), unconverged (B,)."""
+    out (B, output size), tau_c, omega_s, tau_s, v_s (N,); per arm status, done (steps completed),
+    unconverged (B,)."""
     for b in range(Q.shape[0]):
-        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s)
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s)
         status[b] = c
         done[b] = k
         unconverged[b] = u

@@ -208,7 +208,8 @@ class SimNode(Node):
         a = self.sim.actuators
         if a is not None:
             kinds = [("DC motor" if a.motor[k] else "") + (" lag" if a.lag[k] else "")
-                     + (" Coulomb" if a.tau_c[k] > 0 else "") for k in range(self.N)]
+                     + (" Coulomb" if a.tau_c[k] > 0 else "") + (" breakaway" if a.tau_s[k] > a.tau_c[k] else "")
+                     for k in range(self.N)]
             parts.append("actuators " + ", ".join(f"{n}: {k.strip() or 'ideal'}" for n, k in zip(self.joint_names, kinds)))
         return "".join(p + ", " for p in parts)
 
