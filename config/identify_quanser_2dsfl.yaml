@@ -10,30 +10,36 @@ map:                          # channel: one source per stage (X1, X2 rows: [θ,
   theta_dot: X1[:,2],X2[:,2]
   gauge_rate: X1[:,3],X2[:,3]
   setpoint: r1,r2
-controller: quanser_lqr       # the rig's LQR with its filters, in process (flexarm_ros.control.quanser_lqr)
+controller: quanser_lqr:rig   # the rig's LQR with its filters, in process (flexarm_ros.control.quanser_lqr),
+                              # and its amplifiers' measured current offsets (RIG_CURRENT_OFFSET)
 filter:                       # the rig's logger: α through 2 Hz ζ 0.9 (its rate the same filter times s),
-  gauge_angle: "2:0.9"        # the hub rate a derivative through the same filter at 40 Hz
-  theta_dot: "40:0.9"
+  gauge_angle: "2:0.9:euler"  # the hub rate a derivative through the same filter at 40 Hz; forward Euler, as
+  theta_dot: "40:0.9:euler"   # the rig runs them (Simulink ode1 at 2 ms: the logged states are that recursion)
 compare: theta,gauge_angle    # the channels fitted (their rates follow from them)
-dt: 0.002                     # s, the replay's step (the controller's period); at 1 ms the held-out RMS moves < 2 %
-                              # (0.366° → 0.368°, 22.8 → 23.2 %, 0.293° → 0.298°, 21.2 → 21.0 %)
-set:                          # starting values: J12, J22 read as inertias about the stage axes (see lab_arms.md)
-  link1.tip_inertia: 0.106    # 0.1704 − 1.578 × 0.202²
-  payload_inertia: 0.00004    # 0.00644 − 0.157 × 0.20185²
-  link1.root_stiffness: 300.0 # compliant clamps, started stiff (3EI/L of the beams: 40 and 6.9 N m/rad)
-  link2.root_stiffness: 30.0
+dt: 0.0005                    # s, the replay's step, four per controller period: at 2 ms and at 1 ms the replay of
+                              # this loop (its 40 Hz rate filter) leaves the stage-1 hub in a 31–38 Hz limit cycle
+                              # of 0.10–0.15° RMS that the rig does not have; gone at 0.5 ms (and at 0.25 ms)
+set:                          # starting values: the previous calibration's (fitted from this data sheet with the
+                              # clamps and modal damping free too — the clamps ran to rigid, the damping ratios and
+                              # stage 2's viscous friction were not identifiable — under a 2 ms replay with zoh
+                              # filters and no amplifier offset); J12, J22 read as inertias about the stage axes
+  link1.tip_inertia: 0.05342  #   (0.1704 − 1.578 × 0.202² = 0.106 as read)
+  payload_inertia: 0.00004    #   0.00644 − 0.157 × 0.20185²
+  payload_mass: 0.3356
+  link1.damping_ratio: 0.00074
+  link2.damping_ratio: 0.0
+  link1.joint_friction: 4.036
+  link2.joint_friction: 0.000101
+  link2.hub_inertia: 0.006461
+  actuator.coulomb_friction[0]: 0.01755
+  actuator.coulomb_friction[1]: 0.1567
 free:
-  link1.root_stiffness: "10:1e4"
-  link2.root_stiffness: "0.1:1e3"
   link1.tip_inertia: "0.02:0.2"
   link1.joint_friction: "0.1:20"
-  link2.joint_friction: "0.0001:5"
   link2.hub_inertia: "0.0003:0.03"
   payload_mass: "0.02:0.5"
-  link1.damping_ratio: "0:0.3"
-  link2.damping_ratio: "0:0.3"
   actuator.coulomb_friction[0]: "0:2"
   actuator.coulomb_friction[1]: "0:0.5"
 segment: ["0:51"]
 check: ["51:102.17"]
-max_evaluations: 400
+max_evaluations: 60

@@ -2,23 +2,25 @@
 # 500 Hz, test/data/quanser_2dsfl/, MIT): the data-sheet preset (quanser_2dof_serial_flexible_link_datasheet.yaml,
 # its sources there) with the values `identify` fitted on t = 0–51 s (config/identify_quanser_2dsfl.yaml):
 #   python -m flexarm_ros.identify --job config/identify_quanser_2dsfl.yaml --out-dir calib
-# Held-out half (51–102 s), replayed in closed loop through the rig's LQR and filters, data sheet → this file
-# (test_calibration.py checks these):
-#   stage 1 hub RMS 0.354° → 0.366°, deflection RMS 27.1 % → 22.8 % of the signal
-#   stage 2 hub RMS 1.478° → 0.293°, deflection RMS 58.7 % → 21.2 % of the signal
-#   (the data-sheet file with J12, J22 read as inertias about the stage axes; read as tip inertias, as this
-#   preset did before, stage 1 was 0.79° / 68 %; Quanser's lumped stage-1 model gives 0.42° / 44 %)
+# Held-out half (51–102 s), replayed in closed loop through the rig's LQR, its amplifiers' current offsets and
+# its forward-Euler filters at a 0.5 ms step, data sheet → this file (test_calibration.py checks these):
+#   stage 1 hub RMS 0.293° → 0.366°, deflection RMS 26.6 % → 22.8 % of the signal
+#   stage 2 hub RMS 1.480° → 0.275°, deflection RMS 59.1 % → 20.4 % of the signal
+#   ringing after stage-2 steps 1.991 / 2.012 Hz, ζ 0.107 (the rig: 1.981 / 2.016 Hz, ζ 0.047 / 0.043)
+#   (Quanser's lumped stage-1 model gives 0.42° / 44 %; docs/lab_arms.md has the table and its history)
 # What the fit says (the values below are effective ones: they make this rig's run, not a CAD model):
 #   - the clamps came out rigid (root_stiffness ran to its upper bounds, not identifiable: a stiff clamp
 #     and a rigid one give the same run), so both links keep the rigid clamp (root_stiffness 0);
 #   - stage 2 moves with far less viscous friction than the quoted B21 = 1.5 N m s/rad (which would take
 #     more than the amplifier's 1.04 N m at the rig's measured rates) and with Coulomb friction instead:
-#     0.157 N m (stage 2), 0.018 N m (stage 1); its hub inertia 0.0065 kg m², its end-effector 0.336 kg;
-#   - stage 1 carries stage 2's body with 0.053 kg m² about that body's centre;
+#     0.153 N m; its hub inertia 0.0027 kg m² (quoted 0.0030), its end-effector 0.338 kg;
+#   - stage 1's hub wants friction that holds it (Coulomb 0.27 N m; viscous 3.0 N m s/rad, quoted 4.0):
+#     the rig's hub sticks between moves (docs/lab_arms.md), which actuator.static_friction models — not
+#     yet fitted into this preset;
+#   - stage 1 carries stage 2's body with 0.054 kg m² about that body's centre;
 #   - the modal damping ratios are small and not pinned down (standard error > value): 0.0007, 0.
-# Not matched: the hub goal of the calibration issue (≤ 0.25° RMS on the held-out half); what is left is
-# a slow hub error in both stages that none of these parameters removes (an elastic joint — the harmonic
-# drives' compliance — is the next candidate).
+# Not matched: the calibration issue's hub goal (≤ 0.25° RMS on the held-out half) and its ringing damping
+# (ζ within 0.01 of the rig's; its frequency is within 3 %).
 # Start it with
 #   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link.yaml
 # Works as `--params-file` for `sim` and as `--config` for `offline`, `linearize`, `frequencies`. SI units.
@@ -27,7 +29,7 @@
     # --- the arm (read-only while the node runs) ---
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
-    payload_mass: 0.3356            # kg, the end-effector (fitted; quoted 0.157)
+    payload_mass: 0.3385            # kg, the end-effector (fitted; quoted 0.157)
     payload_inertia: 0.00004        # kg m², about its centre: J22 0.00644 − 0.157 × 0.20185²
     links: [link1, link2]        # stage 1, stage 2
     link1:
@@ -45,8 +47,8 @@
       damping_ratio: 0.00074        # modal damping ratio (fitted, not identifiable: small)
       hub_mass: 0.0                 # kg, on the base: no effect
       hub_inertia: 0.0635           # kg m², hub: Kg²·Jm + fixture
-      tip_inertia: 0.05342          # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
-      joint_friction: 4.036         # N m s/rad, hub viscous damping (fitted; quoted 4.0)
+      tip_inertia: 0.05422          # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
+      joint_friction: 2.959         # N m s/rad, hub viscous damping (fitted; quoted 4.0)
     link2:
       length: 0.20185               # m, stage 2's beam
       density: 7850.0              # kg/m³, steel (assumed)
@@ -61,12 +63,12 @@
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
       damping_ratio: 0.0            # modal damping ratio (fitted: 7.7e-6, not identifiable)
       hub_mass: 1.578               # kg, stage 2's body at stage 1's tip (motor, harmonic drive, fixture)
-      hub_inertia: 0.006461         # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
+      hub_inertia: 0.002749         # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
       joint_friction: 0.000101      # N m s/rad (fitted; quoted 1.5)
     # --- actuator: the harmonic drives' Coulomb friction (fitted); torques otherwise ideal (current-mode) ---
     actuator:
-      coulomb_friction: [0.01755, 0.1567]  # N m at the joint, stage 1 and 2 (fitted)
+      coulomb_friction: [0.2716, 0.1531]   # N m at the joint, stage 1 and 2 (fitted)
       coulomb_velocity: [0.01, 0.01]       # rad/s, linear zone of the Coulomb law
     # --- sensors: the motors' encoders through the gears (other sensors exact; docs/lab_arms.md) ---
     sensors:

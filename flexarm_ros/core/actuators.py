@@ -133,8 +133,7 @@ class ActuatorParams:
 def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
     """The friction's magnitude outside the linear zone (N,), N m: τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²), exactly τ_c
     where τ_s = τ_c (the Coulomb law; core.kernel.advance computes the same per joint)."""
-    excess = tau_s - tau_c
-    return tau_c + np.where(excess != 0, excess * np.exp(-np.square(theta_dot / v_s)), 0.0)
+    return tau_c + (tau_s - tau_c) * np.exp(-np.square(theta_dot / v_s))  # + 0.0 exactly where τ_s = τ_c
 
 
 class Actuators:
@@ -170,6 +169,7 @@ class Actuators:
         # per-step constants: which parts act, and the current-mode drive's torque per volt (1 without a motor)
         self.any_motor, self.any_lag, self.any_friction = bool(self.motor.any()), bool(self.lag.any()), \
             bool(self.tau_s.any())
+        self.any_breakaway = bool(np.any(self.tau_s != self.tau_c))
         self.drive_gain = np.where(self.motor, self.gain, 1.0)
         self.reset()
 
@@ -199,8 +199,10 @@ class Actuators:
         """Friction torque at the output (N,), N m (zero where there is none): the module's law."""
         if not self.any_friction:
             return np.zeros(self.N)
-        return -friction_level(theta_dot, self.tau_c, self.tau_s, self.v_s) * np.clip(theta_dot / self.omega_s,
-                                                                                      -1.0, 1.0)
+        sat = np.clip(theta_dot / self.omega_s, -1.0, 1.0)
+        if not self.any_breakaway:
+            return -self.tau_c * sat
+        return -friction_level(theta_dot, self.tau_c, self.tau_s, self.v_s) * sat
 
     def torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
         """The joint torque (N,), N m, held over the coming step; advances the lag."""
