@@ -73,14 +73,15 @@ def test_features_states_stepping_and_reset(probe):
         assert set_state(probe, SimulationState.STATE_QUITTING).result == Result.RESULT_FEATURE_UNSUPPORTED
         assert set_state(probe, SimulationState.STATE_PLAYING).result == Result.RESULT_OK
         probe.spin_until(lambda: stamp_s(probe.states[-1]) > 0.2, WAIT, "playing again")
+        before, n = stamp_s(probe.states[-1]), len(probe.states)  # the newest time before the reset
         # reset: everything at once; a scope we cannot serve apart is said so
         r = probe.call(ResetSimulation, "reset_simulation", ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_SPAWNED))
         assert r.result.result == Result.RESULT_FEATURE_UNSUPPORTED
         r = probe.call(ResetSimulation, "reset_simulation", ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_ALL))
         assert r.result.result == Result.RESULT_OK
-        probe.states.clear()
-        probe.spin_until(lambda: probe.states, WAIT, "a state after the reset")
-        assert stamp_s(probe.states[0]) < 0.2
+        # samples published before the reset may still be in flight: wait for one whose time went back
+        probe.spin_until(lambda: any(stamp_s(m) < before for m in probe.states[n:]), WAIT, "a state after the reset")
+        assert min(stamp_s(m) for m in probe.states[n:]) < 0.2
         assert state(probe)[0] == SimulationState.STATE_PLAYING
 
 

@@ -142,8 +142,9 @@ def test_a_new_goal_preempts_and_a_cancel_holds(arm):
     probe.spin_until(lambda: probe.last_diag().get("mode") == "position", EVENT_CAP, "holding")
     t1 = float(probe.last_diag()["sim_time"])  # holding from here on
     probe.spin_until(lambda: now(probe) > t1 + 0.5, EVENT_CAP, "0.5 s held")
-    at = {round(stamp_s(m), 3): np.array(m.position) for m in probe.states}
-    held, later = at[round(t1, 3)], at[round(t1 + 0.5, 3)]
+    # the first samples at or after t1 and t1 + 0.5 s (the diagnostics' time need not be a sample's stamp)
+    held, later = (next(np.array(m.position) for m in probe.states if stamp_s(m) >= t - 1e-9)
+                   for t in (t1, t1 + 0.5))
     assert np.max(np.abs(later - held)) < 0.05  # holding near where it was
     assert not np.allclose(held, [1.5, 0.5], atol=0.05)  # not the cancelled goal's end
 
