@@ -12,7 +12,8 @@ with a column map (--map CHANNEL=SRC,SRC per joint; calibration.recording lists 
 Closed loop (default) replays the recorded set-points through an in-process controller (--controller
 quanser_lqr | pd:KP,KD); --open-loop applies the recorded torques. Outputs are compared through the
 rig's logger filters (--filter CHANNEL=F_C:ZETA[:zoh|euler]; a rate channel is the derivative through
-its angle's filter; euler: the discretisation of a Simulink logger under ode1, core.filters). Segments (--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
+its angle's filter; euler: the discretisation of a Simulink logger under ode1, core.filters). Segments
+(--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
 (repeatable) fits nothing: it reads each window of a free decay (or of ringing after a step) as a damped
 sinusoid (calibration/ringing.py) and prints each gauge channel's frequency and damping ratio — the
 numbers to give --frequencies, or to compare a model's replay with.

@@ -157,7 +157,7 @@ def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the
                                  coulomb_velocity=ws)
     J = rigid_inertia(link)
 
-    def run(tau, seconds):
+    def run(tau, seconds, drives=drives):
         sim = sim_of(link, drives)
         assert sim.actuators.omega_s[0] == ws and not sim.actuators.raised
         sim.command_torque(np.array([tau]))
@@ -172,11 +172,8 @@ def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the
     creep = brentq(lambda x: x / ws * (tau_c + (tau_s - tau_c) * math.exp(-(x / v_s) ** 2)) - tau, 0.0, ws)
     assert creep < ws and creep == pytest.approx(ws * tau / tau_s, rel=0.01)
     assert w[-1] == pytest.approx(creep, rel=1e-3)
-    sim = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=ws))
-    sim.command_torque(np.array([tau]))
-    for _ in range(1000):
-        sim.update()
-    assert sim.state.Qd[0] > 10 * creep  # without the breakaway peak the same torque spins it up
+    coulomb, _ = run(tau, 1.0, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=ws))
+    assert coulomb[-1] > 10 * creep  # without the breakaway peak the same torque spins it up
     tau = 0.08
     w, dt = run(tau, 1.0)
     fast = w > 5 * v_s  # exp(−25): the excess is gone

@@ -281,6 +281,15 @@ def test_identify_says_when_a_parameter_is_not_identifiable():
     assert any(s.startswith("link1.hub_inertia") for s in res.not_identifiable())
 
 
+def _still_recording():
+    """1 s of a one-joint arm at rest (θ, gauge angle, set-point all zero), 500 Hz: input for the refusals."""
+    from flexarm_ros.calibration.recording import Recording
+
+    t = np.arange(0, 1, 0.002)
+    return Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
+                         "setpoint": np.zeros((t.size, 1))}, "r")
+
+
 @pytest.mark.parametrize("free, match", [
     ("link1.root_stiffnes=1:10", r"^link1\.root_stiffnes: unknown link parameter"),
     ("link3.length=1:2", r"^link3\.length: unknown parameter \('link3' is not one of the links link1\)"),
@@ -289,12 +298,9 @@ def test_identify_says_when_a_parameter_is_not_identifiable():
 ])
 def test_identify_refuses_bad_free_parameters_naming_them(free, match):
     from flexarm_ros.calibration.identify import Problem, parse_free
-    from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
 
-    t = np.arange(0, 1, 0.002)
-    rec = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
-                        "setpoint": np.zeros((t.size, 1))}, "r")
+    rec = _still_recording()
     with pytest.raises(ConfigError, match=match):
         Problem(_arm_mapping(), [parse_free(free)], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002))
 
@@ -333,13 +339,10 @@ def test_identify_s_quanser_lqr_suffix_is_its_amplifiers_current_offset():
 ])
 def test_identify_refuses_a_bad_logger_filter_naming_it(item, match):
     from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.identify import _filters_of
 
-    t = np.arange(0, 1, 0.002)
-    rec = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
-                        "setpoint": np.zeros((t.size, 1))}, "r")
+    rec = _still_recording()
     with pytest.raises(ConfigError, match=match):
         Problem(_arm_mapping(), [], rec, [(0, 1)], controller=lambda: JointPD(1.0, 0.1, 0.002),
                 filters=_filters_of([item]))

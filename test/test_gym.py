@@ -127,7 +127,7 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
         np.testing.assert_allclose(batch.tip_position()[b], sim.outputs.tip_position, rtol=0, atol=1e-12)
     np.testing.assert_allclose(numpy.Q, batch.Q, rtol=0, atol=1e-10)
     np.testing.assert_allclose(numpy.tip_v(), batch.tip_v(), rtol=0, atol=1e-10)
-    assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > 1e-3  # they moved, differently
+    assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > (1e-3 if breakaway else 0.01)  # they moved, differently (less where they stick)
     # without the friction the run differs: the friction acted
     plain = ArmBatch(model, 2)
     plain.reset(slice(None), [0.2, -0.4])

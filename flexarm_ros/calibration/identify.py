@@ -28,8 +28,7 @@ import numpy as np
 from ..core.chain import ChainModel
 from ..core.config import chain_from_mapping
 from ..core.named import INDEXED, configured, get_value
-from ..core.filters import METHODS as FILTER_METHODS
-from ..core.filters import filtered
+from ..core.filters import METHODS as FILTER_METHODS, filtered
 from ..core.parameters import ConfigError
 from . import replay as _replay
 from .recording import Recording

@@ -642,9 +642,10 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
     """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
 
     Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)) at the step's start
-    (actuators.Actuators' law: tau_c, omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none). Returns (status of the last step taken, steps completed,
-    unconverged steps among them): on a fault the state is the last valid one, `steps completed` < n and
-    the status says which fault. out holds the outputs of the last completed step (output_layout).
+    (actuators.Actuators' law: tau_c, omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none).
+    Returns (status of the last step taken, steps completed, unconverged steps among them): on a fault the
+    state is the last valid one, `steps completed` < n and the status says which fault. out holds the
+    outputs of the last completed step (output_layout).
     """
     N = ic[I_N]
     cmd = np.zeros((10, N))
