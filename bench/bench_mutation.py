@@ -3,6 +3,7 @@ a mutant the tests do not notice (survived) is a claim no test backs. Slow: not 
 
     pip install -r bench/requirements-bench.txt -c constraints.txt     # mutmut (bench only)
     python bench/bench_mutation.py [--modules goals trajectories ...] [--max-children 2] [--list-survivors]
+    python bench/bench_mutation.py --modules integrators --sample 60 --seed 1   # an estimate, for big modules
 
 Each module is run in a scratch copy of the checkout (flexarm_ros/, test/, config/; mutmut's own
 mutants/ inside it), so the checkout is never touched; the tests marked slow are left out (SELECT).
@@ -15,7 +16,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import random
 import shutil
 import subprocess
 import sys
@@ -50,7 +53,7 @@ SELECT = ["-m", "not slow"]
 KILLED, SURVIVED, TIMEOUT, NO_TESTS = {1, 3}, {0}, {36, 24, -24, 152}, {5, 33}
 
 
-def run_module(module: str, children: int, keep: bool) -> dict:
+def run_module(module: str, children: int, keep: bool, sample: int = 0, seed: int = 0) -> dict:
     work = Path(tempfile.mkdtemp(prefix=f"mutation_{module}_"))
     for d in ("flexarm_ros", "test", "config"):
         shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -65,21 +68,43 @@ def run_module(module: str, children: int, keep: bool) -> dict:
     env["PYTHONPATH"] = os.pathsep.join(p for p in env.get("PYTHONPATH", "").split(os.pathsep)
                                         if p and Path(p).resolve() != ROOT)
     mutmut = shutil.which("mutmut") or str(Path(sys.executable).parent / "mutmut")
-    w0 = time.perf_counter()
-    r = subprocess.run([mutmut, "run", "--max-children", str(children)], cwd=work, env=env,
-                       capture_output=True, text=True)
-    wall = time.perf_counter() - w0
     meta = work / "mutants" / "flexarm_ros" / "core" / f"{module}.py.meta"
+    run = [mutmut, "run", "--max-children", str(children)]
+    w0 = time.perf_counter()
+    names: list[str] = []
+    if sample:
+        # a name that matches nothing: mutmut generates every mutant and maps the tests, then stops
+        subprocess.run(run + [f"flexarm_ros.core.{module}.no_such_mutant"], cwd=work, env=env,
+                       capture_output=True, text=True)
+        if not meta.is_file():
+            raise RuntimeError(f"{module}: mutmut generated no mutants")
+        every = sorted(json.loads(meta.read_text())["exit_code_by_key"])
+        names = sorted(random.Random(seed).sample(every, min(sample, len(every))))
+    r = subprocess.run(run + names, cwd=work, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - w0
     if not meta.is_file():
         raise RuntimeError(f"{module}: mutmut wrote no results (exit {r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
     codes = json.loads(meta.read_text())["exit_code_by_key"]
+    total = len(codes)
+    if names:
+        codes = {k: codes[k] for k in names}
     count = Counter("killed" if c in KILLED else "survived" if c in SURVIVED else "timeout" if c in TIMEOUT
                     else "no tests" if c in NO_TESTS else "other" for c in codes.values())
     survivors = sorted(k for k, c in codes.items() if c in SURVIVED | NO_TESTS)
     if not keep:
         shutil.rmtree(work, ignore_errors=True)
-    return {"module": module, "mutants": len(codes), **count, "survivors": survivors, "wall_s": wall,
-            "work": str(work) if keep else ""}
+    return {"module": module, "mutants": total, "run": len(codes), **count, "survivors": survivors,
+            "wall_s": wall, "work": str(work) if keep else ""}
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95 % for z = 1.96) of a proportion k / n, as fractions: a sample's score
+    is an estimate of the module's, and this is how far it may be off."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    mid, half = (p + z * z / (2 * n)), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (mid - half) / (1 + z * z / n), (mid + half) / (1 + z * z / n)
 
 
 def main() -> int:
@@ -88,18 +113,29 @@ def main() -> int:
     p.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
     p.add_argument("--list-survivors", action="store_true")
     p.add_argument("--keep", action="store_true", help="keep each module's scratch directory")
+    p.add_argument("--sample", type=int, default=0, metavar="N",
+                   help="run a seeded random sample of N mutants per module (0: every one); the score is then "
+                        "an estimate, printed with its 95 %% Wilson interval")
+    p.add_argument("--seed", type=int, default=0, help="the sample's seed")
     a = p.parse_args()
+    if a.sample < 0:
+        p.error(f"--sample: {a.sample}: a count of mutants, 0 or more")
     print(machine(), flush=True)
-    print("| module | tests | mutants | killed | survived | not reached by the tests | timeout | other | score | wall [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    if a.sample:
+        print(f"a sample of {a.sample} mutants per module, seed {a.seed}")
+    print("| module | tests | mutants | run | killed | survived | not reached by the tests | timeout | other | score "
+          "| 95 % interval | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     results = []
     for m in a.modules:
-        res = run_module(m, a.max_children, a.keep)
+        res = run_module(m, a.max_children, a.keep, a.sample, a.seed)
         results.append(res)
         k, s, t, n = (res.get(x, 0) for x in ("killed", "survived", "timeout", "no tests"))
+        lo, hi = wilson(k, k + s + t + n)
         score = 100.0 * k / max(k + s + t + n, 1)
-        print(f"| {m} | {', '.join(Path(x).name for x in TESTS[m])} | {res['mutants']} | {k} | {s} | {n} | {t} | "
-              f"{res.get('other', 0)} | {score:.1f} % | {res['wall_s']:.0f} |", flush=True)
+        print(f"| {m} | {', '.join(Path(x).name for x in TESTS[m])} | {res['mutants']} | {res['run']} | {k} | {s} | "
+              f"{n} | {t} | {res.get('other', 0)} | {score:.1f} % | {100 * lo:.1f}–{100 * hi:.1f} % | "
+              f"{res['wall_s']:.0f} |", flush=True)
     if a.list_survivors:
         for res in results:
             print(f"\n{res['module']}: {len(res['survivors'])} survived" + (f" (in {res['work']})" if res["work"] else ""))

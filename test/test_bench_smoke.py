@@ -70,8 +70,24 @@ def test_bench_mutation_runs_where_mutmut_is_installed():
     res = subprocess.run([sys.executable, "bench/bench_mutation.py", "--modules", "goals", "--max-children", "1"],
                          cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
-    assert re.search(rf"\| goals \| test_goals.py \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| {NUM} % \|",
-                     res.stdout), res.stdout[-2000:]
+    row = re.search(rf"\| goals \| test_goals.py \| ({NUM}) \| ({NUM}) \| ({NUM}) \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| "
+                    rf"({NUM}) % \| ({NUM})–({NUM}) % \|", res.stdout)
+    assert row, res.stdout[-2000:]
+    mutants, run, killed, score, lo, hi = map(float, row.groups())
+    assert run == mutants > 0 and abs(score - 100 * killed / run) < 0.06 and lo <= score <= hi
+
+
+def test_bench_mutation_samples_a_module():
+    """--sample N runs N of the module's mutants, seeded, and brackets the estimate with its interval."""
+    pytest.importorskip("mutmut", reason="optional dependency: mutmut, bench-only (bench/requirements-bench.txt)")
+    res = subprocess.run([sys.executable, "bench/bench_mutation.py", "--modules", "goals", "--max-children", "1",
+                          "--sample", "12", "--seed", "3"], cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert res.returncode == 0, res.stderr[-3000:]
+    row = re.search(rf"\| goals \| test_goals.py \| ({NUM}) \| ({NUM}) \| ({NUM}) \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| "
+                    rf"({NUM}) % \| ({NUM})–({NUM}) % \|", res.stdout)
+    assert row, res.stdout[-2000:]
+    mutants, run, killed, score, lo, hi = map(float, row.groups())
+    assert run == 12 < mutants and lo < score <= hi and hi - lo > 10   # twelve mutants: a wide interval
 
 
 def test_controller_recording_script_draws_the_figure(tmp_path):

@@ -279,6 +279,15 @@ def test_a_search_block_is_checked_naming_the_key(tmp_path):
         spec_from_mapping({**BASE, "search": {"parameters": {"kp[0]": [1.0, 2.0]}, "objective": "speed"}})
 
 
+def _interruptible():
+    """In the child before exec: SIGINT back to its default. A test run started in the background of a
+    non-interactive shell (`cmd &`, as CI scripts may) has SIGINT ignored, which a child inherits and
+    Python then leaves ignored: the sweep would not see the Ctrl-C and would run to its end."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_a_sweep_cleanly_and_keeps_what_finished(tmp_path):
     """SIGINT to the sweep command's process group (what Ctrl-C in a terminal sends), once some cases are in
     the journal: exit 130, the finished rows in results.csv, no traceback; a rerun finishes the rest."""
@@ -290,7 +299,7 @@ def test_ctrl_c_stops_a_sweep_cleanly_and_keeps_what_finished(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "flexarm_ros.sweep", path, "--out", str(out), "--quiet"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_interruptible)
     try:
         while len(read_journal(out)) < 2 and proc.poll() is None:   # waits for the event, whatever the speed
             time.sleep(0.1)
