@@ -318,3 +318,42 @@ def test_linearized_with_gravity_a_stiff_link_is_the_compound_pendulum():
     assert np.abs(slow.real).max() < 1e-6 * w
     ev = np.linalg.eigvals(linearize(m, [math.pi / 2]).A)
     assert np.sort(ev.real)[-1] == pytest.approx(w, rel=1e-6)
+
+
+def test_a_torque_lag_is_its_first_order_ode_on_the_torque_input():
+    """with_drives(torque) with lags of 20 and 50 Hz and no motor: ẋ = A x + B τ_L, τ̇_L = ω_c (τ_cmd − τ_L)
+    exactly (the closed form of the lag, nothing else added: torque commands carry no back-EMF); the
+    model keeps its method; an unknown input kind is refused naming the argument."""
+    from flexarm_ros.core.actuators import ActuatorParams
+    from flexarm_ros.core.linear import with_drives
+
+    m = ChainModel(ChainParams(links=thin_links()))
+    lin = linearize(m, [0.3, -0.5])
+    drives = ActuatorParams.make(2, torque_bandwidth=(20.0, 50.0))
+    lag = with_drives(lin, drives, "torque")
+    n2, wc = lin.A.shape[0], 2 * np.pi * np.array([20.0, 50.0])
+    np.testing.assert_array_equal(lag.A[:n2, :n2], lin.A)
+    np.testing.assert_array_equal(lag.A[:n2, n2:], lin.B)
+    np.testing.assert_array_equal(lag.A[n2:, :n2], 0.0)
+    np.testing.assert_allclose(lag.A[n2:, n2:], -np.diag(wc), rtol=1e-15)
+    np.testing.assert_array_equal(lag.B[:n2], 0.0)
+    np.testing.assert_allclose(lag.B[n2:], np.diag(wc), rtol=1e-15)
+    assert lag.state_names[-2:] == ["tau1_lag", "tau2_lag"] and lag.input_names == ["tau1", "tau2"]
+    assert lag.method == lin.method == "analytic"
+    with pytest.raises(ValueError, match=r"^inputs: torque or voltage, got 'current'$"):
+        with_drives(lin, drives, "current")
+
+
+def test_timoshenko_states_are_named_by_their_rotation_modes_from_one():
+    """A Timoshenko link has a section rotation ψ per bending mode: link<i>.q_psi1 … q_psi<n_v>, as q_v."""
+    m = ChainModel(ChainParams(links=thin_links(theory="timoshenko")))
+    names = linearize(m, [0.0, 0.0]).state_names
+    for i, lk in enumerate(m.links, start=1):
+        assert lk.timoshenko and [s for s in names if s.startswith(f"link{i}.q_psi") and not s.endswith("_dot")] == \
+            [f"link{i}.q_psi{k}" for k in range(1, lk.n_v + 1)]
+
+
+def test_a_steady_spin_under_gravity_is_refused_naming_it():
+    m = ChainModel(ChainParams(links=thin_links(), gravity=9.81))
+    with pytest.raises(ValueError, match=r"^spin: a steady spin needs gravity 0 \(under gravity a turning arm"):
+        linearize(m, [0.0, 0.0], spin=1.0)
