@@ -296,3 +296,56 @@ def test_centerline_and_tip_outputs_agree_with_independent_kinematics(theory):
 
     acc_fd = (tip_vel(Q + eps * Qd, Qd + eps * Qdd) - tip_vel(Q - eps * Qd, Qd - eps * Qdd)) / (2 * eps)
     np.testing.assert_allclose(m.outputs(0.0, Q, Qd, Qdd).tip_acceleration, acc_fd, rtol=1e-4, atol=1e-4)
+
+
+# --- the stepper's guards and helpers, each against its documented text (what mutation testing found unbacked)
+
+def test_divergence_check_names_what_diverged_when_and_why():
+    """Non-finite coordinates or rates: kind "non-finite state"; a tip past limit·L: kind "divergence" with
+    the link, its ratio and the bound in the text, and the too-coarse-step hint only when a joint turned
+    more than TURN_PER_STEP in a step of the given dt; exactly at the bound is not past it."""
+    import math
+
+    from flexarm_ros.core.integrators import TURN_PER_STEP, SimulationFault, divergence_check
+
+    m = ChainModel(ChainParams(links=thin_links()))
+    Q, Qd = np.zeros(m.n_dof), np.zeros(m.n_dof)
+    for bad in ("Q", "Qd"):
+        q, qd = Q.copy(), Qd.copy()
+        (q if bad == "Q" else qd)[-1] = math.nan
+        with pytest.raises(SimulationFault) as exc:
+            divergence_check(m, q, qd, 1.25, 0.1)
+        assert (exc.value.kind, exc.value.t) == ("non-finite state", 1.25), bad
+        assert str(exc.value) == "non-finite state at t = 1.25 s: NaN or Inf in the generalised coordinates"
+    # link 2's first bending coordinate sized so that its tip deflects 0.2 × its length
+    k = int(np.flatnonzero(m.tip_deflection_rows[1])[0])
+    q = Q.copy()
+    q[k] = 0.2 * m.link_lengths[1] / m.tip_deflection_rows[1, k]
+    with pytest.raises(SimulationFault) as exc:
+        divergence_check(m, q, Qd, 0.5, 0.1, theta_dot=np.array([0.0, 1000.0]))   # dt not given: no hint
+    assert exc.value.kind == "divergence" and exc.value.t == 0.5
+    assert str(exc.value).startswith("divergence at t = 0.5 s: link 2 tip deflection 0.2 × its length exceeds "
+                                     "0.1 (typical causes:")
+    with pytest.raises(SimulationFault) as exc:
+        divergence_check(m, q, Qd, 0.5, 0.1, theta_dot=np.array([0.0, 1000.0]), dt=1e-3)
+    assert "joint 2 turned 1 rad in the step (1e+03 rad/s)" in str(exc.value) and 1.0 > TURN_PER_STEP
+    with pytest.raises(SimulationFault) as exc:
+        divergence_check(m, q, Qd, 0.5, 0.1, theta_dot=np.array([0.0, 0.4 / 1e-3]), dt=1e-3)   # 0.4 rad: resolved
+    assert "typical causes" in str(exc.value)
+    divergence_check(m, q, Qd, 0.5, abs(m.tip_deflection_rows[1] @ q) / m.link_lengths[1])   # at the bound: fine
+
+
+def test_a_motion_without_a_table_is_tabulated_call_by_call():
+    """motion_table on a plain callable: (k, 3, N), row j = (θ, θ̇, θ̈) at t_j, as the motion gives them."""
+    from flexarm_ros.core.integrators import motion_table
+
+    def motion(t):
+        return np.array([t, 2 * t]), np.array([1.0, 2.0]), np.array([0.0, -t])
+
+    t = np.array([0.0, 0.5, 2.0])
+    tab = motion_table(motion, t)
+    assert tab.shape == (3, 3, 2)
+    for j, tj in enumerate(t):
+        np.testing.assert_array_equal(tab[j], np.stack(motion(tj)))
+    table = paper_maneuver(2, Ts=2.0, omega_s=0.5)
+    np.testing.assert_array_equal(motion_table(table, t), table.table(t))   # one with a table: its own
