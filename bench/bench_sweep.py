@@ -83,7 +83,8 @@ def sequential(spec) -> float:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="fewer cases")
+    p.add_argument("--quick", action="store_true", help="fewer cases (one across processes: a smoke run, its "
+                                                         "rate then is not a parallel one)")
     a = p.parse_args()
     if not only_loopback() and not os.environ.get("FLEXARM_BENCH_ISOLATED"):
         os.environ["FLEXARM_BENCH_ISOLATED"] = "1"  # the child runs as it is, whatever it finds
@@ -95,7 +96,7 @@ def main() -> int:
         print("(not root: Ray runs on this host's network as usual)", file=sys.stderr)
     import ray
 
-    n_in, n_proc = (12, 2) if a.quick else (48, 6)
+    n_in, n_proc = (12, 1) if a.quick else (48, 6)
     print(machine())
     base_mb = ray_memory_mb()
     w0 = time.perf_counter()
