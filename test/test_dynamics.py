@@ -349,3 +349,51 @@ def test_a_motion_without_a_table_is_tabulated_call_by_call():
         np.testing.assert_array_equal(tab[j], np.stack(motion(tj)))
     table = paper_maneuver(2, Ts=2.0, omega_s=0.5)
     np.testing.assert_array_equal(motion_table(table, t), table.table(t))   # one with a table: its own
+
+
+def test_geared_rotors_add_their_kinetic_energy_to_the_mass_matrix():
+    """ChainParams.rotors (J_m, K_g) per joint: rotor i sits on its stator (the base, or link i−1's tip section)
+    and turns at ω_stator + K_g θ̇_i, so it adds J_m r rᵀ with r = α_{i−1} + ζ_{i−1} + K_g e_i to M — on the
+    undeformed arm's joint block J_m1 K_g1² at (1, 1) and J_m2 [[1, K_g2], [K_g2, K_g2²]]."""
+    from dataclasses import replace
+
+    p = ChainParams(links=thin_links())
+    J1, K1, J2, K2 = 2e-5, 70.0, 1e-5, 50.0
+    plain, geared = ChainModel(p), ChainModel(replace(p, rotors=((J1, K1), (J2, K2))))
+    Q = np.zeros(plain.n_dof)
+    M0 = plain.mass_matrix(Q)
+    dM = geared.mass_matrix(Q) - M0
+    tol = 1e-13 * np.abs(M0).max()   # a difference of two matrices: their round-off, not dM's scale
+    np.testing.assert_allclose(dM[:2, :2], [[J1 * K1**2 + J2, J2 * K2], [J2 * K2, J2 * K2**2]], rtol=0, atol=tol)
+    # and the whole matrix: rotor 2 turns with link 1's tip section, so it couples to link 1's elastic coordinates
+    r = geared.alpha_rows[0] + geared.slope_rows[0]
+    r[1] += K2
+    r1 = np.zeros(plain.n_dof)
+    r1[0] = K1
+    np.testing.assert_allclose(dM, J1 * np.outer(r1, r1) + J2 * np.outer(r, r), rtol=0, atol=tol)
+
+
+def test_the_python_step_keeps_time_and_names_a_too_coarse_step_like_the_kernel():
+    """The numpy stepper (compiled=False) advances t by dt, as the kernel does, bit for bit; a divergence
+    with a joint turning more than TURN_PER_STEP in the step gives the same text from both: joint, angle,
+    rate and the step that does not resolve it."""
+    from flexarm_ros.core.integrators import SimulationFault
+
+    p = ChainParams(links=thin_links())
+    texts = []
+    for compiled in (False, True):
+        m = ChainModel(p, compiled=compiled)
+        g = GeneralizedAlpha(m, 1e-3)
+        assert (g.packed is None) == (not compiled) and m.compiled == compiled
+        st = g.initial_state(np.zeros(m.n_dof), t0=0.25)
+        for _ in range(3):
+            g.step(st, tau=np.array([0.1, 0.0]))
+        assert st.t == 0.25 + 1e-3 + 1e-3 + 1e-3
+        g = GeneralizedAlpha(m, 1e-3, divergence_limit=1e-9)
+        Qd0 = np.zeros(m.n_dof)
+        Qd0[1] = 800.0      # 0.8 rad in a 1 ms step
+        st = g.initial_state(np.zeros(m.n_dof), Qd0)
+        with pytest.raises(SimulationFault) as exc:
+            g.step(st, tau=np.zeros(2))
+        texts.append(str(exc.value))
+    assert texts[0] == texts[1] and "joint 2 turned 0.8 rad in the step (800 rad/s)" in texts[0], texts

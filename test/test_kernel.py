@@ -191,3 +191,17 @@ def test_the_compiled_run_loop_stops_at_a_fault_with_the_last_valid_state():
     assert (fault.kind, fault.t, str(fault)) == (exc.value.kind, exc.value.t, str(exc.value))
     np.testing.assert_array_equal(sb.Q, sa.Q)
     assert sb.t == sa.t == t[-1]
+
+
+def test_compiled_false_is_the_numpy_path_and_compiled_outputs_carry_their_time():
+    """ChainModel(compiled=False) never takes the kernel (what every kernel-against-reference test relies
+    on); the compiled stepper's outputs are those of the reference at the step's time t."""
+    p = chain(2, "euler_bernoulli", True, "eigen", True)
+    assert ChainModel(p, compiled=False).compiled is False and ChainModel(p, compiled=True).compiled is True
+    m = ChainModel(p, compiled=True)
+    g = GeneralizedAlpha(m, 1e-3)
+    st = g.initial_state(np.zeros(m.n_dof), t0=0.5)
+    g.step(st, tau=np.array([0.2, -0.1]))
+    out = m.outputs_from_buffer(st.t, st.Q, st.Qd, g.last_outputs)
+    assert out.t == st.t == 0.5 + 1e-3
+    outputs_close(out, ChainModel(p, compiled=False).outputs(st.t, st.Q, st.Qd, st.Qdd), m, st.Q, st.Qd, st.Qdd)
