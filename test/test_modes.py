@@ -214,3 +214,60 @@ def test_euler_bernoulli_shape_derivatives_against_central_differences(order):
     x = np.linspace(0.05, 1.25, 9)
     fd = (modes.euler_bernoulli_shapes(x + h, L, n, order - 1) - modes.euler_bernoulli_shapes(x - h, L, n, order - 1)) / (2 * h)
     np.testing.assert_allclose(modes.euler_bernoulli_shapes(x, L, n, order), fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
+def test_the_static_shapes_hold_a_tip_force_exactly(theory):
+    """basis "eigen+static" adds the tip-force and tip-moment static shapes, so a static tip force P is in
+    the trial space and Ritz finds it exactly (beam theory, e.g. Timoshenko & Gere, Mechanics of Materials):
+    tip deflection P L³/(3 EI) (+ P L/(κ G A) for Timoshenko's shear), root moment P L, root shear P.
+    The eigenmodes alone miss all three (by 0.1–21 % on this short, thick link)."""
+    from flexarm_ros.core.config import LinkParams
+    from flexarm_ros.core.link import LinkModel
+
+    P = 2.0
+    for basis, exact in (("eigen+static", True), ("eigen", False)):
+        lk = LinkModel(LinkParams(length=0.25, area=3.84e-4, inertia=1.5e-7, modes=3, theory=theory, basis=basis,
+                                  poisson_ratio=0.3))
+        L = lk.params.length
+        tip = np.zeros(lk.n_e)
+        tip[lk.sl_v] = lk.bending(np.array([L]), 0)[0][0]
+        e = np.linalg.solve(lk.K, tip * P)        # K e = f, f the generalised force of P at the tip
+        v_tip = P * L**3 / (3 * lk.EI) + (P * L / lk.muGA if theory == "timoshenko" else 0.0)
+        got = np.array([tip @ e, lk.root_moment @ e, lk.root_shear @ e])
+        want = np.array([v_tip, P * L, P])
+        if exact:
+            np.testing.assert_allclose(got, want, rtol=1e-11)
+        else:
+            assert np.all(np.abs(got / want - 1) > 1e-3), got / want
+
+
+@pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
+def test_a_compliant_clamp_under_a_tip_moment_adds_its_rigid_turn_exactly(theory):
+    """A tip moment M on a link whose root is a torsional spring k (root_stiffness): the clamped beam's bending
+    plus the rigid turn M/k about the root, both in the trial space (static shapes, the root's turn), so
+    exact: tip slope M L/EI + M/k, tip deflection M L²/(2 EI) + M L/k (no shear under a pure moment)."""
+    from flexarm_ros.core.config import LinkParams
+    from flexarm_ros.core.link import LinkModel
+
+    M, k = 0.5, 40.0
+    lk = LinkModel(LinkParams(length=0.25, area=3.84e-4, inertia=1.5e-7, modes=3, theory=theory, basis="eigen+static",
+                              poisson_ratio=0.3, root_stiffness=k))
+    L = lk.params.length
+    tip = np.zeros(lk.n_e)
+    tip[lk.sl_v] = lk.bending(np.array([L]), 0)[0][0]
+    e = np.linalg.solve(lk.K, lk.slope * M)       # the generalised force of a moment: the tip slope's row
+    np.testing.assert_allclose([lk.slope @ e, tip @ e], [M * L / lk.EI + M / k, M * L**2 / (2 * lk.EI) + M * L / k],
+                               rtol=1e-11)
+
+
+def test_the_modal_mass_of_many_modes_is_the_identity_the_shapes_are_normalised_to():
+    """The clamped-free modes are orthogonal with ∫φ_iφ_j dx = L δ_ij, so the link's elastic mass block is
+    ρ A L · I; at 12 modes the integrands oscillate ~74 half-waves over the link, and the quadrature the
+    link sizes by its mode count (6 n + 8 points) keeps them to round-off (24 points would be 2e-4 off)."""
+    from flexarm_ros.core.config import LinkParams
+    from flexarm_ros.core.link import LinkModel
+
+    lk = LinkModel(LinkParams(length=0.5, area=3.84e-4, inertia=1.5e-7, modes=12, basis="eigen"))
+    p = lk.params
+    np.testing.assert_allclose(lk.M0[lk.sl_v, lk.sl_v] / (p.density * p.area * p.length), np.eye(12), rtol=0, atol=1e-12)
