@@ -153,8 +153,14 @@ def test_names_statespace_and_files(tmp_path):
     np.testing.assert_array_equal(ss.A, lin.A)
     lin.save(str(tmp_path / "m.npz"))
     lin.save(str(tmp_path / "m.mat"))
-    z = np.load(tmp_path / "m.npz")
+    z = np.load(tmp_path / "m.npz", allow_pickle=True)
     np.testing.assert_array_equal(z["B"], lin.B)
+    # every field under its documented key (what a script reading the file relies on)
+    assert set(z.files) == {"A", "B", "C", "D", "state_names", "input_names", "output_names", "Q0", "Qd0", "tau0",
+                            "spin", "z0", "method", "hold_joints"}
+    assert list(z["input_names"]) == ["tau1", "tau2"] and str(z["method"]) == "analytic"
+    np.testing.assert_array_equal(z["Q0"], lin.point.Q)
+    np.testing.assert_array_equal(z["z0"], lin.z0)
     mat = loadmat(tmp_path / "m.mat")
     np.testing.assert_array_equal(mat["C"], lin.C)
     assert [str(s).strip() for s in np.ravel(mat["state_names"])][:2] == ["theta1", "theta2"]
@@ -164,6 +170,8 @@ def test_names_statespace_and_files(tmp_path):
     assert dx @ tip == pytest.approx(0.0, abs=1e-6) and np.hypot(*dx) == pytest.approx(np.hypot(*tip), rel=1e-6)
     with pytest.raises(ValueError, match="theta"):
         linearize(m, [0.1])
+    with pytest.raises(ValueError, match=r"^method: must be auto, analytic or finite differences, got 'exact'$"):
+        linearize(m, [0.1, 0.2], method="exact")
 
 
 def test_frequencies_json_for_scripts_and_linearize_file(tmp_path, capsys):
@@ -339,7 +347,7 @@ def test_a_torque_lag_is_its_first_order_ode_on_the_torque_input():
     np.testing.assert_array_equal(lag.B[:n2], 0.0)
     np.testing.assert_allclose(lag.B[n2:], np.diag(wc), rtol=1e-15)
     assert lag.state_names[-2:] == ["tau1_lag", "tau2_lag"] and lag.input_names == ["tau1", "tau2"]
-    assert lag.method == lin.method == "analytic"
+    assert lag.method == lin.method == "analytic" and lag.point is lin.point and lag.z0 is lin.z0
     with pytest.raises(ValueError, match=r"^inputs: torque or voltage, got 'current'$"):
         with_drives(lin, drives, "current")
 
