@@ -271,3 +271,21 @@ def test_the_modal_mass_of_many_modes_is_the_identity_the_shapes_are_normalised_
     lk = LinkModel(LinkParams(length=0.5, area=3.84e-4, inertia=1.5e-7, modes=12, basis="eigen"))
     p = lk.params
     np.testing.assert_allclose(lk.M0[lk.sl_v, lk.sl_v] / (p.density * p.area * p.length), np.eye(12), rtol=0, atol=1e-12)
+
+
+def test_the_root_axial_force_of_a_static_tip_pull_is_the_ritz_partial_sum():
+    """A static axial tip force P on the n clamped-free rod shapes sin(β_k x), β_k = (2k − 1)π/2L: Ritz gives
+    q_k = 2 P (−1)^{k+1} / (EA β_k² L), so the root axial force EA Σ β_k q_k is (4P/π) Σ_{k≤n} (−1)^{k+1}/(2k − 1)
+    — Leibniz's series, P in the limit (the rod's exact force) and within 2/(π n) of it at n shapes."""
+    from flexarm_ros.core.config import LinkParams
+    from flexarm_ros.core.link import LinkModel
+
+    P = 3.0
+    for n in (1, 3, 8):
+        lk = LinkModel(LinkParams(length=0.5, area=3.84e-4, inertia=1.5e-7, modes=n, basis="eigen"))
+        tip = np.zeros(lk.n_e)
+        tip[lk.sl_s] = modes.stretch_shapes(np.array([lk.params.length]), lk.params.length, n)[0]
+        e = np.linalg.solve(lk.K, tip * P)
+        k = np.arange(1, n + 1)
+        partial = 4 * P / np.pi * np.sum((-1.0) ** (k + 1) / (2 * k - 1))
+        assert lk.root_axial @ e == pytest.approx(partial, rel=1e-12) and abs(partial - P) < 2 * P / (np.pi * n)
