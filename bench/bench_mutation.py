@@ -10,7 +10,8 @@ mutants/ inside it), so the checkout is never touched; the tests marked slow are
 Printed, with the machine it ran on: per module the mutants, killed, survived, not reached (in a function the selected tests never call),
 timed out, other, and the score killed / (killed + survived + not reached + timed out);
 --list-survivors names each surviving or unreached mutant (`mutmut show NAME` in the scratch
-directory shows its diff; --keep keeps the directory).
+directory shows its diff; --keep keeps the directory). With --sample N only N mutants drawn by a
+seeded random.Random run, and the score, an estimate then, comes with its 95 % Wilson interval.
 """
 from __future__ import annotations
 
