@@ -397,3 +397,29 @@ def test_the_python_step_keeps_time_and_names_a_too_coarse_step_like_the_kernel(
             g.step(st, tau=np.zeros(2))
         texts.append(str(exc.value))
     assert texts[0] == texts[1] and "joint 2 turned 0.8 rad in the step (800 rad/s)" in texts[0], texts
+
+
+def test_a_payload_is_a_point_mass_at_the_last_tip():
+    """payload_mass m_p at the tip of link 2 of the undeformed arm adds a point mass's joint-space inertia:
+    m_p [[L1² + L2² + 2 L1 L2 cos θ2, L2² + L1 L2 cos θ2], [·, L2²]] (the two-link closed form)."""
+    from dataclasses import replace
+
+    p = ChainParams(links=thin_links())
+    mp = 0.3
+    plain, loaded = ChainModel(p), ChainModel(replace(p, payload_mass=mp))
+    L1, L2 = (lk.params.length for lk in plain.links)
+    Q = np.zeros(plain.n_dof)
+    Q[:2] = 0.4, -1.1
+    M0 = plain.mass_matrix(Q)
+    c2 = np.cos(Q[1])
+    want = mp * np.array([[L1**2 + L2**2 + 2 * L1 * L2 * c2, L2**2 + L1 * L2 * c2], [L2**2 + L1 * L2 * c2, L2**2]])
+    np.testing.assert_allclose((loaded.mass_matrix(Q) - M0)[:2, :2], want, rtol=0, atol=1e-13 * np.abs(M0).max())
+
+
+def test_a_link_keeps_its_per_mode_damping_ratios_and_the_scalar_for_the_rest():
+    from flexarm_ros.core.config import LinkParams
+    from flexarm_ros.core.link import LinkModel
+
+    lk = LinkModel(LinkParams(length=0.5, area=3.84e-4, inertia=1.5e-7, modes=3, basis="eigen",
+                              damping_ratio=0.005, damping_ratios=(0.01, 0.02)))
+    np.testing.assert_array_equal(lk.damping_ratios, [0.01, 0.02] + [0.005] * (lk.n_e - 2))
