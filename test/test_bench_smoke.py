@@ -64,16 +64,21 @@ def test_bench_peers_runs_where_mujoco_is_installed():
     assert not (ROOT / "MUJOCO_LOG.TXT").exists(), "MuJoCo's warning log was written into the checkout"
 
 
+def _goals_row(stdout: str) -> tuple[float, ...]:
+    """bench_mutation's row for goals: (mutants, run, killed, score %, interval low %, high %)."""
+    row = re.search(rf"\| goals \| test_goals.py \| ({NUM}) \| ({NUM}) \| ({NUM}) \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| "
+                    rf"({NUM}) % \| ({NUM})–({NUM}) % \|", stdout)
+    assert row, stdout[-2000:]
+    return tuple(map(float, row.groups()))
+
+
 def test_bench_mutation_runs_where_mutmut_is_installed():
     """One small module's mutation score (mutmut is bench-only: bench/requirements-bench.txt)."""
     pytest.importorskip("mutmut", reason="optional dependency: mutmut, bench-only (bench/requirements-bench.txt)")
     res = subprocess.run([sys.executable, "bench/bench_mutation.py", "--modules", "goals", "--max-children", "1"],
                          cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
-    row = re.search(rf"\| goals \| test_goals.py \| ({NUM}) \| ({NUM}) \| ({NUM}) \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| "
-                    rf"({NUM}) % \| ({NUM})–({NUM}) % \|", res.stdout)
-    assert row, res.stdout[-2000:]
-    mutants, run, killed, score, lo, hi = map(float, row.groups())
+    mutants, run, killed, score, lo, hi = _goals_row(res.stdout)
     assert run == mutants > 0 and abs(score - 100 * killed / run) < 0.06 and lo <= score <= hi
 
 
@@ -83,10 +88,7 @@ def test_bench_mutation_samples_a_module():
     res = subprocess.run([sys.executable, "bench/bench_mutation.py", "--modules", "goals", "--max-children", "1",
                           "--sample", "12", "--seed", "3"], cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
-    row = re.search(rf"\| goals \| test_goals.py \| ({NUM}) \| ({NUM}) \| ({NUM}) \| {NUM} \| {NUM} \| {NUM} \| {NUM} \| "
-                    rf"({NUM}) % \| ({NUM})–({NUM}) % \|", res.stdout)
-    assert row, res.stdout[-2000:]
-    mutants, run, killed, score, lo, hi = map(float, row.groups())
+    mutants, run, killed, score, lo, hi = _goals_row(res.stdout)
     assert run == 12 < mutants and lo < score <= hi and hi - lo > 10   # twelve mutants: a wide interval
 
 

@@ -351,24 +351,31 @@ def test_a_motion_without_a_table_is_tabulated_call_by_call():
     np.testing.assert_array_equal(motion_table(table, t), table.table(t))   # one with a table: its own
 
 
+def _added_mass(theta, **change):
+    """The thin arm with `change` (ChainParams fields), undeformed at joint angles theta: (the changed model,
+    its mass matrix minus the plain arm's, the tolerance of that difference — the two matrices' round-off,
+    1e-13 of the plain one's largest entry, not the difference's own scale)."""
+    from dataclasses import replace
+
+    p = ChainParams(links=thin_links())
+    plain, changed = ChainModel(p), ChainModel(replace(p, **change))
+    Q = np.zeros(plain.n_dof)
+    Q[:2] = theta
+    M0 = plain.mass_matrix(Q)
+    return changed, changed.mass_matrix(Q) - M0, 1e-13 * np.abs(M0).max()
+
+
 def test_geared_rotors_add_their_kinetic_energy_to_the_mass_matrix():
     """ChainParams.rotors (J_m, K_g) per joint: rotor i sits on its stator (the base, or link i−1's tip section)
     and turns at ω_stator + K_g θ̇_i, so it adds J_m r rᵀ with r = α_{i−1} + ζ_{i−1} + K_g e_i to M — on the
     undeformed arm's joint block J_m1 K_g1² at (1, 1) and J_m2 [[1, K_g2], [K_g2, K_g2²]]."""
-    from dataclasses import replace
-
-    p = ChainParams(links=thin_links())
     J1, K1, J2, K2 = 2e-5, 70.0, 1e-5, 50.0
-    plain, geared = ChainModel(p), ChainModel(replace(p, rotors=((J1, K1), (J2, K2))))
-    Q = np.zeros(plain.n_dof)
-    M0 = plain.mass_matrix(Q)
-    dM = geared.mass_matrix(Q) - M0
-    tol = 1e-13 * np.abs(M0).max()   # a difference of two matrices: their round-off, not dM's scale
+    geared, dM, tol = _added_mass(np.zeros(2), rotors=((J1, K1), (J2, K2)))
     np.testing.assert_allclose(dM[:2, :2], [[J1 * K1**2 + J2, J2 * K2], [J2 * K2, J2 * K2**2]], rtol=0, atol=tol)
     # and the whole matrix: rotor 2 turns with link 1's tip section, so it couples to link 1's elastic coordinates
     r = geared.alpha_rows[0] + geared.slope_rows[0]
     r[1] += K2
-    r1 = np.zeros(plain.n_dof)
+    r1 = np.zeros(geared.n_dof)
     r1[0] = K1
     np.testing.assert_allclose(dM, J1 * np.outer(r1, r1) + J2 * np.outer(r, r), rtol=0, atol=tol)
 
@@ -402,18 +409,12 @@ def test_the_python_step_keeps_time_and_names_a_too_coarse_step_like_the_kernel(
 def test_a_payload_is_a_point_mass_at_the_last_tip():
     """payload_mass m_p at the tip of link 2 of the undeformed arm adds a point mass's joint-space inertia:
     m_p [[L1² + L2² + 2 L1 L2 cos θ2, L2² + L1 L2 cos θ2], [·, L2²]] (the two-link closed form)."""
-    from dataclasses import replace
-
-    p = ChainParams(links=thin_links())
-    mp = 0.3
-    plain, loaded = ChainModel(p), ChainModel(replace(p, payload_mass=mp))
-    L1, L2 = (lk.params.length for lk in plain.links)
-    Q = np.zeros(plain.n_dof)
-    Q[:2] = 0.4, -1.1
-    M0 = plain.mass_matrix(Q)
-    c2 = np.cos(Q[1])
+    mp, theta2 = 0.3, -1.1
+    loaded, dM, tol = _added_mass(np.array([0.4, theta2]), payload_mass=mp)
+    L1, L2 = (lk.params.length for lk in loaded.links)
+    c2 = np.cos(theta2)
     want = mp * np.array([[L1**2 + L2**2 + 2 * L1 * L2 * c2, L2**2 + L1 * L2 * c2], [L2**2 + L1 * L2 * c2, L2**2]])
-    np.testing.assert_allclose((loaded.mass_matrix(Q) - M0)[:2, :2], want, rtol=0, atol=1e-13 * np.abs(M0).max())
+    np.testing.assert_allclose(dM[:2, :2], want, rtol=0, atol=tol)
 
 
 def test_a_link_keeps_its_per_mode_damping_ratios_and_the_scalar_for_the_rest():

@@ -216,6 +216,14 @@ def test_euler_bernoulli_shape_derivatives_against_central_differences(order):
     np.testing.assert_allclose(modes.euler_bernoulli_shapes(x, L, n, order), fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
 
+def _tip_deflection_row(lk):
+    """v(L) as a row over the link's elastic coordinates e: its bending shapes at the tip (the last point of
+    lk.x), as chain.tip_deflection_rows holds them."""
+    row = np.zeros(lk.n_e)
+    row[lk.sl_v] = lk.Phi_v[-1]
+    return row
+
+
 @pytest.mark.parametrize("theory", ["euler_bernoulli", "timoshenko"])
 def test_the_static_shapes_hold_a_tip_force_exactly(theory):
     """basis "eigen+static" adds the tip-force and tip-moment static shapes, so a static tip force P is in
@@ -230,8 +238,7 @@ def test_the_static_shapes_hold_a_tip_force_exactly(theory):
         lk = LinkModel(LinkParams(length=0.25, area=3.84e-4, inertia=1.5e-7, modes=3, theory=theory, basis=basis,
                                   poisson_ratio=0.3))
         L = lk.params.length
-        tip = np.zeros(lk.n_e)
-        tip[lk.sl_v] = lk.bending(np.array([L]), 0)[0][0]
+        tip = _tip_deflection_row(lk)
         e = np.linalg.solve(lk.K, tip * P)        # K e = f, f the generalised force of P at the tip
         v_tip = P * L**3 / (3 * lk.EI) + (P * L / lk.muGA if theory == "timoshenko" else 0.0)
         got = np.array([tip @ e, lk.root_moment @ e, lk.root_shear @ e])
@@ -254,8 +261,7 @@ def test_a_compliant_clamp_under_a_tip_moment_adds_its_rigid_turn_exactly(theory
     lk = LinkModel(LinkParams(length=0.25, area=3.84e-4, inertia=1.5e-7, modes=3, theory=theory, basis="eigen+static",
                               poisson_ratio=0.3, root_stiffness=k))
     L = lk.params.length
-    tip = np.zeros(lk.n_e)
-    tip[lk.sl_v] = lk.bending(np.array([L]), 0)[0][0]
+    tip = _tip_deflection_row(lk)
     e = np.linalg.solve(lk.K, lk.slope * M)       # the generalised force of a moment: the tip slope's row
     np.testing.assert_allclose([lk.slope @ e, tip @ e], [M * L / lk.EI + M / k, M * L**2 / (2 * lk.EI) + M * L / k],
                                rtol=1e-11)
