@@ -40,7 +40,7 @@ def rigid_inertia(link):
 
 
 def test_stall_torque_no_load_speed_and_back_emf_are_the_closed_forms():
-    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=10.0), 0.001, [0.005])
+    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=10.0), 0.001)
     assert a.stall_torque([5.0])[0] == pytest.approx(GAIN * 5.0, rel=1e-14)
     assert a.stall_torque([50.0])[0] == pytest.approx(GAIN * 10.0, rel=1e-14)  # clamped to the limit
     w0 = a.no_load_speed([5.0])[0]
@@ -100,7 +100,7 @@ def test_the_current_mode_drive_delivers_torque_commands_until_the_voltage_satur
         free.update()
         plain.update()
     np.testing.assert_allclose(free.state.Q, plain.state.Q, rtol=0, atol=1e-12)
-    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=6.0), 0.001, [0.005])
+    a = Actuators(ActuatorParams.make(1, **SRV02, voltage_limit=6.0), 0.001)
     for w in (0.0, 2.0, 8.0):  # at speed w the most torque is GAIN (V_max − EMF w)
         assert a.torque([w], tau_cmd=[10.0])[0] == pytest.approx(GAIN * (6.0 - EMF * w), rel=1e-12)
         assert a.torque([w], tau_cmd=[1e-3])[0] == pytest.approx(1e-3, rel=1e-12)
@@ -108,16 +108,20 @@ def test_the_current_mode_drive_delivers_torque_commands_until_the_voltage_satur
 
 def test_the_torque_lag_is_the_exact_first_order_step_response():
     fc, dt = 20.0, 0.001
-    a = Actuators(ActuatorParams.make(1, torque_bandwidth=fc), dt, [0.01])
+    a = Actuators(ActuatorParams.make(1, torque_bandwidth=fc), dt)
     out = [a.torque([0.0], tau_cmd=[2.0])[0] for _ in range(100)]
     n = np.arange(1, 101)
     np.testing.assert_allclose(out, 2.0 * -np.expm1(-2 * math.pi * fc * dt * n), rtol=1e-12)
 
 
-def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time():
+@pytest.mark.parametrize("ws", [0.02, 1e-5])
+def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time(ws):
+    """The Coulomb law τ_f = −τ_c sat(θ̇/ω_s) on the stiff strip's rigid arm: a constant deceleration τ_c/J,
+    the zone reached at J (w0 − ω_s)/τ_c to a step, and rest thereafter without chatter — for a zone wide
+    enough for an explicit law (2 τ_c dt / J = 0.0175 rad/s) and for one 1 750 times narrower, which only
+    the implicit solve of the law holds."""
     link = strip(stiff=1e4)
     tau_c = 0.02
-    ws = 0.02  # rad/s: above 2 τ_c dt / J = 0.0175 (hub alone, the strip's modes free), so kept as given
     sim = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=ws))
     J = rigid_inertia(link)
     w0 = 3.0
@@ -135,12 +139,8 @@ def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time():
     for _ in range(200):  # and stays there, decaying (no chatter)
         sim.update()
         assert abs(sim.state.Qd[0]) < ws
-    assert abs(sim.state.Qd[0]) < 1e-4  # the undamped strip's residual vibration
-    assert sim.actuators.omega_s[0] == ws and not sim.actuators.raised
-    # a linear zone too narrow for the step is widened, and said
-    narrow = sim_of(link, ActuatorParams.make(1, coulomb_friction=tau_c, coulomb_velocity=1e-3))
-    assert narrow.actuators.raised == [0]
-    assert narrow.actuators.omega_s[0] == pytest.approx(2 * tau_c * 1e-3 / 0.0022851, rel=1e-3)
+    assert abs(sim.state.Qd[0]) < min(ws, 1e-4)  # the undamped strip's residual vibration
+    assert sim.actuators.omega_s[0] == ws and sim.stepper.unconverged_steps == 0
 
 
 def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the_coulomb_level_above():
@@ -152,14 +152,13 @@ def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the
     from scipy.optimize import brentq
 
     link = strip(stiff=1e4)
-    tau_c, tau_s, v_s, ws = 0.02, 0.05, 0.5, 0.05  # ω_s above 2 τ_s dt / J = 0.044: kept as given
+    tau_c, tau_s, v_s, ws = 0.02, 0.05, 0.5, 0.05
     drives = ActuatorParams.make(1, coulomb_friction=tau_c, static_friction=tau_s, stribeck_velocity=v_s,
                                  coulomb_velocity=ws)
     J = rigid_inertia(link)
 
     def run(tau, seconds, drives=drives):
         sim = sim_of(link, drives)
-        assert sim.actuators.omega_s[0] == ws and not sim.actuators.raised
         sim.command_torque(np.array([tau]))
         w = []
         for _ in range(int(round(seconds / sim.settings.dt))):
@@ -244,7 +243,7 @@ def mixed_drives(**extra):
                                                                        "gear_efficiency") else 0.0))
          for k, v in SRV02.items()}
     p.update({"voltage_limit": (5.0, 0.0), "torque_bandwidth": (50.0, 0.0), **extra})
-    return Actuators(ActuatorParams.make(2, **p), 1e-3, [0.01, 0.01])
+    return Actuators(ActuatorParams.make(2, **p), 1e-3)
 
 
 def test_per_joint_switches_leave_the_other_joints_alone():
@@ -252,12 +251,15 @@ def test_per_joint_switches_leave_the_other_joints_alone():
     alpha = -math.expm1(-2 * math.pi * 50.0 * 1e-3)
     np.testing.assert_allclose(a.drive_gain, [GAIN, 1.0])
     np.testing.assert_allclose(a.lag_alpha, [alpha, 1.0])
-    np.testing.assert_allclose(a.omega_s, [1.0, 0.04])   # raised on joint 2: 2 τ_c dt / J = 0.04 rad/s
-    assert a.raised == [1]
     tau = a.torque(np.zeros(2), tau_cmd=np.array([0.1, 0.3]))
     np.testing.assert_allclose(tau, [alpha * 0.1, 0.3])   # joint 1 lags, joint 2 is delivered at once
     tau = a.torque(np.array([0.0, -1.0]), tau_cmd=np.array([0.1, 0.3]))
-    np.testing.assert_allclose(tau[1], 0.3 + 0.2)          # friction opposes a negative rate, saturated at τ_c
+    np.testing.assert_allclose(tau[1], 0.3)                # the drive's torque: friction is the stepper's
+    np.testing.assert_allclose(a.friction(np.array([0.0, -1.0])), [0.0, 0.2])  # opposes a negative rate, at τ_c
+    np.testing.assert_allclose(a.friction(np.array([0.0, 0.005])), [0.0, -0.1])  # linear within ±ω_s
+    law = a.friction_over_step(np.array([0.0, -1.0]))
+    np.testing.assert_allclose(law.level, [0.0, 0.2])
+    np.testing.assert_allclose(law.omega_s, [0.01, 0.01])
     v = a.drive_torque(np.zeros(2), voltage=np.array([2.0, 2.0]))
     np.testing.assert_allclose(v, [GAIN * 2.0, 0.0])       # a voltage moves only a motor
 

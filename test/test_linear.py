@@ -240,7 +240,7 @@ def test_the_voltage_model_spins_at_the_motors_steady_speed():
     m, chain, drives = _rotary_preset()
     lin = with_drives(linearize(m, [0.0]), drives, "voltage")
     assert lin.input_names == ["volts1"] and lin.A.shape == (2 * m.n_dof,) * 2
-    act = Actuators(drives, 1e-3, [1.0])
+    act = Actuators(drives, 1e-3)
     g, e, b = act.gain[0], act.emf[0], chain.links[0].joint_friction
     assert g * e == pytest.approx(0.069, rel=1e-3)  # the SRV02 manual's back-EMF damping (the preset's comment)
     # x(T) = ∫0^T e^{A s} ds B V via the augmented exponential, T ≫ the slowest time constant
@@ -271,7 +271,7 @@ def test_the_drive_models_follow_the_nonlinear_arm_with_its_actuators():
     drives = replace(drives, torque_bandwidth=(20.0,))
     lin = with_drives(linearize(m, [0.0]), drives, "voltage")
     assert lin.state_names[-1] == "tau1_lag"
-    act = Actuators(drives, 1e-3, [1.0])
+    act = Actuators(drives, 1e-3)
     wc = 2 * np.pi * 20.0
     n = m.n_dof
     V = lambda t: np.array([0.05 if t < 0.05 else 0.0])

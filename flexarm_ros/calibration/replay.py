@@ -47,7 +47,7 @@ class _Arm:
 
     def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None,
                  setpoint=None):
-        from ..core.simulator import drives_for
+        from ..core.actuators import Actuators
 
         self.model = model
         self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
@@ -55,15 +55,16 @@ class _Arm:
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
-        self.drives = drives_for(model, drives, dt) if drives is not None and drives.active else None
+        self.drives = Actuators(drives, dt) if drives is not None and drives.active else None
 
     def step(self, st, command, output: str = "torque") -> None:
         if self.drives is None:
             self.stepper.step(st, tau=command)
-        elif output == "voltage":
-            self.stepper.step(st, tau=self.drives.torque(st.Qd[: self.N], voltage=command))
         else:
-            self.stepper.step(st, tau=self.drives.torque(st.Qd[: self.N], tau_cmd=command))
+            rate = st.Qd[: self.N]
+            tau = (self.drives.torque(rate, voltage=command) if output == "voltage"
+                   else self.drives.torque(rate, tau_cmd=command))
+            self.stepper.step(st, tau=tau, friction=self.drives.friction_over_step(rate))
 
     def start(self, theta0) -> object:
         Q0 = np.zeros(self.model.n_dof)

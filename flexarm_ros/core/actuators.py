@@ -32,14 +32,13 @@ law, ``stribeck_velocity`` v_s, rad/s):
 
     τ_f = −sat(θ̇/ω_s) · (τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²))
 
-linear within ±ω_s = ``coulomb_velocity`` so that the explicit evaluation over a step cannot chatter;
-ω_s is raised at construction to the least value that keeps τ_peak/ω_s · dt / J below ½ (τ_peak the
-larger of τ_s, τ_c; J: the joint's effective inertia), and the value used is reported. Below τ_s a
-joint creeps at no more than ω_s·τ/τ_s (a stuck hub, to within the zone); with τ_s unset the law is
-the Coulomb one alone. Viscous friction at the output is the link's ``joint_friction`` (in the model,
-implicit).
+linear within ±ω_s = ``coulomb_velocity``: a joint held by less than τ_s creeps at no more than ω_s·τ/τ_s
+(a stuck hub, to within the zone); with τ_s unset the law is the Coulomb one alone. The stepper solves the
+law at the end of each step, inside its implicit solve (integrators.JointFriction: the zone is a damper of
+τ/ω_s there, stable however narrow), with its level τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²) from the step's start.
+Viscous friction at the output is the link's ``joint_friction`` (in the model, implicit too).
 
-Everything is evaluated at the start of a step and held over it (a digital drive's zero-order
+The drive's torque is evaluated at the start of a step and held over it (a digital drive's zero-order
 hold); the state is the lag's torque (N,).
 """
 from __future__ import annotations
@@ -50,6 +49,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .config import ConfigError, actuator_values
+from .integrators import JointFriction
 from .parameters import check, param
 
 
@@ -72,8 +72,8 @@ class ActuatorParams:
                                          "on it", "V", 0.0, 1e5)
     coulomb_friction: tuple = param((0.0,), "Coulomb friction at the joint (viscous: <link>.joint_friction)", "N m",
                                     0.0, 1e6)
-    coulomb_velocity: tuple = param((0.01,), "width of the Coulomb law's linear zone (raised, with a warning, to "
-                                             "what the step needs)", "rad/s", 1e-9, 1e3)
+    coulomb_velocity: tuple = param((0.01,), "half-width of the Coulomb law's linear zone: below the breakaway "
+                                             "torque a joint creeps at most this fast", "rad/s", 1e-9, 1e3)
     static_friction: tuple = param((0.0,), "breakaway friction at rest, the Stribeck law's peak (≥ coulomb_friction; "
                                            "0: none, the Coulomb law alone)", "N m", 0.0, 1e6)
     stribeck_velocity: tuple = param((0.1,), "Stribeck velocity: the breakaway excess falls as exp(−(θ̇/v_s)²)",
@@ -137,13 +137,10 @@ def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
 
 
 class Actuators:
-    """The drives of every joint: constant coefficients, and the lag's state (reset with the run).
+    """The drives of every joint stepped every dt s: constant coefficients, and the lag's state (reset with
+    the run)."""
 
-    inertia: (N,) kg m², each joint's effective inertia 1/(M⁻¹)_jj (the stability bound of the
-    explicit friction law); dt: s.
-    """
-
-    def __init__(self, params: ActuatorParams, dt: float, inertia):
+    def __init__(self, params: ActuatorParams, dt: float):
         N = len(params.torque_constant)
         self.params = params.validated(N)
         self.N, self.dt = N, dt
@@ -161,10 +158,7 @@ class Actuators:
         #: N m, the law's peak at rest (τ_c where no breakaway is set); rad/s, its Stribeck velocity
         self.tau_s = np.where(p["static_friction"] > 0, p["static_friction"], self.tau_c)
         self.v_s = p["stribeck_velocity"]
-        J = np.asarray(inertia, dtype=float)
-        #: the law's linear zone actually used (raised where explicit stepping would chatter)
-        self.omega_s = np.where(self.tau_s > 0, np.maximum(p["coulomb_velocity"], 2.0 * self.tau_s * dt / J), 1.0)
-        self.raised = [k for k in range(N) if self.tau_s[k] > 0 and self.omega_s[k] > p["coulomb_velocity"][k]]
+        self.omega_s = p["coulomb_velocity"]  #: rad/s, the law's linear zone
         self.active = params.active
         # per-step constants: which parts act, and the current-mode drive's torque per volt (1 without a motor)
         self.any_motor, self.any_lag, self.any_friction = bool(self.motor.any()), bool(self.lag.any()), \
@@ -196,18 +190,23 @@ class Actuators:
         return np.where(self.motor, self.gain * (v - self.emf * theta_dot), 0.0)
 
     def friction(self, theta_dot) -> np.ndarray:
-        """Friction torque at the output (N,), N m (zero where there is none): the module's law."""
+        """Friction torque at the output (N,), N m, at the joint rates theta_dot (zero where there is none): the
+        module's law, with its level at those rates too."""
+        return self.friction_over_step(theta_dot).torque(theta_dot) if self.any_friction else np.zeros(self.N)
+
+    def friction_over_step(self, theta_dot) -> JointFriction | None:
+        """The friction law for the coming step from the joint rates at its start (N,) rad/s: its level there
+        (the Stribeck term's), its sat(θ̇/ω_s) left to the stepper's end of step. None where no joint has any."""
         if not self.any_friction:
-            return np.zeros(self.N)
-        sat = np.clip(theta_dot / self.omega_s, -1.0, 1.0)
-        if not self.any_breakaway:
-            return -self.tau_c * sat
-        return -friction_level(theta_dot, self.tau_c, self.tau_s, self.v_s) * sat
+            return None
+        level = self.tau_c if not self.any_breakaway else friction_level(theta_dot, self.tau_c, self.tau_s, self.v_s)
+        return JointFriction(level, self.omega_s)
 
     def torque(self, theta_dot, tau_cmd=None, voltage=None) -> np.ndarray:
-        """The joint torque (N,), N m, held over the coming step; advances the lag."""
+        """The drive's torque at the joint (N,), N m, held over the coming step, before friction
+        (:meth:`friction_over_step`, the stepper's); advances the lag."""
         tau = self.drive_torque(theta_dot, tau_cmd, voltage)
         if self.any_lag:
             self.tau_lag = self.tau_lag + self.lag_alpha * (tau - self.tau_lag)
             tau = np.where(self.lag, self.tau_lag, tau)
-        return tau + self.friction(theta_dot)
+        return tau

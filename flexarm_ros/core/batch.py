@@ -63,9 +63,9 @@ class ArmBatch:
             if not drives.friction_only:
                 raise ValueError("drives: ArmBatch steps torque sources with friction only; a motor or a "
                                  "torque lag needs core.simulator.Simulator")
-            from .simulator import drives_for
+            from .actuators import Actuators
 
-            self.drives = drives_for(model, drives, self.dt)
+            self.drives = Actuators(drives, self.dt)
             self.tau_c, self.omega_s = self.drives.tau_c.copy(), self.drives.omega_s.copy()
             self.tau_s, self.v_s = self.drives.tau_s.copy(), self.drives.v_s.copy()
 
@@ -131,7 +131,8 @@ class ArmBatch:
         before = self.stepper.unconverged_steps
         for _ in range(n):
             try:
-                self.stepper.step(st, tau=tau if self.drives is None else tau + self.drives.friction(st.Qd[:self.N]))
+                self.stepper.step(st, tau=tau, friction=None if self.drives is None
+                                  else self.drives.friction_over_step(st.Qd[:self.N]))
             except SimulationFault as exc:
                 self.status[b] = kernel.DIVERGED if exc.kind == "divergence" else kernel.NONFINITE
                 break

@@ -118,6 +118,39 @@ class Servo:
         return np.where(clamped, np.copysign(lim, tau), tau), clamped
 
 
+@dataclass
+class JointFriction:
+    """Coulomb-law friction at the joints, τ_f = −level·sat(θ̇/ω_s), arrays (N,): level N m (0: none), held over
+    the step (a breakaway law's Stribeck level at the step's start: core.actuators); omega_s rad/s (> 0), the
+    law's linear zone.
+
+    Evaluated at the end of the step, inside the implicit solve: within the zone the law is a damper of
+    level/ω_s N m s/rad, integrated by the same unconditionally stable scheme as `joint_friction`, so the zone
+    can be as narrow as a rig's stiction whatever dt (an explicit evaluation needs level/ω_s · dt/J < ½).
+    """
+
+    level: np.ndarray
+    omega_s: np.ndarray
+
+    def torque(self, theta_dot: np.ndarray) -> np.ndarray:
+        return -self.level * np.clip(theta_dot / self.omega_s, -1.0, 1.0)
+
+    def torque_and_slope(self, theta_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(τ_f, −∂τ_f/∂θ̇) per joint: the slope is level/ω_s inside the zone, 0 where the law is saturated."""
+        s = theta_dot / self.omega_s
+        return -self.level * np.clip(s, -1.0, 1.0), np.where(np.abs(s) < 1.0, self.level / self.omega_s, 0.0)
+
+    def crossing_scale(self, theta_dot: np.ndarray, theta_dot_new: np.ndarray) -> float:
+        """The fraction (≤ 1) of a Newton update that brings a sliding joint (|θ̇| ≥ ω_s) whose update would
+        reverse it to rest, θ̇ = 0, and no further. Why: on the saturated law the iteration matrix has none of
+        the zone's damping, so a full update past the zone lands on the other saturated side and the
+        simplified Newton iteration can cycle between the two; from inside the zone it converges."""
+        cross = (self.level > 0) & (np.abs(theta_dot) >= self.omega_s) & (theta_dot * theta_dot_new < 0)
+        if not cross.any():
+            return 1.0
+        return float(np.min(theta_dot[cross] / (theta_dot[cross] - theta_dot_new[cross])))
+
+
 class GeneralizedAlpha:
     """Fixed-step generalised-α stepper for a ChainModel.
 
@@ -163,7 +196,7 @@ class GeneralizedAlpha:
         #: the compiled step (kernel.step) when the model is compiled; outputs of its last step
         self.packed = kernel.PackedModel(model, self) if model.compiled else None
         self.last_outputs: np.ndarray | None = None
-        self._cmd = np.zeros((10, model.layout.n_joints))
+        self._cmd = np.zeros((kernel.CMD_ROWS, model.layout.n_joints))
 
     # ------------------------------------------------------------------
     def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
@@ -185,7 +218,7 @@ class GeneralizedAlpha:
                          np.array(tau, dtype=float))
 
     def step(self, st: StepState, tau: np.ndarray | None = None, motion: Motion | None = None,
-             servo: "Servo | None" = None) -> StepState:
+             servo: "Servo | None" = None, friction: JointFriction | None = None) -> StepState:
         """Advance st by dt in place: torque-driven (tau, N m), prescribed (motion), or through a joint servo.
 
         servo: τ = τ_ff + K_p(θ_d − θ) + K_d(θ̇_d − θ̇) evaluated at the end of the step, inside the
@@ -193,10 +226,15 @@ class GeneralizedAlpha:
         the same unconditionally stable scheme as the links, whatever the gains and dt.
         A servo whose torque is clamped at ±limit delivers a constant torque, so its gains leave
         the iteration matrix for that joint (otherwise the simplified Newton iteration cannot converge).
+        friction: the joints' Coulomb-law friction, added to the torque or the servo's at the end of the step
+        (JointFriction; ignored under a prescribed motion, whose torque is what the motion requires).
+        st.tau is the torque at the joints: the command's or the servo's, with the friction.
         Raises SimulationFault (st unchanged) on divergence or non-finite values.
         """
+        if motion is not None or (friction is not None and not np.any(friction.level)):
+            friction = None
         if self.packed is not None:
-            return self._step_compiled(st, tau, motion, servo)
+            return self._step_compiled(st, tau, motion, servo, friction)
         m = self.model
         N, nd = m.layout.n_joints, m.n_dof
         h = self.dt
@@ -214,6 +252,7 @@ class GeneralizedAlpha:
             Bt = np.zeros(nd)
         elif servo is None:
             Bt = m.B @ tau
+            tau_cmd = Bt[:N].copy()
         else:
             Bt = np.zeros(nd)
         a1 = base_a + (1 - af) / (1 - am) * x
@@ -228,12 +267,18 @@ class GeneralizedAlpha:
             if servo is not None:
                 Bt[:N], clamped = servo.torque_and_saturation(Qp[:N], Qdp[:N])
                 S[range(N), range(N)] += np.where(clamped, 0.0, self.c_q * servo.kp + self.c_v * servo.kd)
+            if friction is not None:
+                tau_f, slope = friction.torque_and_slope(Qdp[:N])
+                Bt[:N] = (Bt[:N] if servo is not None else tau_cmd) + tau_f
+                S[range(N), range(N)] += self.c_v * slope
             r = M[free] @ x + hv[free] - Bt[free]
             # S is symmetric positive definite (M SPD, C and K PSD): Cholesky
             try:
                 dx = cho_solve(cho_factor(S, check_finite=False), -r, check_finite=False)
             except np.linalg.LinAlgError:
                 break
+            if friction is not None:
+                dx *= friction.crossing_scale(Qdp[:N], Qdp[:N] + self.c_v * dx[:N])
             x[free] += dx
             Qp[free] += self.c_q * dx
             Qdp[free] += self.c_v * dx
@@ -253,6 +298,8 @@ class GeneralizedAlpha:
             tau_out = servo.torque(Qp[:N], Qdp[:N])
         else:
             tau_out = np.asarray(tau, dtype=float)
+        if friction is not None:
+            tau_out = tau_out + friction.torque(Qdp[:N])
         st.t = t1
         st.Q, st.Qd = Qp, Qdp
         st.a = base_a + (1 - af) / (1 - am) * x
@@ -260,7 +307,7 @@ class GeneralizedAlpha:
         st.tau = np.array(tau_out, dtype=float)
         return st
 
-    #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × 10 × N floats)
+    #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192
 
     def run(self, st: StepState, n: int, motion: Motion | None = None, tau: np.ndarray | None = None,
@@ -287,7 +334,7 @@ class GeneralizedAlpha:
             c = min((self.CHUNK - self.CHUNK % every) or every, n - done)
             # t accumulated step by step, as step() does, so that the motion is read at the same instants
             t1 = np.add.accumulate(np.concatenate([[st.t], np.full(c, self.dt)]))[1:]
-            cmds = np.zeros((c, 10, N))
+            cmds = np.zeros((c, kernel.CMD_ROWS, N))
             if motion is not None:
                 cmds[:, 1:4, :] = motion_table(motion, t1)
             else:
@@ -318,7 +365,7 @@ class GeneralizedAlpha:
                                                                         self.divergence_limit, theta_dot, self.dt))
         return None
 
-    def _step_compiled(self, st: StepState, tau, motion, servo) -> StepState:
+    def _step_compiled(self, st: StepState, tau, motion, servo, friction=None) -> StepState:
         """The same step through kernel.step (one call, GIL released); outputs kept in last_outputs."""
         m = self.model
         N = m.layout.n_joints
@@ -334,6 +381,10 @@ class GeneralizedAlpha:
         else:
             mode = kernel.TORQUE
             cmd[0] = tau
+        if friction is None:
+            cmd[10] = 0.0
+        else:
+            cmd[10], cmd[11] = friction.level, friction.omega_s
         out = np.empty(self.packed.layout["size"])
         # in place: the stepper owns the state arrays (initial_state copies), and the kernel leaves them
         # unchanged on a fault

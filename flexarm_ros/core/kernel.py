@@ -49,6 +49,8 @@ _JIT = dict(cache=True, nogil=True, fastmath=False, boundscheck=False, error_mod
 
 # step modes
 TORQUE, PRESCRIBED, SERVO = 0, 1, 2
+#: rows of a step's command (N columns): τ | θ, θ̇, θ̈ | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit | friction level, ω_s
+CMD_ROWS = 12
 # step status codes
 OK, UNCONVERGED, NONFINITE, DIVERGED = 0, 1, 2, 3
 
@@ -503,10 +505,24 @@ def _servo_torque(cmd, j, th, thd):
 
 
 @njit(**_JIT)
+def _friction(cmd, j, thd):
+    """Joint j's friction τ_f = −level·sat(θ̇/ω_s) and its slope −∂τ_f/∂θ̇ (integrators.JointFriction)."""
+    level = cmd[10, j]
+    s = thd / cmd[11, j]
+    if s >= 1.0:
+        return -level, 0.0
+    if s <= -1.0:
+        return level, 0.0
+    return -level * s, level / cmd[11, j]
+
+
+@njit(**_JIT)
 def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     """One generalised-α step in place (see integrators.GeneralizedAlpha.step, the reference).
 
-    cmd (10, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit (servo; 0: none).
+    cmd (CMD_ROWS, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit (servo; 0: none)
+    | the joints' friction level (N m; 0: none) and linear zone ω_s (rad/s), −level·sat(θ̇/ω_s) at the step's
+    end, in the implicit solve (integrators.JointFriction; TORQUE and SERVO modes).
     mode: TORQUE, PRESCRIBED or SERVO. out: output_layout (τ of the step,
     sensors, fault info, iterations). Returns OK, UNCONVERGED, NONFINITE or DIVERGED; on a fault
     Q, Q̇, Q̈, a are left unchanged.
@@ -529,12 +545,17 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     for q in range(nd):
         base_a[q] = (af * Qdd[q] - am * a[q]) / (1.0 - am)
         x[q] = Qdd[q]
+    fric = False
     if mode == PRESCRIBED:
         for j in range(N):
             x[j] = cmd[3, j]
-    elif mode == TORQUE:
+    else:
         for j in range(N):
-            Bt[j] = cmd[0, j]
+            if cmd[10, j] > 0.0:
+                fric = True
+        if mode == TORQUE:
+            for j in range(N):
+                Bt[j] = cmd[0, j]
     for q in range(nd):
         a1 = base_a[q] + k1 * x[q]
         Qp[q] = Q[q] + h_ * Qd[q] + h_ * h_ * (0.5 - beta) * a[q] + h_ * h_ * beta * a1
@@ -565,6 +586,12 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
                 Bt[j] = tau
                 if not sat:  # a clamped drive has no stiffness: leave its gains out of the iteration
                     S[j, j] += cq * cmd[7, j] + cv * cmd[8, j]
+        if fric:
+            for j in range(N):
+                if cmd[10, j] > 0.0:
+                    tf, slope = _friction(cmd, j, Qdp[j])
+                    Bt[j] = (Bt[j] if mode == SERVO else cmd[0, j]) + tf
+                    S[j, j] += cv * slope
         for p in range(nf):
             s = hv[f0 + p] - Bt[f0 + p]
             for q in range(nd):
@@ -572,6 +599,18 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
             r[p] = s
         if not _cholesky_solve(S, r, nf, L, dx):
             break
+        if fric:  # integrators.JointFriction.crossing_scale
+            scale = 1.0
+            for j in range(N):
+                v0 = Qdp[j]
+                v1 = v0 + cv * dx[j]
+                if cmd[10, j] > 0.0 and abs(v0) >= cmd[11, j] and v0 * v1 < 0.0:
+                    sj = v0 / (v0 - v1)
+                    if sj < scale:
+                        scale = sj
+            if scale < 1.0:
+                for p in range(nf):
+                    dx[p] *= scale
         big = 0.0
         qmax = 0.0
         for p in range(nf):
@@ -627,6 +666,10 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     else:
         for j in range(N):
             out[j] = cmd[0, j]
+    if fric:
+        for j in range(N):
+            if cmd[10, j] > 0.0:
+                out[j] += _friction(cmd, j, Qdp[j])[0]
     for q in range(nd):
         Q[q] = Qp[q]
         Qd[q] = Qdp[q]
@@ -641,27 +684,26 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
 def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
     """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
 
-    Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)) at the step's start
-    (actuators.Actuators' law: tau_c, omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none).
+    Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)), its level at the
+    step's start and its sat(θ̇/ω_s) at the end, in the implicit solve (actuators.Actuators' law: tau_c,
+    omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none).
     Returns (status of the last step taken, steps completed, unconverged steps among them): on a fault the
     state is the last valid one, `steps completed` < n and the status says which fault. out holds the
     outputs of the last completed step (output_layout).
     """
     N = ic[I_N]
-    cmd = np.zeros((10, N))
+    cmd = np.zeros((CMD_ROWS, N))
     unconverged = 0
+    for j in range(N):
+        cmd[0, j] = tau[j]
+        cmd[11, j] = omega_s[j]
     for k in range(n):
         for j in range(N):
-            s = Qd[j] / omega_s[j]
-            if s > 1.0:
-                s = 1.0
-            elif s < -1.0:
-                s = -1.0
             level = tau_c[j]
             if tau_s[j] != tau_c[j]:
                 r = Qd[j] / v_s[j]
                 level += (tau_s[j] - tau_c[j]) * np.exp(-r * r)
-            cmd[0, j] = tau[j] - level * s
+            cmd[10, j] = level
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
         if code == UNCONVERGED:
             unconverged += 1

@@ -342,7 +342,7 @@ def with_drives(lin: LinearModel, drives, inputs: str = "torque") -> LinearModel
     from .actuators import Actuators
 
     N = lin.B.shape[1]
-    act = Actuators(drives, dt=1e-3, inertia=np.ones(N))  # the coefficients only (dt, inertia: unused here)
+    act = Actuators(drives, dt=1e-3)  # the coefficients only (dt: unused here)
     motor = act.motor if inputs == "voltage" else np.zeros(N, dtype=bool)
     lagged = np.flatnonzero(act.lag)
     if not motor.any() and lagged.size == 0:

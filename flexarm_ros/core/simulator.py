@@ -94,13 +94,6 @@ class Status:
     events: list = field(default_factory=list)  #: (level, text) to report once, drained by the node
 
 
-def drives_for(model: ChainModel, params: ActuatorParams, dt: float) -> Actuators:
-    """The joints' drives of `model` stepped every dt s (the Coulomb law's linear zone sized by each joint's
-    effective inertia at rest: 1/(M⁻¹)_jj, every other coordinate free)."""
-    M0 = model.mass_matrix(np.zeros(model.n_dof))
-    return Actuators(params, dt, 1.0 / np.diag(np.linalg.inv(M0))[:model.layout.n_joints])
-
-
 class Simulator:
     def __init__(self, model: ChainModel, settings: SimSettings):
         self.model = model
@@ -127,8 +120,7 @@ class Simulator:
         self.kd = np.asarray(settings.kd or (meta(SimSettings, "kd").per_joint,) * N, dtype=float)
         self.set_effort_limit(settings.effort_limit)
         act = settings.actuators
-        self.actuators: Actuators | None = drives_for(model, act, settings.dt) if act is not None and act.active \
-            else None
+        self.actuators: Actuators | None = Actuators(act, settings.dt) if act is not None and act.active else None
         self.sensors = (SensorSuite(settings.sensors, N, settings.dt, settings.sensor_every, settings.seed)
                         if any(p.active for p in settings.sensors.values()) else None)
         self.disturbance = [(float(a), float(b), np.asarray(tau, dtype=float)) for a, b, tau in settings.disturbance]
@@ -284,8 +276,6 @@ class Simulator:
     def _servo(self, theta_d, theta_d_dot, theta_d_ddot, tau_extra=None) -> Servo:
         """The servo toward (θ_d, θ̇_d), with rigid feed-forward for θ̈_d; solved implicitly by the stepper."""
         ff = np.zeros(self.N) if tau_extra is None else np.asarray(tau_extra, dtype=float)
-        if self.actuators is not None:  # the servo is an ideal drive; the joint's Coulomb friction still acts
-            ff = ff + self.actuators.friction(self.state.Qd[: self.N])
         if self.settings.feedforward and theta_d_ddot is not None:
             ff = ff + self.rigid_feedforward(theta_d, theta_d_dot, theta_d_ddot)
         return Servo(np.asarray(theta_d, dtype=float), np.asarray(theta_d_dot, dtype=float), ff, self.kp, self.kd,
@@ -359,8 +349,11 @@ class Simulator:
                 tau = act.torque(st.Qd[: self.N], tau_cmd=np.minimum(np.maximum(tau, -self._clip), self._clip))
             if pulse is not None:  # external: not the motor's, so not within its limit
                 tau = tau + pulse
+        # the servo is an ideal drive; the joints' friction acts under it too (the stepper solves it)
+        friction = None if self.actuators is None or motion is not None else \
+            self.actuators.friction_over_step(st.Qd[: self.N])
         try:  # on a fault the stepper leaves st at the last valid state
-            self.stepper.step(st, tau=tau, motion=motion, servo=servo)
+            self.stepper.step(st, tau=tau, motion=motion, servo=servo, friction=friction)
         except SimulationFault as exc:
             self.status.state = "fault"
             self.status.fault = str(exc)

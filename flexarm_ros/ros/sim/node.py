@@ -120,12 +120,6 @@ class SimNode(Node):
         self.pubs = SimPublishers(self, self.model, self.joint_names, self.link_names, cfg["frame_id"], cfg["every"],
                                   cfg["publish_clock"], self.description,
                                   ground_truth=self.sim.sensors is not None and cfg["publish_ground_truth"])
-        if self.sim.actuators is not None and self.sim.actuators.raised:
-            a = self.sim.actuators
-            self.get_logger().warning(
-                "actuator.coulomb_velocity raised to " + ", ".join(
-                    f"{a.omega_s[k]:.3g} rad/s at {self.joint_names[k]}" for k in a.raised)
-                + f": a narrower linear zone would make the friction chatter at dt = {settings.dt:g} s")
 
         self.command_age = CommandAge()  #: real time: each command's age as it is applied (/diagnostics)
         commands = ((Float64MultiArray, "~/effort_commands", self._parse_effort),
