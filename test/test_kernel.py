@@ -2,7 +2,7 @@
 
 Every model variant the kernel can meet: both theories × stiffened or not × both bases, N = 1, 2, 3
 links, payload, hubs, gravity, damping, joint friction; M and h to 1e-12 relative, one step of each
-kind (torque, prescribed motion, servo, clamped servo) and every output to 1e-10 relative. The
+kind (torque, prescribed motion, servo, clamped servo, each drive with the joints' friction) and every output to 1e-10 relative. The
 numbers differ only by the order of floating-point sums (~1e-16), so these bounds leave a wide
 margin and still catch any wrong term (which shows at ≥ 1e-6).
 """
@@ -14,7 +14,7 @@ import pytest
 from flexarm_ros.core import kernel
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import ChainParams, LinkParams
-from flexarm_ros.core.integrators import GeneralizedAlpha, Servo, SimulationFault
+from flexarm_ros.core.integrators import GeneralizedAlpha, JointFriction, Servo, SimulationFault
 
 from helpers import random_state
 
@@ -102,6 +102,10 @@ def test_kernel_equals_numpy_reference(n, theory, stiff, basis, extras):
         kinds = [dict(tau=tau), dict(motion=motion),
                  dict(servo=Servo(th_d, np.zeros(N), tau, np.full(N, 300.0), np.full(N, 30.0))),
                  dict(servo=Servo(th_d, np.zeros(N), tau, np.full(N, 300.0), np.full(N, 30.0), limit=2.0))]
+        # friction on every joint but the first, zones wide and narrow (rates start at ~0.1 rad/s)
+        friction = JointFriction(np.where(np.arange(N) == 0, 0.0, 3.0), np.geomspace(1.0, 1e-4, N))
+        kinds += [dict(tau=tau, friction=friction),
+                  dict(servo=Servo(th_d, np.zeros(N), tau, np.full(N, 300.0), np.full(N, 30.0)), friction=friction)]
         for kind in kinds:
             gc, gr = GeneralizedAlpha(mc, 1e-3), GeneralizedAlpha(mr, 1e-3)  # the defaults the node uses
             # the same start for both (initial_state solves M Q̈ = τ − h, whose rounding the stiff
@@ -123,6 +127,35 @@ def test_kernel_equals_numpy_reference(n, theory, stiff, basis, extras):
             # the outputs the compiled step returns are the reference's outputs at the state it reached
             # (the two states differ by the step's rounding, checked above)
             outputs_close(o_c, mr.outputs(sc.t, sc.Q, sc.Qd, sc.Qdd), mr, sc.Q, sc.Qd, sc.Qdd)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_friction_that_stops_a_joint_within_a_step_brings_it_to_rest_in_the_zone(compiled, monkeypatch):
+    """A hub at 0.05 rad/s under 5 N m of Coulomb friction, zone ±1e-5 rad/s: the friction would reverse it
+    within one 1 ms step, so the step ends at rest in the zone (converged, in 2 iterations), having applied
+    the friction the hub's equation of motion takes to stop it, short of the full level. The Newton update that would reverse the sliding joint is
+    cut at rest: without that cut the simplified iteration cycles between the law's saturated sides (20
+    iterations unconverged, and the hub at 0.3 rad/s, faster than it started)."""
+    p = ChainParams(links=(LinkParams(length=0.5, area=3e-5, inertia=2e-12, hub_inertia=0.01, modes=2),))
+    m = ChainModel(p, compiled=compiled)
+    friction = JointFriction(np.array([5.0]), np.array([1e-5]))
+
+    def one_step(max_iterations=4):
+        g = GeneralizedAlpha(m, 1e-3, max_iterations=max_iterations)
+        Qd0 = np.zeros(m.n_dof)
+        Qd0[0] = 0.05
+        st = g.initial_state(np.zeros(m.n_dof), Qd0)
+        g.step(st, tau=np.zeros(1), friction=friction)
+        return st, g
+
+    st, g = one_step()
+    assert abs(st.Qd[0]) < 1e-5 and g.unconverged_steps == 0 and g.last_iterations == 2
+    M, h = m.dynamics(st.Q, st.Qd)  # the friction applied is what the hub's equation of motion took
+    assert -5.0 < st.tau[0] < 0.0 and st.tau[0] == pytest.approx((M @ st.Qdd + h)[0], rel=1e-6)
+    if not compiled:
+        monkeypatch.setattr(JointFriction, "crossing_scale", lambda self, v0, v1: 1.0)
+        st, g = one_step(max_iterations=20)
+        assert g.unconverged_steps == 1 and abs(st.Qd[0]) > 0.1
 
 
 def test_kernel_fault_codes_match_reference():
