@@ -231,7 +231,7 @@ class GeneralizedAlpha:
         st.tau is the torque at the joints: the command's or the servo's, with the friction.
         Raises SimulationFault (st unchanged) on divergence or non-finite values.
         """
-        if motion is not None or (friction is not None and not np.any(friction.level)):
+        if motion is not None:
             friction = None
         if self.packed is not None:
             return self._step_compiled(st, tau, motion, servo, friction)
