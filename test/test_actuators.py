@@ -143,16 +143,17 @@ def test_coulomb_friction_stops_a_spinning_arm_in_the_closed_form_time(ws):
     assert sim.actuators.omega_s[0] == ws and sim.stepper.unconverged_steps == 0
 
 
-def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the_coulomb_level_above():
+@pytest.mark.parametrize("ws", [0.05, 1e-5])
+def test_breakaway_friction_holds_a_torque_below_it_to_a_creep_and_slides_at_the_coulomb_level_above(ws):
     """The Stribeck law τ_f = −sat(θ̇/ω_s)(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)) on the stiff strip's rigid arm:
     a torque τ between τ_c and τ_s held from rest leaves the arm creeping at the law's root θ̇* of
     τ = (θ̇/ω_s)·level(θ̇) (inside the zone: ≈ ω_s τ/τ_s, a stuck hub to within it), where the Coulomb law
     alone would accelerate it; a torque above τ_s breaks it away and, far above v_s, accelerates it at
-    (τ − τ_c)/J (closed form, to 1e-4)."""
+    (τ − τ_c)/J (closed form, to 1e-4). With a zone of 1e-5 rad/s the hub sticks: it creeps at 8 µrad/s."""
     from scipy.optimize import brentq
 
     link = strip(stiff=1e4)
-    tau_c, tau_s, v_s, ws = 0.02, 0.05, 0.5, 0.05
+    tau_c, tau_s, v_s = 0.02, 0.05, 0.5
     drives = ActuatorParams.make(1, coulomb_friction=tau_c, static_friction=tau_s, stribeck_velocity=v_s,
                                  coulomb_velocity=ws)
     J = rigid_inertia(link)
