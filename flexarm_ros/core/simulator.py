@@ -13,9 +13,9 @@ state, and arbitrates the commands in force:
 * ``voltage``     – armature voltages held until replaced (every joint has a DC motor).
 
 Actuators (actuators.py; off by default): torque and voltage commands go through
-the joint's drive (lag, DC motor and gearbox, Coulomb friction); the built-in
-servo and prescribed motion are ideal drives (only the Coulomb friction acts on
-the servo, as an external torque). Sensors (sensors.py; off by default): after
+the joint's drive (lag, DC motor and gearbox) and its Coulomb/breakaway friction,
+which the stepper solves at the end of each step; the built-in servo and
+prescribed motion are ideal drives (the friction acts under the servo too). Sensors (sensors.py; off by default): after
 every step the modelled sensors sample what is due; :attr:`readings` holds what
 they report, the state stays exact.
 
