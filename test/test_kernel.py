@@ -238,3 +238,40 @@ def test_compiled_false_is_the_numpy_path_and_compiled_outputs_carry_their_time(
     out = m.outputs_from_buffer(st.t, st.Q, st.Qd, g.last_outputs)
     assert out.t == st.t == 0.5 + 1e-3
     outputs_close(out, ChainModel(p, compiled=False).outputs(st.t, st.Q, st.Qd, st.Qdd), m, st.Q, st.Qd, st.Qdd)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compiled):
+    """GeneralizedAlpha.hold (kernel.advance: one call) against n calls of step with Actuators'
+    friction_over_step — a Coulomb joint and a breakaway one, under gravity — bit for bit; a
+    divergence stops both at the same last valid state with the same fault."""
+    from flexarm_ros.core.actuators import ActuatorParams, Actuators
+
+    m = ChainModel(chain(2, "euler_bernoulli", True, "eigen+static", True), compiled=compiled)
+    drives = Actuators(ActuatorParams.make(2, coulomb_friction=(0.3, 0.2), static_friction=(0.0, 0.5),
+                                           stribeck_velocity=(0.1, 0.05), coulomb_velocity=(1e-3, 1e-5)), 1e-3)
+    law = (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s)
+    for tau, limit, n in ((np.array([2.0, 0.4]), 0.5, 300), (np.array([400.0, 40.0]), 0.01, 5000)):
+        a, b = GeneralizedAlpha(m, 1e-3, divergence_limit=limit), GeneralizedAlpha(m, 1e-3, divergence_limit=limit)
+        sa = a.initial_state(np.zeros(m.n_dof))
+        sb = copy_state(sa)
+        fault_a = fault_b = None
+        try:
+            for _ in range(n):
+                a.step(sa, tau=tau, friction=drives.friction_over_step(sa.Qd[:2]))
+        except SimulationFault as exc:
+            fault_a = exc
+        try:
+            b.hold(sb, tau, n, law)
+        except SimulationFault as exc:
+            fault_b = exc
+        for name in ("Q", "Qd", "Qdd", "a", "tau"):
+            np.testing.assert_array_equal(getattr(sb, name), getattr(sa, name), err_msg=name)
+        assert sb.t == sa.t and a.unconverged_steps == b.unconverged_steps
+        if limit < 0.5:  # the second drive diverges
+            assert fault_a is not None and (fault_b.kind, fault_b.t, str(fault_b)) == (fault_a.kind, fault_a.t,
+                                                                                      str(fault_a))
+            assert 0 < sa.t < n * 1e-3
+        else:
+            assert fault_a is None and fault_b is None
+            assert np.all(sa.tau != tau)  # the friction acted on both joints (st.tau includes it)

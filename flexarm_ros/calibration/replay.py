@@ -57,6 +57,17 @@ class _Arm:
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
         self.drives = Actuators(drives, dt) if drives is not None and drives.active else None
 
+    def hold(self, st, command, steps: int, output: str = "torque") -> None:
+        """`steps` steps under one sample's command: in one compiled call where the drives are torque sources
+        with friction at most (the stepper's hold), else step by step."""
+        d = self.drives
+        if d is None or (output != "voltage" and not (d.any_motor or d.any_lag)):
+            law = None if d is None or not d.any_friction else (d.tau_c, d.omega_s, d.tau_s, d.v_s)
+            self.stepper.hold(st, np.asarray(command, dtype=float), steps, law)
+            return
+        for _ in range(steps):
+            self.step(st, command, output)
+
     def step(self, st, command, output: str = "torque") -> None:
         if self.drives is None:
             self.stepper.step(st, tau=command)
@@ -94,8 +105,7 @@ def _run(arm: _Arm, t: np.ndarray, theta0, steps: int, command, output: str = "t
         for name, v in getattr(controller, "signals", {}).items():
             sig.setdefault(name, []).append(np.array(v, dtype=float))
         try:
-            for _ in range(steps):
-                arm.step(st, u, output)
+            arm.hold(st, u, steps, output)
         except SimulationFault as exc:
             fault = str(exc)
             break

@@ -307,6 +307,40 @@ class GeneralizedAlpha:
         st.tau = np.array(tau_out, dtype=float)
         return st
 
+    def hold(self, st: StepState, tau: np.ndarray, n: int, friction_law=None) -> StepState:
+        """n torque-driven steps with the joint torques tau (N,) N m held, in place, in one compiled call
+        (kernel.advance) when the model is compiled; each step with the joints' friction when friction_law
+        gives it: (τ_c, ω_s, τ_s, v_s), arrays (N,) as core.actuators.Actuators holds them, the level from each
+        step's start rate. Equal to n calls of :meth:`step` with Actuators.friction_over_step (tested).
+        Raises SimulationFault on a fault, st the last valid state."""
+        if n < 1:
+            return st
+        N = self.model.layout.n_joints
+        tau = np.ascontiguousarray(tau, dtype=float)
+        if self.packed is None:
+            from .actuators import friction_level
+
+            for _ in range(n):
+                fr = None if friction_law is None else JointFriction(
+                    friction_level(st.Qd[:N], friction_law[0], friction_law[2], friction_law[3]), friction_law[1])
+                self.step(st, tau=tau, friction=fr)
+            return st
+        zero, one = np.zeros(N), np.ones(N)
+        tau_c, omega_s, tau_s, v_s = (zero, one, zero, one) if friction_law is None else friction_law
+        out = np.empty(self.packed.layout["size"])
+        code, k, unconverged = kernel.advance(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, tau, n, out,
+                                              tau_c, omega_s, tau_s, v_s)
+        self.unconverged_steps += unconverged
+        for _ in range(k):  # the clock as step() keeps it, a step at a time
+            st.t = st.t + self.dt
+        if k:
+            st.tau = out[:N].copy()
+            self.last_outputs = out
+            self.last_iterations = int(out[-1])
+        if code not in (kernel.OK, kernel.UNCONVERGED):
+            raise self._kernel_fault(code, st.t + self.dt, out, st.Qd[:N])
+        return st
+
     #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192
 
