@@ -26,6 +26,14 @@ else:
     reserve_into_environment()
 
 
+@pytest.fixture(scope="session", autouse=True)
+def process_logs(tmp_path_factory):
+    """The logs of the processes tests start without naming one go to this session's temporary dir, which
+    pytest prunes (it keeps the last three sessions'), not to /tmp where they would pile up."""
+    os.environ["FLEXARM_LOG_DIR"] = str(tmp_path_factory.mktemp("process_logs"))
+    yield
+
+
 def thin_links(**kw):
     """The paper's thin arm (core.config.THIN_LINKS, the sim's per-link defaults), with `kw` on every link."""
     from dataclasses import replace

@@ -86,8 +86,9 @@ class Process:
                  name: str = ""):
         self.name = name or (Path(cmd[2] if cmd[:2] == [sys.executable, "-m"] else str(cmd).split()[0]).name
                              if not shell else "command")
-        if log is None:
-            log = Path(os.environ.get("TMPDIR", "/tmp")) / f"flexarm_{self.name}_{os.getpid()}_{time.time_ns()}.log"
+        if log is None:  # FLEXARM_LOG_DIR: where unnamed logs go (the test suite points it at pytest's temporary dirs)
+            log = (Path(os.environ.get("FLEXARM_LOG_DIR") or os.environ.get("TMPDIR", "/tmp"))
+                   / f"flexarm_{self.name}_{os.getpid()}_{time.time_ns()}.log")
         self.log_path = Path(log)
         self.log = open(self.log_path, "w+")
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, shell=shell, cwd=cwd,
