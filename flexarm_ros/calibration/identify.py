@@ -49,11 +49,26 @@ class FreeParameter:
     def log(self) -> bool:
         return self.low > 0 and self.high >= 10 * self.low
 
-    def to_x(self, value: float) -> float:
+    def _g(self, value: float) -> float:
         return math.log(value) if self.log else value
 
+    def to_x(self, value: float) -> float:
+        """The optimiser's coordinate: 0 at the lower bound, 1 at the upper, linear in the value (in its
+        logarithm where the bounds span a decade or more). Why: least_squares' step tolerance is relative
+        to the norm of x, so every parameter must count alike in it (a Young's modulus of 2e11 in raw units
+        would make any step of the others "small" and end the fit at its start)."""
+        g0 = self._g(self.low)
+        return (self._g(value) - g0) / (self._g(self.high) - g0)
+
     def from_x(self, x: float) -> float:
-        return math.exp(x) if self.log else x
+        g0, g1 = self._g(self.low), self._g(self.high)
+        g = g0 + x * (g1 - g0)
+        return math.exp(g) if self.log else g
+
+    def value_per_x(self, value: float) -> float:
+        """d value / d x at `value` (for standard errors)."""
+        span = self._g(self.high) - self._g(self.low)
+        return span * value if self.log else span
 
 
 def parse_free(text: str) -> FreeParameter:
@@ -298,8 +313,8 @@ class _Evaluator:
         f0 = self(x)
         steps = []
         for i, p in enumerate(self.problem.free):
-            h = 1e-3 * max(abs(x[i]), 1.0) if p.log else 1e-3 * max(abs(x[i]), 1e-3 * (p.high - p.low))
-            lo, hi = p.to_x(p.low), p.to_x(p.high)
+            h = 1e-3 * max(abs(x[i]), 0.05)  # x: 0 … 1 over the bounds (FreeParameter.to_x)
+            lo, hi = 0.0, 1.0
             if x[i] + h > hi:
                 h = -h
             if x[i] + h < lo:
@@ -361,7 +376,7 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se_x, se_x)
     values = problem.values(sol.x)
-    stderr = {p.name: (values[p.name] * se_x[i] if p.log else se_x[i]) for i, p in enumerate(problem.free)}
+    stderr = {p.name: abs(p.value_per_x(values[p.name])) * se_x[i] for i, p in enumerate(problem.free)}
     return Result(problem, start, values, stderr, corr, float(np.sum(f0 ** 2)), float(np.sum(sol.fun ** 2)),
                   ev.evaluations, sol.message, problem.simulate(start), problem.simulate(values))
 
