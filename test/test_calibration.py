@@ -266,6 +266,27 @@ def test_identify_recovers_known_parameters_within_its_standard_errors():
     assert res.cost < 0.1 * res.cost_start and not res.not_identifiable()
 
 
+def test_identify_weighs_a_parameter_in_large_units_like_the_others():
+    """A Young's modulus in Pa (bounds within a decade, so fitted linearly) beside a damping ratio: the fit,
+    started 20 % and 2× off, recovers both within 3 standard errors. The optimiser's coordinates are each
+    parameter's unit interval. In raw units the modulus's Jacobian column is 1e-11 of the ratio's, so its
+    standard error came out as 1e-16 Pa (and least_squares' step tolerance, relative to |x| ≈ 2e11, ended a
+    ten-parameter fit of the real rig where it started)."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.control.pd import JointPD
+
+    rec = _own_recording({}, 0.05, seed=11)
+    start = _arm_mapping()
+    start["link1"].update(youngs_modulus=240e9, damping_ratio=0.04)
+    free = [parse_free("link1.youngs_modulus=1.5e11:3e11"), parse_free("link1.damping_ratio=0:0.2")]
+    assert not free[0].log and free[1].low == 0
+    prob = Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    res = identify(prob, max_evaluations=80, progress=False)
+    for name, true in (("link1.youngs_modulus", 200e9), ("link1.damping_ratio", 0.02)):
+        se = res.stderr[name]
+        assert abs(res.values[name] - true) <= 3 * se and se < 0.05 * true, (name, res.values[name], se)
+
+
 def test_identify_says_when_a_parameter_is_not_identifiable():
     """The hub's inertia of a hub that never moves (set-point 0 throughout: nothing accelerates it) cannot be
     seen in the data, and the report names it."""
