@@ -5,8 +5,8 @@
 # Held-out half (51–102 s), replayed in closed loop through the rig's LQR, its amplifiers' current offsets and
 # its forward-Euler filters at a 0.5 ms step, data sheet → this file (test_calibration.py checks these):
 #   stage 1 hub RMS 0.293° → 0.366°, deflection RMS 26.6 % → 22.8 % of the signal
-#   stage 2 hub RMS 1.480° → 0.275°, deflection RMS 59.1 % → 20.4 % of the signal
-#   ringing after stage-2 steps 1.991 / 2.012 Hz, ζ 0.107 (the rig: 1.981 / 2.016 Hz, ζ 0.047 / 0.043)
+#   stage 2 hub RMS 1.480° → 0.265°, deflection RMS 59.1 % → 20.5 % of the signal
+#   ringing after stage-2 steps 1.974 / 2.026 Hz, ζ 0.099 / 0.103 (the rig: 1.981 / 2.016 Hz, ζ 0.047 / 0.043)
 #   (Quanser's lumped stage-1 model gives 0.42° / 44 %; docs/lab_arms.md has the table and its history)
 # What the fit says (the values below are effective ones: they make this rig's run, not a CAD model):
 #   - the clamps came out rigid (root_stiffness ran to its upper bounds, not identifiable: a stiff clamp
@@ -15,8 +15,9 @@
 #     more than the amplifier's 1.04 N m at the rig's measured rates) and with Coulomb friction instead:
 #     0.153 N m; its hub inertia 0.0027 kg m² (quoted 0.0030), its end-effector 0.338 kg;
 #   - stage 1's hub wants friction that holds it (Coulomb 0.27 N m; viscous 3.0 N m s/rad, quoted 4.0):
-#     the rig's hub sticks between moves (docs/lab_arms.md), which actuator.static_friction models — not
-#     yet fitted into this preset;
+#     the rig's hub sticks between moves (docs/lab_arms.md). A breakaway peak that sticks it in this model
+#     (actuator.static_friction ≥ 1 N m) gives the rig's ringing damping but rings 10 % below its
+#     frequency, so this preset keeps the Coulomb law alone;
 #   - stage 1 carries stage 2's body with 0.054 kg m² about that body's centre;
 #   - the modal damping ratios are small and not pinned down (standard error > value): 0.0007, 0.
 # Not matched: the calibration issue's hub goal (≤ 0.25° RMS on the held-out half) and its ringing damping
@@ -69,7 +70,7 @@
     # --- actuator: the harmonic drives' Coulomb friction (fitted); torques otherwise ideal (current-mode) ---
     actuator:
       coulomb_friction: [0.2716, 0.1531]   # N m at the joint, stage 1 and 2 (fitted)
-      coulomb_velocity: [0.01, 0.01]       # rad/s, linear zone of the Coulomb law
+      coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)
     # --- sensors: the motors' encoders through the gears (other sensors exact; docs/lab_arms.md) ---
     sensors:
       joint_position:

@@ -476,7 +476,8 @@ def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
     """The held-out half's ringing (report.ringing_rows: the damped-sinusoid estimator on every window after a
     stage-2 step) for the rig, the data-sheet preset and the calibrated one, as docs/lab_arms.md's table gives
     it; and what that table says of it: the calibrated model rings within 3 % of the rig's frequency (the
-    issue's goal; closer than the data sheet on stage 2's gauge) but is damped over twice as much."""
+    issue's goal; closer than the data sheet on stage 2's gauge) but is damped over twice as much (ζ ≈ 0.1:
+    the hubs' sliding at the Coulomb level, docs/lab_arms.md)."""
     from conftest import ROOT
     from flexarm_ros.calibration.report import ringing_rows
 
