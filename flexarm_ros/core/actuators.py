@@ -49,7 +49,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .config import ConfigError, actuator_values
-from .integrators import JointFriction
+from .integrators import JointFriction, friction_level
 from .parameters import check, param
 
 
@@ -128,12 +128,6 @@ class ActuatorParams:
         # the declared ranges keep R_m, K_g, the efficiencies (≤ 1) and ω_s > 0: a motor and the Coulomb
         # law are well defined wherever they are on
         return self
-
-
-def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
-    """The friction's magnitude outside the linear zone (N,), N m: τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²), exactly τ_c
-    where τ_s = τ_c (the Coulomb law; core.kernel.advance computes the same per joint)."""
-    return tau_c + (tau_s - tau_c) * np.exp(-np.square(theta_dot / v_s))  # + 0.0 exactly where τ_s = τ_c
 
 
 class Actuators:

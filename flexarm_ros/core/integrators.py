@@ -118,6 +118,13 @@ class Servo:
         return np.where(clamped, np.copysign(lim, tau), tau), clamped
 
 
+def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
+    """The friction's magnitude outside the linear zone (N,), N m: τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²) at the joint
+    rates theta_dot rad/s, exactly τ_c where τ_s = τ_c (the Coulomb law; kernel.advance computes the same per
+    joint). τ_c, τ_s N m, v_s rad/s: core.actuators' coulomb_friction, static_friction, stribeck_velocity."""
+    return tau_c + (tau_s - tau_c) * np.exp(-np.square(theta_dot / v_s))  # + 0.0 exactly where τ_s = τ_c
+
+
 @dataclass
 class JointFriction:
     """Coulomb-law friction at the joints, τ_f = −level·sat(θ̇/ω_s), arrays (N,): level N m (0: none), held over
@@ -318,8 +325,6 @@ class GeneralizedAlpha:
         N = self.model.layout.n_joints
         tau = np.ascontiguousarray(tau, dtype=float)
         if self.packed is None:
-            from .actuators import friction_level
-
             for _ in range(n):
                 fr = None if friction_law is None else JointFriction(
                     friction_level(st.Qd[:N], friction_law[0], friction_law[2], friction_law[3]), friction_law[1])
