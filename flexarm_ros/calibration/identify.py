@@ -10,7 +10,8 @@ segments, so that a hub angle and a deflection weigh alike. A replay runs from t
 windows that are scored, so a check window can follow the fit window in one run.
 
 Parameters are named as in a parameter file (``link1.root_stiffness``, ``payload_mass``, ``link2.damping_ratios[0]``);
-one whose bounds span a decade or more, both positive, is fitted on a log scale. Standard errors come
+one whose bounds span a decade or more, both positive, is fitted on a log scale, and each is stepped in
+its unit interval over its bounds (so that the step tolerance weighs them alike). Standard errors come
 from the Jacobian at the solution, σ² (JᵀJ)⁻¹ with σ² the residual variance: they assume white residuals,
 which a closed-loop replay at 500 Hz does not have (neighbouring samples are correlated), so read them as
 a lower bound there, and a parameter whose relative standard error exceeds 1, or whose correlation with
