@@ -364,6 +364,15 @@ def test_the_suite_samples_each_sensor_at_its_rate_with_its_shape_and_asks_for_o
     enc = SensorSuite({"joint_position": NoiseParams.make(2, type="none", counts_per_revolution=100.0)}, 2, 0.001,
                       {"joint_position": 1}, seed=0)
     assert not enc.needs_outputs
+    # a sensor `every` does not name samples every step: the derivative of position needs no entry for
+    # joint_position (it samples at joint_velocity's rate, 1 here), and a rate of 2 against it is refused
+    vel = SensorSuite({"joint_velocity": NoiseParams.make(2, type="none", lowpass_hz=5.0,
+                                                          derivative_of_position=True)}, 2, 0.001,
+                      {"joint_velocity": 1}, seed=0)
+    assert vel.velocity_from_position and vel.sensors["joint_velocity"].every == 1
+    with pytest.raises(ConfigError, match="must sample at the same rate"):
+        SensorSuite({"joint_velocity": NoiseParams.make(2, type="none", lowpass_hz=5.0, derivative_of_position=True)},
+                    2, 0.001, {"joint_velocity": 2}, seed=0)
     with pytest.raises(ConfigError, match="derivative_of_position: joint_position and joint_velocity must sample "
                                           "at the same rate"):
         SensorSuite({"joint_velocity": NoiseParams.make(2, type="none", lowpass_hz=5.0, derivative_of_position=True)},

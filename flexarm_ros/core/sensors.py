@@ -253,7 +253,7 @@ class SensorSuite:
     """Every modelled sensor of an arm; call :meth:`after_step` after each integration step.
 
     models: {sensor name: NoiseParams} (only the active ones need be given); every: {sensor name:
-    steps between samples}; dt: s per step; seed: the run's seed (an int ≥ 0).
+    steps between samples} (a sensor not named: every step); dt: s per step; seed: the run's seed (an int ≥ 0).
     """
 
     def __init__(self, models: dict, n_joints: int, dt: float, every: dict, seed: int):
@@ -266,13 +266,14 @@ class SensorSuite:
                 continue
             w = WIDTH[name]
             per_channel = np.repeat(np.arange(n_joints), w) if name in PER_JOINT else np.zeros(w, dtype=int)
-            self.sensors[name] = Sensor(name, p, len(per_channel), per_channel, every[name] * dt, every[name],
+            n = int(every.get(name, 1))
+            self.sensors[name] = Sensor(name, p, len(per_channel), per_channel, n * dt, n,
                                         np.random.Generator(np.random.PCG64(seeds[k])))
         self.needs_outputs = any(n not in ("joint_position", "joint_velocity") for n in self.sensors)
         v = self.sensors.get("joint_velocity")
         #: joint_velocity differentiates the joint_position reading (sampled at the same steps)
         self.velocity_from_position = v is not None and v.derivative
-        if self.velocity_from_position and every["joint_velocity"] != every["joint_position"]:
+        if self.velocity_from_position and every.get("joint_velocity", 1) != every.get("joint_position", 1):
             raise ConfigError("sensors.joint_velocity.derivative_of_position: joint_position and joint_velocity "
                               "must sample at the same rate")
         self.readings = Readings()
