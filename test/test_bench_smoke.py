@@ -39,6 +39,8 @@ CASES = {
     "bench_sweep": (["bench/bench_sweep.py", "--quick"],
                     rf"\| in process, one node \| {NUM} \| 12 \| {NUM} \| {NUM} \| {NUM} \|(.|\n)*"
                     rf"\| in process, two nodes \(1 CPU each, one machine\) \| 2 \| 12 \| {NUM} \| {NUM} \| {NUM} \|"),
+    "bench_identify": (["bench/bench_identify.py", "--seconds", "0.5", "--repeat", "1"],
+                       rf"outputs identical: True\n(.|\n)*\| step by step \| {NUM} \| {NUM} \|"),
     "bench_env": (["bench/bench_env.py", "--seconds", "0.4", "--rounds", "2", "--sizes", "2"],
                   rf"Python overhead -?{NUM} % of a step, median of 2 paired rounds(.|\n)*\| 2 \| [0-9,]+ \| [0-9,]+ \| {NUM} \|"),
     "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"],

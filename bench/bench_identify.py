@@ -1,0 +1,83 @@
+"""What one closed-loop replay of the real rig costs: the calibration's unit of work.
+
+    python bench/bench_identify.py [--seconds 10] [--repeat 3]
+
+The Quanser 2-DOF Serial Flexible Link's recorded run (test/data/quanser_2dsfl) replayed through the
+calibrated preset, the rig's LQR, its amplifier offsets and its forward-Euler logger filters at the
+identify job's 0.5 ms step (config/identify_quanser_2dsfl.yaml), for --seconds of the recording: wall
+time per replayed second, best of --repeat, (a) as identify runs it — each 2 ms sample's four steps in
+one compiled call (GeneralizedAlpha.hold) — and (b) step by step from Python, with their ratio. The two
+give the same channels bit for bit (checked here). A fit costs (free parameters + 1) replays per
+iteration; single core, a shared machine: quote the ratio with the machine line.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bench.machine import machine  # noqa: E402
+
+
+def problem(seconds: float):
+    import yaml
+
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.core.config import parameters_from_yaml
+    from flexarm_ros.identify import _filters_of, _mapping_of, controller_factory
+
+    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
+    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
+               _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
+    return Problem(parameters_from_yaml(str(ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml")), [], rec,
+                   [(0.0, seconds)], controller=controller_factory(job["controller"]),
+                   filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]), dt=job["dt"])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=10.0, help="recording seconds replayed")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    from flexarm_ros.calibration import replay
+
+    prob = problem(args.seconds)
+    held = replay._Arm.hold
+
+    def stepwise(self, st, command, steps, output="torque"):
+        for _ in range(steps):
+            self.step(st, command, output)
+
+    times, outputs = {}, {}
+    prob.simulate()  # warm: the kernel from numba's cache, the recording's arrays
+    for name, hold in (("held (identify)", held), ("step by step", stepwise)):
+        replay._Arm.hold = hold
+        best = np.inf
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            outputs[name] = prob.simulate()
+            best = min(best, time.perf_counter() - t0)
+        times[name] = best
+    replay._Arm.hold = held
+    a, b = outputs.values()
+    same = all(np.array_equal(a[k], b[k], equal_nan=True) if isinstance(a[k], np.ndarray) else a[k] == b[k]
+               for k in a)
+    print(machine())
+    print(f"closed-loop replay of {args.seconds:g} s of the rig's recording at 0.5 ms (best of {args.repeat}); "
+          f"outputs identical: {same}")
+    print("| replay | s per replayed s | ratio to held |")
+    print("|---|---|---|")
+    for name, t in times.items():
+        print(f"| {name} | {t / args.seconds:.3f} | {t / times['held (identify)']:.2f} |")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
