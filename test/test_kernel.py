@@ -2,9 +2,9 @@
 
 Every model variant the kernel can meet: both theories × stiffened or not × both bases, N = 1, 2, 3
 links, payload, hubs, gravity, damping, joint friction; M and h to 1e-12 relative, one step of each
-kind (torque, prescribed motion, servo, clamped servo, each drive with the joints' friction) and every output to 1e-10 relative. The
-numbers differ only by the order of floating-point sums (~1e-16), so these bounds leave a wide
-margin and still catch any wrong term (which shows at ≥ 1e-6).
+kind (torque, prescribed motion, servo, clamped servo, torque and servo with the joints' friction) and
+every output to 1e-10 relative. The numbers differ only by the order of floating-point sums (~1e-16),
+so these bounds leave a wide margin and still catch any wrong term (which shows at ≥ 1e-6).
 """
 import dataclasses
 
@@ -133,9 +133,10 @@ def test_kernel_equals_numpy_reference(n, theory, stiff, basis, extras):
 def test_friction_that_stops_a_joint_within_a_step_brings_it_to_rest_in_the_zone(compiled, monkeypatch):
     """A hub at 0.05 rad/s under 5 N m of Coulomb friction, zone ±1e-5 rad/s: the friction would reverse it
     within one 1 ms step, so the step ends at rest in the zone (converged, in 2 iterations), having applied
-    the friction the hub's equation of motion takes to stop it, short of the full level. The Newton update that would reverse the sliding joint is
-    cut at rest: without that cut the simplified iteration cycles between the law's saturated sides (20
-    iterations unconverged, and the hub at 0.3 rad/s, faster than it started)."""
+    the friction the hub's equation of motion takes to stop it, short of the full level. The Newton update
+    that would reverse the sliding joint is cut at rest: without that cut the simplified iteration cycles
+    between the law's saturated sides (20 iterations unconverged, and the hub at 0.3 rad/s, faster than it
+    started)."""
     p = ChainParams(links=(LinkParams(length=0.5, area=3e-5, inertia=2e-12, hub_inertia=0.01, modes=2),))
     m = ChainModel(p, compiled=compiled)
     friction = JointFriction(np.array([5.0]), np.array([1e-5]))
@@ -250,7 +251,6 @@ def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compil
     m = ChainModel(chain(2, "euler_bernoulli", True, "eigen+static", True), compiled=compiled)
     drives = Actuators(ActuatorParams.make(2, coulomb_friction=(0.3, 0.2), static_friction=(0.0, 0.5),
                                            stribeck_velocity=(0.1, 0.05), coulomb_velocity=(1e-3, 1e-5)), 1e-3)
-    law = (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s)
     for tau, limit, n in ((np.array([2.0, 0.4]), 0.5, 300), (np.array([400.0, 40.0]), 0.01, 5000)):
         a, b = GeneralizedAlpha(m, 1e-3, divergence_limit=limit), GeneralizedAlpha(m, 1e-3, divergence_limit=limit)
         sa = a.initial_state(np.zeros(m.n_dof))
@@ -262,7 +262,7 @@ def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compil
         except SimulationFault as exc:
             fault_a = exc
         try:
-            b.hold(sb, tau, n, law)
+            b.hold(sb, tau, n, drives)
         except SimulationFault as exc:
             fault_b = exc
         for name in ("Q", "Qd", "Qdd", "a", "tau"):

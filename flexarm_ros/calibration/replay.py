@@ -62,8 +62,7 @@ class _Arm:
         with friction at most (the stepper's hold), else step by step."""
         d = self.drives
         if d is None or (output != "voltage" and not (d.any_motor or d.any_lag)):
-            law = None if d is None or not d.any_friction else (d.tau_c, d.omega_s, d.tau_s, d.v_s)
-            self.stepper.hold(st, np.asarray(command, dtype=float), steps, law)
+            self.stepper.hold(st, np.asarray(command, dtype=float), steps, d)
             return
         for _ in range(steps):
             self.step(st, command, output)

@@ -314,24 +314,24 @@ class GeneralizedAlpha:
         st.tau = np.array(tau_out, dtype=float)
         return st
 
-    def hold(self, st: StepState, tau: np.ndarray, n: int, friction_law=None) -> StepState:
+    def hold(self, st: StepState, tau: np.ndarray, n: int, drives=None) -> StepState:
         """n torque-driven steps with the joint torques tau (N,) N m held, in place, in one compiled call
-        (kernel.advance) when the model is compiled; each step with the joints' friction when friction_law
-        gives it: (τ_c, ω_s, τ_s, v_s), arrays (N,) as core.actuators.Actuators holds them, the level from each
-        step's start rate. Equal to n calls of :meth:`step` with Actuators.friction_over_step (tested).
-        Raises SimulationFault on a fault, st the last valid state."""
+        (kernel.advance) when the model is compiled; each step with the joints' friction of `drives` (a
+        core.actuators.Actuators of torque sources with friction at most: its tau_c, omega_s, tau_s, v_s and
+        friction_over_step; None: no friction), the level from each step's start rate. Equal to n calls of
+        :meth:`step` with drives.friction_over_step (tested). Raises SimulationFault on a fault, st the last
+        valid state."""
         if n < 1:
             return st
         N = self.model.layout.n_joints
         tau = np.ascontiguousarray(tau, dtype=float)
         if self.packed is None:
             for _ in range(n):
-                fr = None if friction_law is None else JointFriction(
-                    friction_level(st.Qd[:N], friction_law[0], friction_law[2], friction_law[3]), friction_law[1])
-                self.step(st, tau=tau, friction=fr)
+                self.step(st, tau=tau, friction=None if drives is None else drives.friction_over_step(st.Qd[:N]))
             return st
         zero, one = np.zeros(N), np.ones(N)
-        tau_c, omega_s, tau_s, v_s = (zero, one, zero, one) if friction_law is None else friction_law
+        tau_c, omega_s, tau_s, v_s = ((zero, one, zero, one) if drives is None
+                                      else (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s))
         out = np.empty(self.packed.layout["size"])
         code, k, unconverged = kernel.advance(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, tau, n, out,
                                               tau_c, omega_s, tau_s, v_s)

@@ -15,9 +15,9 @@ state, and arbitrates the commands in force:
 Actuators (actuators.py; off by default): torque and voltage commands go through
 the joint's drive (lag, DC motor and gearbox) and its Coulomb/breakaway friction,
 which the stepper solves at the end of each step; the built-in servo and
-prescribed motion are ideal drives (the friction acts under the servo too). Sensors (sensors.py; off by default): after
-every step the modelled sensors sample what is due; :attr:`readings` holds what
-they report, the state stays exact.
+prescribed motion are ideal drives (the friction acts under the servo too).
+Sensors (sensors.py; off by default): after every step the modelled sensors
+sample what is due; :attr:`readings` holds what they report, the state stays exact.
 
 Watchdog (simulation time): it arms at the first command (an idle arm that
 nobody has commanded is idle, not in warning); when no command has arrived
