@@ -107,6 +107,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
     p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
+    p.add_argument("--jacobian-step", type=float, help="finite-difference step per parameter, as a fraction of its "
+                   "bounds (default: 1e-3 of its value there; 0.02 where the replay jumps, as a sticking hub's does)")
     p.add_argument("--out-dir", default="identify_out", help="where the report goes (default identify_out/)")
     p.add_argument("--no-progress", action="store_true")
     return p
@@ -126,7 +128,8 @@ def _options(argv) -> dict:
         if not isinstance(job, dict):
             raise ConfigError(f"--job: {a.job} must hold a mapping of options")
         known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
-                 "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay"}
+                 "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay",
+                 "jacobian_step"}
         unknown = sorted(set(job) - known)
         if unknown:
             raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
@@ -135,7 +138,7 @@ def _options(argv) -> dict:
             if key in job and not Path(str(job[key])).is_absolute():
                 job[key] = str((base / str(job[key])).resolve())
     o = dict(job)
-    for key in ("recording", "config", "controller", "compare", "frequencies", "dt"):
+    for key in ("recording", "config", "controller", "compare", "frequencies", "dt", "jacobian_step"):
         if getattr(a, key) is not None:
             o[key] = getattr(a, key)
     for key in ("set", "map", "free", "segment", "check", "filter", "decay"):
@@ -241,7 +244,9 @@ def run(o: dict) -> dict:
                        compare=compare, filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))
     if not free:
         raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
-    res = idf.identify(prob, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"])
+    step = o.get("jacobian_step")
+    res = idf.identify(prob, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"],
+                       jacobian_step=None if step is None else float(step))
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = report.write(res, out_dir, checks, UNITS)
     print(summary["text"])

@@ -240,6 +240,7 @@ def _own_recording(truth: dict, noise: float, seed: int):
     sim = p.simulate()
     rng = np.random.default_rng(seed)
     theta = sim["theta"] + rng.normal(0, noise * np.std(sim["theta"]), sim["theta"].shape)
+    theta[0] = sim["theta"][0]  # the replay starts at the first recorded angle: noise there would be a bias
     gauge = sim["gauge_angle"] + rng.normal(0, noise * np.std(sim["gauge_angle"]), sim["gauge_angle"].shape)
     return Recording(t, {"theta": theta, "gauge_angle": gauge, "setpoint": setpoint}, "own run")
 
@@ -302,6 +303,48 @@ def test_identify_says_when_a_parameter_is_not_identifiable():
     assert any(s.startswith("link1.hub_inertia") for s in res.not_identifiable())
 
 
+def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it_beside_the_clamp():
+    """sensors.root_wrench.scale_factor (a named parameter like any other) is the gauge's sensitivity: with a
+    hub-only PD the arm moves the same and the replayed gauge reads 1.3× (to rounding); from the simulator's own
+    recording with that gauge and 5 % seeded noise, a fit started at 1 (and the clamp 2× off) recovers both
+    within 3 of its standard errors."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.core.named import configured, get_value
+
+    name = "sensors.root_wrench.scale_factor[0]"
+    assert get_value(_arm_mapping(), name) == 1.0
+    truth = configured(_arm_mapping(), {name: 1.3})
+    assert truth["sensors"] == {"root_wrench": {"scale_factor": [1.3]}} and get_value(truth, name) == 1.3
+    t = np.arange(0, 6.0, 0.002)
+    setpoint = np.where((t > 0.5) & (t < 3.0), 0.5, 0.0)[:, None]
+    blank = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),
+                          "setpoint": setpoint}, "truth")
+
+    def replay(mapping):
+        return Problem(mapping, [], blank, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002),
+                       dt=0.002).simulate()
+
+    exact, scaled = replay(_arm_mapping()), replay(truth)
+    np.testing.assert_array_equal(scaled["theta"], exact["theta"])
+    np.testing.assert_allclose(scaled["gauge_angle"], 1.3 * exact["gauge_angle"], rtol=1e-12, atol=0)
+    assert np.ptp(exact["gauge_angle"]) > 1e-3
+    rng = np.random.default_rng(5)
+    noisy = {c: scaled[c] + rng.normal(0, 0.05 * np.std(scaled[c]), scaled[c].shape) for c in ("theta", "gauge_angle")}
+    noisy["theta"][0] = scaled["theta"][0]  # a replay starts at the first recorded angle: an error there is a bias
+    rec = Recording(t, noisy | {"setpoint": setpoint}, "own run")
+    start = _arm_mapping()
+    start["link1"]["root_stiffness"] = 6.0
+    free = [parse_free("link1.root_stiffness=0.3:30"), parse_free(f"{name}=0.5:2")]
+    prob = Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    res = identify(prob, max_evaluations=60, progress=False)
+    for p, true in (("link1.root_stiffness", 3.0), (name, 1.3)):
+        se = res.stderr[p]
+        assert abs(res.values[p] - true) <= 3 * se and se < 0.05 * true, (p, res.values[p], se)
+    assert res.overlay()["/**"]["ros__parameters"]["sensors"]["root_wrench"]["scale_factor"][0] == res.values[name]
+
+
 def _still_recording():
     """1 s of a one-joint arm at rest (θ, gauge angle, set-point all zero), 500 Hz: input for the refusals."""
     from flexarm_ros.calibration.recording import Recording
@@ -316,6 +359,11 @@ def _still_recording():
     ("link3.length=1:2", r"^link3\.length: unknown parameter \('link3' is not one of the links link1\)"),
     ("link1.root_stiffness=5:10", r"^--free link1\.root_stiffness: the starting value 3 is outside the bounds"),
     ("link1.root_stiffness=10", r"^--free 'link1\.root_stiffness=10': write NAME=LOW:HIGH"),
+    ("sensors.gauge.scale_factor[0]=0.5:2", r"^sensors\.gauge\.scale_factor\[0\]: unknown sensor 'gauge'"),
+    ("sensors.root_wrench.scale[0]=0.5:2", r"^sensors\.root_wrench\.scale\[0\]: unknown sensor field"),
+    ("sensors.root_wrench.scale_factor=0.5:2", r"^sensors\.root_wrench\.scale_factor: a sensor value is per"),
+    ("sensors.root_wrench.scale_factor[1]=0.5:2", r"^sensors\.root_wrench\.scale_factor\[1\]: sensors\.root_wrench "
+                                                  r"has 1 value, no \[1\]"),
 ])
 def test_identify_refuses_bad_free_parameters_naming_them(free, match):
     from flexarm_ros.calibration.identify import Problem, parse_free

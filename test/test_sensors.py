@@ -266,8 +266,22 @@ def test_a_model_is_active_exactly_when_it_changes_a_reading():
     for field in ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev", "precision"):
         assert NoiseParams.make(2, type="gaussian", **{field: (0.0, 0.1)}).active, field
     for kw in ({"latency_steps": 1}, {"counts_per_revolution": (0.0, 10.0)}, {"lowpass_hz": (0.0, 3.0)},
-               {"derivative_of_position": True}):
+               {"derivative_of_position": True}, {"scale_factor": (1.0, 1.3)}):
         assert NoiseParams.make(2, type="none", **kw).active, kw
+
+
+def test_a_scale_factor_scales_the_true_value_before_the_noise_and_the_encoder_counts():
+    """y = quantise(s·x + offset): a gauge whose calibration is off by s reads s × the true value; the bias
+    and the counts act on that reading (the scaled value is what the instrument reports), per channel."""
+    x = np.linspace(-1.0, 1.0, 41)
+    np.testing.assert_array_equal(readings(sensor(type="none", scale_factor=1.3), x)[:, 0], 1.3 * x)
+    y = readings(sensor(type="gaussian_quantized", scale_factor=2.0, bias_mean=0.1, precision=0.25), x)[:, 0]
+    np.testing.assert_array_equal(y, np.round((2.0 * x + 0.1) / 0.25) * 0.25)
+    two = Sensor("s", NoiseParams.make(2, type="none", scale_factor=(1.0, 0.5)), 2, np.arange(2), 0.001, 1,
+                 np.random.Generator(np.random.PCG64(0)))
+    np.testing.assert_array_equal(readings(two, [np.array([0.4, 0.4])] * 3), [[0.4, 0.2]] * 3)
+    with pytest.raises(ConfigError, match=r"sensors.root_wrench.scale_factor\[1\]: must be > 0"):
+        check_noise("root_wrench", NoiseParams.make(2, scale_factor=(1.0, 0.0)), 2)
 
 
 def test_type_none_reads_the_exact_value_whatever_its_noise_fields_say():

@@ -88,8 +88,8 @@ def parse_free(text: str) -> FreeParameter:
 
 
 def overlay_of(base: dict, values: dict) -> dict:
-    """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link and
-    under ``actuator:`` (an indexed name writes its whole list)."""
+    """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link, under
+    ``actuator:`` and under ``sensors: <sensor>:`` (an indexed name writes its whole list)."""
     fitted = configured(base, values)
     params: dict = {}
     for name in values:
@@ -97,12 +97,24 @@ def overlay_of(base: dict, values: dict) -> dict:
         key = INDEXED.sub(r"\g<base>", tail)
         if head == "actuator":
             params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
+        elif head == "sensors" and dot:  # sensors.<sensor>.<field>[k]: nested two deep
+            sensor, _, field = tail.partition(".")
+            field = INDEXED.sub(r"\g<base>", field)
+            params.setdefault(head, {}).setdefault(sensor, {})[field] = fitted["sensors"][sensor][field]
         elif dot:
             params.setdefault(head, {})[key] = fitted[head][key]
         else:
             key = INDEXED.sub(r"\g<base>", name)
             params[key] = fitted[key]
     return {"/**": {"ros__parameters": params}}
+
+
+def gauge_sensitivity(data: dict, n_joints: int) -> np.ndarray:
+    """(N,) the root strain gauges' sensitivity in a parameter mapping: sensors.root_wrench.scale_factor (1: exact)."""
+    from ..core.sensors import models_from_mapping
+
+    model = models_from_mapping(data, n_joints).get("root_wrench")
+    return np.ones(n_joints) if model is None else np.asarray(model.scale_factor, dtype=float)
 
 
 def starting_values(base: dict, free: list[FreeParameter]) -> dict:
@@ -172,18 +184,20 @@ class Problem:
         chain = chain_from_mapping(data)
         model = ChainModel(chain)
         drives = ActuatorParams.from_mapping(data, len(chain.links))
+        gauge_scale = gauge_sensitivity(data, len(chain.links))
         rec = self.recording
         k0, k1 = self.k0, self.k1
         t = rec.t[k0:k1] - rec.t[k0]
         theta0 = rec.need("theta")[k0]
         if self.mode == "closed_loop":
             rep = _replay.closed_loop(model, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
-                                      rho_inf=self.rho_inf, drives=drives)
+                                      rho_inf=self.rho_inf, drives=drives, gauge_scale=gauge_scale)
         else:
             tau = rec.need("torque")
             if rec.torque_ends_step:  # the torque over [t_k, t_k+1) is the one stamped t_k+1
                 tau = np.vstack([tau[1:], tau[-1:]])
-            rep = _replay.open_loop(model, t, tau[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf, drives=drives)
+            rep = _replay.open_loop(model, t, tau[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf, drives=drives,
+                                    gauge_scale=gauge_scale)
         spacing = float(np.median(np.diff(t)))
         raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
                "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}
@@ -284,8 +298,8 @@ class Result:
 class _Evaluator:
     """f(x) with a cache and a forward-difference Jacobian, optionally over a process pool."""
 
-    def __init__(self, problem: Problem, jobs: int, progress):
-        self.problem, self.progress = problem, progress
+    def __init__(self, problem: Problem, jobs: int, progress, step: float | None = None):
+        self.problem, self.progress, self.step = problem, progress, step
         self.cache: dict[bytes, np.ndarray] = {}
         self.evaluations = 0
         self.pool = None
@@ -314,7 +328,8 @@ class _Evaluator:
         f0 = self(x)
         steps = []
         for i, p in enumerate(self.problem.free):
-            h = 1e-3 * max(abs(x[i]), 0.05)  # x: 0 … 1 over the bounds (FreeParameter.to_x)
+            # x: 0 … 1 over the bounds (FreeParameter.to_x)
+            h = 1e-3 * max(abs(x[i]), 0.05) if self.step is None else self.step
             lo, hi = 0.0, 1.0
             if x[i] + h > hi:
                 h = -h
@@ -346,8 +361,15 @@ def _residual_at(problem: Problem, x) -> np.ndarray:
 
 
 def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, progress: bool = True,
-             tolerance: float = 1e-4) -> Result:
-    """Fit problem.free; see the module docstring. jobs > 1 evaluates the Jacobian's columns in parallel."""
+             tolerance: float = 1e-4, jacobian_step: float | None = None) -> Result:
+    """Fit problem.free; see the module docstring. jobs > 1 evaluates the Jacobian's columns in parallel.
+
+    jacobian_step: the forward-difference step in each parameter's unit interval over its bounds (None:
+    1e-3·max(|x|, 0.05)). A replay whose output jumps with a parameter — a hub that sticks or slips
+    (a breakaway friction) — needs a wide one (0.02: 2 % of the bounds) to see the trend through the jumps.
+    """
+    if jacobian_step is not None and not 0 < jacobian_step <= 0.5:
+        raise ConfigError(f"jacobian_step: must be in (0, 0.5] of a parameter's bounds, got {jacobian_step!r}")
     from scipy.optimize import least_squares
 
     start = problem.start_values
@@ -359,7 +381,7 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
         from tqdm import tqdm
 
         bar = tqdm(total=max_evaluations, unit="replay", desc="identify", leave=False)
-    ev = _Evaluator(problem, jobs, bar)
+    ev = _Evaluator(problem, jobs, bar, jacobian_step)
     try:
         f0 = ev(x0)
         sol = least_squares(ev, x0, jac=ev.jac, bounds=(lo, hi), x_scale="jac", method="trf",
@@ -374,6 +396,8 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
     sigma2 = float(np.sum(sol.fun ** 2)) / dof
     cov = sigma2 * np.linalg.pinv(J.T @ J)
     se_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    # a parameter the replay does not see at all has a zero column, which pinv would give a zero error
+    se_x[~np.any(J != 0, axis=0)] = np.inf
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se_x, se_x)
     values = problem.values(sol.x)

@@ -7,7 +7,8 @@ joint torques are applied, held over each sample (a free hub drifts: use short s
 
 Both start at rest at the recording's first joint angles (elastic coordinates at the static
 equilibrium of zero torque: undeformed) and return the simulated channels on the recording's
-time base.
+time base. The gauge angle is the root strain gauge's reading: M(0)·L/(3EI) times the gauge's
+sensitivity (`gauge_scale`, the root_wrench sensor's scale_factor: 1 = exact).
 """
 from __future__ import annotations
 
@@ -20,11 +21,13 @@ from ..core.chain import ChainModel
 from ..core.integrators import GeneralizedAlpha, SimulationFault
 
 
-def gauge_rows(model: ChainModel) -> np.ndarray:
-    """(N, n_dof): α = rows @ Q, the root strain gauge's angle M(0)·L/(3EI) of each link, rad."""
+def gauge_rows(model: ChainModel, gauge_scale=None) -> np.ndarray:
+    """(N, n_dof): α = rows @ Q, the root strain gauge's angle M(0)·L/(3EI) of each link, rad, read with the
+    sensitivity gauge_scale (N,) (None: 1, exact)."""
     rows = np.zeros((model.layout.n_joints, model.n_dof))
+    scale = np.ones(model.layout.n_joints) if gauge_scale is None else np.asarray(gauge_scale, dtype=float)
     for i, (lk, per_moment) in enumerate(zip(model.links, gauge_per_moment(model))):
-        rows[i, model.layout.link(i)] = lk.root_moment * per_moment
+        rows[i, model.layout.link(i)] = lk.root_moment * per_moment * scale[i]
     return rows
 
 
@@ -46,12 +49,12 @@ class _Arm:
     """The model, its stepper and its drives (core.actuators: the torque a command gives at the joint)."""
 
     def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None,
-                 setpoint=None):
+                 setpoint=None, gauge_scale=None):
         from ..core.actuators import Actuators
 
         self.model = model
         self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
-        self.G = gauge_rows(model)
+        self.G = gauge_rows(model, gauge_scale)
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
@@ -114,12 +117,13 @@ def _run(arm: _Arm, t: np.ndarray, theta0, steps: int, command, output: str = "t
 
 
 def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float = 0.001,
-                rho_inf: float = 0.8, max_iterations: int = 4, drives=None) -> Replay:
+                rho_inf: float = 0.8, max_iterations: int = 4, drives=None, gauge_scale=None) -> Replay:
     """Closed-loop replay on the sample times t (K,), set-points (K, N); controller.period = t's spacing.
-    drives: core.actuators.ActuatorParams between the controller's command and the joint (None: ideal)."""
+    drives: core.actuators.ActuatorParams between the controller's command and the joint (None: ideal);
+    gauge_scale (N,): the gauges' sensitivity (None: exact), in what the controller reads and the replay returns."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations, drives, setpoint)
+    arm = _Arm(model, dt, rho_inf, max_iterations, drives, setpoint, gauge_scale)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
     n = check_controller(controller, dt, arm.N)
@@ -128,11 +132,11 @@ def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarr
 
 
 def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float = 0.001,
-              rho_inf: float = 0.8, max_iterations: int = 4, drives=None) -> Replay:
+              rho_inf: float = 0.8, max_iterations: int = 4, drives=None, gauge_scale=None) -> Replay:
     """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample (as commands to
-    drives, when given)."""
+    drives, when given); gauge_scale as closed_loop's."""
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations, drives)
+    arm = _Arm(model, dt, rho_inf, max_iterations, drives, gauge_scale=gauge_scale)
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
     return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])

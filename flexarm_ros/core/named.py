@@ -4,6 +4,7 @@
     link1.root_stiffness                    a link's field (links as the mapping's `links` names them)
     link2.damping_ratios[0]                 one entry of a per-mode list (missing entries: damping_ratio)
     actuator.coulomb_friction[1]            one joint's drive value (flat `actuator.<field>` keys)
+    sensors.root_wrench.scale_factor[0]     one joint's value of a sensor model (the nested `sensors:` block)
 
 The mapping is what core.config.parameters_from_yaml returns; ConfigError names an unknown parameter.
 """
@@ -78,6 +79,8 @@ def _locate(data: dict, name: str):
         if k is None:
             raise ConfigError(f"{name}: an actuator value is per joint: name one, e.g. {name}[0]")
         return data, f"actuator.{key}", k
+    if head == "sensors" and dot:  # sensors.<sensor>.<field>[k]: the nested sensors block
+        return _locate_sensor(data, name, tail, len(links))
     if not dot:
         m = INDEXED.match(name)
         key, k = (m["base"], int(m["k"])) if m else (name, None)
@@ -93,6 +96,33 @@ def _locate(data: dict, name: str):
         raise ConfigError(f"{name}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
     data[head] = dict(data.get(head) or {})
     return data[head], key, k
+
+
+def _locate_sensor(data: dict, name: str, tail: str, n_joints: int):
+    from .sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams
+
+    sensor, _, rest = tail.partition(".")
+    if sensor not in SENSORS:
+        raise ConfigError(f"{name}: unknown sensor {sensor!r} (known: {', '.join(SENSORS)})")
+    m = INDEXED.match(rest)
+    key, k = (m["base"], int(m["k"])) if m else (rest, None)
+    if key not in NoiseParams.__dataclass_fields__:
+        raise ConfigError(f"{name}: unknown sensor field (known: {', '.join(NoiseParams.__dataclass_fields__)})")
+    block = data["sensors"] = dict(data.get("sensors") or {})
+    holder = block[sensor] = dict(block.get(sensor) or {})
+    if key in NOISE_FIELDS:  # one value per joint (per-joint sensors) or one: stored as a full list
+        n = n_joints if sensor in PER_JOINT else 1
+        current = holder.get(key, NoiseParams.__dataclass_fields__[key].default[0])
+        holder[key] = list(current) if isinstance(current, (list, tuple)) else [current] * n
+        if k is None:
+            raise ConfigError(f"{name}: a sensor value is per channel group: name one, e.g. {name}[0]")
+        if k >= n:
+            raise ConfigError(f"{name}: sensors.{sensor} has {n} value{'s' if n > 1 else ''}, no [{k}]")
+    elif k is not None:
+        raise ConfigError(f"{name}: {key} is one value, not a list")
+    elif key not in holder:
+        holder[key] = NoiseParams.__dataclass_fields__[key].default
+    return holder, key, k
 
 
 def configured(base: dict, values: dict) -> dict:

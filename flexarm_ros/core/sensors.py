@@ -3,8 +3,10 @@
 Each sensor (a group of channels sampled together, e.g. the N joint encoders)
 turns the exact values x_k of its k-th sample into the reading
 
-    y_k = quantise( x_{k−latency} + w_k + b + β_k )
+    y_k = quantise( s·x_{k−latency} + w_k + b + β_k )
 
+    s    the sensitivity (scale_factor, 1 = exact): a strain gauge whose calibration is off reads
+         s × the true value (fitted by `identify`, docs/calibration.md)
     w_k  white gaussian noise, N(mean, stddev²), new every sample
     b    constant bias, drawn once per run (and at reset) from N(bias_mean, bias_stddev²)
     β_k  bias drift: a first-order Gauss–Markov process of correlation time τ
@@ -86,6 +88,9 @@ class NoiseParams:
     lowpass_hz: tuple = param((0.0,), "cut-off of a second-order low-pass filter on the reading, Hz (0: none)",
                               "", 0.0, 1e9)
     lowpass_zeta: tuple = param((SQRT_HALF,), "damping ratio of that filter (0.7071: Butterworth)", "", 1e-6, 1e9)
+    scale_factor: tuple = param((1.0,), "sensitivity: the reading is scale_factor × the true value, before the "
+                                        "noise (1: exact; a gauge's calibration error), dimensionless", "",
+                                1e-6, 1e6)
     latency_steps: int = param(0, "the reading describes the state this many integration steps before its stamp",
                                "", 0, 100000)
     derivative_of_position: bool = param(False, "read the filtered derivative of the joint_position reading "
@@ -105,7 +110,7 @@ class NoiseParams:
     def active(self) -> bool:
         """Does the model change anything (noise, quantisation, latency or a filter)?"""
         if self.latency_steps or any(self.counts_per_revolution) or any(self.lowpass_hz) \
-                or self.derivative_of_position:
+                or self.derivative_of_position or any(s != 1.0 for s in self.scale_factor):
             return True
         return self.type != "none" and any(any(getattr(self, f)) for f in
                                            ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
@@ -113,7 +118,8 @@ class NoiseParams:
 
 
 NOISE_FIELDS = ("mean", "stddev", "bias_mean", "bias_stddev", "dynamic_bias_stddev",
-                "dynamic_bias_correlation_time", "precision", "counts_per_revolution", "lowpass_hz", "lowpass_zeta")
+                "dynamic_bias_correlation_time", "precision", "counts_per_revolution", "lowpass_hz", "lowpass_zeta",
+                "scale_factor")
 
 
 class Sensor:
@@ -132,6 +138,8 @@ class Sensor:
             return np.asarray(getattr(params, f), dtype=float)[idx]
 
         self.n = n_channels
+        self.scale = arr("scale_factor")
+        self.scaled = bool((self.scale != 1.0).any())
         noisy = params.type != "none"
         self.mean = arr("mean") if noisy else np.zeros(n_channels)
         self.stddev = arr("stddev") if noisy else np.zeros(n_channels)
@@ -180,6 +188,8 @@ class Sensor:
     def sample(self, step: int) -> np.ndarray:
         """The reading of the sample due at `step` (a multiple of every), from the captured value."""
         y = self.line.popleft() if step >= self.latency else self.initial.copy()
+        if self.scaled:
+            y *= self.scale
         if self.has_offset:
             y += self.offset
         if self.white:
@@ -323,6 +333,8 @@ def check_noise(name: str, p: NoiseParams, n_joints: int) -> NoiseParams:
                 raise ConfigError(f"{where}.{f}[{k}]: must be finite, got {x!r}")
             if f not in ("mean", "bias_mean") and x < 0:
                 raise ConfigError(f"{where}.{f}[{k}]: must be >= 0, got {x!r}")
+            if f == "scale_factor" and not x > 0:
+                raise ConfigError(f"{where}.{f}[{k}]: must be > 0 (1: exact), got {x!r}")
     if name != "joint_position" and any(p.counts_per_revolution):
         raise ConfigError(f"{where}.counts_per_revolution: only the joint encoders (joint_position) count")
     for k, (f_c, zeta) in enumerate(zip(p.lowpass_hz, p.lowpass_zeta)):

@@ -6,7 +6,7 @@ arm: a ∈ [−1, 1]^N, scaled to the joints' effort_limit (N m), or on an arm w
 motor to its voltage_limit (V).
 
 Two ways to step, one physics (test_gym.py checks them against each other and against Simulator):
-- torque drives with at most Coulomb friction, readings exact or encoder counts only:
+- torque drives with at most Coulomb friction, observed readings exact or encoder counts only:
   core.batch.ArmBatch, every arm's control period in one compiled call (the counts applied to θ as
   core.sensors does: round(θ/q)·q, q = 2π/counts_per_revolution);
 - any other drive or sensor model (a motor, a lag, noise, latency, a filter): one
@@ -130,14 +130,21 @@ def load_config(path: str, values: dict | None = None) -> ArmConfig:
                      seed=int(data.get("seed", 0)))
 
 
+#: the sensors whose readings the observation holds (a model of another, e.g. a gauge's scale_factor on
+#: root_wrench, changes nothing the env returns)
+OBSERVED = ("joint_position", "joint_velocity", "tip_deflection")
+
+
 def _encoder_only(sensors: dict, n_joints: int) -> np.ndarray | None:
-    """The joints' counts per revolution (N,) when the only sensor model is joint_position's encoder counts
-    (no noise, latency or filter: a pure function of θ at the period's end), else None."""
+    """The joints' counts per revolution (N,) when the only sensor model the observation reads is
+    joint_position's encoder counts (no noise, latency, filter or scale: a pure function of θ at the period's
+    end), else None."""
+    sensors = {k: v for k, v in sensors.items() if k in OBSERVED}
     if not sensors:
         return np.zeros(n_joints)
     p = sensors.get("joint_position")
     if set(sensors) != {"joint_position"} or p.type != "none" or p.latency_steps or any(p.lowpass_hz) \
-            or p.derivative_of_position:
+            or p.derivative_of_position or any(s != 1.0 for s in p.scale_factor):
         return None
     return np.asarray(p.counts_per_revolution, dtype=float)
 
