@@ -345,6 +345,25 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     assert res.overlay()["/**"]["ros__parameters"]["sensors"]["root_wrench"]["scale_factor"][0] == res.values[name]
 
 
+def test_identify_s_jacobian_step_is_an_option_of_the_command_and_the_job_and_is_checked(tmp_path):
+    """--jacobian-step (a job's jacobian_step) reaches identify; one outside (0, 0.5] of the bounds is refused
+    before any replay, naming it."""
+    from flexarm_ros import identify as cli
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.control.pd import JointPD
+
+    job = tmp_path / "job.yaml"
+    job.write_text("jacobian_step: 0.05\n")
+    assert cli._options(["--job", str(job)])["jacobian_step"] == 0.05
+    assert cli._options(["--job", str(job), "--jacobian-step", "0.02"])["jacobian_step"] == 0.02
+    assert cli._options([]).get("jacobian_step") is None
+    prob = Problem(_arm_mapping(), [parse_free("link1.root_stiffness=0.3:30")], _still_recording(), [(0, 1.0)],
+                   controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    for bad in (0.0, 0.7):
+        with pytest.raises(ConfigError, match=r"^jacobian_step: must be in \(0, 0\.5\]"):
+            identify(prob, progress=False, jacobian_step=bad)
+
+
 def _still_recording():
     """1 s of a one-joint arm at rest (θ, gauge angle, set-point all zero), 500 Hz: input for the refusals."""
     from flexarm_ros.calibration.recording import Recording
