@@ -89,7 +89,9 @@ def parse_free(text: str) -> FreeParameter:
 
 def overlay_of(base: dict, values: dict) -> dict:
     """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link, under
-    ``actuator:`` and under ``sensors: <sensor>:`` (an indexed name writes its whole list)."""
+    ``actuator:`` and under ``sensors: <sensor>:`` (an indexed name writes its whole list); values to 12
+    significant digits (a fit's round trip through its unit interval leaves digits of noise: 0.04475899999999999)."""
+    values = {k: float(f"{v:.12g}") if isinstance(v, float) else v for k, v in values.items()}
     fitted = configured(base, values)
     params: dict = {}
     for name in values:
@@ -357,7 +359,14 @@ def _pool_residual(x) -> np.ndarray:
 
 
 def _residual_at(problem: Problem, x) -> np.ndarray:
-    return problem.residuals(problem.simulate(problem.values(x)))
+    """The residuals at x; a trial point whose configuration is refused (a breakaway below its Coulomb level,
+    say: bounds are per parameter, such rules are between them) scores as a replay that failed at once."""
+    try:
+        sim = problem.simulate(problem.values(x))
+    except ConfigError:
+        sim = {c: np.full((problem.k1 - problem.k0, problem.recording.need(c).shape[1]), np.nan)
+               for c in problem.compare}
+    return problem.residuals(sim)
 
 
 def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, progress: bool = True,
