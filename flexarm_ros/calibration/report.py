@@ -60,6 +60,9 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
     lines += ["", "Not identifiable from these data: " + ("; ".join(weak) if weak else "none (every relative "
               "standard error < 1, every correlation ≤ 0.99)") + ". Standard errors assume white residuals; "
               "a closed-loop replay's are correlated, so they are a lower bound.", ""]
+    pairs = strong_correlations(res)
+    lines += ["Correlations of the estimates above 0.8 (result.json has them all): "
+              + ("; ".join(f"`{a}` – `{b}` {r:+.2f}" for a, b, r in pairs) if pairs else "none") + ".", ""]
     lines += ["## Fit per channel, before → after", "",
               "| window | channel | joint | NRMSE fit % | RMS error | RMS error / RMS signal |", "|---|---|---|---|---|---|"]
     for r0, r1 in zip(before.rows, after.rows):
@@ -84,10 +87,19 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
     summary = {"values": res.values, "start": res.start, "stderr": res.stderr, "not_identifiable": weak,
                "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
                "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
-               "modes_free_after": free1, "ringing": rings}
+               "modes_free_after": free1, "ringing": rings,
+               "correlation": {"names": list(res.values), "matrix": np.nan_to_num(res.correlation).tolist()}}
     (out_dir / "result.json").write_text(json.dumps(summary, indent=1, default=_jsonable), encoding="utf-8")
     summary["text"] = text
     return summary
+
+
+def strong_correlations(res, above: float = 0.8) -> list[tuple[str, str, float]]:
+    """[(name, name, r)] of the fit's estimate pairs with |r| > above, strongest first."""
+    names = list(res.values)
+    out = [(names[i], names[j], float(res.correlation[i, j])) for i in range(len(names))
+           for j in range(i + 1, len(names)) if abs(res.correlation[i, j]) > above]
+    return sorted(out, key=lambda p: -abs(p[2]))
 
 
 def ringing_rows(prob, sim0, sim1, windows) -> list[dict]:
