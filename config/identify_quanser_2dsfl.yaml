@@ -19,27 +19,43 @@ compare: theta,gauge_angle    # the channels fitted (their rates follow from the
 dt: 0.0005                    # s, the replay's step, four per controller period: at 2 ms and at 1 ms the replay of
                               # this loop (its 40 Hz rate filter) leaves the stage-1 hub in a 31–38 Hz limit cycle
                               # of 0.10–0.15° RMS that the rig does not have; gone at 0.5 ms (and at 0.25 ms)
-set:                          # starting values: the previous calibration's (fitted from this data sheet with the
-                              # clamps and modal damping free too — the clamps ran to rigid, the damping ratios and
-                              # stage 2's viscous friction were not identifiable — under a 2 ms replay with zoh
-                              # filters and no amplifier offset); J12, J22 read as inertias about the stage axes
-  link1.tip_inertia: 0.05342  #   (0.1704 − 1.578 × 0.202² = 0.106 as read)
+jacobian_step: 0.02            # of each parameter's bounds: the stage-1 hub sticks or slips from one replay to the
+                              # next (a breakaway friction), so a local slope says nothing (docs/calibration.md)
+set:                          # starting values: the two scratch passes before this one (docs/lab_arms.md), which
+                              # started from the previous calibration with a sticking stage-1 hub and the gauges'
+                              # sensitivity free; J12, J22 read as inertias about the stage axes
+  link1.tip_inertia: 0.044759   #   (0.1704 − 1.578 × 0.202² = 0.106 as read)
   payload_inertia: 0.00004    #   0.00644 − 0.157 × 0.20185²
-  payload_mass: 0.3356
-  link1.damping_ratio: 0.00074
-  link2.damping_ratio: 0.0
-  link1.joint_friction: 4.036
-  link2.joint_friction: 0.000101
-  link2.hub_inertia: 0.006461
-  actuator.coulomb_friction[0]: 0.01755
-  actuator.coulomb_friction[1]: 0.1567
+  payload_mass: 0.2782
+  link1.damping_ratio: 0.0085554
+  link2.damping_ratio: 0.03679
+  link1.joint_friction: 3.7023
+  link2.joint_friction: 0.15   # N m s/rad, held (not free): the output error cannot see it (standard error 0.0054
+                              # against 1e-4 when free); on this fit half a scan 0 … 0.25 puts stage 2's hub error
+                              # lowest at 0.1–0.15 (0.308° against 0.339° at 0) and stage 2's ringing damping within
+                              # 0.004 of the rig's from 0.15 (docs/lab_arms.md)
+  link1.hub_inertia: 0.057904
+  link2.hub_inertia: 0.0045826
+  actuator.coulomb_friction[0]: 0.5298
+  actuator.coulomb_friction[1]: 0.081779
+  actuator.static_friction[0]: 0.94525
+  actuator.stribeck_velocity[0]: 0.11827
+  sensors.root_wrench.scale_factor[0]: 1.2471
+  sensors.root_wrench.scale_factor[1]: 1.2432
 free:
   link1.tip_inertia: "0.02:0.2"
+  link1.hub_inertia: "0.03:0.2"
   link1.joint_friction: "0.1:20"
   link2.hub_inertia: "0.0003:0.03"
   payload_mass: "0.02:0.5"
+  link1.damping_ratio: "0:0.1"
+  link2.damping_ratio: "0:0.1"
   actuator.coulomb_friction[0]: "0:2"
   actuator.coulomb_friction[1]: "0:0.5"
+  actuator.static_friction[0]: "0.6:3"
+  actuator.stribeck_velocity[0]: "0.02:0.5"
+  sensors.root_wrench.scale_factor[0]: "0.7:2.5"
+  sensors.root_wrench.scale_factor[1]: "0.7:2.5"
 segment: ["0:51"]
 check: ["51:102.17"]
-max_evaluations: 60
+max_evaluations: 150

@@ -303,11 +303,14 @@ def test_identify_says_when_a_parameter_is_not_identifiable():
     assert any(s.startswith("link1.hub_inertia") for s in res.not_identifiable())
 
 
-def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it_beside_the_clamp():
+def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it_beside_the_clamp(tmp_path):
     """sensors.root_wrench.scale_factor (a named parameter like any other) is the gauge's sensitivity: with a
     hub-only PD the arm moves the same and the replayed gauge reads 1.3× (to rounding); from the simulator's own
     recording with that gauge and 5 % seeded noise, a fit started at 1 (and the clamp 2× off) recovers both
-    within 3 of its standard errors."""
+    within 3 of its standard errors; the report gives the estimates' correlation (result.json: the matrix)."""
+    import json
+
+    from flexarm_ros.calibration import report
     from flexarm_ros.calibration.identify import Problem, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
@@ -342,7 +345,15 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     for p, true in (("link1.root_stiffness", 3.0), (name, 1.3)):
         se = res.stderr[p]
         assert abs(res.values[p] - true) <= 3 * se and se < 0.05 * true, (p, res.values[p], se)
-    assert res.overlay()["/**"]["ros__parameters"]["sensors"]["root_wrench"]["scale_factor"][0] == res.values[name]
+    report.write(res, tmp_path, [], {})
+    corr = json.loads((tmp_path / "result.json").read_text())["correlation"]
+    assert corr["names"] == ["link1.root_stiffness", name]
+    r = corr["matrix"][0][1]
+    assert corr["matrix"][0][0] == pytest.approx(1.0) and -1 < r < 1 and r == pytest.approx(corr["matrix"][1][0])
+    text = (tmp_path / "report.md").read_text()
+    assert ("`link1.root_stiffness` – `sensors.root_wrench.scale_factor[0]`" in text) == (abs(r) > 0.8), (r, text)
+    written = res.overlay()["/**"]["ros__parameters"]["sensors"]["root_wrench"]["scale_factor"][0]
+    assert written == pytest.approx(res.values[name], rel=1e-11) and len(repr(written)) <= 14
 
 
 def test_identify_s_jacobian_step_is_an_option_of_the_command_and_the_job_and_is_checked(tmp_path):
@@ -362,6 +373,25 @@ def test_identify_s_jacobian_step_is_an_option_of_the_command_and_the_job_and_is
     for bad in (0.0, 0.7):
         with pytest.raises(ConfigError, match=r"^jacobian_step: must be in \(0, 0\.5\]"):
             identify(prob, progress=False, jacobian_step=bad)
+
+
+def test_a_trial_point_whose_configuration_is_refused_scores_as_a_failed_replay_and_the_fit_goes_on():
+    """Bounds are per parameter; a rule between parameters (a breakaway peak at least its Coulomb level) can
+    refuse a trial point inside them. It scores as a replay that failed at once (every residual at the NaN
+    value), so the trust region steps back instead of the whole fit ending in a ConfigError."""
+    from flexarm_ros.calibration.identify import Problem, _residual_at, identify, parse_free
+    from flexarm_ros.control.pd import JointPD
+
+    start = {**_arm_mapping(), "actuator": {"coulomb_friction": [0.002], "static_friction": [0.004]}}
+    free = [parse_free("actuator.static_friction[0]=0.001:0.01")]
+    prob = Problem(start, free, _own_recording({}, 0.05, seed=3), [(0, 6.0)],
+                   controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    refused = _residual_at(prob, [free[0].to_x(0.0015)])  # below the Coulomb level
+    ok = _residual_at(prob, [free[0].to_x(0.004)])
+    assert refused.shape == ok.shape and np.all(np.abs(refused) == np.abs(refused[0])) and refused[0] != 0
+    assert np.sum(refused ** 2) > 10 * np.sum(ok ** 2)
+    res = identify(prob, max_evaluations=12, progress=False, jacobian_step=0.5)  # a step that reaches below
+    assert res.values["actuator.static_friction[0]"] >= 0.002
 
 
 def _still_recording():
@@ -515,22 +545,21 @@ def rig_check(preset: str) -> dict:
 
 def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
     """A real Quanser 2-DOF Serial Flexible Link (test/data/quanser_2dsfl, MIT): on the half the fit never saw,
-    the calibrated preset predicts both stages' deflection within 25 % RMS of the signal (the calibration
-    issue's goal), beats the data-sheet preset on both deflections and stage 2's hub (stage 1's hub it trades:
-    0.293° → 0.366°, within a third), and Quanser's own lumped stage-1 model (0.42° / 44 %); its numbers are
-    the ones its comment states."""
+    the calibrated preset meets the calibration issue's goals — both hubs within 0.25° RMS, both deflections
+    within 25 % RMS of the signal — beats the data-sheet preset on every channel, Quanser's own lumped stage-1
+    model (0.42° / 44 %) and a lumped model calibrated on the same half (0.26° / 31 %); its numbers are the
+    ones its comment states."""
     from math import degrees
 
     from conftest import ROOT
 
     cal = rig_check("quanser_2dof_serial_flexible_link.yaml")
     sheet = rig_check("quanser_2dof_serial_flexible_link_datasheet.yaml")
-    for key in (("gauge_angle", 1), ("gauge_angle", 2), ("theta", 2)):
+    for key in (("gauge_angle", 1), ("gauge_angle", 2), ("theta", 1), ("theta", 2)):
         assert cal[key][0] < sheet[key][0], key
-    assert cal[("theta", 1)][0] < 1.3 * sheet[("theta", 1)][0]
     for stage in (1, 2):
-        assert cal[("gauge_angle", stage)][1] <= 0.25
-    assert degrees(cal[("theta", 1)][0]) < 0.42 and cal[("gauge_angle", 1)][1] < 0.44  # Quanser's lumped model
+        assert degrees(cal[("theta", stage)][0]) <= 0.25 and cal[("gauge_angle", stage)][1] <= 0.25, stage
+    assert degrees(cal[("theta", 1)][0]) < 0.26 and cal[("gauge_angle", 1)][1] < 0.31  # the lumped models'
     text = (ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml").read_text()
     for stage in (1, 2):
         hub, defl = degrees(cal[("theta", stage)][0]), 100 * cal[("gauge_angle", stage)][1]
@@ -543,8 +572,8 @@ def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
     """The held-out half's ringing (report.ringing_rows: the damped-sinusoid estimator on every window after a
     stage-2 step) for the rig, the data-sheet preset and the calibrated one, as docs/lab_arms.md's table gives
     it; and what that table says of it: the calibrated model rings within 3 % of the rig's frequency (the
-    issue's goal; closer than the data sheet on stage 2's gauge) but is damped over twice as much (ζ ≈ 0.1:
-    the hubs' sliding at the Coulomb level, docs/lab_arms.md)."""
+    issue's goal; closer than the data sheet on stage 2's gauge) with a damping ratio within 0.01 of the rig's
+    (the other goal; the stage-1 hub sticks, docs/lab_arms.md), where the data sheet's is ten times it."""
     from conftest import ROOT
     from flexarm_ros.calibration.report import ringing_rows
 
@@ -557,7 +586,8 @@ def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
         cells = " | ".join(f"{r[k][0]:.3f} Hz, ζ {r[k][1]:.3f}" for k in ("measured", "before", "after"))
         assert f"| stage {r['gauge']} gauge | {cells} |" in text, cells
         assert abs(r["after"][0] / r["measured"][0] - 1) < 0.03  # the frequency goal: met
-        assert r["after"][1] > 2 * r["measured"][1]  # the damping goal: not met, the model's is far too damped
+        assert abs(r["after"][1] - r["measured"][1]) < 0.01  # the damping goal: met
+        assert r["before"][1] > 5 * r["measured"][1]
     stage2 = rows[1]
     assert abs(stage2["after"][0] - stage2["measured"][0]) < abs(stage2["before"][0] - stage2["measured"][0])
 

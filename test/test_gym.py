@@ -138,11 +138,13 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
 
 def test_the_compiled_env_is_the_simulator_env_with_its_encoders():
     """The same episodes through the compiled loop and through Simulator (its SensorSuite reading the encoder
-    counts, its drives the friction): observations and rewards to 1e-12."""
+    counts, its drives the friction): observations and rewards to 1e-12. The preset's gauges have a scale factor,
+    which the observation does not read, so it keeps the compiled loop."""
     from flexarm_ros.gym.arms import ReachArms
     from flexarm_ros.gym.env import arm_config
 
     cfg = arm_config(None, None)
+    assert "root_wrench" in cfg.sensors  # the gauges' scale factor: a reading the observation does not hold
     fast, slow = ReachArms(cfg, ReachTask(), 2), ReachArms(cfg, ReachTask(), 2, compiled=False)
     assert fast.sims is None and slow.sims is not None
     for arms in (fast, slow):

@@ -62,7 +62,13 @@ def test_the_rotary_link_clamp_is_calibrated_to_the_measured_mode():
     assert a.stall_torque(np.array([10.0]))[0] == pytest.approx(0.9 * 0.69 * 70 * 7.68e-3 * 10 / 2.6, rel=1e-12)
 
 
-def test_the_2dof_arm_counts_its_encoders_through_the_gears():
+def test_the_2dof_arm_counts_its_encoders_through_the_gears_and_reads_its_gauges_as_calibrated():
+    """The node reads the preset's encoder counts and the gauges' fitted sensitivity (the identify job's values)."""
+    import yaml
+
     _, settings, _ = node_configuration("quanser_2dof_serial_flexible_link")
     counts = settings.sensors["joint_position"].counts_per_revolution
     np.testing.assert_allclose(2 * math.pi / np.array(counts), [1.534e-5, 3.07e-5], rtol=2e-3)
+    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
+    scale = settings.sensors["root_wrench"].scale_factor
+    assert "sensors.root_wrench.scale_factor[0]" in job["free"] and min(scale) > 1.1  # fitted, and not 1

@@ -108,7 +108,7 @@ class NoiseParams:
 
     @property
     def active(self) -> bool:
-        """Does the model change anything (noise, quantisation, latency or a filter)?"""
+        """Does the model change anything (noise, quantisation, latency, a filter or a scale factor)?"""
         if self.latency_steps or any(self.counts_per_revolution) or any(self.lowpass_hz) \
                 or self.derivative_of_position or any(s != 1.0 for s in self.scale_factor):
             return True
