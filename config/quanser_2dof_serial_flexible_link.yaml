@@ -4,24 +4,23 @@
 #   python -m flexarm_ros.identify --job config/identify_quanser_2dsfl.yaml --out-dir calib
 # Held-out half (51–102 s), replayed in closed loop through the rig's LQR, its amplifiers' current offsets and
 # its forward-Euler filters at a 0.5 ms step, data sheet → this file (test_calibration.py checks these):
-#   stage 1 hub RMS 0.293° → 0.366°, deflection RMS 26.6 % → 22.8 % of the signal
-#   stage 2 hub RMS 1.480° → 0.265°, deflection RMS 59.1 % → 20.5 % of the signal
-#   ringing after stage-2 steps 1.974 / 2.026 Hz, ζ 0.099 / 0.103 (the rig: 1.981 / 2.016 Hz, ζ 0.047 / 0.043)
-#   (Quanser's lumped stage-1 model gives 0.42° / 44 %; docs/lab_arms.md has the table and its history)
+#   stage 1 hub RMS 0.293° → 0.231°, deflection RMS 26.6 % → 18.8 % of the signal
+#   stage 2 hub RMS 1.480° → 0.239°, deflection RMS 59.1 % → 18.5 % of the signal
+#   ringing after stage-2 steps 1.989 / 2.046 Hz, ζ 0.047 / 0.052 (the rig: 1.981 / 2.016 Hz, ζ 0.047 / 0.043)
+#   (Quanser's lumped stage-1 model gives 0.42° / 44 %; docs/lab_arms.md has the table and its history):
+#   the calibration issue's goals are met (hubs ≤ 0.25°, deflections ≤ 25 %, ringing within 3 % and ζ 0.01)
 # What the fit says (the values below are effective ones: they make this rig's run, not a CAD model):
-#   - the clamps came out rigid (root_stiffness ran to its upper bounds, not identifiable: a stiff clamp
-#     and a rigid one give the same run), so both links keep the rigid clamp (root_stiffness 0);
+#   - stage 1's hub sticks between moves, as the rig's does: its friction, 0.871 N m, is above the LQR's
+#     holding torque (a breakaway peak the fit started from ran down to that level); with the previous
+#     0.27 N m the hub slid while the links rang, and the ringing was twice as damped as the rig's;
+#   - the root strain gauges read 1.256 / 1.173 × the nominal beam's root moment (their sensitivity,
+#     sensors.root_wrench.scale_factor; what the rig's α = (2/3)(L/T)ε conversion and gauges make of it;
+#     stage 2's cannot be told from the end-effector's mass in this run: they correlate above 0.99);
+#   - the clamps are rigid (an earlier fit ran root_stiffness to its upper bounds: not identifiable);
 #   - stage 2 moves with far less viscous friction than the quoted B21 = 1.5 N m s/rad (which would take
-#     more than the amplifier's 1.04 N m at the rig's measured rates) and with Coulomb friction instead:
-#     0.153 N m; its hub inertia 0.0027 kg m² (quoted 0.0030), its end-effector 0.338 kg;
-#   - stage 1's hub wants friction that holds it (Coulomb 0.27 N m; viscous 3.0 N m s/rad, quoted 4.0):
-#     the rig's hub sticks between moves (docs/lab_arms.md). A breakaway peak that sticks it in this model
-#     (actuator.static_friction ≥ 1 N m) gives the rig's ringing damping but rings 10 % below its
-#     frequency, so this preset keeps the Coulomb law alone;
-#   - stage 1 carries stage 2's body with 0.054 kg m² about that body's centre;
-#   - the modal damping ratios are small and not pinned down (standard error > value): 0.0007, 0.
-# Not matched: the calibration issue's hub goal (≤ 0.25° RMS on the held-out half) and its ringing damping
-# (ζ within 0.01 of the rig's; its frequency is within 3 %).
+#     more than the amplifier's 1.04 N m at the rig's rates): 0.15 N m s/rad, chosen on the fit half (the
+#     fit cannot see it), with Coulomb friction 0.076 N m;
+#   - the end-effector 0.296 kg (quoted 0.157), stage 1 carries stage 2's body with 0.0427 kg m² about its centre.
 # Start it with
 #   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link.yaml
 # Works as `--params-file` for `sim` and as `--config` for `offline`, `linearize`, `frequencies`. SI units.
@@ -30,7 +29,7 @@
     # --- the arm (read-only while the node runs) ---
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
-    payload_mass: 0.3385            # kg, the end-effector (fitted; quoted 0.157)
+    payload_mass: 0.29561         # kg, the end-effector (fitted; quoted 0.157)
     payload_inertia: 0.00004        # kg m², about its centre: J22 0.00644 − 0.157 × 0.20185²
     links: [link1, link2]        # stage 1, stage 2
     link1:
@@ -45,11 +44,11 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.00074        # modal damping ratio (fitted, not identifiable: small)
+      damping_ratio: 0.0025316    # modal damping ratio (fitted, not identifiable: small)
       hub_mass: 0.0                 # kg, on the base: no effect
-      hub_inertia: 0.0635           # kg m², hub: Kg²·Jm + fixture
-      tip_inertia: 0.05422          # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
-      joint_friction: 2.959         # N m s/rad, hub viscous damping (fitted; quoted 4.0)
+      hub_inertia: 0.063137       # kg m², hub: Kg²·Jm + fixture (fitted; quoted 0.0635)
+      tip_inertia: 0.042686       # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
+      joint_friction: 3.0305      # N m s/rad, hub viscous damping (fitted; quoted 4.0)
     link2:
       length: 0.20185               # m, stage 2's beam
       density: 7850.0              # kg/m³, steel (assumed)
@@ -62,28 +61,32 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.0            # modal damping ratio (fitted: 7.7e-6, not identifiable)
+      damping_ratio: 0.030088     # modal damping ratio (fitted)
       hub_mass: 1.578               # kg, stage 2's body at stage 1's tip (motor, harmonic drive, fixture)
-      hub_inertia: 0.002749         # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
+      hub_inertia: 0.0026449      # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
-      joint_friction: 0.000101      # N m s/rad (fitted; quoted 1.5)
-    # --- actuator: the harmonic drives' Coulomb friction (fitted); torques otherwise ideal (current-mode) ---
+      joint_friction: 0.15        # N m s/rad (chosen on the fit half, not identifiable by the fit; quoted 1.5)
+    # --- actuator: the harmonic drives' friction (fitted); torques otherwise ideal (current-mode) ---
     actuator:
-      coulomb_friction: [0.2716, 0.1531]   # N m at the joint, stage 1 and 2 (fitted)
+      coulomb_friction: [0.87101, 0.075645]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
       coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)
-    # --- sensors: the motors' encoders through the gears (other sensors exact; docs/lab_arms.md) ---
+      static_friction: [0.87149, 0.0]      # N m, stage 1's breakaway at rest (fitted: it ran down to the Coulomb level)
+      stribeck_velocity: [0.35333, 0.1]   # rad/s, where a breakaway falls to the Coulomb level (no peak: no effect)
+    # --- sensors: the motors' encoders through the gears, the gauges' sensitivity (docs/lab_arms.md) ---
     sensors:
       joint_position:
         type: none                 # none | gaussian | gaussian_quantized (SDF <noise>)
         counts_per_revolution: [409600.0, 204800.0]  # 4096 × 100, 4096 × 50: 1.534e-5, 3.07e-5 rad per count
-      # To read what the rig's logger stores (to compare with its logs; Quanser's controller filters
-      # its own inputs, so leave these off for a controller under test), uncomment:
-      # joint_velocity:              # a derivative of the encoder through a 40 Hz, ζ 0.9 filter
+      root_wrench:                 # the root strain gauges: they read 1.2561 / 1.1731 × the nominal beam's
+        scale_factor: [1.2561, 1.1731]   # moment (fitted: their sensitivity, docs/lab_arms.md)
+        # To read what the rig's logger stores (the gauge angle α = M(0)·L/(3EI) through a 2 Hz, ζ 0.9
+        # filter; Quanser's controller filters its own inputs, so leave these off for a controller under test):
+        # lowpass_hz: [2.0, 2.0]
+        # lowpass_zeta: [0.9, 0.9]
+      # and the hub rates as the logger differentiates its encoders:
+      # joint_velocity:
       #   derivative_of_position: true
       #   lowpass_hz: [40.0, 40.0]
-      #   lowpass_zeta: [0.9, 0.9]
-      # root_wrench:                 # the gauge angle α = M(0)·L/(3EI) through a 2 Hz, ζ 0.9 filter
-      #   lowpass_hz: [2.0, 2.0]
       #   lowpass_zeta: [0.9, 0.9]
     seed: 0                        # seed of the sensor models' random streams
     publish_ground_truth: true     # exact values on ~/ground_truth/ while a sensor model is on

@@ -102,9 +102,11 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
 
     cfg = arm_config(None, None)
     assert cfg.actuators is not None and any(cfg.actuators.coulomb_friction)
-    if breakaway:  # peaks between the torques held below, v_s within the rates they reach
-        cfg = dataclasses.replace(cfg, actuators=dataclasses.replace(
-            cfg.actuators, static_friction=(0.5, 0.3), stribeck_velocity=(0.3, 0.5)).validated(2))
+    # the preset's drives with levels of our own, below the torques held below (its stage 1 holds 0.87 N m);
+    # with a breakaway, peaks between those torques and v_s within the rates they reach
+    cfg = dataclasses.replace(cfg, actuators=dataclasses.replace(
+        cfg.actuators, coulomb_friction=(0.2, 0.1), static_friction=(0.5, 0.3) if breakaway else (0.0, 0.0),
+        stribeck_velocity=(0.3, 0.5)).validated(2))
     model = ChainModel(cfg.chain)
     taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
     batch = ArmBatch(model, 2, drives=cfg.actuators)
