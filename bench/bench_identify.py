@@ -26,19 +26,12 @@ from bench.machine import machine  # noqa: E402
 
 
 def problem(seconds: float):
-    import yaml
-
-    from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import load
+    from flexarm_ros import identify
     from flexarm_ros.core.config import parameters_from_yaml
-    from flexarm_ros.identify import _filters_of, _mapping_of, controller_factory
 
-    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
-    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
-               _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
-    return Problem(parameters_from_yaml(str(ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml")), [], rec,
-                   [(0.0, seconds)], controller=controller_factory(job["controller"]),
-                   filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]), dt=job["dt"])
+    job = identify.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
+    preset = parameters_from_yaml(str(ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml"))
+    return identify.problem_of(job, preset, segments=[(0.0, seconds)])
 
 
 def main(argv=None) -> int:

@@ -212,6 +212,31 @@ def decays(rec, windows) -> dict:
     return {"decay": rows}
 
 
+def job_options(path: str) -> dict:
+    """The options a job file sets (as `identify --job PATH`; paths in it relative to the file)."""
+    return _options(["--job", str(path)])
+
+
+def problem_of(o: dict, base: dict, free=(), segments=None, rec=None):
+    """The calibration.identify.Problem that options `o` (see _options; a job file's: job_options) describe on
+    the parameter mapping `base`: their recording (or `rec`, already loaded), replay, controller, logger
+    filters, compared channels and step; `segments` [(t0, t1)] s instead of theirs."""
+    from .calibration import identify as idf
+    from .calibration.recording import load
+
+    if rec is None:
+        rec = load(o["recording"], _mapping_of(o["map"]) or None)
+    mode = "open_loop" if o["open_loop"] else "closed_loop"
+    compare = o.get("compare") or "theta,gauge_angle"
+    compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)
+    if segments is None:
+        segments = [_range(s, "--segment") for s in o["segment"]] or [(float(rec.t[0]), float(rec.t[-1]))]
+    dt = float(o.get("dt") or base.get("dt", 0.001))
+    return idf.Problem(base, list(free), rec, list(segments), mode=mode,
+                       controller=controller_factory(o.get("controller")), compare=compare,
+                       filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))
+
+
 def run(o: dict) -> dict:
     """Run one identification from options (see _options); returns the result's summary (result.json)."""
     from .calibration import identify as idf
@@ -234,14 +259,8 @@ def run(o: dict) -> dict:
     rec = load(o["recording"], _mapping_of(o["map"]) or None)
     if o["decay"]:
         return decays(rec, [_range(s, "--decay") for s in o["decay"]])
-    mode = "open_loop" if o["open_loop"] else "closed_loop"
-    compare = o.get("compare") or "theta,gauge_angle"
-    compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)
-    segments = [_range(s, "--segment") for s in o["segment"]] or [(float(rec.t[0]), float(rec.t[-1]))]
     checks = [_range(s, "--check") for s in o["check"]]
-    dt = float(o.get("dt") or base.get("dt", 0.001))
-    prob = idf.Problem(base, free, rec, segments, mode=mode, controller=controller_factory(o.get("controller")),
-                       compare=compare, filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))
+    prob = problem_of(o, base, free, rec=rec)
     if not free:
         raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
     step = o.get("jacobian_step")

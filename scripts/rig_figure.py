@@ -9,7 +9,6 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESETS = (("data sheet", "quanser_2dof_serial_flexible_link_datasheet.yaml", "tab:orange"),
@@ -17,19 +16,16 @@ PRESETS = (("data sheet", "quanser_2dof_serial_flexible_link_datasheet.yaml", "t
 
 
 def replays(window):
-    from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import load
+    """(the recording, {label: the preset's simulated channels}) over the job's recording up to window's end."""
+    from flexarm_ros import identify
     from flexarm_ros.core.config import parameters_from_yaml
-    from flexarm_ros.identify import _filters_of, _mapping_of, controller_factory
 
-    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
-    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
-               _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
-    out = {}
+    job = identify.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
+    out, rec = {}, None
     for label, preset, _ in PRESETS:
-        prob = Problem(parameters_from_yaml(str(ROOT / "config" / preset)), [], rec, [window],
-                       controller=controller_factory(job["controller"]),
-                       filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]), dt=job["dt"])
+        prob = identify.problem_of(job, parameters_from_yaml(str(ROOT / "config" / preset)), segments=[window],
+                                   rec=rec)
+        rec = prob.recording
         out[label] = prob.simulate()
     return rec, out
 

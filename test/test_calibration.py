@@ -517,21 +517,12 @@ def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
 def rig_replay(preset: str):
     """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR, its
     amplifiers and logger filters, as config/identify_quanser_2dsfl.yaml sets them: (Problem, simulated channels)."""
-    import yaml
-
     from conftest import ROOT
-    from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import load
+    from flexarm_ros import identify
     from flexarm_ros.core.config import parameters_from_yaml
-    from flexarm_ros.identify import _filters_of, _mapping_of, controller_factory
 
-    job = yaml.safe_load((ROOT / "config" / "identify_quanser_2dsfl.yaml").read_text())
-    rec = load(str(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz"),
-               _mapping_of([f"{k}={v}" for k, v in job["map"].items()]))
-    prob = Problem(parameters_from_yaml(str(ROOT / "config" / preset)), [], rec, [(51.0, 102.17)],
-                   controller=controller_factory(job["controller"]),
-                   filters=_filters_of([f"{k}={v}" for k, v in job["filter"].items()]),
-                   dt=job["dt"])
+    job = identify.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
+    prob = identify.problem_of(job, parameters_from_yaml(str(ROOT / "config" / preset)), segments=[(51.0, 102.17)])
     return prob, prob.simulate()
 
 

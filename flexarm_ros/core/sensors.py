@@ -331,10 +331,10 @@ def check_noise(name: str, p: NoiseParams, n_joints: int) -> NoiseParams:
         for k, x in enumerate(v):
             if not math.isfinite(x):
                 raise ConfigError(f"{where}.{f}[{k}]: must be finite, got {x!r}")
+            if f == "scale_factor" and not x > 0:  # before the >= 0 rule: 0 is refused too
+                raise ConfigError(f"{where}.{f}[{k}]: must be > 0 (1: exact), got {x!r}")
             if f not in ("mean", "bias_mean") and x < 0:
                 raise ConfigError(f"{where}.{f}[{k}]: must be >= 0, got {x!r}")
-            if f == "scale_factor" and not x > 0:
-                raise ConfigError(f"{where}.{f}[{k}]: must be > 0 (1: exact), got {x!r}")
     if name != "joint_position" and any(p.counts_per_revolution):
         raise ConfigError(f"{where}.counts_per_revolution: only the joint encoders (joint_position) count")
     for k, (f_c, zeta) in enumerate(zip(p.lowpass_hz, p.lowpass_zeta)):
