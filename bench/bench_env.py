@@ -66,7 +66,7 @@ def main() -> None:
         tau[:] = rng.uniform(-1, 1, (1, N)) * env.arms.scale
         batch.advance(tau, substeps)
         if batch.status[0] >= 2:
-            batch.reset(0, env.arms.config.initial_positions)
+            batch.reset(0, env.arms.initial_positions)
 
     window, start = a.seconds / a.rounds, rng.bit_generator.state
     pairs = []
@@ -81,7 +81,7 @@ def main() -> None:
     step_us, phys_us = (float(np.median([p[k] for p in pairs])) for k in (0, 1))
     share = sorted(100 * (e - p) / e for e, p in pairs)
     print(f"single env: {1e6 / step_us:,.0f} env steps/s, {step_us:.0f} µs per step ({substeps} integration steps of "
-          f"{env.arms.config.dt * 1e3:g} ms); the physics alone (ArmBatch, one compiled call): {phys_us:.0f} µs; "
+          f"{env.arms.dt * 1e3:g} ms); the physics alone (ArmBatch, one compiled call): {phys_us:.0f} µs; "
           f"Python overhead {float(np.median(share)):.0f} % of a step, median of {a.rounds} paired rounds "
           f"(range {share[0]:.0f}–{share[-1]:.0f} %; goal: under 25 %)")
     print("| N | vector env arm-steps/s | SyncVectorEnv arm-steps/s | ratio vector / sync |\n|---|---|---|---|")

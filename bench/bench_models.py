@@ -26,14 +26,14 @@ from flexarm_ros.core.actuators import ActuatorParams  # noqa: E402
 from flexarm_ros.core.chain import ChainModel  # noqa: E402
 from flexarm_ros.core.config import parameters_from_yaml  # noqa: E402
 from flexarm_ros.core.simulator import Simulator  # noqa: E402
-from flexarm_ros.ros.sim.params import build_configuration, flat_parameters, values_from_file  # noqa: E402
+from flexarm_ros.core.arm import build_configuration, flat_parameters, arm_values  # noqa: E402
 
 
 def settings_for(case: str):
     over = {"sensor_rate": 1000.0 if case != "sensors at 100 Hz" else 100.0, "command_timeout": 0.0}
     if case.startswith("sensors") or case == "both":
         over.update(flat_parameters(parameters_from_yaml(str(ROOT / "config" / "sensor_noise_example.yaml"))))
-    chain, settings, _ = build_configuration(values_from_file(str(ROOT / "config" / "thin_arm.yaml"), over))
+    chain, settings, _ = build_configuration(arm_values(str(ROOT / "config" / "thin_arm.yaml"), over))
     if case in ("actuators", "both"):
         settings.actuators = ActuatorParams.make(2, resistance=2.6, torque_constant=0.05, back_emf_constant=0.05,
                                                  gear_ratio=100.0, voltage_limit=48.0, torque_bandwidth=200.0,

@@ -12,26 +12,23 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .cli.arms import add_config_arguments, arm_of
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="describe", description=__doc__.split("\n\n")[0])
-    p.add_argument("--config", default=None, help="parameter YAML (default: the installed thin_arm.yaml)")
+    add_config_arguments(p)
     p.add_argument("--segments", type=int, default=None, help="segments per link (default: description_segments)")
     p.add_argument("--name", default="flexarm", help="robot name (default flexarm)")
     args = p.parse_args(argv)
     from .core.chain import ChainModel
     from .core.config import ConfigError
-    from .runs.offline import default_config
     from .ros.description import ArmDescription
-    from .ros.sim.params import build_configuration, values_from_file
 
     try:
-        values = values_from_file(args.config or default_config())
-        if args.segments is not None:
-            values["description_segments"] = args.segments
-        chain, _, cfg = build_configuration(values)
-        desc = ArmDescription(ChainModel(chain, compiled=False), values["links"], cfg["joint_names"],
-                              segments=values["description_segments"], root=cfg["frame_id"])
+        arm = arm_of(args, {} if args.segments is None else {"description_segments": args.segments})
+        desc = ArmDescription(ChainModel(arm.chain, compiled=False), arm.link_names, arm.joint_names,
+                              segments=arm.values["description_segments"], root=arm.values["frame_id"])
     except (ConfigError, ValueError) as exc:
         print(f"describe: configuration error: {exc}", file=sys.stderr)
         return 1

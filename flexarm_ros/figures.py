@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .runs.offline import OfflineOptions, default_config, run
+from .core.arm import default_config
+from .runs.offline import OfflineOptions, run
 
 MODELS = [("euler_bernoulli", "on", "EB stiffened", "-"), ("euler_bernoulli", "off", "EB un-stiffened", "--"),
           ("timoshenko", "on", "Timoshenko stiffened", "-."), ("timoshenko", "off", "Timoshenko un-stiffened", ":")]

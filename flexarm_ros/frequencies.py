@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.config import ConfigError
-from .cli.arms import add_arm_arguments, load_arm, load_drives
+from .cli.arms import add_arm_arguments, drives_for, load_arm
 
 
 def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):
@@ -113,8 +113,8 @@ def main(argv=None) -> int:
     from .core.linear import frequencies
 
     try:
-        model, theta, params = load_arm(a)
-        drives = load_drives(params, len(theta), a.input)
+        arm, theta = load_arm(a)
+        model, drives = arm.model, drives_for(arm, a.input)
         sp = frequencies(model, theta, a.spin, a.hold_joints, drives, a.input)
         if a.json:
             print(json.dumps(sp.as_dict()))

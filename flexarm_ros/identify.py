@@ -33,7 +33,7 @@ import math
 import sys
 from pathlib import Path
 
-from .core.config import ConfigError, assignments, parameters_from_yaml
+from .core.config import ConfigError, assignments
 
 UNITS = {"theta": (180 / math.pi, "°"), "gauge_angle": (180 / math.pi, "°"), "theta_dot": (180 / math.pi, "°/s"),
          "gauge_rate": (180 / math.pi, "°/s"), "tip_v": (1e3, "mm"), "root_moment": (1.0, "N m")}
@@ -181,14 +181,12 @@ def _filters_of(items) -> dict:
 
 
 def base_configuration(o: dict) -> dict:
-    from .core.named import set_value
-    from .runs.offline import default_config
+    """The full values (core.arm) of the options' --config with their --set applied."""
+    from .core.arm import arm_values, default_config
 
-    data = parameters_from_yaml(o.get("config") or default_config())
-    pairs = [x for x in o["set"] if isinstance(x, tuple)]
-    for name, value in pairs + list(assignments([x for x in o["set"] if not isinstance(x, tuple)]).items()):
-        set_value(data, name, value)
-    return data
+    pairs = dict(x for x in o["set"] if isinstance(x, tuple))
+    pairs.update(assignments([x for x in o["set"] if not isinstance(x, tuple)]))
+    return arm_values(o.get("config") or default_config(), pairs)
 
 
 def decays(rec, windows) -> dict:
@@ -231,7 +229,7 @@ def problem_of(o: dict, base: dict, free=(), segments=None, rec=None):
     compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)
     if segments is None:
         segments = [_range(s, "--segment") for s in o["segment"]] or [(float(rec.t[0]), float(rec.t[-1]))]
-    dt = float(o.get("dt") or base.get("dt", 0.001))
+    dt = float(o["dt"]) if o.get("dt") else None  # the replay's own step (None: the arm's dt)
     return idf.Problem(base, list(free), rec, list(segments), mode=mode,
                        controller=controller_factory(o.get("controller")), compare=compare,
                        filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))

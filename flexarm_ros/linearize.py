@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli.arms import add_arm_arguments, load_arm, load_drives
+from .cli.arms import add_arm_arguments, drives_for, load_arm
 from .core.config import ConfigError
 
 
@@ -39,10 +39,10 @@ def main(argv=None) -> int:
     try:
         if not a.out.endswith((".npz", ".mat")):
             raise ConfigError(f"--out: must end in .npz or .mat, got {a.out!r}")
-        model, theta, params = load_arm(a)
-        lin = linearize(model, theta, a.spin, a.hold_joints, a.method,
-                        joint_names=params.get("joint_names"), link_names=params.get("links"))
-        lin = with_drives(lin, load_drives(params, len(theta), a.input), a.input)
+        arm, theta = load_arm(a)
+        lin = linearize(arm.model, theta, a.spin, a.hold_joints, a.method, joint_names=arm.joint_names,
+                        link_names=arm.link_names)
+        lin = with_drives(lin, drives_for(arm, a.input), a.input)
         lin.save(a.out)
     except (ConfigError, ValueError, OSError) as exc:
         print(f"linearize: {exc}", file=sys.stderr)

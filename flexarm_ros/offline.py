@@ -16,12 +16,15 @@ from pathlib import Path
 
 from .core.config import ConfigError
 from .runs import run_data
-from .runs.offline import (SPIN_ANGLE_PER_STEP, STEPS_PER_TS, TARGET_ERROR, WARN_ERROR, OfflineOptions,
-                           default_config, run, write_csv)
+from .cli.arms import add_config_arguments, arm_of
+from .core.config import assignments
+from .runs.offline import (SPIN_ANGLE_PER_STEP, STEPS_PER_TS, TARGET_ERROR, WARN_ERROR, OfflineOptions, run,
+                           write_csv)
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="offline", description=__doc__.split("\n\n")[0])
-    p.add_argument("--config", default=None, help="parameter YAML (default: the paper's thin arm)")
+    add_config_arguments(p)
     p.add_argument("--maneuver", choices=("paper", "spinup"), default="paper",
                    help="paper: joint 1 deploys 90°→0° while joint 2 spins up; spinup: joint 1 spins up")
     p.add_argument("--Ts", type=float, default=15.0, help="manoeuvre time T_s, s (default 15)")
@@ -57,16 +60,15 @@ def main(argv=None) -> int:
             print(f"offline: --{name.replace('_', '-')}: must be > 0, got {v}", file=sys.stderr)
             return 2
     try:
-        cols, data, info = run(OfflineOptions(**{k: v for k, v in vars(args).items() if k != "out"}))
+        options = {k: v for k, v in vars(args).items() if k not in ("out", "set")}
+        cols, data, info = run(OfflineOptions(**options, set=assignments(args.set)))
     except ConfigError as exc:
         print(f"offline: configuration error: {exc}", file=sys.stderr)
         return 1
     if args.out.endswith(".mcap"):
         out = str(Path(args.out).with_suffix(""))
-        from .ros.sim.params import values_from_file  # pure (no rclpy): link and joint names as the node reads them
-
-        values = values_from_file(args.config or default_config())
-        run_data.write_bag(out, cols, data, values["links"], values["joint_names"])
+        arm = arm_of(args)  # link and joint names as the node reads them
+        run_data.write_bag(out, cols, data, arm.link_names, arm.joint_names)
         where = f"the bag {out}/"
     else:
         write_csv(args.out, cols, data)

@@ -18,7 +18,7 @@ def main(args=None) -> int:
         return code
     ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
-        from .ros.sim.params import markdown_table
+        from .core.arm import markdown_table
 
         print(USAGE)
         print(markdown_table())

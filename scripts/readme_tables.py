@@ -7,7 +7,7 @@
 A block sits between ``<!-- generated: NAME (scripts/readme_tables.py) -->`` and ``<!-- end generated -->``:
 
 - ``launch-args``: the arguments of launch/sim.launch.xml (name, default, description);
-- ``sim-parameters``: the sim's parameter tables, as ``sim --help`` prints them (flexarm_ros.ros.sim.params).
+- ``sim-parameters``: the sim's parameter tables, as ``sim --help`` prints them (flexarm_ros.core.arm).
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def launch_table() -> str:
 
 def sim_parameters() -> str:
     sys.path.insert(0, str(ROOT))
-    from flexarm_ros.ros.sim.params import markdown_table
+    from flexarm_ros.core.arm import markdown_table
 
     return markdown_table()
 

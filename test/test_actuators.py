@@ -276,12 +276,17 @@ def test_the_voltage_limit_clamps_both_signs_and_a_limit_below_one_volt():
     np.testing.assert_allclose(a.drive_torque(np.zeros(2), tau_cmd=np.array([-1.0, -1.0])), [-GAIN * 0.5, -1.0])
 
 
-def test_drives_from_a_parameter_mapping_repeat_a_scalar_and_name_a_wrong_length():
-    d = ActuatorParams.from_mapping({"actuator.coulomb_friction": 0.3, "actuator.torque_bandwidth": [10.0, 0.0]}, 2)
+def test_drives_from_the_arm_grammar_repeat_a_scalar_override_and_name_a_wrong_length():
+    """core.arm's one grammar: a scalar --set for a per-joint drive value is every joint's; a file's list of the
+    wrong length and a bad entry are named; no actuator block gives the inactive defaults."""
+    from flexarm_ros.core.arm import build_arm
+
+    d = build_arm(None, {"actuator.coulomb_friction": 0.3, "actuator.torque_bandwidth": [10.0, 0.0]}).settings.actuators
     assert d.coulomb_friction == (0.3, 0.3) and d.torque_bandwidth == (10.0, 0.0) and d.resistance == (1.0, 1.0)
     with pytest.raises(ConfigError) as exc:
-        ActuatorParams.from_mapping({"actuator.coulomb_friction": [0.3, 0.1, 0.2]}, 2)
+        build_arm({"actuator": {"coulomb_friction": [0.3, 0.1, 0.2]}})
     assert str(exc.value) == "actuator.coulomb_friction: need 2 values (one per joint), got 3"
     with pytest.raises(ConfigError, match=r"actuator.resistance\[1\]"):
-        ActuatorParams.from_mapping({"actuator.resistance": [1.0, -1.0]}, 2)
-    assert ActuatorParams.from_mapping({}, 3) == ActuatorParams.make(3)
+        build_arm({"actuator": {"resistance": [1.0, -1.0]}})
+    three = build_arm({"links": ["a", "b", "c"]}).settings.actuators
+    assert three == ActuatorParams.make(3) and not three.active

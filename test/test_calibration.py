@@ -314,12 +314,12 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     from flexarm_ros.calibration.identify import Problem, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
-    from flexarm_ros.core.named import configured, get_value
+    from flexarm_ros.core.arm import arm_values, get_value, set_values
 
     name = "sensors.root_wrench.scale_factor[0]"
-    assert get_value(_arm_mapping(), name) == 1.0
-    truth = configured(_arm_mapping(), {name: 1.3})
-    assert truth["sensors"] == {"root_wrench": {"scale_factor": [1.3]}} and get_value(truth, name) == 1.3
+    assert get_value(arm_values(_arm_mapping()), name) == 1.0
+    truth = set_values(arm_values(_arm_mapping()), {name: 1.3})
+    assert truth["sensors.root_wrench.scale_factor"] == [1.3] and get_value(truth, name) == 1.3
     t = np.arange(0, 6.0, 0.002)
     setpoint = np.where((t > 0.5) & (t < 3.0), 0.5, 0.0)[:, None]
     blank = Recording(t, {"theta": np.zeros((t.size, 1)), "gauge_angle": np.zeros((t.size, 1)),

@@ -76,7 +76,7 @@ def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
     from flexarm_ros.core.config import THIN_LINKS, LinkParams, default_link
     from flexarm_ros.core.parameters import metas
     from flexarm_ros.core.simulator import SimSettings, Simulator
-    from flexarm_ros.ros.sim.params import LINK_SPECS, SPEC, values_from_file
+    from flexarm_ros.core.arm import LINK_SPECS, SPEC, arm_values
 
     for f, m in metas(LinkParams).items():
         assert (LINK_SPECS[f].low, LINK_SPECS[f].high, LINK_SPECS[f].choices) == (m.low, m.high, m.choices), f
@@ -86,7 +86,7 @@ def test_one_definition_per_value_the_ros_declarations_derive_from_the_core():
             bad = dataclasses.replace(LinkParams(), **{f: value})
             with pytest.raises(ConfigError, match=rf"^l1\.{f}(\[0\])?: must be in"):
                 bad.validated("l1")
-    values = values_from_file(None, {"links": ["a", "b", "c"]})
+    values = arm_values(None, {"links": ["a", "b", "c"]})
     for i, name in enumerate(("a", "b", "c")):
         assert values[f"{name}.area"] == default_link(i).area == THIN_LINKS[min(i, 1)].area
     assert values["b.inertia"] == 8.218e-9 != values["a.inertia"]  # link 2 is the thin arm's second link

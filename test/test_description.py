@@ -11,7 +11,7 @@ import yaml
 from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.simulator import Simulator
 from flexarm_ros.ros.description import ArmDescription
-from flexarm_ros.ros.sim.params import SPEC, build_configuration, values_from_file
+from flexarm_ros.core.arm import SPEC, build_configuration, arm_values
 
 import yourdfpy  # noqa: E402  (a required test dependency: requirements.txt)
 
@@ -23,7 +23,7 @@ def describe(root, *args):
 
 
 def bent_state(config, tau):
-    values = values_from_file(config)
+    values = arm_values(config)
     chain, settings, cfg = build_configuration(values)
     sim = Simulator(ChainModel(chain), settings)
     sim.command_torque(np.array(tau))  # a hard start: both links bend

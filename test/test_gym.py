@@ -101,19 +101,19 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
     from flexarm_ros.gym.env import arm_config
 
     cfg = arm_config(None, None)
-    assert cfg.actuators is not None and any(cfg.actuators.coulomb_friction)
+    assert cfg.settings.actuators.active and any(cfg.settings.actuators.coulomb_friction)
     # the preset's drives with levels of our own, below the torques held below (its stage 1 holds 0.87 N m);
     # with a breakaway, peaks between those torques and v_s within the rates they reach
-    cfg = dataclasses.replace(cfg, actuators=dataclasses.replace(
-        cfg.actuators, coulomb_friction=(0.2, 0.1), static_friction=(0.5, 0.3) if breakaway else (0.0, 0.0),
-        stribeck_velocity=(0.3, 0.5)).validated(2))
+    drives = dataclasses.replace(
+        cfg.settings.actuators, coulomb_friction=(0.2, 0.1), static_friction=(0.5, 0.3) if breakaway else (0.0, 0.0),
+        stribeck_velocity=(0.3, 0.5)).validated(2)
     model = ChainModel(cfg.chain)
     taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
-    batch = ArmBatch(model, 2, drives=cfg.actuators)
+    batch = ArmBatch(model, 2, drives=drives)
     batch.reset(slice(None), [0.2, -0.4])
     sims = [Simulator(model, SimSettings(initial_positions=(0.2, -0.4), command_timeout=0.0,
-                                         actuators=cfg.actuators)) for _ in taus]
-    numpy = ArmBatch(ChainModel(cfg.chain, compiled=False), 2, drives=cfg.actuators)
+                                         actuators=drives)) for _ in taus]
+    numpy = ArmBatch(ChainModel(cfg.chain, compiled=False), 2, drives=drives)
     numpy.reset(slice(None), [0.2, -0.4])
     for period in range(30):
         batch.advance(taus, 10)
@@ -146,7 +146,7 @@ def test_the_compiled_env_is_the_simulator_env_with_its_encoders():
     from flexarm_ros.gym.env import arm_config
 
     cfg = arm_config(None, None)
-    assert "root_wrench" in cfg.sensors  # the gauges' scale factor: a reading the observation does not hold
+    assert "root_wrench" in cfg.settings.sensors  # the gauges' scale factor: a reading the observation does not hold
     fast, slow = ReachArms(cfg, ReachTask(), 2), ReachArms(cfg, ReachTask(), 2, compiled=False)
     assert fast.sims is None and slow.sims is not None
     for arms in (fast, slow):

@@ -26,11 +26,11 @@ def test_a_parameters_file_carries_any_value_a_node_declares(tmp_path):
 
 
 def test_the_sim_reads_the_values_of_a_parameters_file(tmp_path, root):
-    """values_from_file is what the node runs with: the joint names of the file arrive as strings."""
-    from flexarm_ros.ros.sim.params import values_from_file
+    """arm_values is what the node runs with: the joint names of the file arrive as strings."""
+    from flexarm_ros.core.arm import arm_values
 
     f = parameters_file({"joint_names": ["shoulder", "elbow"], "payload_mass": 0.25}, tmp_path / "p.yaml")
-    values = values_from_file(str(f))
+    values = arm_values(str(f))
     assert values["joint_names"] == ["shoulder", "elbow"] and values["payload_mass"] == 0.25
 
 

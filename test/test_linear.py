@@ -220,12 +220,10 @@ def test_a_tip_inertia_is_the_same_body_as_the_payload_inertia_on_the_last_link(
 
 
 def _rotary_preset():
-    from flexarm_ros.core.actuators import ActuatorParams
-    from flexarm_ros.core.config import chain_from_mapping, parameters_from_yaml
+    from flexarm_ros.core.arm import build_arm
 
-    params = parameters_from_yaml("config/quanser_rotary_flexible_link.yaml")
-    chain = chain_from_mapping(params)
-    return ChainModel(chain), chain, ActuatorParams.from_mapping(params, 1)
+    arm = build_arm("config/quanser_rotary_flexible_link.yaml")
+    return arm.model, arm.chain, arm.settings.actuators
 
 
 def test_the_voltage_model_spins_at_the_motors_steady_speed():

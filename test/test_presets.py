@@ -9,7 +9,7 @@ from flexarm_ros.core.chain import ChainModel
 from flexarm_ros.core.config import load_yaml
 from flexarm_ros.core.linear import frequencies
 from flexarm_ros.core.simulator import Simulator
-from flexarm_ros.ros.sim.params import build_configuration, values_from_file
+from flexarm_ros.core.arm import build_configuration, arm_values
 from conftest import ROOT
 
 PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link",
@@ -17,7 +17,7 @@ PRESETS = ("quanser_rotary_flexible_link", "quanser_2dof_serial_flexible_link",
 
 
 def node_configuration(name):
-    return build_configuration(values_from_file(str(ROOT / "config" / f"{name}.yaml")))
+    return build_configuration(arm_values(str(ROOT / "config" / f"{name}.yaml")))
 
 
 @pytest.mark.parametrize("name", PRESETS)

@@ -62,10 +62,10 @@ def settles_and_holds(sim_values: dict, pd_values: dict, delay_steps: int) -> tu
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.simulator import Simulator
-    from flexarm_ros.ros.sim.params import build_configuration, values_from_file
+    from flexarm_ros.core.arm import build_configuration, arm_values
     from flexarm_ros.runs import closed_loop
 
-    chain, settings, _ = build_configuration(values_from_file(ROOT / "config" / "thick_arm.yaml", sim_values))
+    chain, settings, _ = build_configuration(arm_values(ROOT / "config" / "thick_arm.yaml", sim_values))
     assert settings.dt == 1e-3  # the delay in ms is the delay in steps
     sim = Simulator(ChainModel(chain), settings)
     target = np.array(pd_values["target"], dtype=float)

@@ -67,7 +67,7 @@ def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_c
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.simulator import Simulator
     from flexarm_ros.runs import closed_loop
-    from flexarm_ros.ros.sim.params import build_configuration, values_from_file
+    from flexarm_ros.core.arm import build_configuration, arm_values
 
     from helpers import by_stamp
     from rosutil import EVENT_CAP, Probe, SimProcess, stamp_s
@@ -93,7 +93,7 @@ def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_c
     node_run = by_stamp(probe.states)
     assert sorted(node_run) == [k * 1_000_000 for k in range(steps + 1)]
 
-    chain, settings, _ = build_configuration(values_from_file(arm))
+    chain, settings, _ = build_configuration(arm_values(arm))
     model = ChainModel(chain)
     law = LQG(lqg.design(model, [0.5], settings.dt), settings.effort_limit, move_time=2.0)
     cols, data, fault = closed_loop.run(Simulator(model, settings), law, steps * settings.dt, setpoint=[0.5])

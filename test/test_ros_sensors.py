@@ -149,7 +149,7 @@ def test_a_bad_sensor_or_actuator_parameter_stops_the_start_with_its_name(param,
 
 def test_the_rotary_flexible_link_preset_runs_on_voltages_with_its_encoder(probe):
     """The Quanser preset as the node reads it: motor on, encoder counts; the truth equals the core's run."""
-    from flexarm_ros.ros.sim.params import build_configuration, values_from_file
+    from flexarm_ros.core.arm import build_configuration, arm_values
 
     preset = THICK.parent / "quanser_rotary_flexible_link.yaml"
     # 2 V: on the calibrated (compliant) clamp 6 V turns the strip past the divergence limit (0.5 L) at 0.235 s;
@@ -159,7 +159,7 @@ def test_the_rotary_flexible_link_preset_runs_on_voltages_with_its_encoder(probe
                                  command=lambda k: [volts * math.sin(k / 50.0)], t_end=0.25, params_file=preset)
     # the run's overrides (LOCK's link2.* name no link here: the node ignores them, as ROS does)
     overrides = {k: v for k, v in {**LOCK, "end_time": 0.25}.items() if not k.startswith("link2.")}
-    chain, settings, _ = build_configuration(values_from_file(str(preset), overrides))
+    chain, settings, _ = build_configuration(arm_values(str(preset), overrides))
     sim = Simulator(ChainModel(chain), settings)
     step = 2 * math.pi / 4096
     for k in range(250):

@@ -226,33 +226,34 @@ def test_filter_configuration_errors_name_the_field():
 
 
 # ---------------------------------------------------------------- what mutation testing found unbacked
-def test_sensor_models_from_a_parameter_mapping():
-    """models_from_mapping (the gym's and calibration's reader of a file's nested sensors: block): a scalar is
-    repeated per joint, a missing field is its default, an inactive model is left out, every refusal names
-    sensors.<sensor>[.<field>]."""
-    from flexarm_ros.core.sensors import models_from_mapping
+def test_sensor_models_from_a_parameter_file_block():
+    """A file's nested sensors: block through the one builder (core.arm): a missing field is its default, an
+    inactive model is left out, a scalar --set is every joint's value, every refusal names
+    sensors.<sensor>.<field>."""
+    from flexarm_ros.core.arm import build_arm
 
-    got = models_from_mapping({"sensors": {"joint_position": {"type": "gaussian", "stddev": 1e-3},
-                                           "tip_acceleration": {"type": "gaussian", "stddev": [0.2]},
-                                           "joint_velocity": {"type": "none"}}}, 2)
+    def models(block, overrides=None):
+        return build_arm({"sensors": block}, overrides).settings.sensors
+
+    got = models({"joint_position": {"type": "gaussian", "stddev": [1e-3, 1e-3]},
+                  "tip_acceleration": {"type": "gaussian", "stddev": 0.2}, "joint_velocity": {"type": "none"}})
     assert set(got) == {"joint_position", "tip_acceleration"}
     assert got["joint_position"].stddev == (1e-3, 1e-3) and got["joint_position"].mean == (0.0, 0.0)
     assert got["joint_position"].lowpass_zeta == (math.sqrt(0.5), math.sqrt(0.5))
     assert got["tip_acceleration"].stddev == (0.2,)              # one value: not per joint
-    assert models_from_mapping({}, 2) == {} and models_from_mapping({"sensors": None}, 2) == {}
+    assert models({}) == {}
+    assert models({}, {"sensors.joint_position.type": "gaussian",
+                       "sensors.joint_position.stddev": 1e-3})["joint_position"].stddev == (1e-3, 1e-3)
     for block, message in (
-            ([1, 2], "sensors: must be a mapping of sensor names, got list"),
-            ({"joint_angle": {}}, "sensors.joint_angle: unknown sensor (known: "),
-            ({"joint_position": 3}, "sensors.joint_position: must be a mapping of fields, got int"),
-            ({"joint_position": {"stdev": 1.0}}, "sensors.joint_position.stdev: unknown field (known: "),
+            ({"joint_angle": {"type": "none"}}, "sensors.joint_angle.type: unknown sensor 'joint_angle'"),
+            ({"joint_position": {"stdev": 1.0}}, "sensors.joint_position.stdev: unknown sensor field (known: type, mean, stddev"),
             ({"joint_position": {"type": "gaussian", "stddev": [1.0, 2.0, 3.0]}},
              "sensors.joint_position.stddev: need 2 values (one per joint), got 3"),
-            ({"tip_acceleration": {"type": "gaussian", "stddev": [1.0, 2.0]}},
-             "sensors.tip_acceleration.stddev: need 1 value, got 2"),
-            ({"joint_position": {"type": "gaussian", "stddev": -1.0}}, "sensors.joint_position.stddev[0]: must be >= 0"),
+            ({"joint_position": {"type": "gaussian", "stddev": [-1.0, 0.0]}},
+             "sensors.joint_position.stddev[0]: must be in"),
             ({"joint_position": {"type": "laplace"}}, "sensors.joint_position.type: must be one of")):
         with pytest.raises(ConfigError) as exc:
-            models_from_mapping({"sensors": block}, 2)
+            models(block)
         assert str(exc.value).startswith(message), (str(exc.value), message)
 
 
@@ -457,19 +458,6 @@ def test_what_check_noise_accepts_and_what_it_names():
     with pytest.raises(ConfigError, match="type: must be one of none, gaussian, gaussian_quantized, got 'x'"):
         check_noise("joint_position", NoiseParams.make(2, type="x"), 2)
     np.testing.assert_allclose(encoder_step([1.0, 0.0, 4.0]), [2 * math.pi, 0.0, math.pi / 2], rtol=1e-15)
-
-
-def test_models_from_mapping_defaults_the_type_to_none_and_names_a_bad_value():
-    from flexarm_ros.core.sensors import models_from_mapping
-
-    got = models_from_mapping({"sensors": {"joint_position": {"counts_per_revolution": 100}}}, 2)
-    assert got["joint_position"].type == "none" and got["joint_position"].counts_per_revolution == (100.0, 100.0)
-    with pytest.raises(ConfigError, match=r"^sensors.joint_position: could not convert string to float"):
-        models_from_mapping({"sensors": {"joint_position": {"stddev": "much"}}}, 2)
-    with pytest.raises(ConfigError, match=r"known: joint_position, joint_velocity, tip_deflection"):
-        models_from_mapping({"sensors": {"gyro": {}}}, 2)
-    with pytest.raises(ConfigError, match=r"known: type, mean, stddev, bias_mean"):
-        models_from_mapping({"sensors": {"joint_position": {"sigma": 1.0}}}, 2)
 
 
 def test_a_derivative_of_position_differentiates_the_exact_angle_without_an_encoder_model_and_touches_no_other():

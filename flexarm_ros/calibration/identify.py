@@ -19,16 +19,13 @@ another exceeds 0.99, as not identifiable from that data.
 """
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from ..core.chain import ChainModel
-from ..core.config import chain_from_mapping
-from ..core.named import INDEXED, configured, get_value
+from ..core.arm import INDEXED, Arm, arm_values, get_value, set_values
 from ..core.filters import METHODS as FILTER_METHODS, filtered
 from ..core.parameters import ConfigError
 from . import replay as _replay
@@ -88,40 +85,26 @@ def parse_free(text: str) -> FreeParameter:
 
 
 def overlay_of(base: dict, values: dict) -> dict:
-    """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base`, nested per link, under
-    ``actuator:`` and under ``sensors: <sensor>:`` (an indexed name writes its whole list); values to 12
-    significant digits (a fit's round trip through its unit interval leaves digits of noise: 0.04475899999999999)."""
+    """The parameter file (``/**: ros__parameters:``) that sets `values` on top of `base` (full values,
+    core.arm), nested as a file writes it (``link1: {…}``, ``actuator: {…}``, ``sensors: {root_wrench: {…}}``;
+    an indexed name writes its whole list); values to 12 significant digits (a fit's round trip through its
+    unit interval leaves digits of noise: 0.04475899999999999)."""
     values = {k: float(f"{v:.12g}") if isinstance(v, float) else v for k, v in values.items()}
-    fitted = configured(base, values)
+    fitted = set_values(base, values)
     params: dict = {}
     for name in values:
-        head, dot, tail = name.partition(".")
-        key = INDEXED.sub(r"\g<base>", tail)
-        if head == "actuator":
-            params.setdefault(head, {})[key] = fitted[f"actuator.{key}"]
-        elif head == "sensors" and dot:  # sensors.<sensor>.<field>[k]: nested two deep
-            sensor, _, field = tail.partition(".")
-            field = INDEXED.sub(r"\g<base>", field)
-            params.setdefault(head, {}).setdefault(sensor, {})[field] = fitted["sensors"][sensor][field]
-        elif dot:
-            params.setdefault(head, {})[key] = fitted[head][key]
-        else:
-            key = INDEXED.sub(r"\g<base>", name)
-            params[key] = fitted[key]
+        key = INDEXED.sub(r"\g<base>", name)
+        *blocks, leaf = key.split(".")
+        holder = params
+        for b in blocks:
+            holder = holder.setdefault(b, {})
+        holder[leaf] = fitted[key]
     return {"/**": {"ros__parameters": params}}
-
-
-def gauge_sensitivity(data: dict, n_joints: int) -> np.ndarray:
-    """(N,) the root strain gauges' sensitivity in a parameter mapping: sensors.root_wrench.scale_factor (1: exact)."""
-    from ..core.sensors import models_from_mapping
-
-    model = models_from_mapping(data, n_joints).get("root_wrench")
-    return np.ones(n_joints) if model is None else np.asarray(model.scale_factor, dtype=float)
 
 
 def starting_values(base: dict, free: list[FreeParameter]) -> dict:
     """{name: the configuration's value} of the free parameters; ConfigError if one is outside its bounds."""
-    start = {p.name: float(get_value(copy.deepcopy(base), p.name)) for p in free}
+    start = {p.name: float(get_value(base, p.name)) for p in free}
     for p in free:
         if not p.low <= start[p.name] <= p.high:
             raise ConfigError(f"--free {p.name}: the starting value {start[p.name]:g} is outside the bounds "
@@ -131,7 +114,8 @@ def starting_values(base: dict, free: list[FreeParameter]) -> dict:
 
 @dataclass
 class Problem:
-    """What to fit: the base configuration (a parameter mapping), the free parameters and the data."""
+    """What to fit: the base configuration (a parameter mapping as a file holds it, or an Arm's full values:
+    core.arm), the free parameters and the data; dt s: the replay's step (None: the arm's)."""
 
     base: dict
     free: list[FreeParameter]
@@ -141,11 +125,11 @@ class Problem:
     controller: Callable[[], Any] | None = None    #: a factory of a fresh in-process controller
     compare: dict = field(default_factory=lambda: {"theta": 1.0, "gauge_angle": 1.0})  #: channel → weight
     filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ[, method]): the rig's logger filters
-    dt: float = 0.001
-    rho_inf: float = 0.8
+    dt: float | None = None
     start: float | None = None
 
     def __post_init__(self):
+        self.base = arm_values(self.base)
         if self.mode not in MODES:
             raise ConfigError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.mode == "closed_loop" and self.controller is None:
@@ -176,30 +160,24 @@ class Problem:
         return {p.name: p.from_x(float(v)) for p, v in zip(self.free, x)}
 
     def configuration(self, values: dict) -> dict:
-        return configured(self.base, values)
+        """The full values (core.arm) with `values` ({name: value}) set on the base."""
+        return set_values(self.base, values)
 
     def simulate(self, values: dict | None = None) -> dict:
         """{channel: (K, N)} simulated on the recording's samples k0 … k1 (NaN after a fault), as the logger saw it."""
-        data = self.configuration(values or {})
-        from ..core.actuators import ActuatorParams
-
-        chain = chain_from_mapping(data)
-        model = ChainModel(chain)
-        drives = ActuatorParams.from_mapping(data, len(chain.links))
-        gauge_scale = gauge_sensitivity(data, len(chain.links))
+        arm = Arm.from_values(self.configuration(values or {}))
+        model = arm.model
         rec = self.recording
         k0, k1 = self.k0, self.k1
         t = rec.t[k0:k1] - rec.t[k0]
         theta0 = rec.need("theta")[k0]
         if self.mode == "closed_loop":
-            rep = _replay.closed_loop(model, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
-                                      rho_inf=self.rho_inf, drives=drives, gauge_scale=gauge_scale)
+            rep = _replay.closed_loop(arm, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt)
         else:
             tau = rec.need("torque")
             if rec.torque_ends_step:  # the torque over [t_k, t_k+1) is the one stamped t_k+1
                 tau = np.vstack([tau[1:], tau[-1:]])
-            rep = _replay.open_loop(model, t, tau[k0:k1], theta0, dt=self.dt, rho_inf=self.rho_inf, drives=drives,
-                                    gauge_scale=gauge_scale)
+            rep = _replay.open_loop(arm, t, tau[k0:k1], theta0, dt=self.dt)
         spacing = float(np.median(np.diff(t)))
         raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
                "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}
@@ -417,7 +395,7 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
 
 @dataclass
 class FrequencyFit:
-    base: dict
+    base: dict  #: full values (core.arm)
     free: list
     targets: list
     hold_joints: bool
@@ -428,19 +406,20 @@ class FrequencyFit:
     message: str
 
     def configuration(self) -> dict:
-        return configured(self.base, self.values)
+        return set_values(self.base, self.values)
 
     def overlay(self) -> dict:
         return overlay_of(self.base, self.values)
 
 
 def flexible_frequencies(data: dict, hold_joints: bool, count: int) -> list[float]:
-    """The first `count` bending (and joint) frequencies, Hz, of a parameter mapping at its initial positions."""
+    """The first `count` bending (and joint) frequencies, Hz, of an arm (a parameter mapping or full values)
+    at its initial positions."""
+    from ..core.arm import build_arm
     from ..core.linear import frequencies
 
-    chain = chain_from_mapping(data)
-    theta = data.get("initial_positions") or [0.0] * len(chain.links)
-    sp = frequencies(ChainModel(chain), theta, hold_joints=hold_joints)
+    arm = build_arm(data)
+    sp = frequencies(arm.model, list(arm.values["initial_positions"]), hold_joints=hold_joints)
     return [float(f) for f, k in zip(sp.frequencies_hz, sp.kind) if k != "axial"][:count]
 
 
@@ -453,10 +432,11 @@ def fit_frequencies(base: dict, free: list[FreeParameter], targets_hz, hold_join
         raise ConfigError(f"--frequencies: need positive frequencies in Hz, got {targets_hz!r}")
     if not free:
         raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
+    base = arm_values(base)
     start = starting_values(base, free)
 
     def config(x):
-        return configured(base, {p.name: p.from_x(float(v)) for p, v in zip(free, x)})
+        return set_values(base, {p.name: p.from_x(float(v)) for p, v in zip(free, x)})
 
     def fun(x):
         f = flexible_frequencies(config(x), hold_joints, len(targets))

@@ -7,8 +7,9 @@ joint torques are applied, held over each sample (a free hub drifts: use short s
 
 Both start at rest at the recording's first joint angles (elastic coordinates at the static
 equilibrium of zero torque: undeformed) and return the simulated channels on the recording's
-time base. The gauge angle is the root strain gauge's reading: M(0)·L/(3EI) times the gauge's
-sensitivity (`gauge_scale`, the root_wrench sensor's scale_factor: 1 = exact).
+time base. The arm is a core.arm.Arm: its model, its integrator settings (rho_inf, max_iterations,
+divergence_limit), its drives, and its root gauges' sensitivity (the root_wrench sensor's scale_factor:
+the gauge angle is M(0)·L/(3EI) times it). Only the step may differ from the arm's dt (a replay's own).
 """
 from __future__ import annotations
 
@@ -45,20 +46,28 @@ class Replay:
     fault: str = ""
 
 
-class _Arm:
-    """The model, its stepper and its drives (core.actuators: the torque a command gives at the joint)."""
+def gauge_sensitivity(arm) -> np.ndarray:
+    """(N,) the root strain gauges' sensitivity of an Arm: sensors.root_wrench.scale_factor (1: exact)."""
+    model = arm.settings.sensors.get("root_wrench")
+    return np.ones(arm.n_joints) if model is None else np.asarray(model.scale_factor, dtype=float)
 
-    def __init__(self, model: ChainModel, dt: float, rho_inf: float, max_iterations: int, drives=None,
-                 setpoint=None, gauge_scale=None):
+
+class _Stepped:
+    """An Arm's model, its stepper (the arm's integrator settings at step dt) and its drives
+    (core.actuators: the torque a command gives at the joint)."""
+
+    def __init__(self, arm, dt: float | None = None, setpoint=None):
         from ..core.actuators import Actuators
 
-        self.model = model
-        self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=1.0)
-        self.G = gauge_rows(model, gauge_scale)
+        s = arm.settings
+        dt = s.dt if dt is None else dt
+        self.model = model = arm.model
+        self.stepper = GeneralizedAlpha(model, dt, s.rho_inf, s.max_iterations, divergence_limit=s.divergence_limit)
+        self.G = gauge_rows(model, gauge_sensitivity(arm))
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
-        self.drives = Actuators(drives, dt) if drives is not None and drives.active else None
+        self.drives = Actuators(s.actuators, dt) if s.actuators.active else None
 
     def hold(self, st, command, steps: int, output: str = "torque") -> None:
         """`steps` steps under one sample's command: in one compiled call where the drives are torque sources
@@ -90,7 +99,7 @@ class _Arm:
                            self.setpoint[min(k, len(self.setpoint) - 1)])
 
 
-def _run(arm: _Arm, t: np.ndarray, theta0, steps: int, command, output: str = "torque", controller=None) -> Replay:
+def _run(arm: _Stepped, t: np.ndarray, theta0, steps: int, command, output: str = "torque", controller=None) -> Replay:
     """Step the arm from rest at theta0 over the samples t, `steps` steps per sample, each sample's command
     command(k, measurement) held over it; the controller's `signals` recorded when one is given."""
     st = arm.start(np.asarray(theta0, dtype=float))
@@ -116,27 +125,26 @@ def _run(arm: _Arm, t: np.ndarray, theta0, steps: int, command, output: str = "t
                   fault)
 
 
-def closed_loop(model: ChainModel, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float = 0.001,
-                rho_inf: float = 0.8, max_iterations: int = 4, drives=None, gauge_scale=None) -> Replay:
-    """Closed-loop replay on the sample times t (K,), set-points (K, N); controller.period = t's spacing.
-    drives: core.actuators.ActuatorParams between the controller's command and the joint (None: ideal);
-    gauge_scale (N,): the gauges' sensitivity (None: exact), in what the controller reads and the replay returns."""
+def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float | None = None) -> Replay:
+    """Closed-loop replay of an Arm on the sample times t (K,), set-points (K, N); controller.period = t's
+    spacing; the arm's drives between the controller's command and the joint, its gauges' sensitivity in what
+    the controller reads and the replay returns; dt s: the replay's step (None: the arm's)."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations, drives, setpoint, gauge_scale)
+    arm = _Stepped(arm, dt, setpoint)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
-    n = check_controller(controller, dt, arm.N)
+    n = check_controller(controller, arm.stepper.dt, arm.N)
     controller.reset(arm.measure(arm.start(np.asarray(theta0, dtype=float)), 0))
     return _run(arm, t, theta0, n, lambda k, m: controller(m), controller.output, controller)
 
 
-def open_loop(model: ChainModel, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float = 0.001,
-              rho_inf: float = 0.8, max_iterations: int = 4, drives=None, gauge_scale=None) -> Replay:
-    """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample (as commands to
-    drives, when given); gauge_scale as closed_loop's."""
+def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | None = None) -> Replay:
+    """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample (as commands to the
+    arm's drives); dt as closed_loop's."""
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
-    arm = _Arm(model, dt, rho_inf, max_iterations, drives, gauge_scale=gauge_scale)
+    arm = _Stepped(arm, dt)
+    dt = arm.stepper.dt
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
     return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])

@@ -41,7 +41,7 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
         def through(values):
             p = Problem(prob.configuration(values), [], prob.recording, windows, mode=prob.mode,
                         controller=prob.controller, compare=prob.compare, filters=prob.filters, dt=prob.dt,
-                        rho_inf=prob.rho_inf, start=prob.start)
+                        start=prob.start)
             return p, p.simulate()
 
         p0, sim0 = through(res.start)

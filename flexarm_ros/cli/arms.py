@@ -1,18 +1,24 @@
-"""The arm arguments of linearize and frequencies (--config, --set, --at, --spin, --hold-joints) and the
-arm, operating point and drives they name."""
+"""The arm arguments of the offline tools (--config, --set; linearize and frequencies add --at, --spin,
+--hold-joints) and the Arm (core.arm) they name."""
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
-from ..core.config import ConfigError, assignments, chain_from_mapping, parameters_from_yaml
+from ..core.arm import Arm, build_arm, default_config
+from ..core.config import ConfigError, assignments
+
+
+def add_config_arguments(p: argparse.ArgumentParser) -> None:
+    """--config / --set: the parameter file and NAME=VALUE overrides, in the node's names (core.arm)."""
+    p.add_argument("--config", default=None, help="parameter YAML (default: the paper's thin arm)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter by its sim name, e.g. payload_mass=0.5, link1.damping_ratio=0.01, "
+                        "actuator.coulomb_friction[0]=0.5 (repeatable)")
 
 
 def add_arm_arguments(p: argparse.ArgumentParser) -> None:
     """--config / --set / --at / --spin / --hold-joints, shared by linearize and frequencies."""
-    p.add_argument("--config", default=None, help="parameter YAML (default: the paper's thin arm)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override an arm parameter, e.g. payload_mass=0.5 or link1.damping_ratio=0.01")
+    add_config_arguments(p)
     p.add_argument("--at", default=None, metavar="[θ1, …]",
                    help="joint angles, rad (also written theta=[…]; default: the configuration's initial_positions)")
     p.add_argument("--spin", type=float, default=0.0, help="steady spin of joint 1, rad/s (default 0: at rest)")
@@ -20,46 +26,35 @@ def add_arm_arguments(p: argparse.ArgumentParser) -> None:
                    help="hold every joint (a locked hub, as a lab test clamps it); default: joints free")
 
 
-def load_arm(args) -> tuple[Any, list, dict]:
-    """(ChainModel, θ, parameters) from the shared arguments; ConfigError/ValueError name the field."""
+def arm_of(args, extra: dict | None = None) -> Arm:
+    """The Arm of --config and --set (then `extra`); ConfigError naming the field."""
+    overrides = assignments(args.set)
+    overrides.update(extra or {})
+    return build_arm(args.config or default_config(), overrides)
+
+
+def load_arm(args) -> tuple[Arm, list]:
+    """(Arm, θ rad) from the shared arguments: θ from --at, else the arm's initial_positions."""
     import yaml
 
-    from ..core.chain import ChainModel
-    from ..runs.offline import default_config
-
-    params = parameters_from_yaml(args.config or default_config())
-    for name, value in assignments(args.set).items():
-        head, dot, field = name.partition(".")
-        if dot:
-            links = params.get("links", ["link1", "link2"])
-            if head not in links:
-                raise ConfigError(f"--set {name}: no link {head!r} (links: {', '.join(links)})")
-            block = dict(params.get(head, {}))
-            block[field] = value
-            params[head] = block
-        else:
-            params[name] = value
-    chain = chain_from_mapping(params)
-    N = len(chain.links)
-    if args.at is not None:
-        text = args.at.split("=", 1)[1] if "=" in args.at else args.at
-        try:
-            theta = yaml.safe_load(text)
-        except yaml.YAMLError:
-            theta = None
-        if not isinstance(theta, list) or len(theta) != N or not all(isinstance(x, (int, float)) for x in theta):
-            raise ConfigError(f"--at: need {N} joint angles in rad, e.g. \"[0.0, 1.0]\", got {args.at!r}")
-    else:
-        theta = list(params.get("initial_positions", [0.0] * N))
-    return ChainModel(chain), [float(x) for x in theta], params
+    arm = arm_of(args)
+    N = arm.n_joints
+    if args.at is None:
+        return arm, [float(x) for x in arm.values["initial_positions"]]
+    text = args.at.split("=", 1)[1] if "=" in args.at else args.at
+    try:
+        theta = yaml.safe_load(text)
+    except yaml.YAMLError:
+        theta = None
+    if not isinstance(theta, list) or len(theta) != N or not all(isinstance(x, (int, float)) for x in theta):
+        raise ConfigError(f"--at: need {N} joint angles in rad, e.g. \"[0.0, 1.0]\", got {args.at!r}")
+    return arm, [float(x) for x in theta]
 
 
-def load_drives(params: dict, n_joints: int, inputs: str):
-    """The joints' drives (core.actuators.ActuatorParams) of a parameter file, for --input `inputs`;
-    ConfigError when voltage inputs are asked of an arm without a motor."""
-    from ..core.actuators import ActuatorParams
-
-    drives = ActuatorParams.from_mapping(params, n_joints)
+def drives_for(arm: Arm, inputs: str):
+    """The joints' drives (core.actuators.ActuatorParams) for --input `inputs`; ConfigError when voltage
+    inputs are asked of an arm without a motor."""
+    drives = arm.settings.actuators
     if inputs == "voltage" and not drives.motors().any():
         raise ConfigError("--input voltage: no joint has a motor (actuator.torque_constant > 0)")
     return drives

@@ -48,7 +48,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .config import ConfigError, actuator_values
+from .config import ConfigError
 from .integrators import JointFriction, friction_level
 from .parameters import check, param
 
@@ -89,16 +89,6 @@ class ActuatorParams:
         if values:
             raise ConfigError(f"actuator.{sorted(values)[0]}: unknown actuator parameter")
         return ActuatorParams(**out)
-
-    @staticmethod
-    def from_mapping(data, n_joints: int) -> "ActuatorParams":
-        """The drives of a parameter file's mapping: flat ``actuator.<field>`` keys or an ``actuator:``
-        block (a scalar is repeated per joint); validated, errors naming ``actuator.<field>``."""
-        values = actuator_values(data)
-        for name, v in values.items():
-            if isinstance(v, (list, tuple)) and len(v) != n_joints:
-                raise ConfigError(f"actuator.{name}: need {n_joints} values (one per joint), got {len(v)}")
-        return ActuatorParams.make(n_joints, **values).validated(n_joints)
 
     def motors(self) -> np.ndarray:
         return np.asarray(self.torque_constant) > 0

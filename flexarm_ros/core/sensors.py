@@ -354,36 +354,3 @@ def check_noise(name: str, p: NoiseParams, n_joints: int) -> NoiseParams:
     if isinstance(p.latency_steps, bool) or not isinstance(p.latency_steps, int) or p.latency_steps < 0:
         raise ConfigError(f"{where}.latency_steps: must be an integer >= 0, got {p.latency_steps!r}")
     return p
-
-
-def models_from_mapping(data, n_joints: int) -> dict:
-    """{sensor: NoiseParams} of the active models in a parameter file's ``sensors:`` block (nested, as
-    config/sensor_noise_example.yaml writes it); a scalar is repeated per value, a missing field takes its
-    default; ConfigError names `sensors.<sensor>.<field>`."""
-    block = data.get("sensors") or {}
-    if not isinstance(block, dict):
-        raise ConfigError(f"sensors: must be a mapping of sensor names, got {type(block).__name__}")
-    out = {}
-    for name, values in block.items():
-        if name not in SENSORS:
-            raise ConfigError(f"sensors.{name}: unknown sensor (known: {', '.join(SENSORS)})")
-        if not isinstance(values, dict):
-            raise ConfigError(f"sensors.{name}: must be a mapping of fields, got {type(values).__name__}")
-        unknown = set(values) - set(NoiseParams.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f"sensors.{name}.{sorted(unknown)[0]}: unknown field "
-                              f"(known: {', '.join(NoiseParams.__dataclass_fields__)})")
-        n = n_joints if name in PER_JOINT else 1
-        kw = dict(values)
-        for f in NOISE_FIELDS:
-            if isinstance(kw.get(f), (list, tuple)) and len(kw[f]) != n:
-                raise ConfigError(f"sensors.{name}.{f}: need {n} value{'s (one per joint)' if n > 1 else ''}, "
-                                  f"got {len(kw[f])}")
-        try:
-            p = NoiseParams.make(n, **{"type": "none", **kw})
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(f"sensors.{name}: {exc}") from None
-        p = check_noise(name, p, n_joints)
-        if p.active:
-            out[name] = p
-    return out

@@ -19,18 +19,14 @@ arm of a vector env seeded s + i is the single env seeded s + i, bit for bit.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..core import kernel
-from ..core.actuators import ActuatorParams
+from ..core.arm import Arm
 from ..core.batch import STATUS_TEXT, ArmBatch
-from ..core.chain import ChainModel
-from ..core.config import ConfigError, chain_from_mapping, parameters_from_yaml
-from ..core.named import configured
-from ..core.sensors import SENSORS, encoder_step, models_from_mapping, quantise, quantum
-from ..core.simulator import SimSettings, Simulator
+from ..core.config import ConfigError
+from ..core.sensors import SENSORS, encoder_step, quantise, quantum
 from .task import (ReachTask, _distances, _reward_and_reached, distances, goal_point, reward_and_reached,
                    task_constants)
 
@@ -87,49 +83,6 @@ def _scaled_action(a, scale, applied, u):
     return -1
 
 
-@dataclass(frozen=True)
-class ArmConfig:
-    """What the environments take from a parameter file (its names; SI units)."""
-
-    chain: object                  #: core.config.ChainParams
-    dt: float                      #: s, integration step
-    rho_inf: float
-    max_iterations: int
-    divergence_limit: float
-    effort_limit: np.ndarray       #: (N,) N m, the action's scale for torques
-    initial_positions: np.ndarray  #: (N,) rad, where every episode starts (at rest)
-    actuators: ActuatorParams | None  #: None: ideal torque sources
-    sensors: dict                  #: {sensor: NoiseParams}, the active models only
-    seed: int                      #: the sensors' seed (SimSettings.seed)
-
-
-def load_config(path: str, values: dict | None = None) -> ArmConfig:
-    """An ArmConfig from a parameter YAML (any preset) with `values` ({name: value}, core.named's names)
-    set on it; ConfigError naming the field."""
-    data = configured(parameters_from_yaml(path), values or {})
-    chain = chain_from_mapping(data)
-    N = len(chain.links)
-    defaults = SimSettings()
-
-    def per_joint(name, default):
-        v = data.get(name, default)
-        v = [v] * N if isinstance(v, (int, float)) else list(v)
-        if len(v) != N:
-            raise ConfigError(f"{name}: need {N} values (one per joint), got {len(v)}")
-        return np.asarray(v, dtype=float)
-
-    effort = per_joint("effort_limit", [0.0] * N)
-    theta0 = per_joint("initial_positions", [0.0] * N)
-    drives = ActuatorParams.from_mapping(data, N)
-    return ArmConfig(chain=chain, dt=float(data.get("dt", defaults.dt)),
-                     rho_inf=float(data.get("rho_inf", defaults.rho_inf)),
-                     max_iterations=int(data.get("max_iterations", defaults.max_iterations)),
-                     divergence_limit=float(data.get("divergence_limit", defaults.divergence_limit)),
-                     effort_limit=effort, initial_positions=theta0,
-                     actuators=drives if drives.active else None, sensors=models_from_mapping(data, N),
-                     seed=int(data.get("seed", 0)))
-
-
 #: the sensors whose readings the observation holds (a model of another, e.g. a gauge's scale_factor on
 #: root_wrench, changes nothing the env returns)
 OBSERVED = ("joint_position", "joint_velocity", "tip_deflection")
@@ -159,40 +112,41 @@ class ReachArms:
     """B arms of one configuration, each in its own episode of `task`; compiled None: the compiled loop
     where the models allow it, False: Simulator whatever they are (for comparisons)."""
 
-    def __init__(self, config: ArmConfig, task: ReachTask, B: int, compiled: bool | None = None):
-        self.config, self.task, self.B = config, task, int(B)
-        self.model = ChainModel(config.chain)
+    def __init__(self, arm: Arm, task: ReachTask, B: int, compiled: bool | None = None):
+        self.arm, self.task, self.B = arm, task, int(B)
+        s = arm.settings
+        self.dt = s.dt
+        self.initial_positions = np.asarray(s.initial_positions, dtype=float)
+        self.model = arm.model
         N = self.N = self.model.layout.n_joints
         self.lengths = self.model.link_lengths.copy()
-        self.substeps = int(round(task.control_period / config.dt))
-        if self.substeps < 1 or abs(self.substeps * config.dt - task.control_period) > 1e-9 * task.control_period:
+        self.substeps = int(round(task.control_period / s.dt))
+        if self.substeps < 1 or abs(self.substeps * s.dt - task.control_period) > 1e-9 * task.control_period:
             raise ConfigError(f"control_period: {task.control_period:g} s must be a whole multiple of dt = "
-                              f"{config.dt:g} s")
+                              f"{s.dt:g} s")
         self.target_low, self.target_high = task.target_range(N)
-        drives = config.actuators
+        drives = s.actuators if s.actuators.active else None
         self.voltage = drives is not None and bool(drives.motors().all())
         if self.voltage:
             self.scale = np.asarray(drives.voltage_limit, dtype=float)
             if not np.all(self.scale > 0):
                 raise ConfigError("actuator.voltage_limit: the action is scaled to it; set one > 0 per joint")
         else:
-            self.scale = config.effort_limit
+            self.scale = np.asarray(s.effort_limit, dtype=float)
             if not np.all(self.scale > 0):
                 raise ConfigError(f"effort_limit: the action is scaled to it; set one > 0 per joint, got "
                                   f"{list(self.scale)}")
-        self.counts = _encoder_only(config.sensors, N)
+        self.counts = _encoder_only(s.sensors, N)
         if (drives is not None and not drives.friction_only) or self.counts is None or compiled is False:
-            settings = SimSettings(dt=config.dt, rho_inf=config.rho_inf, max_iterations=config.max_iterations,
-                                   initial_positions=tuple(config.initial_positions), command_timeout=0.0,
-                                   effort_limit=tuple(config.effort_limit), divergence_limit=config.divergence_limit,
-                                   actuators=drives, sensors=config.sensors,
-                                   sensor_every={name: 1 for name in SENSORS}, seed=config.seed)
-            self.sims = [Simulator(self.model, settings) for _ in range(self.B)]
+            # torques every period (no watchdog), every sensor sampled each step (read at the period's end),
+            # the task's own pulses only (none of the file's disturbance)
+            self.sims = [arm.simulator(command_timeout=0.0, disturbance=(), sensor_every={n: 1 for n in SENSORS})
+                         for _ in range(self.B)]
             self.batch = None
         else:
             self.sims = None
-            self.batch = ArmBatch(self.model, self.B, config.dt, config.rho_inf, config.max_iterations,
-                                  config.divergence_limit, drives=drives)
+            self.batch = ArmBatch(self.model, self.B, s.dt, s.rho_inf, s.max_iterations, s.divergence_limit,
+                                  drives=drives)
             #: the encoders' quantum (core.sensors.quantum), None without encoder counts
             self._q_step = encoder_step(self.counts)  #: rad per count (N,), 0: exact θ (for _period_end)
             self._count = quantum(self._q_step) if self.counts.any() else None
@@ -213,7 +167,7 @@ class ReachArms:
         self.faulted = np.zeros(self.B, dtype=bool)
         self.fault_text = [""] * self.B
         self._episode_steps, self._settle_steps = task.episode_steps, task.settle_steps
-        self.worst = task.worst_rate(float(self.lengths.sum()), N, config.divergence_limit * float(self.lengths.max()))
+        self.worst = task.worst_rate(float(self.lengths.sum()), N, s.divergence_limit * float(self.lengths.max()))
 
     # ------------------------------------------------------------------ episodes
     def seed(self, index: int, seed: int | None) -> None:
@@ -230,7 +184,7 @@ class ReachArms:
         if self.sims is not None:
             self.sims[index].reset()
         else:
-            self.batch.reset(index, self.config.initial_positions)
+            self.batch.reset(index, self.initial_positions)
 
     def state(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """(Q, Q̇) (n_dof,) of arm `index`: θ and the modal coordinates q, exact."""
@@ -255,7 +209,7 @@ class ReachArms:
                 (status >= kernel.NONFINITE) & (True if mask is None else mask))
             for b in faulted:
                 self.faulted[b] = True
-                self.fault_text[b] = f"{STATUS_TEXT[status[b]]} at t = {self.batch.t[b] + self.config.dt:.6g} s"
+                self.fault_text[b] = f"{STATUS_TEXT[status[b]]} at t = {self.batch.t[b] + self.dt:.6g} s"
         else:
             for b in np.arange(self.B) if active is None else np.flatnonzero(active):
                 sim = self.sims[b]

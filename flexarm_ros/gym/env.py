@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..control.quanser_lqr import CURRENT_LIMIT, TORQUE_PER_AMP
-from .arms import ReachArms, load_config
+from .arms import ReachArms
 from .task import ReachTask
 
 DEFAULT_CONFIG = "quanser_2dof_serial_flexible_link.yaml"
@@ -50,13 +50,13 @@ def make_task(task, overrides: dict) -> ReachTask:
 
 
 def arm_config(config: str | None, values: dict | None):
-    """The environments' ArmConfig: `config` (default: the shipped calibrated Quanser arm with DEFAULT_SET)
-    with `values` set on it."""
-    from ..runs.offline import shipped_config
+    """The environments' Arm (core.arm): `config` (default: the shipped calibrated Quanser arm with
+    DEFAULT_SET) with `values` ({sim parameter name: value}) set on it; ConfigError naming the field."""
+    from ..core.arm import build_arm, shipped_config
 
     if config is None:
-        return load_config(shipped_config(DEFAULT_CONFIG), {**DEFAULT_SET, **(values or {})})
-    return load_config(config, values)
+        return build_arm(shipped_config(DEFAULT_CONFIG), {**DEFAULT_SET, **(values or {})})
+    return build_arm(config, values)
 
 
 class FlexArmReachEnv(gymnasium.Env):

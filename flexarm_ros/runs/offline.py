@@ -13,14 +13,13 @@ from __future__ import annotations
 import csv
 import sys
 import time
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
 from ..core.chain import ChainModel
-from ..core.config import ChainParams, ConfigError, load_yaml
+from ..core.config import ChainParams
 from ..core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
 from ..core.trajectories import paper_maneuver, spinup_maneuver
 from . import run_data
@@ -31,6 +30,7 @@ class OfflineOptions:
     """What to run (the `offline` command's options, by the same names)."""
 
     config: str | None = None        #: parameter YAML; None: the shipped thin arm
+    set: dict | None = None          #: {sim parameter name: value} on top of it (core.arm's grammar)
     maneuver: str = "paper"          #: paper (joint 1 deploys 90° → 0° while joint 2 spins up) or spinup
     Ts: float = 15.0                 #: manoeuvre time T_s, s
     omega_s: float | None = None     #: final spin rate ω_s, rad/s (None: 1 for links ≥ 1 m, 100 for shorter)
@@ -68,7 +68,10 @@ def default_dt(Ts: float, omega_s: float) -> float:
 
 
 def configure(args) -> ChainParams:
-    chain = load_yaml(args.config) if args.config else load_yaml(default_config())
+    """The chain of --config / --set with the offline options' model choices on every link (core.arm)."""
+    from ..core.arm import arm_values, build_arm, default_config
+
+    source = args.config or default_config()
     changes = {}
     if args.theory:
         changes["theory"] = args.theory
@@ -78,33 +81,12 @@ def configure(args) -> ChainParams:
         changes["basis"] = args.basis
     if getattr(args, "paper_basis", False):
         changes.update(basis="eigen", modes=3)
-    if changes:
-        chain = chain.with_links(**changes)
+    overrides = dict(getattr(args, "set", None) or {})
+    links = arm_values(source, overrides)["links"]
+    overrides.update({f"{link}.{f}": v for link in links for f, v in changes.items()})
     if args.stiffening:
-        chain = replace(chain, stiffening=args.stiffening == "on").validated()
-    return chain
-
-
-def default_config() -> str:
-    """The shipped thin_arm.yaml (see shipped_config)."""
-    return shipped_config("thin_arm.yaml")
-
-
-def shipped_config(name: str) -> str:
-    """A shipped config/ file: the source tree's config/, else an install prefix's share/flexarm_ros/config."""
-    here = Path(__file__).resolve().parents[1]
-    # source tree, then an install prefix (<prefix>/lib/pythonX.Y/site-packages/flexarm_ros)
-    candidates = [here.parent / "config" / name]
-    candidates += [p / "share" / "flexarm_ros" / "config" / name for p in here.parents[2:4]]
-    for c in candidates:
-        if c.is_file():
-            return str(c)
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return str(Path(get_package_share_directory("flexarm_ros")) / "config" / name)
-    except Exception:  # noqa: BLE001
-        raise ConfigError(f"config: no shipped {name} found; pass the path of a parameter file") from None
+        overrides["stiffening"] = args.stiffening == "on"
+    return build_arm(source, overrides).chain
 
 
 def is_thick(chain: ChainParams) -> bool:

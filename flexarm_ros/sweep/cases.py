@@ -2,7 +2,7 @@
 grades a run — one row of the results table.
 
 In process (``controller: {in_process: pd | lqg}``): the sim's own configuration builder
-(ros.sim.params: the values `sim` would run with for the same file and ``-p`` overrides; no rclpy), a
+(core.arm: the arm `sim` runs for the same file and ``-p`` overrides), a
 core Simulator and runs.closed_loop — the run lockstep gives, without processes. The LQG is designed
 on the *nominal* arm (the file and the scenario, none of the case's values): a robustness sweep asks
 how a controller designed for one arm does on the arms it may meet. Across processes (``command``):
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..core.config import ConfigError
 from ..runs.metrics import METRICS, check, run_metrics
-from .spec import SCENARIO_AXES, SweepSpec, arm_values
+from .spec import SCENARIO_AXES, SweepSpec, case_arm
 
 #: the columns of the table besides the axes and the metrics
 #: the columns that say where and how long a case ran, not what it gave (differ between two runs of one sweep)
@@ -59,14 +59,12 @@ def in_process_controller(spec: SweepSpec, period: float, effort_limit, scenario
         return JointPD(c["kp"], c["kd"], period=period)
     from ..control.lqg import LQG
     from ..core import lqg
-    from ..core.chain import ChainModel
-    from ..ros.sim.params import build_configuration
-
-    chain, settings, node = build_configuration(arm_values(spec, {}, scenario))  # the nominal arm
+    arm = case_arm(spec, {}, scenario)  # the nominal arm
+    settings, node = arm.settings, arm.host
     w = {k: c[k] for k in c if k in lqg.LQGWeights.__dataclass_fields__}
     if "tau_max" in w:
         w["tau_max"] = tuple(w["tau_max"])
-    design = lqg.design(ChainModel(chain), scenario.target, period, modes=int(c.get("modes", 4)),
+    design = lqg.design(arm.model, scenario.target, period, modes=int(c.get("modes", 4)),
                         use_tip=bool(c.get("use_tip", True)), weights=lqg.LQGWeights(**w),
                         tip_every=max(1, round(node["every"]["sensors"] / node["every"]["lockstep"])))
     return LQG(design, effort_limit, move_time=float(c.get("move_time", 0.0)),
@@ -79,17 +77,14 @@ LQG_KEYS = ("move_time", "modes", "use_tip", "theta_max", "tip_max", "tip_rate_m
 
 def run_in_process(spec: SweepSpec, case: dict):
     """(metrics, failed, columns, rows) of one in-process case."""
-    from ..core.chain import ChainModel
-    from ..core.simulator import Simulator
-    from ..ros.sim.params import build_configuration
     from ..runs import closed_loop
 
     sc = case_scenario(spec, case)
     if sc.trajectory:
         raise ConfigError("scenario.trajectory: in-process controllers take a target; use a command for a "
                           "trajectory scenario")
-    chain, settings, node = build_configuration(arm_values(spec, sim_overrides(case), sc))
-    sim = Simulator(ChainModel(chain), settings)
+    arm = case_arm(spec, sim_overrides(case), sc)
+    sim, settings, node = arm.simulator(), arm.settings, arm.host
     period = node["every"]["lockstep"] * settings.dt
     ctl = in_process_controller(spec, period, settings.effort_limit, sc)
     cols, data, fault = closed_loop.run(sim, ctl, float(sc.duration), setpoint=sc.target,

@@ -116,11 +116,11 @@ def replay(spec, case_id: int, out: Path) -> int:
         from ..runs.plots import plot_run
         from ..runs.run_data import write_bag
         from .cases import case_scenario, sim_overrides
-        from .spec import arm_values
+        from .spec import case_arm
 
         metrics, failed, cols, data = run_in_process(spec, case)
-        values = arm_values(spec, sim_overrides(case), case_scenario(spec, case))
-        write_bag(str(out / "bag"), cols, data, values["links"], values["joint_names"])
+        arm = case_arm(spec, sim_overrides(case), case_scenario(spec, case))
+        write_bag(str(out / "bag"), cols, data, arm.link_names, arm.joint_names)
         plot_run(cols, data, str(out / "run.png"), f"sweep case {case_id}", target=spec.scenario.target)
     else:
         metrics, failed = run_across_processes(spec, case, out)

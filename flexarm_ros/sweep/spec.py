@@ -216,7 +216,7 @@ def search_from_mapping(doc: Any, spec: SweepSpec) -> SearchSpec:
 def resolve_config(name: str, source: str = "") -> str:
     """A parameter file by its path (relative to the working directory or to the sweep file) or a shipped
     config/ file's name."""
-    from ..runs.offline import shipped_config
+    from ..core.arm import shipped_config
 
     for p in (Path(name), Path(source).parent / name if source else None):
         if p is not None and p.is_file():
@@ -235,22 +235,15 @@ def check_axes(spec: SweepSpec) -> None:
             continue
         for x in v:
             try:
-                arm_values(spec, {name: x})
+                case_arm(spec, {name: x})
             except ConfigError as exc:
                 raise ConfigError(f"axes.{name}: {exc}") from None
 
 
-def arm_values(spec: SweepSpec, overrides: dict, scenario=None) -> dict:
-    """Every value the sim runs with for the spec's file, the scenario's parameters and `overrides` (flat
-    sim parameter names); ConfigError naming an unknown or invalid one."""
-    from ..ros.sim.params import SPEC, build_configuration, values_from_file
+def case_arm(spec: SweepSpec, overrides: dict, scenario=None):
+    """The Arm (core.arm) of the spec's file with the scenario's parameters and `overrides` (sim parameter
+    names) set: exactly what `sim` runs with for them; ConfigError naming an unknown or invalid one."""
+    from ..core.arm import build_arm
 
     sc = spec.scenario if scenario is None else scenario
-    values = values_from_file(spec.config, {**sc.parameters(), **overrides})
-    # a scalar for a per-joint parameter (sensors.joint_position.stddev: 1e-3) is every joint's value
-    n = len(values["links"])
-    for k, v in overrides.items():
-        if k in SPEC and SPEC[k].per_joint and not isinstance(v, (list, tuple)):
-            values[k] = [v] * n
-    build_configuration(values)  # validates every value (names the field)
-    return values
+    return build_arm(spec.config, {**sc.parameters(), **overrides})

@@ -18,9 +18,8 @@ import numpy as np
 
 from ...control.lqg import tip_due
 from ...core import lqg
-from ...core.chain import ChainModel
 from ...core.config import ConfigError
-from ..sim.params import build_configuration, values_from_file
+from ...core.arm import build_arm
 from ..direct import DirectReader, NeverExecuted
 from .base import CommandLink, Progress, declare_all, joint_sample, run_controller
 
@@ -64,9 +63,8 @@ class LQRController(Node):
         if not p["config"]:
             raise ValueError("config: give the arm's parameter file, e.g. -p config:=config/spinup_beam.yaml")
         try:
-            # every value as the sim runs with this file: its defaults where the file is silent (ros.params)
-            sim_values = values_from_file(p["config"])
-            model = ChainModel(build_configuration(sim_values)[0])
+            arm = build_arm(p["config"])  # the arm the sim runs for this file (core.arm)
+            sim_values, model = arm.values, arm.model
         except ConfigError as exc:
             raise ValueError(f"config: {exc}") from None
         N = model.layout.n_joints

@@ -43,7 +43,6 @@ import time
 import numpy as np
 
 from ...core import kernel
-from ...core.chain import ChainModel
 from ...core.config import ConfigError, default_link
 from ...core.simulator import ERROR, WARN, CommandRefused, Simulator
 from ...core.trajectories import PreparedTrajectory, TrajectoryError
@@ -52,7 +51,7 @@ from ..description import ArmDescription
 from ..direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
-from .params import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, build_configuration, check_value
+from ...core.arm import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, Arm, check_value
 from .command_age import CommandAge
 from .diagnostics import Snapshot, report
 from .guards import MAX_TEXT, CallbackGuards, bounded
@@ -93,11 +92,12 @@ class SimNode(Node):
     def __init__(self, **kwargs):
         super().__init__("flexarm_sim", **kwargs)
         values = self._declare_parameters()
-        chain, settings, cfg = build_configuration(values)
+        arm = Arm.from_values(values)  # the one builder (core.arm), as every offline tool builds its arm
+        chain, settings, cfg = arm.chain, arm.settings, arm.host
         self.cfg = cfg
         self.joint_names = cfg["joint_names"]
         self.link_names = list(values["links"])
-        self.model = ChainModel(chain)
+        self.model = arm.model
         if self.model.compiled and not kernel.cache_is_warm():
             # numba compiles on the first step otherwise: say so, or a first start looks hung
             self.get_logger().info("compiling the step kernel into numba's cache: first start after an install "

@@ -1,23 +1,42 @@
-"""Every ROS parameter of the `sim` node, declared once: type, default, range, description.
+"""The arm: every parameter a parameter file can set, one grammar of their names, one builder.
 
-The table :data:`SIM_PARAMETERS` is what the node declares, `sim --help` and
-`python -m flexarm_ros.ros.sim.params` print (and scripts/readme_tables.py puts in the README). The arm's,
-the simulator's and the drives' entries are derived from the core records' declarations
-(core.parameters: default, unit, range, description written once, beside the field); the node's own
-(rates, lockstep, the action) are written here. Link parameters are declared per link name listed in
-``links`` (``link1.length`` …), defaulting per link to the paper's thin arm (core.config.default_link).
+    arm = build_arm("config/quanser_2dof_serial_flexible_link.yaml", {"actuator.coulomb_friction[0]": 0.5})
+    arm.chain, arm.settings, arm.model, arm.host["every"], arm.simulator()
+
+Every tool builds its arm here and nowhere else: the sim node (from its declared parameters, through
+:meth:`Arm.from_values`), offline, linearize, frequencies, describe, the sweeps, the gym, identify and its
+replays, the LQG design. So a name means one thing everywhere: the names are the node's parameters,
+
+    payload_mass  dt  servo_kp  publish_rate          top level (the arm's, the simulator's, the node's)
+    link1.root_stiffness                            a link's field, per name in ``links``
+    actuator.coulomb_friction                       a drive value, one per joint
+    sensors.root_wrench.scale_factor                a sensor model's field (one per joint, or one)
+
+and NAME[k] sets entry k of a list (``actuator.coulomb_friction[1]``, ``link2.damping_ratios[0]``); a
+scalar given for a per-joint name is every joint's value. One message for a bad name or value: a
+ConfigError that starts with the name.
+
+The table :data:`SIM_PARAMETERS` is what the node declares, `sim --help` and `python -m flexarm_ros.core.arm`
+print (and scripts/readme_tables.py puts in the README). The arm's, the simulator's and the drives' entries
+are derived from the core records' declarations (core.parameters: default, unit, range, description written
+once, beside the field); the node's own (rates, lockstep, the action) are written here. Link parameters are
+declared per link name listed in ``links``, defaulting per link to the paper's thin arm
+(core.config.default_link).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
+from functools import cached_property
+from pathlib import Path
 from typing import Any
 
-from ...core.actuators import ActuatorParams
-from ...core.config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
-from ...core.parameters import Meta, declared, metas
-from ...core.sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams, check_noise
-from ...core.simulator import SimSettings, Simulator
+from .actuators import ActuatorParams
+from .config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
+from .parameters import Meta, declared, metas
+from .sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams, check_noise
+from .simulator import SimSettings, Simulator
 
 
 @dataclass(frozen=True)
@@ -260,38 +279,6 @@ def steps_per(values: dict, name: str, dt: float) -> int:
     return n
 
 
-def values_from_file(path: str | None, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Every parameter value the node would run with for a --params-file (and -p overrides): flat names.
-
-    Used by `describe`, so that the robot description is built from exactly the configuration the
-    node runs; ConfigError names an unknown key.
-    """
-    from ...core.config import parameters_from_yaml
-
-    given: dict[str, Any] = {}
-    if path:
-        given.update(flat_parameters(parameters_from_yaml(path)))
-    given.update(overrides or {})
-    links = list(given.get("links", SPEC["links"].default))
-    N = len(links)
-    values: dict[str, Any] = {"links": links}
-    for i, name in enumerate(links):
-        base = default_link(i)
-        for f in LINK_SPECS:
-            values[f"{name}.{f}"] = given.pop(f"{name}.{f}", getattr(base, f))
-    given.pop("links", None)
-    for s in SIM_PARAMETERS:
-        if s.name == "links":
-            continue
-        default = ([float(s.default)] * N if s.per_joint else
-                   [f"joint{i + 1}" for i in range(N)] if s.name == "joint_names" else s.default)
-        values[s.name] = given.pop(s.name, default)
-    given.pop("use_sim_time", None)
-    if given:
-        raise ConfigError(f"{sorted(given)[0]}: unknown parameter")
-    return values
-
-
 def flat_parameters(tree: dict, prefix: str = "") -> dict[str, Any]:
     """Nested parameter blocks (link1: {length: …}, sensors: {joint_position: {stddev: …}}) as dotted names,
     as ROS reads a parameter file."""
@@ -302,6 +289,208 @@ def flat_parameters(tree: dict, prefix: str = "") -> dict[str, Any]:
         else:
             out[f"{prefix}{k}"] = v
     return out
+
+
+# ----------------------------------------------------------------------------------------------------------
+# One grammar of names, one builder: every tool's arm
+# ----------------------------------------------------------------------------------------------------------
+
+#: NAME[k]: entry k of a list-valued parameter (a joint's value, a link's per-mode damping ratio)
+INDEXED = re.compile(r"^(?P<base>[^\[\]]+)\[(?P<k>\d+)\]$")
+#: names some tools once took for a parameter of the table: refused with the name to write instead
+RENAMED = {"kp": "servo_kp", "kd": "servo_kd", "feedforward": "servo_feedforward"}
+
+
+def default_values(links) -> dict[str, Any]:
+    """Every parameter's default for an arm of the links `links` (names, base to tip): the node's declarations."""
+    links = list(links)
+    N = len(links)
+    values: dict[str, Any] = {"links": links}
+    for i, name in enumerate(links):
+        base = default_link(i)
+        for f in LINK_SPECS:
+            v = getattr(base, f)
+            values[f"{name}.{f}"] = list(v) if isinstance(v, tuple) else v
+    for s in SIM_PARAMETERS[1:]:
+        values[s.name] = ([float(s.default)] * N if s.per_joint else
+                          [f"joint{i + 1}" for i in range(N)] if s.name == "joint_names" else
+                          list(s.default) if isinstance(s.default, list) else s.default)
+    return values
+
+
+def _unknown(name: str, values: dict) -> ConfigError:
+    """The one message for a name the table does not have, with what is known where it points."""
+    if name in RENAMED:
+        return ConfigError(f"{name}: unknown parameter; the servo's gains and feed-forward are {RENAMED[name]}")
+    head, _, tail = INDEXED.sub(r"\g<base>", name).partition(".")
+    if head in values["links"]:
+        return ConfigError(f"{name}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
+    if head == "actuator":
+        return ConfigError(f"{name}: unknown actuator parameter (known: {', '.join(ActuatorParams.__dataclass_fields__)})")
+    if head == "sensors":
+        sensor, _, field = tail.partition(".")
+        if sensor not in SENSORS:
+            return ConfigError(f"{name}: unknown sensor {sensor!r} (known: {', '.join(SENSORS)})")
+        known = [s.name.rsplit(".", 1)[1] for s in SIM_PARAMETERS if s.name.startswith(f"sensors.{sensor}.")]
+        return ConfigError(f"{name}: unknown sensor field (known: {', '.join(known)})")
+    if tail and head not in ("constraints",):
+        return ConfigError(f"{name}: unknown parameter ({head!r} is not one of the links "
+                           f"{', '.join(values['links'])})")
+    return ConfigError(f"{name}: unknown parameter (see `sim --help` for the table)")
+
+
+def get_value(values: dict, name: str) -> Any:
+    """The value of `name` (``payload_mass``, ``link1.root_stiffness``, ``actuator.coulomb_friction[1]``,
+    ``link2.damping_ratios[0]``) in a full set of values; ConfigError if unknown."""
+    m = INDEXED.match(name)
+    key = m["base"] if m else name
+    if key not in values:
+        raise _unknown(name, values)
+    if m is None:
+        return values[key]
+    k, current = int(m["k"]), values[key]
+    if key.endswith(".damping_ratios") and k >= len(current):  # modes beyond the list take damping_ratio
+        return values[key[: -len("s")]]
+    if not isinstance(current, (list, tuple)) or k >= len(current):
+        n = len(current) if isinstance(current, (list, tuple)) else 1
+        raise ConfigError(f"{name}: {key} has {n} value{'s' if n != 1 else ''}, no [{k}]")
+    return current[k]
+
+
+def set_values(values: dict, overrides: dict) -> dict:
+    """A copy of the full set `values` with `overrides` ({name: value}) set: a name of the table, or NAME[k]
+    for one entry of a list (a joint's, a mode's); a scalar for a per-joint parameter is every joint's value.
+    ConfigError naming an unknown name or index. ``links`` cannot change here (it decides the names)."""
+    out = {k: list(v) if isinstance(v, list) else v for k, v in values.items()}
+    N = len(out["links"])
+    for name, v in overrides.items():
+        if name == "use_sim_time":  # launch files pass it to every node
+            continue
+        if name == "links" and list(v) == out["links"]:
+            continue
+        m = INDEXED.match(name)
+        key = m["base"] if m else name
+        if key not in out or key == "links":
+            raise _unknown(name, out)
+        if m is None:
+            spec = SPEC.get(key)
+            out[key] = [v] * N if spec is not None and spec.per_joint and not isinstance(v, (list, tuple)) else v
+            continue
+        k, current = int(m["k"]), out[key]
+        if not isinstance(current, list):
+            raise ConfigError(f"{name}: {key} is one value, not a list")
+        if key.endswith(".damping_ratios"):
+            current += [out[key[: -len("s")]]] * (k + 1 - len(current))
+        elif k >= len(current):
+            raise ConfigError(f"{name}: {key} has {len(current)} value{'s' if len(current) != 1 else ''}, no [{k}]")
+        current[k] = v
+    return out
+
+
+def arm_values(source=None, overrides: dict | None = None) -> dict[str, Any]:
+    """Every parameter value of the arm `source` describes, with `overrides` set (see :func:`set_values`).
+
+    source: a parameter file's path (``/**: ros__parameters:`` or a plain mapping, nested blocks as ROS
+    flattens them: ``link1: {length: …}`` is ``link1.length``), a mapping read from one, or None (every
+    default: the paper's thin arm). A file sets names exactly as ``--params-file`` does; ConfigError names an
+    unknown key."""
+    from .config import parameters_from_yaml
+
+    if source is None:
+        given: dict[str, Any] = {}
+    elif isinstance(source, dict):
+        given = flat_parameters(source)
+    else:
+        given = flat_parameters(parameters_from_yaml(str(source)))
+    overrides = dict(overrides or {})
+    links = overrides.get("links", given.get("links", SPEC["links"].default))
+    if not isinstance(links, (list, tuple)) or not links or not all(isinstance(n, str) and n for n in links):
+        raise ConfigError(f"links: must be a non-empty list of link names, got {links!r}")
+    values = default_values(links)
+    given.pop("links", None)
+    given.pop("use_sim_time", None)
+    for name, v in given.items():
+        if name not in values:
+            raise _unknown(name, values)
+        values[name] = v
+    return set_values(values, overrides)
+
+
+@dataclass(frozen=True, eq=False)
+class Arm:
+    """Everything a parameter file describes, validated once: the chain (model), the simulator's settings
+    (integrator, servo, watchdog, drives, sensors, initial state) and the host's own values (rates as steps,
+    lockstep, frames). Build it with :func:`build_arm`; every tool takes one.
+
+    values: every parameter by its name (the node's table); ``host["every"]``: steps between publications
+    (joint_states, sensors, markers) and between lockstep wait points."""
+
+    values: dict
+    chain: ChainParams
+    settings: SimSettings
+    host: dict
+
+    @classmethod
+    def from_values(cls, values: dict) -> "Arm":
+        """The Arm of a full set of values (the node's parameters); ConfigError names the bad field."""
+        chain, settings, host = build_configuration(values)
+        return cls(values, chain, settings, host)
+
+    @cached_property
+    def model(self):
+        """The constant model (core.chain.ChainModel, compiled where numba is), built on first use."""
+        from .chain import ChainModel
+
+        return ChainModel(self.chain)
+
+    @property
+    def joint_names(self) -> list:
+        return list(self.host["joint_names"])
+
+    @property
+    def link_names(self) -> list:
+        return list(self.values["links"])
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.chain.links)
+
+    def simulator(self, **changes) -> Simulator:
+        """A fresh Simulator of this arm (its own copy of the settings, with `changes` to SimSettings fields)."""
+        return Simulator(self.model, replace(self.settings, **changes))
+
+    def with_values(self, overrides: dict) -> "Arm":
+        """This arm with `overrides` set (see :func:`set_values`), validated as a new one."""
+        return Arm.from_values(set_values(self.values, overrides))
+
+
+def build_arm(source=None, overrides: dict | None = None) -> Arm:
+    """The Arm of `source` (a parameter file, a mapping read from one, or None: the defaults) with
+    `overrides` ({name: value}: the grammar of :func:`set_values`); ConfigError naming the field."""
+    return Arm.from_values(arm_values(source, overrides))
+
+
+def shipped_config(name: str) -> str:
+    """A shipped config/ file: the source tree's config/, else an install prefix's share/flexarm_ros/config."""
+    here = Path(__file__).resolve().parents[1]
+    # source tree, then an install prefix (<prefix>/lib/pythonX.Y/site-packages/flexarm_ros)
+    candidates = [here.parent / "config" / name]
+    candidates += [p / "share" / "flexarm_ros" / "config" / name for p in here.parents[2:4]]
+    for c in candidates:
+        if c.is_file():
+            return str(c)
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return str(Path(get_package_share_directory("flexarm_ros")) / "config" / name)
+    except Exception:  # noqa: BLE001
+        raise ConfigError(f"config: no shipped {name} found; pass the path of a parameter file") from None
+
+
+def default_config() -> str:
+    """The shipped thin_arm.yaml, the default of every tool that takes --config."""
+    return shipped_config("thin_arm.yaml")
+
 
 
 def markdown_table() -> str:
