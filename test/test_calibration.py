@@ -410,9 +410,12 @@ def _still_recording():
     ("link1.root_stiffness=10", r"^--free 'link1\.root_stiffness=10': write NAME=LOW:HIGH"),
     ("sensors.gauge.scale_factor[0]=0.5:2", r"^sensors\.gauge\.scale_factor\[0\]: unknown sensor 'gauge'"),
     ("sensors.root_wrench.scale[0]=0.5:2", r"^sensors\.root_wrench\.scale\[0\]: unknown sensor field"),
-    ("sensors.root_wrench.scale_factor=0.5:2", r"^sensors\.root_wrench\.scale_factor: a sensor value is per"),
-    ("sensors.root_wrench.scale_factor[1]=0.5:2", r"^sensors\.root_wrench\.scale_factor\[1\]: sensors\.root_wrench "
-                                                  r"has 1 value, no \[1\]"),
+    ("sensors.root_wrench.scale_factor=0.5:2", r"^--free sensors\.root_wrench\.scale_factor: holds 1 value \(one "
+                                               r"per joint\); free one, e\.g\. sensors\.root_wrench\.scale_factor\[0\]"),
+    ("sensors.root_wrench.scale_factor[1]=0.5:2", r"^sensors\.root_wrench\.scale_factor\[1\]: "
+                                                  r"sensors\.root_wrench\.scale_factor has 1 value, no \[1\]"),
+    ("actuator.coulomb_friction=0:1", r"^--free actuator\.coulomb_friction: holds 1 value \(one per joint\); "
+                                      r"free one, e\.g\. actuator\.coulomb_friction\[0\]"),
 ])
 def test_identify_refuses_bad_free_parameters_naming_them(free, match):
     from flexarm_ros.calibration.identify import Problem, parse_free

@@ -104,7 +104,13 @@ def overlay_of(base: dict, values: dict) -> dict:
 
 def starting_values(base: dict, free: list[FreeParameter]) -> dict:
     """{name: the configuration's value} of the free parameters; ConfigError if one is outside its bounds."""
-    start = {p.name: float(get_value(base, p.name)) for p in free}
+    start = {}
+    for p in free:
+        v = get_value(base, p.name)
+        if isinstance(v, (list, tuple)):
+            raise ConfigError(f"--free {p.name}: holds {len(v)} value{'s' if len(v) != 1 else ''} (one per joint); "
+                              f"free one, e.g. {p.name}[0]")
+        start[p.name] = float(v)
     for p in free:
         if not p.low <= start[p.name] <= p.high:
             raise ConfigError(f"--free {p.name}: the starting value {start[p.name]:g} is outside the bounds "

@@ -156,6 +156,10 @@ SIM_PARAMETERS = (
          "tip_acceleration)"),
 ) + ACTUATOR_SPECS + sensor_specs()
 SPEC = {s.name: s for s in SIM_PARAMETERS}
+#: the node's own values (rates, lockstep, frames, the action's defaults): neither the arm's nor the simulator's
+HOST_PARAMETERS = tuple(s.name for s in SIM_PARAMETERS if s.name not in CHAIN_SPECS and s.name not in SETTING_OF
+                        and s.name not in ("links", "joint_names", "disturbance")
+                        and not s.name.startswith(("actuator.", "sensors.")))
 
 
 def check_value(spec: Spec, value: Any, n_joints: int) -> None:
@@ -222,14 +226,7 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
         if n % every["joint_states"]:
             raise ConfigError(f"lockstep_period: {values['lockstep_period']:g} s must be a whole multiple of "
                               f"1/publish_rate = {every['joint_states'] * dt:g} s (a wait point publishes the state)")
-    node = {"joint_names": names, "every": every,
-            **{k: values[k] for k in ("publish_rate", "sensor_rate", "marker_rate", "diagnostics_rate",
-                                      "real_time_factor", "thread_priority", "publish_clock", "start_paused",
-                                      "frame_id", "lockstep", "lockstep_timeout", "lockstep_timeout_action",
-                                      "command_delay_steps", "end_time", "publish_ground_truth", "action_monitor_rate",
-                                      "allow_partial_joints_goal", "allow_nonzero_velocity_at_trajectory_end",
-                                      "constraints.trajectory", "constraints.goal",
-                                      "constraints.stopped_velocity_tolerance", "constraints.goal_time")}}
+    node = {"joint_names": names, "every": every, **{n: values[n] for n in HOST_PARAMETERS}}
     return chain, settings, node
 
 
