@@ -198,3 +198,39 @@ def test_a_divergence_at_high_spin_is_the_step_and_the_fault_says_so():
     assert spin_coarse > 1000 and spin_fine > 1000
     assert fault_fine == ""
     assert "divergence" in fault_coarse and "joint 2 turned" in fault_coarse and "a smaller dt does" in fault_coarse
+
+
+@pytest.mark.parametrize("case", ["friction", "breakaway", "watchdog", "encoders", "disturbance", "clamp"])
+def test_hold_is_n_updates_bit_for_bit_on_its_fast_path_and_off_it(case):
+    """Simulator.hold(n) (the engine's compiled run loop where nothing changes between steps) against n
+    update() calls: the same state to the last bit, the same step count, the same events; the cases off the
+    fast path (a watchdog that trips inside, encoder readings, a disturbance pulse) take the per-step path
+    and agree too."""
+    from flexarm_ros.core.actuators import ActuatorParams
+    from flexarm_ros.core.sensors import NoiseParams
+
+    kw = {"command_timeout": 0.0}
+    if case in ("friction", "breakaway", "watchdog"):
+        kw["actuators"] = ActuatorParams.make(2, coulomb_friction=(0.02, 0.01),
+                                              static_friction=(0.05, 0.0) if case == "breakaway" else (0.0, 0.0),
+                                              stribeck_velocity=(0.1, 0.1))
+    if case == "watchdog":
+        kw["command_timeout"] = 0.03
+    if case == "encoders":
+        kw["sensors"] = {"joint_position": NoiseParams.make(2, counts_per_revolution=(4096.0, 4096.0))}
+    if case == "disturbance":
+        kw["disturbance"] = ((0.02, 0.035, (0.01, -0.01)),)
+    if case == "clamp":
+        kw["effort_limit"] = (0.03, 0.0)
+    a, b = make(**kw), make(**kw)
+    for sim in (a, b):
+        sim.command_torque(np.array([0.05, -0.02]))
+    assert a.hold(50)
+    for _ in range(50):
+        assert b.update()
+    assert a.status.steps == b.status.steps == 50 and a.t == b.t
+    for x, y in ((a.state.Q, b.state.Q), (a.state.Qd, b.state.Qd), (a.state.Qdd, b.state.Qdd), (a.state.tau, b.state.tau)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.outputs.tip_v, b.outputs.tip_v)
+    assert a.status.events == b.status.events and a.status.watchdog_tripped == b.status.watchdog_tripped
+    assert (case == "watchdog") == a.status.watchdog_tripped

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..control.protocol import Measurement, check_controller, gauge_per_moment
 from ..core.chain import ChainModel
-from ..core.integrators import GeneralizedAlpha, SimulationFault
+
 
 
 def gauge_rows(model: ChainModel, gauge_scale=None) -> np.ndarray:
@@ -53,45 +53,34 @@ def gauge_sensitivity(arm) -> np.ndarray:
 
 
 class _Stepped:
-    """An Arm's model, its stepper (the arm's integrator settings at step dt) and its drives
-    (core.actuators: the torque a command gives at the joint)."""
+    """An Arm's Simulator for a replay (its drives; no watchdog, no disturbance, exact readings: the replay
+    reads its gauges through their sensitivity itself) and what the replay reads of it."""
 
     def __init__(self, arm, dt: float | None = None, setpoint=None):
-        from ..core.actuators import Actuators
-
-        s = arm.settings
-        dt = s.dt if dt is None else dt
+        changes = {"command_timeout": 0.0, "disturbance": (), "sensors": {}}
+        if dt is not None:
+            changes["dt"] = dt
+        self.sim = arm.simulator(**changes)
         self.model = model = arm.model
-        self.stepper = GeneralizedAlpha(model, dt, s.rho_inf, s.max_iterations, divergence_limit=s.divergence_limit)
         self.G = gauge_rows(model, gauge_sensitivity(arm))
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
-        self.drives = Actuators(s.actuators, dt) if s.actuators.active else None
 
-    def hold(self, st, command, steps: int, output: str = "torque") -> None:
-        """`steps` steps under one sample's command: in one compiled call where the drives are torque sources
-        with friction at most (the stepper's hold), else step by step."""
-        d = self.drives
-        if d is None or (output != "voltage" and not (d.any_motor or d.any_lag)):
-            self.stepper.hold(st, np.asarray(command, dtype=float), steps, d)
-            return
-        for _ in range(steps):
-            self.step(st, command, output)
+    @property
+    def dt(self) -> float:
+        return self.sim.settings.dt
 
-    def step(self, st, command, output: str = "torque") -> None:
-        if self.drives is None:
-            self.stepper.step(st, tau=command)
-        else:
-            rate = st.Qd[: self.N]
-            tau = (self.drives.torque(rate, voltage=command) if output == "voltage"
-                   else self.drives.torque(rate, tau_cmd=command))
-            self.stepper.step(st, tau=tau, friction=self.drives.friction_over_step(rate))
+    def hold(self, command, steps: int, output: str = "torque") -> str:
+        """`steps` steps under one sample's command (the Simulator's hold: one compiled call where it can);
+        the fault's text, or ""."""
+        sim = self.sim
+        (sim.command_voltage if output == "voltage" else sim.command_torque)(np.asarray(command, dtype=float))
+        return "" if sim.hold(steps) else sim.status.fault
 
     def start(self, theta0) -> object:
-        Q0 = np.zeros(self.model.n_dof)
-        Q0[: self.N] = theta0
-        return self.stepper.initial_state(Q0)
+        self.sim.reset(np.asarray(theta0, dtype=float))
+        return self.sim.state
 
     def measure(self, st, k: int) -> Measurement:
         """The measurement at sample k (its set-point row)."""
@@ -115,10 +104,8 @@ def _run(arm: _Stepped, t: np.ndarray, theta0, steps: int, command, output: str 
         out["command"][k] = u
         for name, v in getattr(controller, "signals", {}).items():
             sig.setdefault(name, []).append(np.array(v, dtype=float))
-        try:
-            arm.hold(st, u, steps, output)
-        except SimulationFault as exc:
-            fault = str(exc)
+        fault = arm.hold(u, steps, output)
+        if fault:
             break
     signals = {k: np.array(v + [np.full_like(v[0], np.nan)] * (t.size - len(v))) for k, v in sig.items()}
     return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], signals,
@@ -134,7 +121,7 @@ def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *,
     arm = _Stepped(arm, dt, setpoint)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
-    n = check_controller(controller, arm.stepper.dt, arm.N)
+    n = check_controller(controller, arm.dt, arm.N)
     controller.reset(arm.measure(arm.start(np.asarray(theta0, dtype=float)), 0))
     return _run(arm, t, theta0, n, lambda k, m: controller(m), controller.output, controller)
 
@@ -145,6 +132,6 @@ def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | Non
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
     arm = _Stepped(arm, dt)
-    dt = arm.stepper.dt
+    dt = arm.dt
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
     return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])

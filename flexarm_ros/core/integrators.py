@@ -122,6 +122,10 @@ def friction_level(theta_dot, tau_c, tau_s, v_s) -> np.ndarray:
     """The friction's magnitude outside the linear zone (N,), N m: τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²) at the joint
     rates theta_dot rad/s, exactly τ_c where τ_s = τ_c (the Coulomb law; kernel.advance computes the same per
     joint). τ_c, τ_s N m, v_s rad/s: core.actuators' coulomb_friction, static_friction, stribeck_velocity."""
+    if kernel.AVAILABLE:  # the compiled loop's own arithmetic (numba's exp may differ from numpy's in the last bit)
+        level = np.empty(len(tau_c))
+        kernel.friction_levels(np.ascontiguousarray(theta_dot, dtype=float), tau_c, tau_s, v_s, level)
+        return level
     return tau_c + (tau_s - tau_c) * np.exp(-np.square(theta_dot / v_s))  # + 0.0 exactly where τ_s = τ_c
 
 
@@ -375,9 +379,9 @@ class GeneralizedAlpha:
             t1 = np.add.accumulate(np.concatenate([[st.t], np.full(c, self.dt)]))[1:]
             cmds = np.zeros((c, kernel.CMD_ROWS, N))
             if motion is not None:
-                cmds[:, 1:4, :] = motion_table(motion, t1)
+                cmds[:, kernel.C_THETA:kernel.C_THETA_DDOT + 1, :] = motion_table(motion, t1)
             else:
-                cmds[:, 0, :] = tau
+                cmds[:, kernel.C_TAU, :] = tau
             r0 = done // every
             code, k, unconv = kernel.run(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmds, mode,
                                          every, keep_Q[r0:], keep_Qd[r0:], keep_out[r0:], out)
@@ -410,20 +414,21 @@ class GeneralizedAlpha:
         N = m.layout.n_joints
         cmd = self._cmd
         t1 = st.t + self.dt
+        K = kernel
         if motion is not None:
-            mode = kernel.PRESCRIBED
-            cmd[1], cmd[2], cmd[3] = motion(t1)
+            mode = K.PRESCRIBED
+            cmd[K.C_THETA], cmd[K.C_THETA_DOT], cmd[K.C_THETA_DDOT] = motion(t1)
         elif servo is not None:
-            mode = kernel.SERVO
-            cmd[4], cmd[5], cmd[6], cmd[7], cmd[8], cmd[9] = (servo.theta_d, servo.theta_d_dot, servo.tau_ff,
-                                                              servo.kp, servo.kd, servo.limit)
+            mode = K.SERVO
+            cmd[K.C_THETA_D], cmd[K.C_THETA_D_DOT], cmd[K.C_TAU_FF] = servo.theta_d, servo.theta_d_dot, servo.tau_ff
+            cmd[K.C_KP], cmd[K.C_KD], cmd[K.C_LIMIT] = servo.kp, servo.kd, servo.limit
         else:
-            mode = kernel.TORQUE
-            cmd[0] = tau
+            mode = K.TORQUE
+            cmd[K.C_TAU] = tau
         if friction is None:
-            cmd[10] = 0.0
+            cmd[K.C_FRICTION] = 0.0
         else:
-            cmd[10], cmd[11] = friction.level, friction.omega_s
+            cmd[K.C_FRICTION], cmd[K.C_OMEGA_S] = friction.level, friction.omega_s
         out = np.empty(self.packed.layout["size"])
         # in place: the stepper owns the state arrays (initial_state copies), and the kernel leaves them
         # unchanged on a fault

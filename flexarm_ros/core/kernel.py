@@ -49,7 +49,12 @@ _JIT = dict(cache=True, nogil=True, fastmath=False, boundscheck=False, error_mod
 
 # step modes
 TORQUE, PRESCRIBED, SERVO = 0, 1, 2
-#: rows of a step's command (N columns): τ | θ, θ̇, θ̈ | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit | friction level, ω_s
+#: the rows of a step's command (CMD_ROWS, N), one column per joint, by name (numba reads them as constants)
+C_TAU = 0                                         #: τ, N m (TORQUE)
+C_THETA, C_THETA_DOT, C_THETA_DDOT = 1, 2, 3      #: θ rad, θ̇ rad/s, θ̈ rad/s² at the step's end (PRESCRIBED)
+C_THETA_D, C_THETA_D_DOT, C_TAU_FF = 4, 5, 6      #: the servo's set-point θ_d, θ̇_d and feed-forward τ_ff (SERVO)
+C_KP, C_KD, C_LIMIT = 7, 8, 9                     #: its gains N m/rad, N m s/rad and |τ| limit N m (0: none)
+C_FRICTION, C_OMEGA_S = 10, 11                    #: the joint friction's level N m (0: none), its zone ω_s rad/s
 CMD_ROWS = 12
 # step status codes
 OK, UNCONVERGED, NONFINITE, DIVERGED = 0, 1, 2, 3
@@ -494,8 +499,8 @@ def _cholesky_solve(S, r, n, L, x):
 @njit(**_JIT)
 def _servo_torque(cmd, j, th, thd):
     """Servo τ_j and whether the clamp is active: τ_ff + kp(θ_d − θ) + kd(θ̇_d − θ̇), |τ| ≤ limit_j (0: none)."""
-    limit = cmd[9, j]
-    tau = cmd[6, j] + cmd[7, j] * (cmd[4, j] - th) + cmd[8, j] * (cmd[5, j] - thd)
+    limit = cmd[C_LIMIT, j]
+    tau = cmd[C_TAU_FF, j] + cmd[C_KP, j] * (cmd[C_THETA_D, j] - th) + cmd[C_KD, j] * (cmd[C_THETA_D_DOT, j] - thd)
     if limit > 0.0:
         if tau > limit:
             return limit, True
@@ -507,13 +512,13 @@ def _servo_torque(cmd, j, th, thd):
 @njit(**_JIT)
 def _friction(cmd, j, thd):
     """Joint j's friction τ_f = −level·sat(θ̇/ω_s) and its slope −∂τ_f/∂θ̇ (integrators.JointFriction)."""
-    level = cmd[10, j]
-    s = thd / cmd[11, j]
+    level = cmd[C_FRICTION, j]
+    s = thd / cmd[C_OMEGA_S, j]
     if s >= 1.0:
         return -level, 0.0
     if s <= -1.0:
         return level, 0.0
-    return -level * s, level / cmd[11, j]
+    return -level * s, level / cmd[C_OMEGA_S, j]
 
 
 @njit(**_JIT)
@@ -548,22 +553,22 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     fric = False
     if mode == PRESCRIBED:
         for j in range(N):
-            x[j] = cmd[3, j]
+            x[j] = cmd[C_THETA_DDOT, j]
     else:
         for j in range(N):
-            if cmd[10, j] > 0.0:
+            if cmd[C_FRICTION, j] > 0.0:
                 fric = True
         if mode == TORQUE:
             for j in range(N):
-                Bt[j] = cmd[0, j]
+                Bt[j] = cmd[C_TAU, j]
     for q in range(nd):
         a1 = base_a[q] + k1 * x[q]
         Qp[q] = Q[q] + h_ * Qd[q] + h_ * h_ * (0.5 - beta) * a[q] + h_ * h_ * beta * a1
         Qdp[q] = Qd[q] + h_ * (1.0 - gamma) * a[q] + h_ * gamma * a1
     if mode == PRESCRIBED:
         for j in range(N):
-            Qp[j] = cmd[1, j]
-            Qdp[j] = cmd[2, j]
+            Qp[j] = cmd[C_THETA, j]
+            Qdp[j] = cmd[C_THETA_DOT, j]
     M = np.empty((nd, nd))
     hv = np.empty(nd)
     S = np.empty((nf, nf))
@@ -585,12 +590,12 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
                 tau, sat = _servo_torque(cmd, j, Qp[j], Qdp[j])
                 Bt[j] = tau
                 if not sat:  # a clamped drive has no stiffness: leave its gains out of the iteration
-                    S[j, j] += cq * cmd[7, j] + cv * cmd[8, j]
+                    S[j, j] += cq * cmd[C_KP, j] + cv * cmd[C_KD, j]
         if fric:
             for j in range(N):
-                if cmd[10, j] > 0.0:
+                if cmd[C_FRICTION, j] > 0.0:
                     tf, slope = _friction(cmd, j, Qdp[j])
-                    Bt[j] = (Bt[j] if mode == SERVO else cmd[0, j]) + tf
+                    Bt[j] = (Bt[j] if mode == SERVO else cmd[C_TAU, j]) + tf
                     S[j, j] += cv * slope
         for p in range(nf):
             s = hv[f0 + p] - Bt[f0 + p]
@@ -604,7 +609,7 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
             for j in range(N):
                 v0 = Qdp[j]
                 v1 = v0 + cv * dx[j]
-                if cmd[10, j] > 0.0 and abs(v0) >= cmd[11, j] and v0 * v1 < 0.0:
+                if cmd[C_FRICTION, j] > 0.0 and abs(v0) >= cmd[C_OMEGA_S, j] and v0 * v1 < 0.0:
                     sj = v0 / (v0 - v1)
                     if sj < scale:
                         scale = sj
@@ -665,10 +670,10 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
             out[j] = _servo_torque(cmd, j, Qp[j], Qdp[j])[0]
     else:
         for j in range(N):
-            out[j] = cmd[0, j]
+            out[j] = cmd[C_TAU, j]
     if fric:
         for j in range(N):
-            if cmd[10, j] > 0.0:
+            if cmd[C_FRICTION, j] > 0.0:
                 out[j] += _friction(cmd, j, Qdp[j])[0]
     for q in range(nd):
         Q[q] = Qp[q]
@@ -678,6 +683,19 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
     _sweep(f, ic, Q, Qd, False, M, hv, tip)
     _outputs(f, ic, Q, Qd, Qdd, True, out, tip)
     return OK if converged else UNCONVERGED
+
+
+@njit(**_JIT)
+def friction_levels(theta_dot, tau_c, tau_s, v_s, level):
+    """level (N,) N m = τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²) per joint, exactly τ_c where τ_s = τ_c: the breakaway
+    law's level at the joint rates theta_dot rad/s (integrators.friction_level calls this too, so that the
+    per-step path and :func:`advance` compute it to the same bit)."""
+    for j in range(theta_dot.shape[0]):
+        x = tau_c[j]
+        if tau_s[j] != tau_c[j]:
+            r = theta_dot[j] / v_s[j]
+            x += (tau_s[j] - tau_c[j]) * np.exp(-r * r)
+        level[j] = x
 
 
 @njit(**_JIT)
@@ -695,15 +713,13 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
     cmd = np.zeros((CMD_ROWS, N))
     unconverged = 0
     for j in range(N):
-        cmd[0, j] = tau[j]
-        cmd[11, j] = omega_s[j]
+        cmd[C_TAU, j] = tau[j]
+        cmd[C_OMEGA_S, j] = omega_s[j]
+    level = np.empty(N)
     for k in range(n):
+        friction_levels(Qd[:N], tau_c, tau_s, v_s, level)
         for j in range(N):
-            level = tau_c[j]
-            if tau_s[j] != tau_c[j]:
-                r = Qd[j] / v_s[j]
-                level += (tau_s[j] - tau_c[j]) * np.exp(-r * r)
-            cmd[10, j] = level
+            cmd[C_FRICTION, j] = level[j]
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
         if code == UNCONVERGED:
             unconverged += 1

@@ -153,10 +153,13 @@ class Simulator:
         self._clip = np.where(lim > 0, lim, np.inf)  # the clamp of every step, precomputed
 
     # ------------------------------------------------------------------
-    def reset(self) -> None:
+    def reset(self, theta=None) -> None:
+        """Back to rest at the initial positions (or at joint angles `theta` (N,) rad), every command cleared."""
         m = self.model
         Q0 = np.zeros(m.n_dof)
-        if self.settings.initial_positions:
+        if theta is not None:
+            Q0[: self.N] = theta
+        elif self.settings.initial_positions:
             Q0[: self.N] = self.settings.initial_positions
         self.state: StepState = self.stepper.initial_state(Q0)
         self.status = Status()
@@ -301,6 +304,40 @@ class Simulator:
         if self.status.state == "fault":
             return False
         return self._advance()
+
+    def hold(self, n: int) -> bool:
+        """n steps under the command in force, as n calls of :meth:`update` (bit for bit, tested); True if all
+        n were taken. Where nothing in them changes from step to step — a torque command through drives of
+        friction at most, no sensor model, no disturbance, a watchdog that cannot trip — they run in one
+        compiled call (GeneralizedAlpha.hold: kernel.advance); else one update() each."""
+        s, st = self.settings, self.state
+        act = self.actuators
+        timeout = s.command_timeout
+        fast = (self.status.state == "running" and self.status.mode == "torque" and self.pending is None
+                and self.trajectory is None and self.setpoint is None and self.hold_position is None
+                and not self.status.watchdog_tripped and self.sensors is None and not self.disturbance
+                and (act is None or not (act.any_motor or act.any_lag))
+                and not (timeout > 0 and self.status.watchdog_armed
+                         and st.t + (n + 1) * s.dt - self.last_command_time > timeout))
+        if not fast:
+            for _ in range(n):
+                if not self.update():
+                    return False
+            return True
+        tau = np.minimum(np.maximum(self.tau_cmd, -self._clip), self._clip)
+        t0 = st.t
+        try:  # on a fault the stepper leaves st at the last valid state
+            self.stepper.hold(st, tau, n, act)
+        except SimulationFault as exc:
+            self.status.steps += int(round((st.t - t0) / s.dt))
+            self._outputs = None
+            self.status.state = "fault"
+            self.status.fault = str(exc)
+            self.status.events.append((ERROR, f"fault: {exc}"))
+            return False
+        self.status.steps += n
+        self._outputs = None
+        return True
 
     def _advance(self) -> bool:
         s = self.settings
