@@ -25,7 +25,9 @@ setup(
         "console_scripts": [
             "sim = flexarm_ros.sim:main",
             "pd_controller = flexarm_ros.pd_controller:main",
-            "lqr_controller = flexarm_ros.lqr_controller:main",
+            "lqg_controller = flexarm_ros.lqg_controller:main",
+            "lqr_controller = flexarm_ros.lqr_controller:main",  # the LQG's old name, kept
+            "controller = flexarm_ros.controller:main",
             "offline = flexarm_ros.offline:main",
             "figures = flexarm_ros.figures:main",
             "describe = flexarm_ros.describe:main",

@@ -40,39 +40,15 @@ UNITS = {"theta": (180 / math.pi, "°"), "gauge_angle": (180 / math.pi, "°"), "
 
 
 def controller_factory(spec: str | None):
-    """'quanser_lqr[:rig | :C1,C2]' | 'pd:KP,KD[,PERIOD]' (one value or one per joint, ';' between joints) → a
-    factory; quanser_lqr's suffix is its amplifiers' current offsets (A): the recorded rig's, or given."""
+    """A factory of the --controller's in-process controller (control.registry's grammar), or None."""
+    from .control.registry import factory
+
     if spec is None:
         return None
-    if spec == "quanser_lqr" or spec.startswith("quanser_lqr:"):
-        from functools import partial
-
-        from .control.quanser_lqr import RIG_CURRENT_OFFSET, QuanserLQR
-
-        rest = spec.partition(":")[2]
-        if not rest:
-            return QuanserLQR
-        try:
-            offset = RIG_CURRENT_OFFSET if rest == "rig" else tuple(float(x) for x in rest.split(","))
-        except ValueError:
-            offset = ()
-        if len(offset) != 2:
-            raise ConfigError(f"--controller {spec!r}: write quanser_lqr, quanser_lqr:rig (the recorded rig's "
-                              "amplifier offsets) or quanser_lqr:C1,C2 (each amplifier's current offset, A)")
-        return partial(QuanserLQR, current_offset=offset)
-    if spec.startswith("pd:"):
-        from .control.pd import JointPD
-
-        parts = spec[3:].split(",")
-        try:
-            vals = [[float(x) for x in p.split(";")] for p in parts]
-        except ValueError:
-            vals = []
-        if len(vals) not in (2, 3):
-            raise ConfigError(f"--controller {spec!r}: write pd:KP,KD or pd:KP,KD,PERIOD (';' between joints)")
-        period = vals[2][0] if len(vals) == 3 else 0.001
-        return lambda: JointPD(vals[0], vals[1], period)
-    raise ConfigError(f"--controller {spec!r}: one of quanser_lqr[:rig | :C1,C2], pd:KP,KD")
+    try:
+        return factory(spec)
+    except ConfigError as exc:
+        raise ConfigError(f"--controller {exc}") from None
 
 
 def _range(text: str, option: str) -> tuple[float, float]:
@@ -91,8 +67,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="the starting parameter file (a preset)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="change a starting value")
     p.add_argument("--map", action="append", default=[], metavar="CHANNEL=SRC,SRC", help="where a channel is")
-    p.add_argument("--controller", help="quanser_lqr[:rig | :C1,C2] | pd:KP,KD (closed-loop replay; quanser_lqr's "
-                   "suffix: its amplifiers' current offsets, A, the recorded rig's or given)")
+    p.add_argument("--controller", help="quanser_lqr[:rig | :C1,C2] | pd:KP,KD[,PERIOD] (closed-loop replay, "
+                   "control.registry's names; quanser_lqr's suffix: its amplifiers' current offsets, A, the "
+                   "recorded rig's or given)")
     p.add_argument("--open-loop", action="store_true", help="replay the recorded torques instead")
     p.add_argument("--free", action="append", default=[], metavar="NAME=LOW:HIGH", help="a parameter to fit")
     p.add_argument("--segment", action="append", default=[], metavar="T0:T1", help="a window to fit, s")

@@ -16,9 +16,11 @@ import yaml
 from flexarm_ros.core.arm import LINK_SPECS, SIM_PARAMETERS, Arm, arm_values, build_arm, get_value, set_values
 from flexarm_ros.core.config import ConfigError
 
+from conftest import ROOT
+
 pytestmark = pytest.mark.physics
 
-PRESET = "config/quanser_2dof_serial_flexible_link.yaml"
+PRESET = str(ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml")
 
 #: values for the names whose rules tie them to others (a rate to dt, a breakaway to its Coulomb level, …);
 #: every other name gets a generic value inside its declared range (_changed)

@@ -429,7 +429,8 @@ def test_identify_refuses_bad_free_parameters_naming_them(free, match):
 @pytest.mark.parametrize("controller, match", [
     ("quanser_lqr:-0.01", r"--controller 'quanser_lqr:-0\.01': write quanser_lqr, quanser_lqr:rig"),
     ("quanser_lqr:a,b", r"--controller 'quanser_lqr:a,b': write quanser_lqr, quanser_lqr:rig"),
-    ("lqr", r"--controller 'lqr': one of quanser_lqr\[:rig \| :C1,C2\], pd:KP,KD"),
+    ("lqr", r"--controller 'lqr': one of pd:KP,KD\[,PERIOD\], quanser_lqr\[:rig \| :C1,C2\] or lqg"),
+    ("pd:1,x", r"--controller 'pd:1,x': write pd:KP,KD or pd:KP,KD,PERIOD"),
 ])
 def test_identify_refuses_a_bad_controller_naming_it(controller, match):
     from flexarm_ros.identify import controller_factory

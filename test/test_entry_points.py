@@ -30,7 +30,7 @@ def test_every_executable_answers_help(name):
     assert "Traceback" not in res.stderr
 
 
-@pytest.mark.parametrize("name", ["sim", "pd_controller", "lqr_controller"])
+@pytest.mark.parametrize("name", ["sim", "pd_controller", "lqr_controller", "lqg_controller", "controller"])
 @pytest.mark.parametrize("argv, named", [(["--bogus-flag"], "--bogus-flag"),
                                          # the README's old LQG hint: ROS arguments without --ros-args
                                          (["--params-file", "config/spinup_beam.yaml", "-p", "lockstep:=true"],

@@ -92,7 +92,7 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
     ({"axes": {"payload_mass": {"between": [0, 1]}}}, "axes.payload_mass: one of grid"),
     ({"axes": {"payload_mass": {"uniform": [1.0, 0.0]}}}, "axes.payload_mass.uniform: need [low, high]"),
     ({"maxima": {"settle": 1.0}}, "maxima.settle: unknown metric"),
-    ({"controller": {"in_process": "mpc"}}, "controller.in_process: must be one of pd, lqg"),
+    ({"controller": {"in_process": "mpc"}}, "controller.in_process: must be one of pd, quanser_lqr, lqg"),
     ({"controller": {}}, "controller: give either"),
     ({"config": "no_such_arm.yaml"}, "config: no such file"),
     ({"sampling": "sobol"}, "sampling: must be one of"),

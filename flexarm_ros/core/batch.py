@@ -22,7 +22,7 @@ import numpy as np
 
 from . import kernel
 from .chain import ChainModel
-from .integrators import GeneralizedAlpha, SimulationFault
+from .integrators import SimulationFault
 
 STATUS_TEXT = {kernel.OK: "ok", kernel.UNCONVERGED: "ok", kernel.NONFINITE: "non-finite state",
                kernel.DIVERGED: "divergence"}
@@ -39,10 +39,14 @@ class ArmBatch:
                  max_iterations: int = 4, divergence_limit: float = 0.5, drives=None):
         if int(B) < 1:
             raise ValueError(f"B: need at least one arm, got {B!r}")
+        from .actuators import Actuators
+        from .simulator import SimSettings
+
         self.model = model
         self.B = int(B)
         self.N = model.layout.n_joints
-        self.stepper = GeneralizedAlpha(model, dt, rho_inf, max_iterations, divergence_limit=divergence_limit)
+        self.stepper = SimSettings(dt=dt, rho_inf=rho_inf, max_iterations=max_iterations,
+                                   divergence_limit=divergence_limit).stepper(model)
         self.dt = self.stepper.dt
         nd = model.n_dof
         self.Q = np.zeros((self.B, nd))
@@ -56,18 +60,22 @@ class ArmBatch:
         self.done = np.zeros(self.B, dtype=np.int64)
         self.unconverged = np.zeros(self.B, dtype=np.int64)
         self.compiled = self.stepper.packed is not None
-        self.drives = None
-        self.tau_c, self.omega_s = np.zeros(self.N), np.ones(self.N)
-        self.tau_s, self.v_s = np.zeros(self.N), np.ones(self.N)
-        if drives is not None and drives.active:
-            if not drives.friction_only:
-                raise ValueError("drives: ArmBatch steps torque sources with friction only; a motor or a "
-                                 "torque lag needs core.simulator.Simulator")
-            from .actuators import Actuators
+        if drives is not None and drives.active and not drives.friction_only:
+            raise ValueError("drives: ArmBatch steps torque sources with friction only; a motor or a "
+                             "torque lag needs core.simulator.Simulator")
+        #: the joints' drives (core.actuators.Actuators: the law's arrays are read from it, never copied);
+        #: None: no friction
+        self.drives = Actuators(drives, self.dt) if drives is not None and drives.active else None
+        zero, one = np.zeros(self.N), np.ones(self.N)
+        d = self.drives
+        self._law = (zero, one, zero, one) if d is None else (d.tau_c, d.omega_s, d.tau_s, d.v_s)
 
-            self.drives = Actuators(drives, self.dt)
-            self.tau_c, self.omega_s = self.drives.tau_c.copy(), self.drives.omega_s.copy()
-            self.tau_s, self.v_s = self.drives.tau_s.copy(), self.drives.v_s.copy()
+    @classmethod
+    def of(cls, arm, B: int) -> "ArmBatch":
+        """B copies of an Arm (core.arm): its model, integrator settings and drives (friction at most)."""
+        s = arm.settings
+        return cls(arm.model, B, s.dt, s.rho_inf, s.max_iterations, s.divergence_limit,
+                   s.actuators if s.actuators.active else None)
 
     def reset(self, index, theta0: np.ndarray) -> None:
         """Arms `index` (an int, a slice or an index array) at rest at joint angles theta0 (N,) or (k, N) rad,
@@ -103,8 +111,8 @@ class ArmBatch:
         tau = np.ascontiguousarray(tau, dtype=float).reshape(self.B, self.N)
         f, ic = (self.stepper.packed.f, self.stepper.packed.i) if self.compiled else (None, None)
         if self.compiled and (active is None or np.all(active)):
-            kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out, self.tau_c,
-                                self.omega_s, self.tau_s, self.v_s, self.status, self.done, self.unconverged)
+            kernel.advance_many(f, ic, self.Q, self.Qd, self.Qdd, self.a, tau, int(n), self.out, *self._law,
+                                self.status, self.done, self.unconverged)
             self.t += self.done * self.dt
             return
         rows = np.arange(self.B) if active is None else np.flatnonzero(active)
@@ -113,8 +121,8 @@ class ArmBatch:
         if self.compiled:  # a subset: step it in contiguous copies, then put them back
             Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a, self.out))
             status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
-            kernel.advance_many(f, ic, Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), int(n), out, self.tau_c,
-                                self.omega_s, self.tau_s, self.v_s, status, done, unc)
+            kernel.advance_many(f, ic, Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), int(n), out, *self._law,
+                                status, done, unc)
             self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
             self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
         else:

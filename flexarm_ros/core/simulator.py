@@ -82,6 +82,12 @@ class SimSettings:
     seed: int = param(0, "seed of the sensor models' random streams (the same seed: the same readings; in lockstep "
                          "bit for bit)", "", 0, 2 ** 31 - 1)
 
+    def stepper(self, model: ChainModel, dt: float | None = None) -> GeneralizedAlpha:
+        """The generalised-α stepper of these settings for `model` (at step dt s; None: theirs): the one
+        place the integrator settings become a stepper (the simulator, a replay, an offline run, ArmBatch)."""
+        return GeneralizedAlpha(model, self.dt if dt is None else dt, self.rho_inf, self.max_iterations,
+                                divergence_limit=self.divergence_limit)
+
 
 @dataclass
 class Status:
@@ -113,8 +119,7 @@ class Simulator:
             raise ValueError(f"timeout_action: must be 'zero' or 'hold', got {settings.timeout_action!r}")
         if settings.trajectory_mode not in ("exact", "servo"):
             raise ValueError(f"trajectory_mode: must be 'exact' or 'servo', got {settings.trajectory_mode!r}")
-        self.stepper = GeneralizedAlpha(model, settings.dt, settings.rho_inf, settings.max_iterations,
-                                        divergence_limit=settings.divergence_limit)
+        self.stepper = settings.stepper(model)
         # () : every joint at the declared default
         self.kp = np.asarray(settings.kp or (meta(SimSettings, "kp").per_joint,) * N, dtype=float)
         self.kd = np.asarray(settings.kd or (meta(SimSettings, "kd").per_joint,) * N, dtype=float)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.chain import ChainModel
 from ..core.config import ChainParams
-from ..core.integrators import GeneralizedAlpha, SimulationFault, reference_prescribed
+from ..core.integrators import SimulationFault, reference_prescribed
 from ..core.trajectories import paper_maneuver, spinup_maneuver
 from . import run_data
 
@@ -67,8 +67,8 @@ def default_dt(Ts: float, omega_s: float) -> float:
     return min(Ts / STEPS_PER_TS, SPIN_ANGLE_PER_STEP / max(abs(omega_s), 1e-12))
 
 
-def configure(args) -> ChainParams:
-    """The chain of --config / --set with the offline options' model choices on every link (core.arm)."""
+def configure(args):
+    """The Arm (core.arm) of --config / --set with the offline options' model choices on every link."""
     from ..core.arm import arm_values, build_arm, default_config
 
     source = args.config or default_config()
@@ -86,7 +86,7 @@ def configure(args) -> ChainParams:
     overrides.update({f"{link}.{f}": v for link in links for f, v in changes.items()})
     if args.stiffening:
         overrides["stiffening"] = args.stiffening == "on"
-    return build_arm(source, overrides).chain
+    return build_arm(source, overrides)
 
 
 def is_thick(chain: ChainParams) -> bool:
@@ -114,11 +114,15 @@ def row(model: ChainModel, t, Q, Qd, tau) -> np.ndarray:
     return run_data.row(t, o.theta, o.theta_dot, tau, o)
 
 
-def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None):
-    """Fixed-step run: (rows of `row`, fault text, unconverged steps). On a compiled model the loop over
-    steps runs in the compiled code (GeneralizedAlpha.run, equal to the step-by-step loop bit for bit)."""
+def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None, settings=None):
+    """Fixed-step run: (rows of `row`, fault text, unconverged steps), the stepper of `settings`
+    (core.simulator.SimSettings: the arm's rho_inf, max_iterations, divergence_limit; None: the defaults)
+    at step dt. On a compiled model the loop over steps runs in the compiled code (GeneralizedAlpha.run,
+    equal to the step-by-step loop bit for bit)."""
+    from ..core.simulator import SimSettings
+
     n_steps = int(round(t_end / dt))
-    ga = GeneralizedAlpha(model, dt)
+    ga = (settings or SimSettings()).stepper(model, dt)
     st = ga.initial_state(np.zeros(model.n_dof), motion=motion)
     rows = [row(model, st.t, st.Q, st.Qd, st.tau)]
     if ga.packed is not None:
@@ -183,8 +187,8 @@ def run(args) -> tuple[list[str], np.ndarray, dict]:
     the step-doubling estimate is below TARGET_ERROR: each refinement's coarse run is the previous
     one, so the estimate costs one extra run at 2·dt. info["error_estimate"] is reported with every run.
     """
-    chain = configure(args)
-    model = ChainModel(chain)
+    arm = configure(args)
+    chain, model = arm.chain, arm.model
     motion = motion_for(args, chain)
     N = len(chain.links)
     cols = columns(N)
@@ -207,10 +211,11 @@ def run(args) -> tuple[list[str], np.ndarray, dict]:
     try:
         coarse = None
         if estimate:
-            rows, fault, _ = integrate(model, motion, 2 * dt, args.t_end)
+            rows, fault, _ = integrate(model, motion, 2 * dt, args.t_end, settings=arm.settings)
             coarse = None if fault else np.array(rows)
         for halving in range(MAX_HALVINGS + 1):
-            rows, info["fault"], info["unconverged_steps"] = integrate(model, motion, dt, args.t_end, 1, bar)
+            rows, info["fault"], info["unconverged_steps"] = integrate(model, motion, dt, args.t_end, 1, bar,
+                                                                       arm.settings)
             data = np.array(rows)
             info["dt"] = dt
             if info["fault"] or not estimate:

@@ -42,37 +42,12 @@ def sim_overrides(case: dict) -> dict:
 
 
 def in_process_controller(spec: SweepSpec, period: float, effort_limit, scenario):
-    """The spec's in-process controller (control.protocol) for a run sampled every `period` s."""
-    c = spec.controller
-    kind = c["in_process"]
-    N = len(scenario.target)
-    extra = sorted(set(c) - {"in_process", *(("kp", "kd") if kind == "pd" else LQG_KEYS)})
-    if extra:
-        raise ConfigError(f"controller.{extra[0]}: not a key of the in-process {kind} controller")
-    if kind == "pd":
-        from ..control.pd import JointPD
+    """The spec's in-process controller (control.registry) for a run sampled every `period` s; an LQG is
+    designed on the nominal arm (the file and the scenario, none of the case's values)."""
+    from ..control.registry import Context, factory
 
-        for k in ("kp", "kd"):
-            v = c.get(k)
-            if not isinstance(v, (list, tuple)) or len(v) != N:
-                raise ConfigError(f"controller.{k}: need {N} gains (one per joint), got {v!r}")
-        return JointPD(c["kp"], c["kd"], period=period)
-    from ..control.lqg import LQG
-    from ..core import lqg
-    arm = case_arm(spec, {}, scenario)  # the nominal arm
-    settings, node = arm.settings, arm.host
-    w = {k: c[k] for k in c if k in lqg.LQGWeights.__dataclass_fields__}
-    if "tau_max" in w:
-        w["tau_max"] = tuple(w["tau_max"])
-    design = lqg.design(arm.model, scenario.target, period, modes=int(c.get("modes", 4)),
-                        use_tip=bool(c.get("use_tip", True)), weights=lqg.LQGWeights(**w),
-                        tip_every=max(1, round(node["every"]["sensors"] / node["every"]["lockstep"])))
-    return LQG(design, effort_limit, move_time=float(c.get("move_time", 0.0)),
-               sensor_period=node["every"]["sensors"] * settings.dt)
-
-
-LQG_KEYS = ("move_time", "modes", "use_tip", "theta_max", "tip_max", "tip_rate_max", "tau_max", "sigma_theta",
-            "sigma_theta_dot", "sigma_tip", "sigma_tau", "design_damping", "sigma_state")
+    nominal = case_arm(spec, {}, scenario) if spec.controller.get("in_process") == "lqg" else None
+    return factory(spec.controller, Context(period, effort_limit, nominal, list(scenario.target)))()
 
 
 def run_in_process(spec: SweepSpec, case: dict):

@@ -28,13 +28,13 @@ from typing import Any
 
 import numpy as np
 
+from ..control.registry import NAMES as IN_PROCESS  # the in-process controllers' names
 from ..core.config import ConfigError
 from ..runs.metrics import METRICS
 from ..runs.scenario import Scenario
 
 KINDS = ("grid", "values", "uniform", "log_uniform")
 SAMPLING = ("lhs", "random")
-IN_PROCESS = ("pd", "lqg")
 #: axes that are not sim parameters
 SCENARIO_AXES = ("disturbance_scale",)
 KEYS = ("config", "scenario", "controller", "axes", "samples", "sampling", "seed", "maxima", "minima", "timeout",
@@ -142,7 +142,7 @@ def spec_from_mapping(doc: Any, source: str = "") -> SweepSpec:
         raise ConfigError(f"scenario: {exc}") from None
     ctl = doc.get("controller")
     if not isinstance(ctl, dict) or ("in_process" in ctl) == ("command" in ctl):
-        raise ConfigError("controller: give either in_process: pd | lqg (and its gains) or command: a command line")
+        raise ConfigError("controller: give either in_process: pd | quanser_lqr | lqg (and its keys) or command: a command line")
     if "in_process" in ctl and ctl["in_process"] not in IN_PROCESS:
         raise ConfigError(f"controller.in_process: must be one of {', '.join(IN_PROCESS)}, got {ctl['in_process']!r}")
     axes = {}
