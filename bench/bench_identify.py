@@ -6,7 +6,7 @@ The Quanser 2-DOF Serial Flexible Link's recorded run (test/data/quanser_2dsfl) 
 calibrated preset, the rig's LQR, its amplifier offsets and its forward-Euler logger filters at the
 identify job's 0.5 ms step (config/identify_quanser_2dsfl.yaml), for --seconds of the recording: wall
 time per replayed second, best of --repeat, (a) as identify runs it — each 2 ms sample's four steps in
-one compiled call (GeneralizedAlpha.hold) — and (b) step by step from Python, with their ratio. The two
+one compiled call (Simulator.hold) — and (b) step by step from Python (Simulator.update), with their ratio. The two
 give the same channels bit for bit (checked here). A fit costs (free parameters + 1) replays per
 iteration; single core, a shared machine: quote the ratio with the machine line.
 """
@@ -42,23 +42,27 @@ def main(argv=None) -> int:
     from flexarm_ros.calibration import replay
 
     prob = problem(args.seconds)
-    held = replay._Arm.hold
+    held = replay._Stepped.hold
 
-    def stepwise(self, st, command, steps, output="torque"):
+    def stepwise(self, command, steps, output="torque"):  # the Simulator's update() per step, not its hold
+        sim = self.sim
+        (sim.command_voltage if output == "voltage" else sim.command_torque)(np.asarray(command, dtype=float))
         for _ in range(steps):
-            self.step(st, command, output)
+            if not sim.update():
+                return sim.status.fault
+        return ""
 
     times, outputs = {}, {}
     prob.simulate()  # warm: the kernel from numba's cache, the recording's arrays
     for name, hold in (("held (identify)", held), ("step by step", stepwise)):
-        replay._Arm.hold = hold
+        replay._Stepped.hold = hold
         best = np.inf
         for _ in range(args.repeat):
             t0 = time.perf_counter()
             outputs[name] = prob.simulate()
             best = min(best, time.perf_counter() - t0)
         times[name] = best
-    replay._Arm.hold = held
+    replay._Stepped.hold = held
     a, b = outputs.values()
     same = all(np.array_equal(a[k], b[k], equal_nan=True) if isinstance(a[k], np.ndarray) else a[k] == b[k]
                for k in a)

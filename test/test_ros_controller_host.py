@@ -7,7 +7,6 @@ Simulator (test_one_arm_paths' reference): the exact hub angles (~/ground_truth/
 wait point to 1e-12.
 """
 import numpy as np
-import pytest
 
 from conftest import ROOT
 
