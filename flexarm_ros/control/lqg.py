@@ -34,6 +34,7 @@ class LQG:
         self.period = float(design.dt)
         self.n_joints = int(design.target.size)
         self.tip_period_ns = int(round(1e9 * (sensor_period or design.dt)))
+        self.reads = ("tip_v",) if design.use_tip else ()  #: the tips, at their samples
         self.signals: dict = {}
 
     def reset(self, m: Measurement) -> None:

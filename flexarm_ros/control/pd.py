@@ -23,6 +23,7 @@ class JointPD:
     """kp (N,) N m/rad, kd (N,) N m s/rad, period s; effort_limit (N,) N m (0: none)."""
 
     output = "torque"
+    reads = ()  #: the joints only
 
     def __init__(self, kp, kd, period: float = 0.001, effort_limit=0.0):
         self.kp = np.atleast_1d(np.asarray(kp, dtype=float))

@@ -39,6 +39,7 @@ class QuanserLQR:
     """The rig's controller (torques out, the amplifier's torque per amp inside)."""
 
     output = "torque"
+    reads = ("gauge_angle",)  #: the Measurement's channels it uses besides the joints (a host subscribes to them)
 
     def __init__(self, gains=GAINS, current_limit=CURRENT_LIMIT, torque_per_amp=TORQUE_PER_AMP,
                  period: float = PERIOD, gauge_hz: float = GAUGE_FILTER_HZ, rate_hz: float = RATE_FILTER_HZ,

@@ -44,56 +44,57 @@ DEFAULT_CONFIG = "quanser_2dof_serial_flexible_link.yaml"
 
 
 class ControllerHost(Node):
-    def __init__(self, **kwargs):
-        super().__init__("controller", **kwargs)
-        from ...control.registry import Context, factory
-        from ...core.arm import build_arm, shipped_config
+    """A protocol controller's ROS host. build(p) → (law, Arm, set-point (N,) rad, text for the start line)
+    from the declared parameters p; a ValueError names a bad one. The law's `reads` (if any) names the
+    sensor channels it needs besides the joints ("gauge_angle", "tip_v"): the host subscribes to those and, at a
+    stamp that carries them (every 1/sensor_rate s of the arm), waits for them before it answers."""
+
+    def __init__(self, name: str = "controller", parameters=PARAMETERS, build=None, **kwargs):
+        super().__init__(name, **kwargs)
         from ...core.config import ConfigError
 
-        p = declare_all(self, PARAMETERS)
+        p = declare_all(self, parameters)
         try:
-            arm = build_arm(p["config"] or shipped_config(DEFAULT_CONFIG))
-            N = arm.n_joints
-            setpoint = np.array(p["setpoint"], dtype=float)
-            if setpoint.shape != (N,) or not np.all(np.isfinite(setpoint)):
-                raise ValueError(f"setpoint: need {N} finite joint angles in rad, got {list(p['setpoint'])}")
-            period = arm.host["every"]["lockstep"] * arm.settings.dt
-            self.law = factory(p["controller"], Context(period, np.asarray(arm.settings.effort_limit), arm,
-                                                         list(setpoint)))()
-            check_controller(self.law, arm.settings.dt, N)
+            law, arm, setpoint, text = (build or _from_registry)(p)
+            check_controller(law, arm.settings.dt, arm.n_joints)
         except ConfigError as exc:
             raise ValueError(f"{exc}") from None
-        if self.law.output == "current":
+        if law.output == "current":
             raise ValueError("controller: a current law needs the drive's torque per amp: use one that returns torques")
-        self.N, self.setpoint = N, setpoint
+        self.law, self.N, self.setpoint = law, arm.n_joints, np.asarray(setpoint, dtype=float)
         self.joint_names, self.link_names = arm.joint_names, arm.link_names
         self.per_moment = gauge_per_moment(arm.model)
-        self.period_ns = int(round(self.law.period * 1e9))
-        self.sensor_wait = float(p["sensor_wait"])
+        self.period_ns = int(round(law.period * 1e9))
+        self.sensor_period_ns = int(round(p.get("sensor_period", 0.0) * 1e9)) or int(round(
+            arm.host["every"]["sensors"] * arm.settings.dt * 1e9))
+        self.sensor_wait = float(p.get("sensor_wait", p.get("tip_wait", 0.5)))
+        reads = tuple(getattr(law, "reads", ("gauge_angle", "tip_v")))
+        self.kinds = tuple(k for k, channel in (("root_wrench", "gauge_angle"), ("tip_deflection", "tip_v"))
+                           if channel in reads)
         sim = p["sim_node"]
-        topic = "voltage_commands" if self.law.output == "voltage" else "effort_commands"
+        topic = "voltage_commands" if law.output == "voltage" else "effort_commands"
         self.pub = self.create_publisher(Float64MultiArray, f"{sim}/{topic}", 10)
         self.link = CommandLink(self, self.pub, sim)
         group = NeverExecuted()
         subs = [(self.create_subscription(JointState, "joint_states", self._on_state, 10, callback_group=group),
                  self._on_state)]
+        types = {"root_wrench": WrenchStamped, "tip_deflection": PointStamped}
         for i, ln in enumerate(self.link_names):
-            for kind, msg_type in (("root_wrench", WrenchStamped), ("tip_deflection", PointStamped)):
+            for kind in self.kinds:
                 cb = (lambda m, i=i, kind=kind: self._on_sensor(kind, i, m))
-                subs.append((self.create_subscription(msg_type, f"{sim}/{ln}/{kind}", cb, 10, callback_group=group),
+                subs.append((self.create_subscription(types[kind], f"{sim}/{ln}/{kind}", cb, 10, callback_group=group),
                              cb))
         self.reader = DirectReader(self.context, subs)
         self.sensors: dict[int, dict] = {}     #: stamp ns → {(kind, link): value}
-        self.last = {"root_wrench": np.zeros(N), "tip_deflection": np.zeros(N)}
+        self.last = {"root_wrench": np.zeros(self.N), "tip_deflection": np.zeros(self.N)}
         self.pending = None                    #: (stamp ns, θ, θ̇, wall time) waiting for its sensor samples
         self._answered = None
         self._started = False
-        self.u = np.zeros(N)
-        self.progress = Progress(self, setpoint)
+        self.progress = Progress(self, self.setpoint)
         self._warned = False
-        self.get_logger().info(f"{p['controller']} ({type(self.law).__name__}, {self.law.output} out, every "
-                               f"{1e3 * self.law.period:g} ms) for [{', '.join(self.joint_names)}], set-point "
-                               f"[{', '.join(f'{x:g}' for x in setpoint)}] rad; on {sim}/{topic}")
+        self.get_logger().info(f"{text} ({type(law).__name__}, {law.output} out, every {1e3 * law.period:g} ms) for "
+                               f"[{', '.join(self.joint_names)}], set-point [{', '.join(f'{x:g}' for x in setpoint)}] "
+                               f"rad; answering on {sim}/{topic}")
 
     # ------------------------------------------------------------------
     @staticmethod
@@ -105,9 +106,10 @@ class ControllerHost(Node):
         self.sensors.setdefault(self._ns(msg), {})[(kind, i)] = value
         self._try_pending()
 
-    def _due(self, ns: int) -> bool:
-        r = ns % self.period_ns
-        return min(r, self.period_ns - r) < 1000
+    @staticmethod
+    def _multiple(ns: int, period_ns: int) -> bool:
+        r = ns % period_ns
+        return min(r, period_ns - r) < 1000  # to 1 µs, as control.lqg.tip_due
 
     def _on_state(self, msg) -> None:
         sample = joint_sample(self, msg, self.joint_names)
@@ -116,7 +118,7 @@ class ControllerHost(Node):
         ns = self._ns(msg)
         th, thd = sample
         key = (ns, tuple(th), tuple(thd))
-        if not self._due(ns) or key == self._answered or not self.link.ready() \
+        if not self._multiple(ns, self.period_ns) or key == self._answered or not self.link.ready() \
                 or (self.pending is not None and self.pending[0] == ns):
             return  # between the controller's samples; the same state republished; or the sim cannot hear us yet
         if self.pending is not None:
@@ -125,16 +127,20 @@ class ControllerHost(Node):
         self._try_pending()
 
     def _try_pending(self) -> None:
-        if self.pending is not None and len(self.sensors.get(self.pending[0], {})) == 2 * self.N:
+        if self.pending is None:
+            return
+        ns = self.pending[0]
+        if not self.kinds or not self._multiple(ns, self.sensor_period_ns) \
+                or len(self.sensors.get(ns, {})) == len(self.kinds) * self.N:
             self._answer(*self.pending[:3])
 
     def on_idle(self) -> None:
         if self.pending is not None and time.monotonic() - self.pending[3] > self.sensor_wait:
             if not self._warned:
                 self._warned = True
-                self.get_logger().warning(f"no root_wrench / tip_deflection samples at the stamps of joint_states "
-                                          f"for {self.sensor_wait:g} s: answering with the last ones (is the sim's "
-                                          f"sensor_rate a multiple of 1/{self.law.period:g} s?)")
+                self.get_logger().warning(f"no {' / '.join(self.kinds)} samples at the stamps of joint_states for "
+                                          f"{self.sensor_wait:g} s: answering with the last ones (does the sim's "
+                                          f"sensor_rate equal the arm's, {1e9 / self.sensor_period_ns:g} Hz?)")
             self._answer(*self.pending[:3])
 
     def _answer(self, ns: int, th, thd) -> None:
@@ -156,6 +162,20 @@ class ControllerHost(Node):
         self.progress.answered(ns * 1e-9, m.theta, m.theta_dot)
         for old in [k for k in self.sensors if k <= ns]:
             del self.sensors[old]
+
+
+def _from_registry(p: dict):
+    """The `controller` node's law: the registry's spec on the arm of `config`."""
+    from ...control.registry import Context, factory
+    from ...core.arm import build_arm, shipped_config
+
+    arm = build_arm(p["config"] or shipped_config(DEFAULT_CONFIG))
+    setpoint = np.array(p["setpoint"], dtype=float)
+    if setpoint.shape != (arm.n_joints,) or not np.all(np.isfinite(setpoint)):
+        raise ValueError(f"setpoint: need {arm.n_joints} finite joint angles in rad, got {list(p['setpoint'])}")
+    period = arm.host["every"]["lockstep"] * arm.settings.dt
+    law = factory(p["controller"], Context(period, np.asarray(arm.settings.effort_limit), arm, list(setpoint)))()
+    return law, arm, setpoint, p["controller"]
 
 
 def main(args=None) -> int:
