@@ -8,7 +8,7 @@ scenario:                       # evaluate's scenario keys (s of simulation time
   initial_positions: [1.5707963267948966, 0.0]
   disturbances:                 # torque pulses at the joints: [{start, end, torque: one per joint}]
     - {start: 3.0, end: 3.05, torque: [2.0, 0.2]}
-controller:                     # in_process: pd | lqg (runs.closed_loop, no processes), or
+controller:                     # in_process: pd | quanser_lqr | lqg (control.registry; runs.closed_loop, no processes), or
   in_process: pd                # command: "python -m my_pkg.my_node ... {target}" (lockstep over DDS, evaluate)
   kp: [5.0, 0.5]                # pd: N m/rad per joint
   kd: [0.2, 0.02]               # pd: N m s/rad per joint

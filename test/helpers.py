@@ -69,7 +69,7 @@ def offline_states(steps: int, delay: int = 0, params=None) -> list:
     from dataclasses import replace
 
     from flexarm_ros.core.chain import ChainModel
-    from flexarm_ros.core.config import load_yaml
+    from flexarm_ros.core.arm import load_yaml
     from flexarm_ros.core.simulator import SimSettings, Simulator
 
     chain = load_yaml(str(THICK))

@@ -2,7 +2,13 @@
 import pytest
 
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import ChainParams, ConfigError, LinkParams, chain_from_mapping, load_yaml
+from flexarm_ros.core.arm import build_arm, load_yaml
+from flexarm_ros.core.config import ChainParams, ConfigError, LinkParams
+
+
+def chain_from_mapping(data):
+    """The chain a parameter mapping (as a file holds it) builds: the one builder's (core.arm)."""
+    return build_arm(data).chain
 
 
 @pytest.mark.parametrize("field,value,needle", [
@@ -181,7 +187,6 @@ def test_with_links_changes_every_link_and_validates():
 def test_a_mapping_builds_the_chain_it_says():
     from flexarm_ros.core.config import LINK_FIELDS
 
-    assert _message(chain_from_mapping, [1]) == "parameters: must be a mapping, got list"
     # without `links`, the links are link1 and link2
     chain = chain_from_mapping({"link1": {"length": 2.0}, "link2": {"length": 3.0}})
     assert [lk.length for lk in chain.links] == [2.0, 3.0]
@@ -193,27 +198,22 @@ def test_a_mapping_builds_the_chain_it_says():
     assert _message(chain_from_mapping, {"links": ["a"], "a": {"damping_ratios": "x"}}) == (
         "a.damping_ratios: must be a list of ratios, got 'x'")
     chain = chain_from_mapping({"links": ["a", "b"], "gravity": 9.81, "payload_mass": 0.2,
-                                "actuator": {"rotor_inertia": [1e-4, 2e-4], "gear_ratio": [50, 100]}})
+                                "actuator": {"rotor_inertia": [1e-4, 2e-4], "gear_ratio": [50.0, 100.0]}})
     assert (chain.gravity, chain.payload_mass) == (9.81, 0.2)
     assert chain.rotors == ((1e-4, 50.0), (2e-4, 100.0))
 
 
-def test_actuator_values_flat_keys_over_the_block():
-    from flexarm_ros.core.config import actuator_values
-
-    assert actuator_values({"actuator": {"a": 1, "b": 2}, "actuator.b": 3, "other": 4}) == {"a": 1, "b": 3}
-    assert actuator_values({"actuator": 5, "actuator.c": 6}) == {"c": 6}
-
-
 def test_rotors_from_the_actuator_values():
-    from flexarm_ros.core.config import rotors_from
-
-    assert rotors_from({}, 2) == ()
-    assert rotors_from({"actuator.rotor_inertia": 1e-4}, 2) == ((1e-4, 1.0), (1e-4, 1.0))  # gear ratio 1 unless said
-    assert rotors_from({"actuator": {"rotor_inertia": [1e-4, 0.0], "gear_ratio": 50}}, 2) == ((1e-4, 50.0), (0.0, 50.0))
-    need = "actuator.rotor_inertia, actuator.gear_ratio: need 2 values (one per joint)"
-    assert _message(rotors_from, {"actuator.rotor_inertia": [1e-4]}, 2) == need
-    assert _message(rotors_from, {"actuator.rotor_inertia": 1e-4, "actuator.gear_ratio": [1, 2, 3]}, 2) == need
+    """The motors' rotors from actuator.rotor_inertia and gear_ratio: a flat key over the block, a scalar
+    override every joint's, gear ratio 1 unless said, none without a rotor inertia."""
+    assert chain_from_mapping({}).rotors == ()
+    assert build_arm(None, {"actuator.rotor_inertia": 1e-4}).chain.rotors == ((1e-4, 1.0), (1e-4, 1.0))
+    assert build_arm({"actuator": {"rotor_inertia": [1e-4, 0.0]}}, {"actuator.gear_ratio": 50.0}).chain.rotors == (
+        (1e-4, 50.0), (0.0, 50.0))
+    assert build_arm({"actuator": {"rotor_inertia": [1e-4, 0.0]}, "actuator.rotor_inertia": [2e-4, 0.0]}
+                     ).chain.rotors == ((2e-4, 1.0), (0.0, 1.0))
+    need = "actuator.rotor_inertia: need 2 values (one per joint), got 1"
+    assert _message(chain_from_mapping, {"actuator": {"rotor_inertia": [1e-4]}}) == need
 
 
 def test_a_parameter_file_unwraps_its_node_or_its_wildcard(tmp_path):

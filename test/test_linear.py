@@ -7,7 +7,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import ChainParams, LinkParams, load_yaml
+from flexarm_ros.core.arm import load_yaml
+from flexarm_ros.core.config import ChainParams, LinkParams
 from flexarm_ros.core.linear import frequencies, linearize
 
 from conftest import thin_links

@@ -4,7 +4,8 @@ import pytest
 
 from flexarm_ros.core import lqg
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import ChainParams, load_yaml
+from flexarm_ros.core.arm import load_yaml
+from flexarm_ros.core.config import ChainParams
 from flexarm_ros.core.linear import frequencies
 from flexarm_ros.core.simulator import SimSettings, Simulator
 

@@ -102,7 +102,7 @@ def test_the_offline_run_loops_in_the_compiled_code_and_equals_step_by_step(root
     """offline.integrate on a compiled model (the loop in kernel.run, chunked as with a progress bar)
     gives the rows of the step-by-step loop bit for bit, on the paper manoeuvre of the thin arm."""
     from flexarm_ros.core.chain import ChainModel
-    from flexarm_ros.core.config import load_yaml
+    from flexarm_ros.core.arm import load_yaml
     from flexarm_ros.core.integrators import GeneralizedAlpha
     from flexarm_ros.core.trajectories import paper_maneuver
     from flexarm_ros.runs import offline as runs_offline

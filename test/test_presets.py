@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import load_yaml
+from flexarm_ros.core.arm import load_yaml
 from flexarm_ros.core.linear import frequencies
 from flexarm_ros.core.simulator import Simulator
 from flexarm_ros.core.arm import build_configuration, arm_values

@@ -196,7 +196,8 @@ def in_process_pd_run(steps: int) -> list:
 
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.core.chain import ChainModel
-    from flexarm_ros.core.config import load_yaml, parameters_from_yaml
+    from flexarm_ros.core.arm import load_yaml
+    from flexarm_ros.core.config import parameters_from_yaml
     from flexarm_ros.core.simulator import SimSettings, Simulator
     from flexarm_ros.runs import closed_loop
 

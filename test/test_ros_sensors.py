@@ -10,7 +10,7 @@ from std_msgs.msg import Float64MultiArray
 
 from flexarm_ros.core.actuators import ActuatorParams
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import load_yaml
+from flexarm_ros.core.arm import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
 from rosutil import SimProcess, stamp_s
 from helpers import LOCK, THICK, by_stamp, offline_states, torque

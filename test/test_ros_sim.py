@@ -15,7 +15,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
 from flexarm_ros.core.chain import ChainModel
-from flexarm_ros.core.config import load_yaml
+from flexarm_ros.core.arm import load_yaml
 from flexarm_ros.core.simulator import SimSettings, Simulator
 
 from rosutil import ROOT, stamp_s, start_sim

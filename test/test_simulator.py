@@ -179,7 +179,8 @@ def test_a_divergence_at_high_spin_is_the_step_and_the_fault_says_so():
     from dataclasses import replace
 
     from flexarm_ros.control.pd import JointPD
-    from flexarm_ros.core.config import load_yaml, parameters_from_yaml
+    from flexarm_ros.core.arm import load_yaml
+    from flexarm_ros.core.config import parameters_from_yaml
     from flexarm_ros.runs import closed_loop
 
     thick = str(ROOT / "config" / "thick_arm.yaml")

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from .actuators import ActuatorParams
-from .config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, chain_from_mapping, default_link
+from .config import LINK_FIELDS, ChainParams, ConfigError, LinkParams, default_link
 from .parameters import Meta, declared, metas
 from .sensors import NOISE_FIELDS, PER_JOINT, SENSORS, NoiseParams, check_noise
 from .simulator import SimSettings, Simulator
@@ -192,12 +192,8 @@ def check_value(spec: Spec, value: Any, n_joints: int) -> None:
 def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSettings, dict[str, Any]]:
     """(ChainParams, SimSettings, node-level settings) from flat parameter values; ConfigError names the field."""
     links = list(values["links"])
-    data: dict[str, Any] = {"links": links}
-    for k in (*CHAIN_SPECS, "actuator.rotor_inertia", "actuator.gear_ratio"):
-        data[k] = values[k]
-    for name in links:
-        data[name] = {f: values[f"{name}.{f}"] for f in LINK_FIELDS}
-    chain = chain_from_mapping(data)
+    chain = ChainParams(links=tuple(_link(values, name) for name in links), rotors=_rotors(values, len(links)),
+                        **{k: values[k] for k in CHAIN_SPECS}).validated()
     N = len(links)
     names = list(values["joint_names"])
     if len(names) != N:
@@ -228,6 +224,30 @@ def build_configuration(values: dict[str, Any]) -> tuple[ChainParams, SimSetting
                               f"1/publish_rate = {every['joint_states'] * dt:g} s (a wait point publishes the state)")
     node = {"joint_names": names, "every": every, **{n: values[n] for n in HOST_PARAMETERS}}
     return chain, settings, node
+
+
+def _link(values: dict, name: str) -> LinkParams:
+    """Link `name`'s LinkParams from its `<name>.<field>` values, validated (ConfigError names `<name>.<field>`)."""
+    raw = {f: values[f"{name}.{f}"] for f in LINK_FIELDS}
+    ratios = raw["damping_ratios"]  # a YAML or ROS list (None: a ROS array left unset)
+    if ratios is not None and not isinstance(ratios, (list, tuple)):
+        raise ConfigError(f"{name}.damping_ratios: must be a list of ratios, got {ratios!r}")
+    raw["damping_ratios"] = tuple(ratios or ())
+    return LinkParams(**raw).validated(name)
+
+
+def _rotors(values: dict, n_joints: int) -> tuple:
+    """((J_m, K_g), …) of the motors' geared rotors (actuator.rotor_inertia, actuator.gear_ratio); () when none
+    has a rotor inertia (ChainParams.rotors)."""
+    for name in ("actuator.rotor_inertia", "actuator.gear_ratio"):
+        check_value(SPEC[name], values[name], n_joints)
+    Jm, Kg = values["actuator.rotor_inertia"], values["actuator.gear_ratio"]
+    return tuple((float(j), float(k)) for j, k in zip(Jm, Kg)) if any(Jm) else ()
+
+
+def load_yaml(path: str) -> ChainParams:
+    """The chain (ChainParams) of a parameter file: build_arm(path).chain."""
+    return build_arm(path).chain
 
 
 def sensor_models(values: dict[str, Any], n_joints: int) -> dict:
@@ -393,17 +413,16 @@ def arm_values(source=None, overrides: dict | None = None) -> dict[str, Any]:
     unknown key."""
     from .config import parameters_from_yaml
 
-    if source is None:
-        given: dict[str, Any] = {}
-    elif isinstance(source, dict):
-        given = flat_parameters(source)
-    else:
-        given = flat_parameters(parameters_from_yaml(str(source)))
+    doc = {} if source is None else source if isinstance(source, dict) else parameters_from_yaml(str(source))
+    given = flat_parameters(doc)
     overrides = dict(overrides or {})
     links = overrides.get("links", given.get("links", SPEC["links"].default))
     if not isinstance(links, (list, tuple)) or not links or not all(isinstance(n, str) and n for n in links):
         raise ConfigError(f"links: must be a non-empty list of link names, got {links!r}")
     values = default_values(links)
+    for name in links:
+        if name in doc and not isinstance(doc[name], dict):
+            raise ConfigError(f"{name}: must be a mapping of link parameters, got {doc[name]!r}")
     given.pop("links", None)
     given.pop("use_sim_time", None)
     for name, v in given.items():

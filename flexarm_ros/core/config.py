@@ -2,8 +2,8 @@
 
 One exception type, :class:`ConfigError`, whose message always starts with the
 dotted name of the offending field (``links[1].length: must be > 0 m, got -1``).
-The same records are filled from a YAML file (:func:`load_yaml`), from the ROS
-parameter server (the node) or from keyword arguments (tests, scripts).
+The same records are filled from a parameter file or the ROS parameter server through core.arm (the one
+builder), or from keyword arguments (tests, scripts).
 
 YAML layout (see config/*.yaml, every value documented there)::
 
@@ -171,63 +171,6 @@ def default_link(index: int) -> LinkParams:
 CHAIN_FIELDS = ("stiffening", "gravity", "payload_mass", "payload_inertia")
 
 
-def chain_from_mapping(data: Mapping[str, Any]) -> ChainParams:
-    """Build a validated ChainParams from a ros__parameters-style mapping.
-
-    ``links`` lists link names; each name maps to a mapping of LinkParams
-    fields. Unknown link fields are errors (a misspelt key must not silently
-    fall back to a default).
-    """
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"parameters: must be a mapping, got {type(data).__name__}")
-    names = data.get("links", ["link1", "link2"])
-    if not isinstance(names, (list, tuple)) or not names or not all(isinstance(n, str) for n in names):
-        raise ConfigError(f"links: must be a non-empty list of link names, got {names!r}")
-    links = []
-    for i, name in enumerate(names):
-        raw = data.get(name, {})
-        if not isinstance(raw, Mapping):
-            raise ConfigError(f"{name}: must be a mapping of link parameters, got {raw!r}")
-        unknown = sorted(set(raw) - set(LINK_FIELDS))
-        if unknown:
-            raise ConfigError(f"{name}.{unknown[0]}: unknown link parameter (known: {', '.join(LINK_FIELDS)})")
-        raw = dict(raw)
-        if "damping_ratios" in raw:  # a YAML or ROS list (None: a ROS array left unset)
-            ratios = raw["damping_ratios"]
-            if ratios is not None and not isinstance(ratios, (list, tuple)):
-                raise ConfigError(f"{name}.damping_ratios: must be a list of ratios, got {ratios!r}")
-            raw["damping_ratios"] = tuple(ratios or ())
-        link = LinkParams(**raw)
-        link.validated(name)
-        links.append(link)
-    chain_kw = {k: data[k] for k in CHAIN_FIELDS if k in data}
-    return ChainParams(links=tuple(links), rotors=rotors_from(data, len(links)), **chain_kw).validated()
-
-
-def actuator_values(data: Mapping[str, Any]) -> dict[str, Any]:
-    """The actuator parameters of a parameter mapping by field name: an ``actuator:`` block, with flat
-    ``actuator.<field>`` keys taking precedence (values as written: scalars or per-joint lists)."""
-    block = data.get("actuator") if isinstance(data.get("actuator"), Mapping) else {}
-    return {**block, **{k[len("actuator."):]: v for k, v in data.items() if k.startswith("actuator.")}}
-
-
-def rotors_from(data: Mapping[str, Any], n_joints: int) -> tuple:
-    """((J_m, K_g), …) of the motors' geared rotors from the actuator parameters (flat `actuator.rotor_inertia`
-    or an `actuator:` block); () when none has a rotor inertia."""
-    values = actuator_values(data)
-
-    def get(name, default):
-        v = values.get(name, default)
-        return [float(x) for x in v] if isinstance(v, (list, tuple)) else [float(v)] * n_joints
-
-    Jm, Kg = get("rotor_inertia", 0.0), get("gear_ratio", 1.0)
-    if not any(Jm):
-        return ()
-    if len(Jm) != n_joints or len(Kg) != n_joints:
-        raise ConfigError(f"actuator.rotor_inertia, actuator.gear_ratio: need {n_joints} values (one per joint)")
-    return tuple(zip(Jm, Kg))
-
-
 def parameters_from_yaml(path: str) -> dict[str, Any]:
     """Read a YAML parameter file; unwrap ``<node>: ros__parameters:`` if present."""
     import yaml
@@ -261,8 +204,3 @@ def assignments(items, option: str = "--set") -> dict[str, Any]:
             raise ConfigError(f"{option} {item!r}: write NAME=VALUE")
         out[name] = yaml.safe_load(value)
     return out
-
-
-def load_yaml(path: str) -> ChainParams:
-    """ChainParams of a YAML parameter file (see module docstring)."""
-    return chain_from_mapping(parameters_from_yaml(path))
