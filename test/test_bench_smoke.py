@@ -28,8 +28,9 @@ CASES = {
     "controller_runs": (["bench/controller_runs.py", "--runs", "1", "--seconds", "2"],
                         r"run 1: (ok|FAILED) \(.*worst after 1 s: \|θ − target\| .* command age p50 / p99 / max "
                         r"\S+ / \S+ / \S+ ms\)\n[01] of 1 runs held the target"),
-    "controller_runs_lockstep": (["bench/controller_runs.py", "--lockstep", "--runs", "1", "--sim-seconds", "0.3"],
-                                 r"final states at t = 0\.3 s: 1 distinct over 1 runs"),
+    # two runs, so that the run-to-run identity the README claims (lockstep: bit-identical) can fail here
+    "controller_runs_lockstep": (["bench/controller_runs.py", "--lockstep", "--runs", "2", "--sim-seconds", "0.3"],
+                                 r"final states at t = 0\.3 s: 1 distinct over 2 runs"),
     "bench_lockstep": (["bench/bench_lockstep.py", "--seconds", "0.5", "--runs", "1"],
                        rf"\| 1 \| {NUM} \| {NUM} / {NUM} ms \|"),
     "bench_lockstep_sweep": (["bench/bench_lockstep.py", "--sweep-delay", "--max", "1", "--sim-seconds", "0.3"],
@@ -50,10 +51,13 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_bench_script_runs(name):
+def test_bench_script_runs(name, tmp_path):
     args, needle = CASES[name]
-    res = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900,
-                         env={**os.environ, "PYTHONPATH": with_root()})
+    # what a bench leaves in the temporary directory (its output folders, the node processes' parameter files)
+    # goes to this test's, which pytest prunes; Ray keeps its own root (a unix socket path has ~107 characters)
+    env = {**os.environ, "PYTHONPATH": with_root(), "TMPDIR": str(tmp_path),
+           "RAY_TMPDIR": os.environ.get("RAY_TMPDIR", "/tmp")}
+    res = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900, env=env)
     assert res.returncode == 0, f"{name} exited {res.returncode}:\n{res.stdout[-2000:]}\n{res.stderr[-3000:]}"
     assert re.search(needle, res.stdout), f"no {needle!r} in:\n{res.stdout[-2000:]}"
 

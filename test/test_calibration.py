@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import functools
 
+import re
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -17,6 +19,9 @@ pytestmark = pytest.mark.physics
 
 #: a steel strip (Quanser's stage-2 beam): its axial modes lie far above the first bending ones
 STRIP = dict(length=0.2, density=7850.0, area=3.387e-5, inertia=2.23e-12, youngs_modulus=2.068e11, modes=4)
+
+#: a number as the docs print it
+NUM = r"[0-9]+(?:\.[0-9]+)?"
 
 
 def spring_root_roots(kappa: float, n: int) -> np.ndarray:
@@ -159,8 +164,8 @@ def test_filter_gain_at_the_rigs_ringing_frequency():
     gain = 1 / np.sqrt((1 - r ** 2) ** 2 + (2 * 0.9 * r) ** 2)
     steady = t > 10
     amp = np.sqrt(2 * np.mean(y[steady] ** 2))
-    assert gain == pytest.approx(0.61, abs=0.005)
-    assert amp == pytest.approx(gain, rel=2e-3)
+    assert amp == pytest.approx(gain, rel=2e-3)        # the filter against its closed form
+    assert amp == pytest.approx(0.61, abs=0.005)       # and the README's figure, from the filter itself
 
 
 def test_filter_rejects_a_bad_corner_an_unknown_method_and_an_unstable_euler_step():
@@ -246,25 +251,31 @@ def _own_recording(truth: dict, noise: float, seed: int):
 
 
 def test_identify_recovers_known_parameters_within_its_standard_errors():
-    """Self-consistency: from the simulator's own recording with seeded white noise (5 % of each signal's
-    spread), a fit started 2× off recovers the clamp's stiffness and the damping ratio to within 3 of the
-    standard errors it reports (white noise: the Jacobian's errors are the right ones), and those errors are
-    small (the data pin both down)."""
+    """Self-consistency: from the simulator's own recordings with seeded white noise (5 % of each signal's
+    spread), fits started 2× off recover the clamp's stiffness and the damping ratio, and the standard errors
+    they report are the right size (white noise: the Jacobian's errors are the right ones). A coverage check
+    over four seeds, not one fit against a 3σ band (one fit sat at 2.6σ: a seed could fail it): the 8 errors in
+    units of their σ, z, have an RMS below 2 (for z ~ N(0, 1), P(RMS > 2) = P(χ²₈ > 32) ≈ 1e-4) and none
+    beyond 4σ; and the errors are small (the data pin both down)."""
     from flexarm_ros.calibration.identify import Problem, identify, parse_free
     from flexarm_ros.control.pd import JointPD
 
-    truth = {"root_stiffness": 3.0, "damping_ratio": 0.02}
-    rec = _own_recording({}, 0.05, seed=7)
+    truth = {"link1.root_stiffness": 3.0, "link1.damping_ratio": 0.02}
     start = _arm_mapping()
     start["link1"].update(root_stiffness=6.0, damping_ratio=0.04)
     free = [parse_free("link1.root_stiffness=0.3:30"), parse_free("link1.damping_ratio=0:0.2")]
-    prob = Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
-    res = identify(prob, max_evaluations=80, progress=False)
-    for name, true in (("link1.root_stiffness", truth["root_stiffness"]), ("link1.damping_ratio", truth["damping_ratio"])):
-        se = res.stderr[name]
-        assert abs(res.values[name] - true) <= 3 * se, (name, res.values[name], se)
-        assert se < 0.05 * true, (name, se)
-    assert res.cost < 0.1 * res.cost_start and not res.not_identifiable()
+    z = []
+    for seed in (7, 8, 9, 10):
+        prob = Problem(start, free, _own_recording({}, 0.05, seed=seed), [(0, 6.0)],
+                       controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+        res = identify(prob, max_evaluations=80, progress=False)
+        assert res.cost < 0.1 * res.cost_start and not res.not_identifiable(), seed
+        for name, true in truth.items():
+            se = res.stderr[name]
+            assert se < 0.05 * true, (seed, name, se)
+            z.append((res.values[name] - true) / se)
+    z = np.array(z)
+    assert np.sqrt(np.mean(z ** 2)) < 2.0 and np.abs(z).max() < 4.0, z
 
 
 def test_identify_weighs_a_parameter_in_large_units_like_the_others():
@@ -557,10 +568,15 @@ def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
     assert degrees(cal[("theta", 1)][0]) < 0.26 and cal[("gauge_angle", 1)][1] < 0.31  # the lumped models'
     text = (ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml").read_text()
     for stage in (1, 2):
-        hub, defl = degrees(cal[("theta", stage)][0]), 100 * cal[("gauge_angle", stage)][1]
-        assert f"→ {hub:.3f}°" in text and f"→ {defl:.1f} %" in text, (stage, hub, defl)
-        hub, defl = degrees(sheet[("theta", stage)][0]), 100 * sheet[("gauge_angle", stage)][1]
-        assert f"hub RMS {hub:.3f}° →" in text and f"deflection RMS {defl:.1f} % →" in text, (stage, hub, defl)
+        line = re.search(rf"stage {stage} hub RMS ({NUM})° → ({NUM})°, deflection RMS ({NUM}) % → ({NUM}) %", text)
+        assert line, stage
+        stated = [float(x) for x in line.groups()]  # data sheet hub, calibrated hub, data sheet %, calibrated %
+        got = [degrees(sheet[("theta", stage)][0]), degrees(cal[("theta", stage)][0]),
+               100 * sheet[("gauge_angle", stage)][1], 100 * cal[("gauge_angle", stage)][1]]
+        # the comment's printed digits (3 decimals of a degree, 1 of a percent), half a digit and a BLAS's
+        # last bits of margin: a value that sits at a rounding boundary passes on every machine
+        for x, y, digit in zip(stated, got, (1e-3, 1e-3, 0.1, 0.1)):
+            assert abs(x - y) <= 0.6 * digit, (stage, stated, got)
 
 
 def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
@@ -578,8 +594,11 @@ def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():
     assert [r["gauge"] for r in rows] == [1, 2] and all(r["count"] == 10 for r in rows)
     text = (ROOT / "docs" / "lab_arms.md").read_text()
     for r in rows:
-        cells = " | ".join(f"{r[k][0]:.3f} Hz, ζ {r[k][1]:.3f}" for k in ("measured", "before", "after"))
-        assert f"| stage {r['gauge']} gauge | {cells} |" in text, cells
+        line = re.search(rf"\| stage {r['gauge']} gauge \| " + r" \| ".join([rf"({NUM}) Hz, ζ ({NUM})"] * 3), text)
+        assert line, r["gauge"]
+        stated = [float(x) for x in line.groups()]
+        got = [v for k in ("measured", "before", "after") for v in r[k]]
+        assert all(abs(x - y) <= 0.6e-3 for x, y in zip(stated, got)), (stated, got)  # 3 printed decimals
         assert abs(r["after"][0] / r["measured"][0] - 1) < 0.03  # the frequency goal: met
         assert abs(r["after"][1] - r["measured"][1]) < 0.01  # the damping goal: met
         assert r["before"][1] > 5 * r["measured"][1]

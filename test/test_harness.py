@@ -83,3 +83,20 @@ def test_a_stop_reaches_what_the_child_started(tmp_path):
     while not gone() and time.monotonic() < end:
         time.sleep(0.05)
     assert gone(), f"the shell's child {child} outlived the stop"
+
+
+def test_a_node_process_removes_the_parameters_file_it_wrote_when_stopped(tmp_path, monkeypatch):
+    """A NodeProcess started with `params` writes them to a file in the temporary directory; its stop removes it
+    (one per process, every test run: they piled up in /tmp). A file written to a caller's workdir stays."""
+    from flexarm_ros.harness.processes import NodeProcess
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    proc = NodeProcess("flexarm_ros.sim", params={"lockstep": True}, executable=[sys.executable, "-c", "pass"])
+    assert proc.own_params is not None and proc.own_params.parent == tmp_path and proc.own_params.is_file()
+    proc.stop()
+    assert not proc.own_params.exists()
+    (tmp_path / "run").mkdir()
+    kept = NodeProcess("flexarm_ros.sim", params={"lockstep": True}, executable=[sys.executable, "-c", "pass"],
+                       workdir=tmp_path / "run")
+    kept.stop()
+    assert kept.own_params is None and list((tmp_path / "run").glob("*.yaml"))

@@ -1,6 +1,7 @@
-"""The shipped lab-arm presets load as the node reads them, and their first modes are what docs/lab_arms.md
-says (each test prints its first frequencies: `pytest -s test/test_presets.py`)."""
+"""The shipped lab-arm presets load as the node reads them, and their first modes are what docs/lab_arms.md's
+table says (to its printed digits)."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ def node_configuration(name):
 
 
 @pytest.mark.parametrize("name", PRESETS)
-def test_each_preset_loads_as_the_node_reads_it_and_prints_its_first_modes(name):
+def test_each_preset_loads_as_the_node_reads_it_and_has_the_modes_docs_lab_arms_states(name):
     chain, settings, node = node_configuration(name)
     assert chain == load_yaml(str(ROOT / "config" / f"{name}.yaml"))  # the offline tools read the same arm
     text = (ROOT / "config" / f"{name}.yaml").read_text()
@@ -33,8 +34,14 @@ def test_each_preset_loads_as_the_node_reads_it_and_prints_its_first_modes(name)
     theta = [0.0] * len(chain.links)
     held = frequencies(model, theta, hold_joints=True).frequencies_hz
     free = frequencies(model, theta).frequencies_hz
-    print(f"\n{name}: first modes, joints held {held[:3].round(4)} Hz, joints free {free[:3].round(4)} Hz")
     assert 0.1 < held[0] < free[0] < 100.0
+    row = re.search(rf"^\| `{name}.yaml` \|[^|]*\| ([^|]*) Hz \| ([^|]*) Hz \|$",
+                    (ROOT / "docs" / "lab_arms.md").read_text(), re.M)
+    assert row, name
+    for stated, got in zip(row.groups(), (held, free)):
+        for text, f in zip(stated.split(", "), got[:3]):
+            digit = 10.0 ** -(len(text.split(".")[1]) if "." in text else 0)  # the last printed digit
+            assert abs(float(text) - f) <= 0.6 * digit, (name, stated, got[:3])
 
 
 def test_the_rotary_link_clamp_is_calibrated_to_the_measured_mode():

@@ -96,9 +96,12 @@ def test_a_recipe_tolerates_the_delay_the_readme_states_and_fails_at_the_one_it_
     assert not ok, f"{fail_delay} ms: {why} (the README says it fails)"
 
 
-def test_the_real_time_recipe_has_margin_over_the_lockstep_one():
-    """The reason the real-time recipe exists: several times the lockstep recipe's delay margin."""
-    assert stated_margin(False)[0] >= 5 * stated_margin(True)[0]
+def test_the_real_time_recipe_holds_where_the_lockstep_one_fails():
+    """The reason the real-time recipe exists: it holds at the loop delay the lockstep recipe fails at (the
+    README's figure; that the lockstep recipe fails there is the test above)."""
+    fail_delay = stated_margin(True)[1]
+    ok, why = settles_and_holds(*readme_recipe(False), fail_delay)
+    assert ok, f"the real-time recipe at {fail_delay} ms: {why}"
 
 
 @pytest.mark.parametrize("lockstep", [True, False], ids=["lockstep recipe", "real-time recipe"])

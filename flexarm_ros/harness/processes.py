@@ -181,6 +181,9 @@ class NodeProcess(Process):
                  workdir: Path | None = None):
         files = [params_file] if params_file else []
         cmd = node_command(module, files, params, workdir)
+        #: the parameters file of `params` written to the temporary directory (removed at stop; one written to
+        #: a workdir of the caller's stays with the rest of its run)
+        self.own_params = Path(cmd[-1]) if params and workdir is None else None
         if executable:
             cmd = list(executable) + cmd[3:]  # the same --ros-args, another program
         super().__init__(cmd, log, child_environment(env), cwd=str(ROOT), name=module.rsplit(".", 1)[-1])
@@ -194,4 +197,7 @@ class NodeProcess(Process):
     def stop(self) -> int:
         if self in NodeProcess.running:
             NodeProcess.running.remove(self)
-        return super().stop()
+        code = super().stop()
+        if self.own_params is not None:
+            self.own_params.unlink(missing_ok=True)
+        return code
