@@ -161,7 +161,7 @@ def test_an_in_process_lqg_case_grades_as_the_lqr_controller_node_in_lockstep(tm
 # ---------------------------------------------------------------- on Ray
 def test_a_local_sweep_on_ray_equals_its_cases_run_alone_retries_errors_and_timeouts_and_resumes(tmp_path):
     base = spec_file(tmp_path, "base")
-    broken = spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0], "kd": [0.2, 0.02]},
+    broken = spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0, 1.0, 1.0], "kd": [0.2, 0.02]},
                        axes={"payload_mass": {"grid": [0.0, 0.05]}})
     slow = spec_file(tmp_path, "slow", timeout=0.01, axes={"payload_mass": {"grid": [0.0]}},
                      scenario={**BASE["scenario"], "duration": 5.0})

@@ -96,8 +96,9 @@ def factory(spec, context: Context | None = None) -> Callable[[], Any]:
             v = c.get(k)
             if not isinstance(v, (list, tuple)) or not v or (n is not None and len(v) not in (1, n)):
                 raise ConfigError(f"controller.{k}: need {n or 'N'} gains (one per joint) or one for all, got {v!r}")
+        kp, kd = ([float(x) for x in c[k]] * (n if n and len(c[k]) == 1 else 1) for k in ("kp", "kd"))
         period = float(c.get("period", ctx.period or 0.001))
-        return partial(JointPD, list(c["kp"]), list(c["kd"]), period, c.get("effort_limit", ctx.effort_limit))
+        return partial(JointPD, kp, kd, period, c.get("effort_limit", ctx.effort_limit))
     if name == "quanser_lqr":
         from .quanser_lqr import RIG_CURRENT_OFFSET, QuanserLQR
 

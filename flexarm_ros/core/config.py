@@ -43,12 +43,6 @@ def _check_number(name: str, value: Any, *, low: float | None = None, high: floa
     return value
 
 
-def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    if value not in choices:
-        raise ConfigError(f"{name}: must be one of {', '.join(choices)}, got {value!r}")
-    return value
-
-
 @dataclass(frozen=True)
 class LinkParams:
     """One flexible link, its joint at the root and the hub (motor) there.

@@ -43,7 +43,7 @@ import time
 import numpy as np
 
 from ...core import kernel
-from ...core.config import ConfigError, default_link
+from ...core.config import ConfigError
 from ...core.simulator import ERROR, WARN, CommandRefused, Simulator
 from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from . import commands as cmd
@@ -51,7 +51,7 @@ from ..description import ArmDescription
 from ..direct import NeverExecuted
 from .lockstep import CommandInbox, LockstepGate
 from .loop import PacedLoop
-from ...core.arm import LINK_SPECS, SETTING_OF, SIM_PARAMETERS, SPEC, Arm, check_value
+from ...core.arm import LINK_SPECS, SETTING_OF, SPEC, Arm, check_value, default_values
 from .command_age import CommandAge
 from .diagnostics import Snapshot, report
 from .guards import MAX_TEXT, CallbackGuards, bounded
@@ -227,21 +227,9 @@ class SimNode(Node):
         links = values["links"]
         if not links or len(set(links)) != len(links):
             raise ConfigError(f"links: need unique link names, got {links}")
-        N = len(links)
-        for i, lname in enumerate(links):
-            base = default_link(i)
-            for f, spec in LINK_SPECS.items():
-                declare(f"{lname}.{f}", getattr(base, f), spec)
-        for s in SIM_PARAMETERS:
-            if s.name == "links":
-                continue
-            if s.per_joint:
-                default = [float(s.default)] * N
-            elif s.name == "joint_names":
-                default = [f"joint{i + 1}" for i in range(N)]
-            else:
-                default = s.default
-            declare(s.name, default, s)
+        for name, default in default_values(links).items():  # the arm's defaults for these links (core.arm)
+            if name != "links":
+                declare(name, default, SPEC.get(name) or LINK_SPECS[name.split(".", 1)[1]])
         return values
 
     def _on_set_parameters(self, params) -> SetParametersResult:
