@@ -83,8 +83,8 @@ def sequential(spec) -> float:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="fewer cases (one across processes: a smoke run, its "
-                                                         "rate then is not a parallel one)")
+    p.add_argument("--quick", action="store_true", help="a smoke run: 4 in-process cases, no across-process rows "
+                                                         "(test_sweep runs those), its rates not the figures")
     a = p.parse_args()
     if not only_loopback() and not os.environ.get("FLEXARM_BENCH_ISOLATED"):
         os.environ["FLEXARM_BENCH_ISOLATED"] = "1"  # the child runs as it is, whatever it finds
@@ -96,7 +96,7 @@ def main() -> int:
         print("(not root: Ray runs on this host's network as usual)", file=sys.stderr)
     import ray
 
-    n_in, n_proc = (12, 1) if a.quick else (48, 6)
+    n_in, n_proc = (4, 0) if a.quick else (48, 6)
     print(machine())
     base_mb = ray_memory_mb()
     w0 = time.perf_counter()
@@ -114,10 +114,11 @@ def main() -> int:
     rate, _ = per_minute(inp)
     busy_mb = ray_memory_mb() - base_mb
     rows.append(("in process, one node", os.cpu_count(), len(inp.cases()), rate, seq))
-    proc = spec_for("process", n_proc)
-    seq_p = sequential(proc)
-    rate_p, _ = per_minute(proc)
-    rows.append(("across processes (evaluate, DDS), one node", os.cpu_count(), len(proc.cases()), rate_p, seq_p))
+    if n_proc:
+        proc = spec_for("process", n_proc)
+        seq_p = sequential(proc)
+        rate_p, _ = per_minute(proc)
+        rows.append(("across processes (evaluate, DDS), one node", os.cpu_count(), len(proc.cases()), rate_p, seq_p))
     ray.shutdown()
     from ray.cluster_utils import Cluster
 
@@ -127,8 +128,9 @@ def main() -> int:
     ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False)
     rate2, _ = per_minute(inp)
     rows.append(("in process, two nodes (1 CPU each, one machine)", 2, len(inp.cases()), rate2, seq))
-    rate2p, _ = per_minute(proc)
-    rows.append(("across processes, two nodes (1 CPU each, one machine)", 2, len(proc.cases()), rate2p, seq_p))
+    if n_proc:
+        rate2p, _ = per_minute(proc)
+        rows.append(("across processes, two nodes (1 CPU each, one machine)", 2, len(proc.cases()), rate2p, seq_p))
     ray.shutdown()
     cluster.shutdown()
     print(f"memory of Ray's processes during the in-process sweep: {busy_mb:.0f} MB")

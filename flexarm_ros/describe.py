@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .cli import default_sigpipe
 from .cli.arms import add_config_arguments, arm_of
 
 
@@ -21,6 +22,7 @@ def main(argv=None) -> int:
     p.add_argument("--segments", type=int, default=None, help="segments per link (default: description_segments)")
     p.add_argument("--name", default="flexarm", help="robot name (default flexarm)")
     args = p.parse_args(argv)
+    default_sigpipe()
     from .core.chain import ChainModel
     from .core.config import ConfigError
     from .ros.description import ArmDescription

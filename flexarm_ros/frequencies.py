@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.config import ConfigError
+from .cli import default_sigpipe
 from .cli.arms import add_arm_arguments, drives_for, load_arm
 
 
@@ -110,6 +111,7 @@ def main(argv=None) -> int:
     p.add_argument("--input", choices=("torque", "voltage"), default="torque",
                    help="torque (default) or voltage: the motor joints on a voltage source (back-EMF damping)")
     a = p.parse_args(argv)
+    default_sigpipe()
     from .core.linear import frequencies
 
     try:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .cli import default_sigpipe
 from .cli.arms import add_arm_arguments, drives_for, load_arm
 from .core.config import ConfigError
 
@@ -34,6 +35,7 @@ def main(argv=None) -> int:
     p.add_argument("--input", choices=("torque", "voltage"), default="torque",
                    help="torque (~/effort_commands, default) or voltage (~/voltage_commands: the motor joints' volts)")
     a = p.parse_args(argv)
+    default_sigpipe()
     from .core.linear import linearize, with_drives
 
     try:

@@ -18,8 +18,10 @@ def main(args=None) -> int:
         return code
     ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
+        from .cli import default_sigpipe
         from .core.arm import markdown_table
 
+        default_sigpipe()
         print(USAGE)
         print(markdown_table())
         return 0

@@ -38,8 +38,8 @@ CASES = {
     "soak_node": (["bench/soak_node.py", "--minutes", "0.05"], r"samples lost"),
     # Ray inside a loopback-only namespace (the bench makes it), a local and a two-node cluster
     "bench_sweep": (["bench/bench_sweep.py", "--quick"],
-                    rf"\| in process, one node \| {NUM} \| 12 \| {NUM} \| {NUM} \| {NUM} \|(.|\n)*"
-                    rf"\| in process, two nodes \(1 CPU each, one machine\) \| 2 \| 12 \| {NUM} \| {NUM} \| {NUM} \|"),
+                    rf"\| in process, one node \| {NUM} \| 4 \| {NUM} \| {NUM} \| {NUM} \|(.|\n)*"
+                    rf"\| in process, two nodes \(1 CPU each, one machine\) \| 2 \| 4 \| {NUM} \| {NUM} \| {NUM} \|"),
     "bench_identify": (["bench/bench_identify.py", "--seconds", "0.5", "--repeat", "1"],
                        rf"outputs identical: True\n(.|\n)*\| step by step \| {NUM} \| {NUM} \|"),
     "bench_env": (["bench/bench_env.py", "--seconds", "0.4", "--rounds", "2", "--sizes", "2"],

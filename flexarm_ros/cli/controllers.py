@@ -15,6 +15,9 @@ def main(usage: str, node_module: str, args=None) -> int:
         return code
     ours, _ = split(argv)
     if "-h" in ours or "--help" in ours:
+        from . import default_sigpipe
+
+        default_sigpipe()
         parameters = importlib.import_module(node_module).PARAMETERS  # rclpy loads only with the node
         print(usage)
         print("| parameter | default | description |\n|---|---|---|")

@@ -16,17 +16,26 @@ from .simulator import SimSettings, Simulator
 
 
 def warm_up() -> float:
-    """Compile every kernel function into the cache (one step and the outputs of a small arm); wall s taken.
+    """Compile every kernel function into the cache — the step, the held loop and the breakaway level
+    (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch)
+    — on a small arm; wall s taken. The signatures do not depend on the arm (float64 arrays and ints), so
+    any configuration reuses them (kernel.cache_is_warm checks every one)."""
+    from .actuators import ActuatorParams
+    from .batch import ArmBatch
 
-    The signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them.
-    """
     t0 = time.perf_counter()
     model = ChainModel(ChainParams(links=(LinkParams(), LinkParams())), compiled=True)
-    sim = Simulator(model, SimSettings(command_timeout=0.0))
+    drives = ActuatorParams.make(2, coulomb_friction=(0.1, 0.1), static_friction=(0.2, 0.0))
+    sim = Simulator(model, SimSettings(command_timeout=0.0, actuators=drives))
     sim.command_torque(np.array([1.0, 0.1]))
     sim.update()
+    sim.hold(2)
+    sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
     model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
+    batch = ArmBatch(model, 2, drives=drives)
+    batch.reset(slice(None), [0.0, 0.0])
+    batch.advance(np.zeros((2, 2)), 2)
     return time.perf_counter() - t0
 
 

@@ -77,12 +77,16 @@ class CommandLink:
 
 
 def _spin(executor) -> None:
+    import rclpy
     from rclpy.executors import ExternalShutdownException
 
     try:
         executor.spin()
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
+    except Exception:  # noqa: BLE001 - Ctrl-C shut the context down under the executor: rclpy raises RCLError
+        if rclpy.ok():
+            raise
 
 
 def run_controller(node_class, name: str, args=None) -> int:
