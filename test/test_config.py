@@ -127,10 +127,10 @@ def test_a_number_is_checked_on_both_sides_of_each_bound():
 
 
 def test_a_choice_names_its_choices():
-    from flexarm_ros.core.config import BASES, _check_choice
-
-    assert _check_choice("b", "eigen", BASES) == "eigen"
-    assert _message(_check_choice, "b", "fourier", BASES) == "b: must be one of eigen, eigen+static, got 'fourier'"
+    assert LinkParams(basis="eigen").validated("b").basis == "eigen"
+    assert _message(LinkParams(basis="fourier").validated, "b") == "b.basis: must be one of eigen, eigen+static, got 'fourier'"
+    assert _message(build_arm, None, {"link2.basis": "fourier"}) == (
+        "link2.basis: must be one of eigen, eigen+static, got 'fourier'")
 
 
 def test_a_link_names_itself_link_unless_told_and_root_damping_needs_a_compliant_clamp():
