@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .core.arm import node_overrides
 from .core.config import assignments
 from .runs.metrics import METRICS, limits, run_metrics, table
 from .runs.scenario import SETTLING_TOLERANCE, Scenario
@@ -71,9 +72,10 @@ def main(argv=None) -> int:
         else:
             sc = Scenario(target=target, **{k: v for k, v in (("duration", a.duration), ("tolerance", a.tolerance))
                                             if v is not None})
-        sc.sim_params.update(extra)
+        # the one grammar (core.arm): NAME[k] and scalars resolved, every value checked before a process starts
+        sc.sim_params.update(node_overrides(a.config, {**sc.parameters(), **extra}) if extra else {})
         result = evaluate(sc, a.controller, a.config, a.out, maxima, minima, progress=not a.quiet)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError) as exc:  # ConfigError is a ValueError: it names the parameter
         print(f"evaluate: {exc}", file=sys.stderr)
         return 2
     except RuntimeError as exc:

@@ -3,7 +3,8 @@
 
 Entry points: the builder itself (what `sim` runs: the node hands its declared values to Arm.from_values),
 a parameter file, the offline tools' --set (offline, linearize, frequencies, describe: cli.arms), the gym's
-set=, identify's --set and --free (a job's set: mapping), and a sweep axis (sweep.spec.case_arm).
+set=, identify's --set and --free (a job's set: mapping), a sweep axis (sweep.spec.case_arm) and evaluate's
+--set (the -p values it hands the sim: core.arm.node_overrides).
 "Means the same": the built chain, simulator settings and host values are equal to the builder's, and
 differ from the preset's (the name reached the arm).
 """
@@ -13,7 +14,8 @@ import math
 import pytest
 import yaml
 
-from flexarm_ros.core.arm import LINK_SPECS, SIM_PARAMETERS, Arm, arm_values, build_arm, get_value, set_values
+from flexarm_ros.core.arm import (LINK_SPECS, SIM_PARAMETERS, Arm, arm_values, build_arm, get_value, node_overrides,
+                                  set_values)
 from flexarm_ros.core.config import ConfigError
 
 from conftest import ROOT
@@ -130,6 +132,8 @@ def _entry_points(overrides):
         config=PRESET, set=[f"{k}={yaml.safe_dump(v, default_flow_style=True).strip()}"
                             .replace("\n...", "") for k, v in overrides.items()]))
     out["gym set="] = arm_config(PRESET, overrides)
+    # what evaluate --set hands the sim as -p values (the node builds its arm from its declared values)
+    out["evaluate --set (the node's -p)"] = build_arm(PRESET, node_overrides(PRESET, overrides))
     out["identify job set:"] = Arm.from_values(base_configuration({"config": PRESET,
                                                                    "set": list(overrides.items())}))
     spec = SweepSpec(PRESET, Scenario(target=[0.0, 0.0], duration=1.0), {"in_process": "pd"}, {})

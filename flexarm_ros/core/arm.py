@@ -404,6 +404,15 @@ def set_values(values: dict, overrides: dict) -> dict:
     return out
 
 
+def node_overrides(source, overrides: dict) -> dict:
+    """`overrides` in this grammar as the node's ``-p`` values for the arm of `source`: NAME[k] and a scalar
+    for a per-joint name resolved to the whole list, every value checked (ConfigError names the first bad one)
+    before any process starts — what `evaluate --set` hands the sim."""
+    arm = build_arm(source, overrides)
+    keys = {INDEXED.sub(r"\g<base>", name) for name in overrides} - {"use_sim_time"}
+    return {k: arm.values[k] for k in sorted(keys)}
+
+
 def arm_values(source=None, overrides: dict | None = None) -> dict[str, Any]:
     """Every parameter value of the arm `source` describes, with `overrides` set (see :func:`set_values`).
 
