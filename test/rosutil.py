@@ -121,6 +121,24 @@ class Probe(Node):
         raise AssertionError(f"no joint_states from the sim within {timeout} s:\n{proc.output()}")
 
 
+def run_against_sim(probe: "Probe", sim: "SimProcess", controller: dict, done, what: str = "the end of the run"):
+    """Wait for `sim`, start the controller (SimProcess keywords), spin `probe` until done() holds, then stop
+    both and the probe; a controller or sim that never gets there fails with both logs' tails."""
+    ctl = None
+    try:
+        probe.wait_for_sim(sim)
+        ctl = SimProcess(**controller)
+        try:
+            probe.spin_until(done, EVENT_CAP, what)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\n--- controller:\n{ctl.tail()}\n--- sim:\n{sim.tail()}") from None
+    finally:
+        for p in (ctl, sim):
+            if p is not None:
+                p.stop()
+        probe.destroy_node()
+
+
 def wait_for_line(path: Path, text: str, timeout: float) -> None:
     """Until the log file at path contains text (a subprocess writing it), else AssertionError with its tail."""
     timeout = max(timeout, EVENT_CAP)

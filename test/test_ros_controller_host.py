@@ -23,27 +23,16 @@ def test_the_rig_s_lqr_as_a_node_in_lockstep_is_the_in_process_run(ros_context):
     from flexarm_ros.runs import closed_loop
 
     from helpers import by_stamp
-    from rosutil import EVENT_CAP, Probe, SimProcess, stamp_s
+    from rosutil import Probe, SimProcess, run_against_sim, stamp_s
 
     probe = Probe("flexarm_host_probe")
     truth: list = []
     probe.create_subscription(JointState, "/flexarm_sim/ground_truth/joint_states", truth.append, 100000)
     sim = SimProcess(params_file=PRESET, params={"lockstep": True, "lockstep_period": 0.002, "end_time": T,
                                                  "command_timeout": 0.0})
-    ctl = None
-    try:
-        probe.wait_for_sim(sim)
-        ctl = SimProcess(module="flexarm_ros.controller",
-                         params={"controller": "quanser_lqr", "config": PRESET, "setpoint": SETPOINT})
-        try:
-            probe.spin_until(lambda: truth and stamp_s(truth[-1]) >= T - 1e-9, EVENT_CAP, "the end of the run")
-        except AssertionError as exc:
-            raise AssertionError(f"{exc}\n--- controller:\n{ctl.tail()}\n--- sim:\n{sim.tail()}") from None
-    finally:
-        for p in (ctl, sim):
-            if p is not None:
-                p.stop()
-        probe.destroy_node()
+    run_against_sim(probe, sim, {"module": "flexarm_ros.controller",
+                                 "params": {"controller": "quanser_lqr", "config": PRESET, "setpoint": SETPOINT}},
+                    lambda: truth and stamp_s(truth[-1]) >= T - 1e-9)
     run = by_stamp(truth)
     K = int(round(T / 0.002))
     assert all(k * 2_000_000 in run for k in range(K + 1))

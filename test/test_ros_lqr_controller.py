@@ -70,26 +70,14 @@ def test_the_lqg_in_process_equals_the_node_in_lockstep_to_1e_12(tmp_path, ros_c
     from flexarm_ros.core.arm import build_configuration, arm_values
 
     from helpers import by_stamp
-    from rosutil import EVENT_CAP, Probe, SimProcess, stamp_s
+    from rosutil import Probe, SimProcess, run_against_sim, stamp_s
 
     arm, steps = beam_config(tmp_path), 2500
     probe = Probe("flexarm_lqg_equality_probe")
     sim = SimProcess(params_file=arm, params={"lockstep": True, "command_timeout": 0.0, "end_time": steps * 1e-3})
-    ctl = None
-    try:
-        probe.wait_for_sim(sim)
-        ctl = SimProcess(module="flexarm_ros.lqr_controller",
-                         params={"config": arm, "target": [0.5], "move_time": 2.0})
-        try:
-            probe.spin_until(lambda: probe.states and stamp_s(probe.states[-1]) >= steps * 1e-3 - 1e-9, EVENT_CAP,
-                             "the end of the run")
-        except AssertionError as exc:
-            raise AssertionError(f"{exc}\n--- controller:\n{ctl.tail()}\n--- sim:\n{sim.tail()}") from None
-    finally:
-        for p in (ctl, sim):
-            if p is not None:
-                p.stop()
-        probe.destroy_node()
+    run_against_sim(probe, sim, {"module": "flexarm_ros.lqr_controller",
+                                 "params": {"config": arm, "target": [0.5], "move_time": 2.0}},
+                    lambda: probe.states and stamp_s(probe.states[-1]) >= steps * 1e-3 - 1e-9)
     node_run = by_stamp(probe.states)
     assert sorted(node_run) == [k * 1_000_000 for k in range(steps + 1)]
 

@@ -2,6 +2,7 @@
 controller starts, /clock followed for the progress bar and the end of the run."""
 from __future__ import annotations
 
+import sys
 import time
 from ..harness.loopback import ensure_loopback
 
@@ -60,21 +61,21 @@ class Observer:
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=t_end, unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}]")
+            # tqdm redraws at most every mininterval s (a log file, not a terminal: every 10 s, not at every spin)
+            bar = tqdm(total=t_end, unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}]",
+                       mininterval=0.1 if sys.stderr.isatty() else 10.0)
         try:
             while not any(mark in (text := sim.output()) for mark in ("end_time reached", "]: fault: ")):
                 self.executor.spin_once(timeout_sec=0.1)
                 if bar is not None:
-                    bar.n = min(self.now, t_end)
-                    bar.refresh()
+                    bar.update(min(self.now, t_end) - bar.n)
                 if not sim.alive():
                     raise RuntimeError(f"the sim exited with {sim.returncode}:\n{sim.tail()}")
                 if not ctl.alive() and ctl.returncode != 0:
                     raise RuntimeError(f"the controller exited with {ctl.returncode} at t = {self.now:.3f} s "
                                        "(its log: controller.log)")
             if bar is not None:
-                bar.n = t_end if "end_time reached" in text else min(self.now, t_end)
-                bar.refresh()
+                bar.update((t_end if "end_time reached" in text else min(self.now, t_end)) - bar.n)
             time.sleep(0.3)  # the recorder holds samples 0.2 s to order them
         finally:
             if bar is not None:
