@@ -181,7 +181,7 @@ def test_the_pd_recipe_in_lockstep_is_bit_identical_run_to_run_and_beside_a_cpu_
     assert a == b, next(k for k in range(len(a)) if a[k] != b[k])
     assert a == c, next(k for k in range(len(a)) if a[k] != c[k])
     assert a[-1][1] != a[0][1]  # it moved
-    # the same law in process (control.pd.JointPD, the node's pd_torque) on the core: the same run to 1e-12
+    # the same law in process (control.pd.TrackingPD, the object the node hosts) on the core: the same run to 1e-12
     for k, (position, velocity) in enumerate(in_process_pd_run(2000)):
         np.testing.assert_allclose(a[k + 1][1], position, rtol=0, atol=1e-12, err_msg=f"step {k + 1}")
         np.testing.assert_allclose(a[k + 1][2], velocity, rtol=0, atol=1e-12, err_msg=f"step {k + 1}")
@@ -189,12 +189,12 @@ def test_the_pd_recipe_in_lockstep_is_bit_identical_run_to_run_and_beside_a_cpu_
 
 def in_process_pd_run(steps: int) -> list:
     """The README recipe's PD as an in-process controller (runs.closed_loop: each state answered with
-    JointPD's torque, applied over the next step, as lockstep does) on the node's arm (thick, 1 % damping,
-    its effort limits); [(θ, θ̇)] of steps 1 … steps."""
+    TrackingPD's torque — pd_controller's own law — applied over the next step, as lockstep does) on the node's
+    arm (thick, 1 % damping, its effort limits); [(θ, θ̇)] of steps 1 … steps."""
     import math
     from dataclasses import replace
 
-    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.control.pd import TrackingPD
     from flexarm_ros.core.chain import ChainModel
     from flexarm_ros.core.arm import load_yaml
     from flexarm_ros.core.config import parameters_from_yaml
@@ -206,8 +206,8 @@ def in_process_pd_run(steps: int) -> list:
     limit = tuple(parameters_from_yaml(str(THICK))["effort_limit"])
     sim = Simulator(ChainModel(chain), SimSettings(initial_positions=(math.pi / 2, 0.0), command_timeout=0.0,
                                                    effort_limit=limit))
-    cols, data, fault = closed_loop.run(sim, JointPD([5.0, 0.5], [0.2, 0.02], period=0.001), steps * 1e-3,
-                                        setpoint=[0.6, -0.8])
+    cols, data, fault = closed_loop.run(sim, TrackingPD([5.0, 0.5], [0.2, 0.02], [0.6, -0.8], period=0.001),
+                                        steps * 1e-3, setpoint=[0.6, -0.8])
     assert fault == "" and len(data) == steps + 1
     th = data[1:, [cols.index("theta1"), cols.index("theta2")]]
     thd = data[1:, [cols.index("theta_dot1"), cols.index("theta_dot2")]]

@@ -1,4 +1,5 @@
-"""`pd_controller`: an example joint-space PD controller in the loop with `sim`.
+"""`pd_controller`: an example joint-space PD controller in the loop with `sim` — a thin ROS host of
+control.pd.TrackingPD (the law and its references; the same object runs in process).
 
 Subscribes ``joint_states`` (and each link's ``tip_deflection`` only when tip feedback
 is on, a non-zero ``k_tip``), publishes torques to the simulator's ``effort_commands`` at every
@@ -21,8 +22,9 @@ import sys
 
 import numpy as np
 
-from ...control.pd import pd_torque
-from ...core.trajectories import PreparedTrajectory, TrajectoryError, min_jerk_move, paper_maneuver
+from ...control.pd import TrackingPD
+from ...control.protocol import Measurement
+from ...core.trajectories import PreparedTrajectory, TrajectoryError
 from ..sim.commands import CommandError, parse_trajectory
 from ..direct import DirectReader, NeverExecuted
 from .base import CommandLink, Progress, declare_all, joint_sample, run_controller
@@ -61,24 +63,18 @@ class PDController(Node):
         p = declare_all(self, PARAMETERS)
         self.joint_names = list(p["joint_names"])
         N = len(self.joint_names)
-        self.mode = p["mode"]
-        if self.mode not in ("target", "paper"):
-            raise ValueError(f"mode: must be target or paper, got {self.mode!r}")
-        self.target = np.array(p["target"], dtype=float)
-        self.move_time = float(p["move_time"])
-        if self.move_time < 0:
-            raise ValueError(f"move_time: must be >= 0 s, got {self.move_time}")
-        self.kp = np.array(p["kp"], dtype=float)
-        self.kd = np.array(p["kd"], dtype=float)
-        self.k_tip = np.array(p["k_tip"], dtype=float)
         self.link_names = list(p["link_names"])
-        self.link_lengths = np.array(p["link_lengths"], dtype=float)
-        self.Ts = p["Ts"]
-        self.omega_s = p["omega_s"]
-        sim = p["sim_node"]
+        if p["mode"] not in ("target", "paper"):
+            raise ValueError(f"mode: must be target or paper, got {p['mode']!r}")
+        if p["move_time"] < 0:
+            raise ValueError(f"move_time: must be >= 0 s, got {p['move_time']}")
         for name in ("target", "kp", "kd", "k_tip", "link_names", "link_lengths"):
-            if len(getattr(self, name)) != N:
+            if len(p[name]) != N:
                 raise ValueError(f"{name}: need {N} values (one per joint)")
+        #: the law (control.pd.TrackingPD): the same object runs in process; this node only samples and publishes
+        self.law = TrackingPD(p["kp"], p["kd"], p["target"], p["move_time"], p["mode"], p["Ts"], p["omega_s"],
+                              p["k_tip"], p["link_lengths"])
+        sim = p["sim_node"]
         self.pub = self.create_publisher(Float64MultiArray, f"{sim}/effort_commands", 10)
         self.link = CommandLink(self, self.pub, sim)
         # the state topics are read by the main thread directly (direct.py: a fraction of an executor's
@@ -86,20 +82,16 @@ class PDController(Node):
         group = NeverExecuted()
         subs = [(self.create_subscription(JointState, "joint_states", self._on_state, 10, callback_group=group),
                  self._on_state)]
-        self.tip = np.zeros(N)
-        self.tip_rate = np.zeros(N)
-        self._tip_t = [None] * N
         # tip feedback off: no tip subscriptions, so the sim does not assemble and publish the tip topics
         # at every step for nobody (two samples per step each way: a third of a lockstep round trip)
-        for i, ln in enumerate(self.link_names if np.any(self.k_tip != 0) else ()):
+        for i, ln in enumerate(self.link_names if self.law.reads else ()):
             cb = (lambda m, i=i: self._on_tip(i, m))
             subs.append((self.create_subscription(PointStamped, f"{sim}/{ln}/tip_deflection", cb, 10,
                                                   callback_group=group), cb))
-        self.reference = None  #: core.trajectories.JointTrajectory in force (absolute simulation time)
-        self.pending = None  #: (start stamp s or None, PreparedTrajectory) received, started at the next state
         self.reference_topic = p["reference_topic"]
+        self._waiting = bool(self.reference_topic)  #: no reference yet: no answer (a lockstep sim waits)
         if self.reference_topic:
-            if self.mode != "target":
+            if self.law.mode != "target":
                 raise ValueError("reference_topic: only with mode target")
             latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
             subs.append((self.create_subscription(JointTrajectory, self.reference_topic, self._on_reference, latched,
@@ -109,15 +101,13 @@ class PDController(Node):
         self.reader = DirectReader(self.context, subs, newest_only=(0,))
         self._warned_skip = False
         self._answered = None  #: (stamp, θ, θ̇) of the last state answered
-        self.t0 = None
-        self.motion = None
-        self.theta0 = None
-        self.progress = Progress(self, self.target if self.mode == "target" and not self.reference_topic else None)
+        law = self.law
+        self.progress = Progress(self, law.target if law.mode == "target" and not self.reference_topic else None)
         fmt = lambda v: "[" + ", ".join(f"{x:g}" for x in v) + "]"  # noqa: E731
         what = (f"tracking the trajectory on {self.reference_topic} (none yet: no answers before it arrives)"
-                if self.reference_topic else "tracking the paper's manoeuvre" if self.mode == "paper" else
-                f"target {fmt(self.target)} rad" + (f" after a {self.move_time:g} s move" if self.move_time else ""))
-        self.get_logger().info(f"{what} for [{', '.join(self.joint_names)}], kp {fmt(self.kp)}, kd {fmt(self.kd)}; "
+                if self.reference_topic else "tracking the paper's manoeuvre" if law.mode == "paper" else
+                f"target {fmt(law.target)} rad" + (f" after a {law.move_time:g} s move" if law.move_time else ""))
+        self.get_logger().info(f"{what} for [{', '.join(self.joint_names)}], kp {fmt(law.kp)}, kd {fmt(law.kd)}; "
                                f"answering the newest joint_states sample on {sim}/effort_commands")
 
     def on_idle(self) -> None:
@@ -128,10 +118,7 @@ class PDController(Node):
                                       "are skipped (this controller is slower than the sim's publish rate)")
 
     def _on_tip(self, i: int, msg) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        if self._tip_t[i] is not None and t > self._tip_t[i]:
-            self.tip_rate[i] = (msg.point.y - self.tip[i]) / (t - self._tip_t[i])
-        self.tip[i], self._tip_t[i] = msg.point.y, t
+        self.law.tip_sample(i, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, msg.point.y)
 
     def _on_reference(self, msg) -> None:
         try:
@@ -140,14 +127,15 @@ class PDController(Node):
         except (CommandError, TrajectoryError) as exc:
             self.get_logger().error(f"{self.reference_topic}: trajectory refused: {exc}")
             return
-        self.pending = (stamp, prepared)
+        self.law.follow(prepared, stamp)
+        self._waiting = False
         self.get_logger().info(f"{self.reference_topic}: tracking {len(times)} points over {times[-1]:g} s")
 
     def _on_state(self, msg) -> None:
         sample = joint_sample(self, msg, self.joint_names)
         if sample is None:
             return
-        if self.reference_topic and self.reference is None and self.pending is None:
+        if self._waiting:
             return  # no reference yet: no answer (a lockstep sim waits; it republishes its state)
         th, thd = sample
         # one answer per state: a paused sim, or one waiting in lockstep for its first command,
@@ -158,27 +146,8 @@ class PDController(Node):
             return  # answered already, or the sim could not hear the answer yet (it republishes the state)
         self._answered = key
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        if self.pending is not None:  # a new reference starts from this state (stamp 0: now)
-            stamp, prepared = self.pending
-            self.pending = None
-            self.reference = prepared.start(t if stamp is None else stamp, th, thd)
-        if self.t0 is None:
-            self.t0 = t
-            if self.mode == "paper":
-                self.motion = paper_maneuver(len(th), self.Ts, self.omega_s, theta0=float(th[0]), theta_s=0.0)
-                self.theta0 = th.copy()
-            elif self.move_time > 0:
-                self.motion = min_jerk_move(th, self.target, self.move_time)
-        if self.mode == "paper":
-            th_d, thd_d, _ = self.motion(t - self.t0)
-            th_d = th_d + np.r_[0.0, self.theta0[1:]]
-        elif self.reference is not None:
-            th_d, thd_d, _ = self.reference(t)
-        elif self.motion is not None:
-            th_d, thd_d, _ = self.motion(t - self.t0)
-        else:
-            th_d, thd_d = self.target, np.zeros_like(self.target)
-        tau = pd_torque(self.kp, self.kd, th_d, thd_d, th, thd, self.k_tip, self.tip_rate / self.link_lengths)
+        zero = np.zeros(len(th))
+        tau = self.law(Measurement(t, th, thd, zero, self.law.tip, zero))
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
         self.progress.answered(t, th, thd)
 
