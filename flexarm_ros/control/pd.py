@@ -1,10 +1,10 @@
-"""The joint PD law, once: in process (JointPD, control.protocol) and in the `pd_controller` node alike.
+"""The joint PD law, once: TrackingPD, in process (control.protocol) and hosted by the `pd_controller` node.
 
     τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) − K_tip · v̇_tip / L          (N,) N m
 
-JointPD holds a set-point (θ̇_d = 0, no tip term) over its period; the node adds its references (a
-minimum-jerk move, a trajectory, the paper's manoeuvre) and the optional tip-rate feedback. Both call
-:func:`pd_torque`, so a run with the in-process law equals the node in lockstep bit for bit (tested).
+about its reference: a target, a minimum-jerk move to it, the paper's manoeuvre, a trajectory, or (JointPD)
+each Measurement's set-point with θ̇_d = 0 — a replay's recorded set-points, a sweep's target. A run with
+the in-process law equals the node in lockstep bit for bit (tested).
 """
 from __future__ import annotations
 
@@ -19,49 +19,34 @@ def pd_torque(kp, kd, theta_d, theta_dot_d, theta, theta_dot, k_tip=0.0, tip_rat
     return kp * (theta_d - theta) + kd * (theta_dot_d - theta_dot) - k_tip * tip_rate_per_length
 
 
-class JointPD:
-    """kp (N,) N m/rad, kd (N,) N m s/rad, period s; effort_limit (N,) N m (0: none)."""
-
-    output = "torque"
-    reads = ()  #: the joints only
-
-    def __init__(self, kp, kd, period: float = 0.001, effort_limit=0.0):
-        self.kp = np.atleast_1d(np.asarray(kp, dtype=float))
-        self.kd = np.broadcast_to(np.asarray(kd, dtype=float), self.kp.shape).copy()
-        self.limit = np.broadcast_to(np.asarray(effort_limit, dtype=float), self.kp.shape).copy()
-        self.n_joints = self.kp.size
-        self.period = float(period)
-        self.signals: dict = {}
-
-    def reset(self, m: Measurement) -> None:
-        self.signals = {}
-
-    def __call__(self, m: Measurement) -> np.ndarray:
-        tau = pd_torque(self.kp, self.kd, m.setpoint, 0.0, m.theta, m.theta_dot)
-        return np.where(self.limit > 0, np.clip(tau, -self.limit, self.limit), tau)
+def JointPD(kp, kd, period: float = 0.001, effort_limit=0.0) -> "TrackingPD":
+    """The PD about the Measurement's set-point (a replay's recorded one, a sweep's target): kp (N,) N m/rad,
+    kd (N,) N m s/rad, period s, effort_limit (N,) N m (0: none)."""
+    return TrackingPD(kp, kd, None, period=period, effort_limit=effort_limit)
 
 
 class TrackingPD:
     """`pd_controller`'s law, the one object the node hosts (and any harness can): pd_torque about a
-    reference θ_d(t), θ̇_d(t) — the target (rad); a minimum-jerk move to it from the first state (move_time s
+    reference θ_d(t), θ̇_d(t) — the target (rad; None: each Measurement's set-point); a minimum-jerk move to it from the first state (move_time s
     > 0); the paper's manoeuvre from the first state (mode "paper": joint 1 deploys θ0 → 0, joint 2 spins
     up to ω_s over T_s, the others hold); or a trajectory handed in by :meth:`follow` (from the next state
     on, as joint_trajectory_controller starts one). The tip term −k_tip·v̇_tip/L takes the tip rate as the
     difference quotient of the tip samples handed to :meth:`tip_sample` (k_tip 0: off). period s: the
-    sample period it is called at (a host may call it at every state it gets)."""
+    sample period it is called at (a host may call it at every state it gets); effort_limit (N,) N m: a clamp
+    (0: none)."""
 
     output = "torque"
 
     def __init__(self, kp, kd, target, move_time: float = 0.0, mode: str = "target", Ts: float = 15.0,
-                 omega_s: float = 1.0, k_tip=0.0, link_lengths=1.0, period: float = 0.001):
+                 omega_s: float = 1.0, k_tip=0.0, link_lengths=1.0, period: float = 0.001, effort_limit=0.0):
         if mode not in ("target", "paper"):
             raise ValueError(f"mode: must be target or paper, got {mode!r}")
-        if move_time < 0:
-            raise ValueError(f"move_time: must be >= 0 s, got {move_time}")
-        self.target = np.asarray(target, dtype=float)
-        N = self.n_joints = self.target.size
-        self.kp, self.kd, self.k_tip, self.lengths = (np.broadcast_to(np.asarray(v, dtype=float), (N,)).copy()
-                                                      for v in (kp, kd, k_tip, link_lengths))
+        if move_time < 0 or (move_time > 0 and target is None):
+            raise ValueError(f"move_time: must be >= 0 s (and 0 without a target), got {move_time}")
+        self.target = None if target is None else np.asarray(target, dtype=float)
+        N = self.n_joints = np.atleast_1d(np.asarray(kp)).size if target is None else self.target.size
+        self.kp, self.kd, self.k_tip, self.lengths, self.limit = (
+            np.broadcast_to(np.asarray(v, dtype=float), (N,)).copy() for v in (kp, kd, k_tip, link_lengths, effort_limit))
         self.mode, self.move_time, self.Ts, self.omega_s = mode, float(move_time), Ts, omega_s
         self.period = float(period)
         self.reads = ("tip_v",) if np.any(self.k_tip != 0) else ()
@@ -113,8 +98,9 @@ class TrackingPD:
         if self.motion is not None:
             th_d, thd_d, _ = self.motion(t - self.t0)
             return th_d, thd_d
-        return self.target, np.zeros_like(self.target)
+        return (m.setpoint if self.target is None else self.target), np.zeros(self.n_joints)
 
     def __call__(self, m: Measurement) -> np.ndarray:
         th_d, thd_d = self.reference_at(m)
-        return pd_torque(self.kp, self.kd, th_d, thd_d, m.theta, m.theta_dot, self.k_tip, self.tip_rate / self.lengths)
+        tau = pd_torque(self.kp, self.kd, th_d, thd_d, m.theta, m.theta_dot, self.k_tip, self.tip_rate / self.lengths)
+        return np.where(self.limit > 0, np.clip(tau, -self.limit, self.limit), tau) if self.limit.any() else tau
