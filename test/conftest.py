@@ -34,6 +34,20 @@ def process_logs(tmp_path_factory):
     yield
 
 
+@pytest.fixture(scope="session", autouse=True)
+def ray_temp_dir():
+    """Ray's session folders (logs, sockets) under a folder of this test session's, removed at its end: they piled
+    up in /tmp/ray, ~2 MB a cluster. Short and under /tmp (a unix socket's path holds ~107 characters, and Ray
+    reads RAY_TMPDIR before TMPDIR); every cluster a test starts is stopped by then."""
+    import shutil
+    import tempfile
+
+    folder = tempfile.mkdtemp(prefix="flexarm_ray_", dir="/tmp")
+    os.environ["RAY_TMPDIR"] = folder
+    yield
+    shutil.rmtree(folder, ignore_errors=True)
+
+
 def thin_links(**kw):
     """The paper's thin arm (core.config.THIN_LINKS, the sim's per-link defaults), with `kw` on every link."""
     from dataclasses import replace
