@@ -130,7 +130,10 @@ def run_controller(node_class, name: str, args=None) -> int:
         if rclpy.ok():
             raise
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except KeyboardInterrupt:  # the Ctrl-C that ended the loop (rclpy shut the context), raised late: handled
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         rclpy.try_shutdown()
         spinner.join(5.0)
         executor.shutdown()

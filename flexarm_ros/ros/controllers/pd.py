@@ -100,6 +100,9 @@ class PDController(Node):
         # torques for states that are gone (in lockstep one state is queued at a time: nothing is skipped)
         self.reader = DirectReader(self.context, subs, newest_only=(0,))
         self._warned_skip = False
+        self._skip_base = None  #: (states skipped, answers) 1 s after the first answer
+        self._answers = 0
+        self._first_t = float("inf")  #: s, the first answered state's time
         self._answered = None  #: (stamp, θ, θ̇) of the last state answered
         law = self.law
         self.progress = Progress(self, law.target if law.mode == "target" and not self.reference_topic else None)
@@ -111,11 +114,16 @@ class PDController(Node):
                                f"answering the newest joint_states sample on {sim}/effort_commands")
 
     def on_idle(self) -> None:
-        """Called by the loop between waits: say once that states are being skipped (the loop is late)."""
-        if self.reader.skipped and not self._warned_skip:
+        """Called by the loop between waits: say once that states are being skipped (the loop is late) — when
+        over 10 % of the states since 1 s of simulation time after the first answer were (the start-up's
+        backlog and a busy machine's odd late sample are no slowness of this controller's)."""
+        if self._skip_base is None or self._warned_skip:
+            return
+        skipped, answered = self.reader.skipped - self._skip_base[0], self._answers - self._skip_base[1]
+        if skipped >= max(10, 0.1 * answered):
             self._warned_skip = True
-            self.get_logger().warning("answering the newest joint_states sample only: older ones queued behind it "
-                                      "are skipped (this controller is slower than the sim's publish rate)")
+            self.get_logger().warning(f"answering the newest joint_states sample only: {skipped} of {skipped + answered} "
+                                      "states skipped (this controller is slower than the sim's publish rate)")
 
     def _on_tip(self, i: int, msg) -> None:
         self.law.tip_sample(i, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, msg.point.y)
@@ -149,6 +157,10 @@ class PDController(Node):
         zero = np.zeros(len(th))
         tau = self.law(Measurement(t, th, thd, zero, self.law.tip, zero))
         self.pub.publish(Float64MultiArray(data=tau.tolist()))
+        self._answers += 1
+        if self._skip_base is None and t >= self._first_t + 1.0:
+            self._skip_base = (self.reader.skipped, self._answers)
+        self._first_t = min(self._first_t, t)
         self.progress.answered(t, th, thd)
 
 
