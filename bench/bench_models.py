@@ -22,31 +22,30 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.machine import machine  # noqa: E402
-from flexarm_ros.core.actuators import ActuatorParams  # noqa: E402
-from flexarm_ros.core.chain import ChainModel  # noqa: E402
+from flexarm_ros.core.arm import build_arm, flat_parameters  # noqa: E402
 from flexarm_ros.core.config import parameters_from_yaml  # noqa: E402
-from flexarm_ros.core.simulator import Simulator  # noqa: E402
-from flexarm_ros.core.arm import build_configuration, flat_parameters, arm_values  # noqa: E402
+
+#: the drive models of the "actuators" cases: a geared DC motor behind a torque lag, with Coulomb friction
+DRIVES = {"actuator.resistance": 2.6, "actuator.torque_constant": 0.05, "actuator.back_emf_constant": 0.05,
+          "actuator.gear_ratio": 100.0, "actuator.voltage_limit": 48.0, "actuator.torque_bandwidth": 200.0,
+          "actuator.coulomb_friction": 0.5, "actuator.coulomb_velocity": 0.05}
 
 
-def settings_for(case: str):
+def arm_for(case: str):
+    """The thin arm (core.arm) with the case's models: the sensor example's, the drives above, or both."""
     over = {"sensor_rate": 1000.0 if case != "sensors at 100 Hz" else 100.0, "command_timeout": 0.0}
     if case.startswith("sensors") or case == "both":
         over.update(flat_parameters(parameters_from_yaml(str(ROOT / "config" / "sensor_noise_example.yaml"))))
-    chain, settings, _ = build_configuration(arm_values(str(ROOT / "config" / "thin_arm.yaml"), over))
     if case in ("actuators", "both"):
-        settings.actuators = ActuatorParams.make(2, resistance=2.6, torque_constant=0.05, back_emf_constant=0.05,
-                                                 gear_ratio=100.0, voltage_limit=48.0, torque_bandwidth=200.0,
-                                                 coulomb_friction=0.5, coulomb_velocity=0.05)
-    return chain, settings
+        over.update(DRIVES)
+    return build_arm(str(ROOT / "config" / "thin_arm.yaml"), over)
 
 
 def per_step(case: str, steps: int, repeat: int) -> float:
-    chain, settings = settings_for(case)
-    model = ChainModel(chain)
+    arm = arm_for(case)
     best = np.inf
     for _ in range(repeat):
-        sim = Simulator(model, settings)
+        sim = arm.simulator()
         sim.command_torque(np.array([50.0, 5.0]))
         t0 = time.perf_counter()
         for k in range(steps):
