@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
 
 import numpy as np
 
@@ -25,14 +24,14 @@ from .cli import default_sigpipe
 from .cli.arms import add_arm_arguments, drives_for, load_arm
 
 
-def sweep(model, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):
-    """{payload: (len(elbow), count) Hz} of the first `count` flexible modes along θ2 = elbow (rad)."""
-    from .core.chain import ChainModel
+def sweep(arm, theta, elbow, payloads, spin=0.0, hold=False, count=4, drives=None, inputs="torque"):
+    """{payload: (len(elbow), count) Hz} of the first `count` flexible modes of the Arm (core.arm) along
+    θ2 = elbow (rad), for each payload mass (kg; None: the arm's own)."""
     from .core.linear import frequencies
 
     out = {}
     for mp in payloads:
-        m = model if mp is None else ChainModel(replace(model.params, payload_mass=float(mp)).validated())
+        m = arm.model if mp is None else arm.with_values({"payload_mass": float(mp)}).model
         rows = []
         for th2 in elbow:
             th = list(theta)
@@ -148,7 +147,7 @@ def main(argv=None) -> int:
     if len(theta) > 1 or a.payload is not None:
         if len(theta) == 1:
             elbow = np.zeros(1)
-        table = sweep(model, theta, elbow, payloads, a.spin, a.hold_joints, a.count, drives, a.input)
+        table = sweep(arm, theta, elbow, payloads, a.spin, a.hold_joints, a.count, drives, a.input)
         for mp, f in table.items():
             print(f"\nsweep of θ2 (payload {model.params.payload_mass if mp is None else mp:g} kg"
                   f"{' as configured' if mp is None else ''}), Hz:")
@@ -157,7 +156,7 @@ def main(argv=None) -> int:
                 print(f"{np.degrees(th2):>7.1f}  " + "  ".join(f"{x:>10.4g}" for x in row))
     if a.plot:
         _plot(a.plot, model, np.asarray(theta, dtype=float), sp, elbow if table else np.zeros(1),
-              table or sweep(model, theta, np.zeros(1), payloads, a.spin, a.hold_joints, a.count, drives, a.input),
+              table or sweep(arm, theta, np.zeros(1), payloads, a.spin, a.hold_joints, a.count, drives, a.input),
               a.count)
         print(f"\nwrote {a.plot}")
     return 0

@@ -105,7 +105,7 @@ class SimNode(Node):
             from ...core.kernel_cache import warm_up
 
             self.get_logger().info(f"step kernel compiled in {warm_up():.1f} s; later starts reuse it")
-        self.sim = Simulator(self.model, settings)
+        self.sim = arm.simulator()  # the Arm's engine (its own copy of the settings: run-time sets change it)
         self.N = len(self.joint_names)
         self.lock = threading.Lock()
         self.rejected = 0
