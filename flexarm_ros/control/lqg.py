@@ -33,7 +33,8 @@ class LQG:
         self.law = LQGController(design, effort_limit, move_time)
         self.period = float(design.dt)
         self.n_joints = int(design.target.size)
-        self.tip_period_ns = int(round(1e9 * (sensor_period or design.dt)))
+        self.sensor_period = float(sensor_period or design.dt)  #: s between tip samples (a host waits for them)
+        self.tip_period_ns = int(round(1e9 * self.sensor_period))
         self.reads = ("tip_v",) if design.use_tip else ()  #: the tips, at their samples
         self.signals: dict = {}
 

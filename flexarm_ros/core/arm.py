@@ -356,21 +356,30 @@ def _unknown(name: str, values: dict) -> ConfigError:
     return ConfigError(f"{name}: unknown parameter (see `sim --help` for the table)")
 
 
-def get_value(values: dict, name: str) -> Any:
-    """The value of `name` (``payload_mass``, ``link1.root_stiffness``, ``actuator.coulomb_friction[1]``,
-    ``link2.damping_ratios[0]``) in a full set of values; ConfigError if unknown."""
+def _entry(values: dict, name: str) -> tuple[str, int | None]:
+    """(NAME, k) of `name` — NAME or NAME[k] — in a full set of values; ConfigError if the table has no NAME."""
     m = INDEXED.match(name)
     key = m["base"] if m else name
     if key not in values:
         raise _unknown(name, values)
-    if m is None:
-        return values[key]
-    k, current = int(m["k"]), values[key]
+    return key, None if m is None else int(m["k"])
+
+
+def _no_entry(name: str, key: str, n: int, k: int) -> ConfigError:
+    return ConfigError(f"{name}: {key} has {n} value{'s' if n != 1 else ''}, no [{k}]")
+
+
+def get_value(values: dict, name: str) -> Any:
+    """The value of `name` (``payload_mass``, ``link1.root_stiffness``, ``actuator.coulomb_friction[1]``,
+    ``link2.damping_ratios[0]``) in a full set of values; ConfigError if unknown."""
+    key, k = _entry(values, name)
+    current = values[key]
+    if k is None:
+        return current
     if key.endswith(".damping_ratios") and k >= len(current):  # modes beyond the list take damping_ratio
         return values[key[: -len("s")]]
     if not isinstance(current, (list, tuple)) or k >= len(current):
-        n = len(current) if isinstance(current, (list, tuple)) else 1
-        raise ConfigError(f"{name}: {key} has {n} value{'s' if n != 1 else ''}, no [{k}]")
+        raise _no_entry(name, key, len(current) if isinstance(current, (list, tuple)) else 1, k)
     return current[k]
 
 
@@ -385,21 +394,20 @@ def set_values(values: dict, overrides: dict) -> dict:
             continue
         if name == "links" and list(v) == out["links"]:
             continue
-        m = INDEXED.match(name)
-        key = m["base"] if m else name
-        if key not in out or key == "links":
+        key, k = _entry(out, name)
+        if key == "links":
             raise _unknown(name, out)
-        if m is None:
+        if k is None:
             spec = SPEC.get(key)
             out[key] = [v] * N if spec is not None and spec.per_joint and not isinstance(v, (list, tuple)) else v
             continue
-        k, current = int(m["k"]), out[key]
+        current = out[key]
         if not isinstance(current, list):
             raise ConfigError(f"{name}: {key} is one value, not a list")
         if key.endswith(".damping_ratios"):
             current += [out[key[: -len("s")]]] * (k + 1 - len(current))
         elif k >= len(current):
-            raise ConfigError(f"{name}: {key} has {len(current)} value{'s' if len(current) != 1 else ''}, no [{k}]")
+            raise _no_entry(name, key, len(current), k)
         current[k] = v
     return out
 

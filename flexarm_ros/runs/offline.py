@@ -69,9 +69,9 @@ def default_dt(Ts: float, omega_s: float) -> float:
 
 def configure(args):
     """The Arm (core.arm) of --config / --set with the offline options' model choices on every link."""
-    from ..core.arm import arm_values, build_arm, default_config
+    from ..core.arm import Arm, arm_values, default_config, set_values
 
-    source = args.config or default_config()
+    values = arm_values(args.config or default_config(), getattr(args, "set", None) or {})
     changes = {}
     if args.theory:
         changes["theory"] = args.theory
@@ -81,12 +81,10 @@ def configure(args):
         changes["basis"] = args.basis
     if getattr(args, "paper_basis", False):
         changes.update(basis="eigen", modes=3)
-    overrides = dict(getattr(args, "set", None) or {})
-    links = arm_values(source, overrides)["links"]
-    overrides.update({f"{link}.{f}": v for link in links for f, v in changes.items()})
+    overrides = {f"{link}.{f}": v for link in values["links"] for f, v in changes.items()}
     if args.stiffening:
         overrides["stiffening"] = args.stiffening == "on"
-    return build_arm(source, overrides)
+    return Arm.from_values(set_values(values, overrides))
 
 
 def is_thick(chain: ChainParams) -> bool:

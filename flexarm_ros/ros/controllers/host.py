@@ -65,8 +65,9 @@ class ControllerHost(Node):
         self.joint_names, self.link_names = arm.joint_names, arm.link_names
         self.per_moment = gauge_per_moment(arm.model)
         self.period_ns = int(round(law.period * 1e9))
-        self.sensor_period_ns = int(round(p.get("sensor_period", 0.0) * 1e9)) or int(round(
-            arm.host["every"]["sensors"] * arm.settings.dt * 1e9))
+        # the stamps that carry sensor samples: the law's own period for them where it has one, else the arm's
+        sensor_period = getattr(law, "sensor_period", None) or arm.host["every"]["sensors"] * arm.settings.dt
+        self.sensor_period_ns = int(round(sensor_period * 1e9))
         self.sensor_wait = float(p.get("sensor_wait", p.get("tip_wait", 0.5)))
         reads = tuple(getattr(law, "reads", ("gauge_angle", "tip_v")))
         self.kinds = tuple(k for k, channel in (("root_wrench", "gauge_angle"), ("tip_deflection", "tip_v"))
@@ -157,8 +158,8 @@ class ControllerHost(Node):
             self.law.reset(m)  # the first state, or the sim was reset: start again from what it reports
             self._started = True
         self._answered = (ns, tuple(th), tuple(thd))
-        self.u = np.asarray(self.law(m), dtype=float)
-        self.pub.publish(Float64MultiArray(data=self.u.tolist()))
+        u = np.asarray(self.law(m), dtype=float)
+        self.pub.publish(Float64MultiArray(data=u.tolist()))
         self.progress.answered(ns * 1e-9, m.theta, m.theta_dot)
         for old in [k for k in self.sensors if k <= ns]:
             del self.sensors[old]

@@ -82,7 +82,6 @@ def build(p: dict):
     t0 = time.perf_counter()
     design = lqg.design(arm.model, target, 1.0 / rate, modes=int(p["modes"]), use_tip=bool(p["use_tip"]),
                         weights=weights, tip_every=int(round(every)))
-    p["sensor_period"] = 1.0 / sensor_rate
     poles = np.abs(np.log(design.closed_loop_poles)) * rate
     text = (f"LQG designed in {time.perf_counter() - t0:.2f} s: {design.mode_hz.size} bending modes kept "
             f"({', '.join(f'{f:.3g}' for f in design.mode_hz)} Hz held), slowest closed-loop pole {poles.min():.3g} "
