@@ -93,27 +93,23 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
     """core.batch.ArmBatch (kernel.advance_many: all arms' steps of a period in one call, the joints' Coulomb
     friction inside, and a breakaway peak with its Stribeck decay when set) against Simulator (the node's
     per-step path, core.actuators' friction) under the same held torques: to 1e-12; the numpy path alike."""
-    import dataclasses
-
     from flexarm_ros.core.batch import ArmBatch
     from flexarm_ros.core.chain import ChainModel
-    from flexarm_ros.core.simulator import SimSettings, Simulator
     from flexarm_ros.gym.env import arm_config
 
-    cfg = arm_config(None, None)
-    assert cfg.settings.actuators.active and any(cfg.settings.actuators.coulomb_friction)
+    preset = arm_config(None, None)
+    assert preset.settings.actuators.active and any(preset.settings.actuators.coulomb_friction)
     # the preset's drives with levels of our own, below the torques held below (its stage 1 holds 0.87 N m);
     # with a breakaway, peaks between those torques and v_s within the rates they reach
-    drives = dataclasses.replace(
-        cfg.settings.actuators, coulomb_friction=(0.2, 0.1), static_friction=(0.5, 0.3) if breakaway else (0.0, 0.0),
-        stribeck_velocity=(0.3, 0.5)).validated(2)
-    model = ChainModel(cfg.chain)
+    arm = preset.with_values({"actuator.coulomb_friction": [0.2, 0.1],
+                              "actuator.static_friction": [0.5, 0.3] if breakaway else 0.0,
+                              "actuator.stribeck_velocity": [0.3, 0.5], "initial_positions": [0.2, -0.4],
+                              "command_timeout": 0.0})
     taus = np.array([[0.4, -0.2], [-0.3, 0.1]])
-    batch = ArmBatch(model, 2, drives=drives)
+    batch = ArmBatch(arm, 2)
     batch.reset(slice(None), [0.2, -0.4])
-    sims = [Simulator(model, SimSettings(initial_positions=(0.2, -0.4), command_timeout=0.0,
-                                         actuators=drives)) for _ in taus]
-    numpy = ArmBatch(ChainModel(cfg.chain, compiled=False), 2, drives=drives)
+    sims = [arm.simulator(sensors={}, disturbance=()) for _ in taus]
+    numpy = ArmBatch(arm, 2, model=ChainModel(arm.chain, compiled=False))
     numpy.reset(slice(None), [0.2, -0.4])
     for period in range(30):
         batch.advance(taus, 10)
@@ -131,7 +127,7 @@ def test_the_compiled_run_loop_is_the_simulator_s_step(breakaway):
     np.testing.assert_allclose(numpy.tip_v(), batch.tip_v(), rtol=0, atol=1e-10)
     assert np.all(batch.t == pytest.approx(0.3)) and np.ptp(batch.Q[:, 0]) > (1e-3 if breakaway else 0.01)  # they moved, differently (less where they stick)
     # without the friction the run differs: the friction acted
-    plain = ArmBatch(model, 2)
+    plain = ArmBatch(arm.with_values({"actuator.coulomb_friction": 0.0, "actuator.static_friction": 0.0}), 2)
     plain.reset(slice(None), [0.2, -0.4])
     for _ in range(30):
         plain.advance(taus, 10)

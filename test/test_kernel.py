@@ -208,6 +208,40 @@ def test_the_compiled_run_loop_equals_step_by_step(every, monkeypatch):
         assert sb.t == sa.t
 
 
+def test_the_engine_s_run_without_the_kernel_is_the_numpy_step_and_the_compiled_run():
+    """GeneralizedAlpha.run on an uncompiled model (offline's path without numba): step by step bit for bit,
+    its output rows the model's outputs in the kernel's layout (ChainModel.output_row); against the compiled
+    run to 1e-10 (the two implementations of the step agree there, test above); a fault stops it as step()."""
+    from flexarm_ros.core.trajectories import paper_maneuver
+
+    p = chain(2, "timoshenko", True, "eigen+static", True)
+    mn, mc = ChainModel(p, compiled=False), ChainModel(p, compiled=True)
+    motion = paper_maneuver(2, Ts=2.0, omega_s=0.5)
+    a, b, c = GeneralizedAlpha(mn, 2e-3), GeneralizedAlpha(mn, 2e-3), GeneralizedAlpha(mc, 2e-3)
+    sa = a.initial_state(np.zeros(mn.n_dof), motion=motion)
+    sb, sc = copy_state(sa), copy_state(sa)
+    t, Q, Qd, out, fault = b.run(sb, 60, motion=motion, every=3)
+    tc, Qc, _, outc, _ = c.run(sc, 60, motion=motion, every=3)
+    assert fault is None and Q.shape == (20, mn.n_dof)
+    for k in range(1, 61):
+        a.step(sa, motion=motion)
+        if k % 3 == 0:
+            r = k // 3 - 1
+            assert t[r] == sa.t
+            np.testing.assert_array_equal(Q[r], sa.Q)
+            o = mn.outputs(sa.t, sa.Q, sa.Qd, sa.Qdd)
+            np.testing.assert_array_equal(out[r, kernel.output_layout(2)["tip_v"]], o.tip_v)
+            np.testing.assert_array_equal(out[r, :2], sa.tau)
+    np.testing.assert_array_equal(t, tc)
+    np.testing.assert_allclose(Q, Qc, rtol=0, atol=1e-10)
+    size = kernel.output_layout(2)["fault_link"].start  # the physical outputs (not the fault/iteration fields)
+    np.testing.assert_allclose(out[:, :size], outc[:, :size], rtol=1e-8, atol=1e-10)
+    d = GeneralizedAlpha(mn, 1e-3, divergence_limit=0.01)
+    sd = d.initial_state(np.zeros(mn.n_dof))
+    t, Q, _, _, fault = d.run(sd, 5000, tau=np.array([200.0, 20.0]))
+    assert fault is not None and fault.kind == "divergence" and 0 < len(t) < 5000 and sd.t == t[-1]
+
+
 def test_the_compiled_run_loop_stops_at_a_fault_with_the_last_valid_state():
     """A divergence mid-run: run returns the steps taken, the state of the last valid one and the fault
     step() raises (same kind, same instant, same text)."""

@@ -161,11 +161,10 @@ class ChainModel:
             raise ValueError("compiled: numba is not installed (or FLEXARM_KERNEL=0)")
         self.compiled = kernel.AVAILABLE if compiled is None else bool(compiled)
         self.packed = kernel.PackedModel(self) if self.compiled else None
-        if self.packed is not None:
-            lay = self.packed.layout
-            self._out_slices = tuple(lay[k] for k in ("tip_u", "tip_v", "tip_slope", "root_axial", "root_moment",
-                                                      "root_shear", "tip_position")) + (
-                lay["tip_angle"].start, lay["tip_acceleration"])
+        lay = kernel.output_layout(N)
+        self._out_slices = tuple(lay[k] for k in ("tip_u", "tip_v", "tip_slope", "root_axial", "root_moment",
+                                                  "root_shear", "tip_position")) + (
+            lay["tip_angle"].start, lay["tip_acceleration"])
 
     # ------------------------------------------------------------------
     def _sweep(self, Q: np.ndarray, Qd: np.ndarray, collect: bool = False, assemble: bool = True):
@@ -321,6 +320,19 @@ class ChainModel:
         return Outputs(t=t, theta=Q[:N].copy(), theta_dot=Qd[:N].copy(), tip_u=tip_u, tip_v=tip_v,
                        tip_slope=slope, root_axial=axial, root_moment=mom, root_shear=shear, tip_position=O,
                        tip_angle=float(self.tip_angle_row @ Q), tip_acceleration=acc, energy=float(E))
+
+    def output_row(self, t: float, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray | None, tau: np.ndarray,
+                   row: np.ndarray) -> np.ndarray:
+        """The outputs at a state written into row (kernel.output_layout, as the compiled step writes them),
+        with the joint torques tau (N,) N m; row."""
+        o = self.outputs(t, Q, Qd, Qdd)
+        s = self._out_slices
+        row[:self.layout.n_joints] = tau
+        for k, v in zip(s[:7], (o.tip_u, o.tip_v, o.tip_slope, o.root_axial, o.root_moment, o.root_shear,
+                                o.tip_position)):
+            row[k] = v
+        row[s[7]], row[s[8]] = o.tip_angle, o.tip_acceleration
+        return row
 
     def outputs_from_buffer(self, t: float, Q: np.ndarray, Qd: np.ndarray, buf: np.ndarray) -> Outputs:
         """Outputs over a kernel output vector (kernel.output_layout); the arrays are views of buf."""

@@ -333,12 +333,9 @@ class GeneralizedAlpha:
             for _ in range(n):
                 self.step(st, tau=tau, friction=None if drives is None else drives.friction_over_step(st.Qd[:N]))
             return st
-        zero, one = np.zeros(N), np.ones(N)
-        tau_c, omega_s, tau_s, v_s = ((zero, one, zero, one) if drives is None
-                                      else (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s))
         out = np.empty(self.packed.layout["size"])
         code, k, unconverged = kernel.advance(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, tau, n, out,
-                                              tau_c, omega_s, tau_s, v_s)
+                                              *self._friction_law(drives))
         self.unconverged_steps += unconverged
         for _ in range(k):  # the clock as step() keeps it, a step at a time
             st.t = st.t + self.dt
@@ -350,28 +347,67 @@ class GeneralizedAlpha:
             raise self._kernel_fault(code, st.t + self.dt, out, st.Qd[:N])
         return st
 
+    def hold_many(self, Q, Qd, Qdd, a, tau, n: int, out, drives, status, done, unconverged) -> None:
+        """:meth:`hold` for B states of this model at once, in place: the rows of Q, Qd, Qdd, a (B, n_dof)
+        under tau (B, N) N m, each for n steps or up to its first fault. Per arm: status (B,) kernel.OK /
+        NONFINITE / DIVERGED, done (B,) steps completed, unconverged (B,), out (B, kernel.output_layout size)
+        the outputs of its last completed step. Compiled: one call for all (kernel.advance_many), else
+        hold() arm by arm."""
+        if self.packed is not None:
+            kernel.advance_many(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out,
+                                *self._friction_law(drives), status, done, unconverged)
+            return
+        for b in range(Q.shape[0]):
+            st = StepState(0.0, Q[b].copy(), Qd[b].copy(), Qdd[b].copy(), a[b].copy(), np.zeros(tau.shape[1]))
+            before, status[b] = self.unconverged_steps, kernel.OK
+            try:
+                self.hold(st, tau[b], int(n), drives)
+            except SimulationFault as exc:
+                status[b] = kernel.DIVERGED if exc.kind == "divergence" else kernel.NONFINITE
+            done[b], unconverged[b] = int(round(st.t / self.dt)), self.unconverged_steps - before
+            Q[b], Qd[b], Qdd[b], a[b] = st.Q, st.Qd, st.Qdd, st.a
+            self.model.output_row(st.t, st.Q, st.Qd, st.Qdd, st.tau, out[b])
+
+    def _friction_law(self, drives) -> tuple:
+        """(tau_c, omega_s, tau_s, v_s) (N,) of `drives` (core.actuators.Actuators) for the compiled loops; none:
+        zero levels."""
+        if drives is None:
+            zero, one = np.zeros(self.model.layout.n_joints), np.ones(self.model.layout.n_joints)
+            return zero, one, zero, one
+        return drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s
+
     #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192
 
     def run(self, st: StepState, n: int, motion: Motion | None = None, tau: np.ndarray | None = None,
             every: int = 1):
         """n steps of an input known in advance — prescribed (motion) or a held joint torque (tau, N m) —
-        with the loop over steps in the compiled code (kernel.run, one call per CHUNK steps); st advanced
-        in place. Returns (t (k,), Q (k, n_dof), Q̇ (k, n_dof), outputs (k, size: kernel.output_layout),
-        fault: SimulationFault or None) of every `every`-th step taken; on a fault st is the last valid
-        state. Equal to n calls of :meth:`step` bit for bit (tested). Needs a compiled model.
+        st advanced in place; on a compiled model the loop over steps runs in the compiled code (kernel.run,
+        one call per CHUNK steps), else step by step. Returns (t (k,), Q (k, n_dof), Q̇ (k, n_dof), outputs
+        (k, size: kernel.output_layout), fault: SimulationFault or None) of every `every`-th step taken; on a
+        fault st is the last valid state. Equal to n calls of :meth:`step` bit for bit (tested).
         """
-        if self.packed is None:
-            raise ValueError("run: needs a compiled model (ChainModel(..., compiled=True) and numba)")
         if every < 1:
             raise ValueError(f"every: must be >= 1, got {every!r}")
         N, nd = self.model.layout.n_joints, self.model.n_dof
-        mode = kernel.PRESCRIBED if motion is not None else kernel.TORQUE
-        size = self.packed.layout["size"]
+        size = kernel.output_layout(N)["size"]
         m = n // every
-        keep_Q, keep_Qd, keep_out = np.empty((m, nd)), np.empty((m, nd)), np.empty((m, size))
+        keep_t, keep_Q, keep_Qd, keep_out = np.empty(m), np.empty((m, nd)), np.empty((m, nd)), np.empty((m, size))
+        if self.packed is None:
+            r, fault = 0, None
+            for k in range(1, n + 1):
+                try:
+                    self.step(st, tau=tau, motion=motion)
+                except SimulationFault as exc:
+                    fault = exc
+                    break
+                if k % every == 0:
+                    keep_t[r], keep_Q[r], keep_Qd[r] = st.t, st.Q, st.Qd
+                    self.model.output_row(st.t, st.Q, st.Qd, st.Qdd, st.tau, keep_out[r])
+                    r += 1
+            return keep_t[:r], keep_Q[:r], keep_Qd[:r], keep_out[:r], fault
+        mode = kernel.PRESCRIBED if motion is not None else kernel.TORQUE
         out = np.empty(size)
-        keep_t = np.empty(m)
         done, fault = 0, None
         while done < n and fault is None:
             c = min((self.CHUNK - self.CHUNK % every) or every, n - done)

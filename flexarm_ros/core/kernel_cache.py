@@ -10,9 +10,6 @@ import time
 import numpy as np
 
 from . import kernel
-from .chain import ChainModel
-from .config import ChainParams, LinkParams
-from .simulator import SimSettings, Simulator
 
 
 def warm_up() -> float:
@@ -20,20 +17,20 @@ def warm_up() -> float:
     (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch)
     — on a small arm; wall s taken. The signatures do not depend on the arm (float64 arrays and ints), so
     any configuration reuses them (kernel.cache_is_warm checks every one)."""
-    from .actuators import ActuatorParams
+    from .arm import build_arm
     from .batch import ArmBatch
 
     t0 = time.perf_counter()
-    model = ChainModel(ChainParams(links=(LinkParams(), LinkParams())), compiled=True)
-    drives = ActuatorParams.make(2, coulomb_friction=(0.1, 0.1), static_friction=(0.2, 0.0))
-    sim = Simulator(model, SimSettings(command_timeout=0.0, actuators=drives))
+    arm = build_arm(None, {"actuator.coulomb_friction": 0.1, "actuator.static_friction": [0.2, 0.0],
+                           "command_timeout": 0.0})
+    sim = arm.simulator()
     sim.command_torque(np.array([1.0, 0.1]))
     sim.update()
     sim.hold(2)
     sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
-    model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
-    batch = ArmBatch(model, 2, drives=drives)
+    arm.model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
+    batch = ArmBatch(arm, 2)
     batch.reset(slice(None), [0.0, 0.0])
     batch.advance(np.zeros((2, 2)), 2)
     return time.perf_counter() - t0

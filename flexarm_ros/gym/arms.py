@@ -145,7 +145,7 @@ class ReachArms:
             self.batch = None
         else:
             self.sims = None
-            self.batch = ArmBatch.of(arm, self.B)
+            self.batch = ArmBatch(arm, self.B)
             #: the encoders' quantum (core.sensors.quantum), None without encoder counts
             self._q_step = encoder_step(self.counts)  #: rad per count (N,), 0: exact θ (for _period_end)
             self._count = quantum(self._q_step) if self.counts.any() else None

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..core.chain import ChainModel
 from ..core.config import ChainParams
-from ..core.integrators import SimulationFault, reference_prescribed
+from ..core import kernel
+from ..core.integrators import reference_prescribed
 from ..core.trajectories import paper_maneuver, spinup_maneuver
 from . import run_data
 
@@ -115,38 +116,17 @@ def row(model: ChainModel, t, Q, Qd, tau) -> np.ndarray:
 def integrate(model: ChainModel, motion, dt: float, t_end: float, every: int = 1, bar=None, settings=None):
     """Fixed-step run: (rows of `row`, fault text, unconverged steps), the stepper of `settings`
     (core.simulator.SimSettings: the arm's rho_inf, max_iterations, divergence_limit; None: the defaults)
-    at step dt. On a compiled model the loop over steps runs in the compiled code (GeneralizedAlpha.run,
-    equal to the step-by-step loop bit for bit)."""
+    at step dt, through the engine's run of a known input (GeneralizedAlpha.run: on a compiled model the
+    loop over steps is compiled), in chunks of BAR_CHUNK steps when a progress bar is shown."""
     from ..core.simulator import SimSettings
 
     n_steps = int(round(t_end / dt))
     ga = (settings or SimSettings()).stepper(model, dt)
     st = ga.initial_state(np.zeros(model.n_dof), motion=motion)
-    rows = [row(model, st.t, st.Q, st.Qd, st.tau)]
-    if ga.packed is not None:
-        return _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows)
-    fault = ""
-    try:
-        for k in range(1, n_steps + 1):
-            ga.step(st, motion=motion)
-            if k % every == 0:
-                rows.append(row(model, st.t, st.Q, st.Qd, st.tau))
-            if bar is not None and k % 50 == 0:
-                bar.update(50)
-    except SimulationFault as exc:
-        fault = str(exc)
-    return rows, fault, ga.unconverged_steps
-
-
-#: steps per compiled call when a progress bar is shown (it moves between calls)
-BAR_CHUNK = 2000
-
-
-def _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows):
     N = model.layout.n_joints
-    lay = ga.packed.layout
+    lay = kernel.output_layout(N)
     chunk = n_steps if bar is None else max(every, BAR_CHUNK - BAR_CHUNK % every)
-    done, fault, parts = 0, "", [np.array(rows)]
+    done, fault, parts = 0, "", [np.array([row(model, st.t, st.Q, st.Qd, st.tau)])]
     while done < n_steps and not fault:
         n = min(chunk, n_steps - done)
         t, Q, Qd, out, exc = ga.run(st, n, motion=motion, every=every)
@@ -158,6 +138,10 @@ def _integrate_compiled(model, ga, st, motion, n_steps, every, bar, rows):
         if bar is not None:
             bar.update(n)
     return list(np.concatenate(parts)), fault, ga.unconverged_steps
+
+
+#: steps per engine call when a progress bar is shown (it moves between calls)
+BAR_CHUNK = 2000
 
 
 def step_doubling_error(cols, fine: np.ndarray, coarse: np.ndarray) -> float:
