@@ -100,7 +100,7 @@ def main() -> int:
     print(machine())
     base_mb = ray_memory_mb()
     w0 = time.perf_counter()
-    ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+    ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False, _node_ip_address="127.0.0.1")
     start = time.perf_counter() - w0
     idle_mb = ray_memory_mb() - base_mb
     w0 = time.perf_counter()

@@ -52,6 +52,7 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from recipes import RECIPES, TARGET as RECIPE_TARGET  # noqa: E402
+from flexarm_ros.runs.scenario import SETTLING_TOLERANCE, at_target  # noqa: E402
 from rosutil import SimProcess, spin_in_thread  # noqa: E402
 
 TARGET = np.array(RECIPE_TARGET)  #: rad, the recipes' (bench/recipes.py)
@@ -79,10 +80,10 @@ class Watch(Node):
         th, thd = self.last
         if self.t_start is None:
             return
-        inside = np.abs(th - TARGET).max() < 5e-3 and np.abs(thd).max() < 1e-2
+        inside = at_target(th, thd, TARGET)
         if self.settled_at is None and inside:
             self.settled_at = self.t
-        elif self.settled_at is not None and self.left_at is None and np.abs(th - TARGET).max() >= 5e-3:
+        elif self.settled_at is not None and self.left_at is None and np.abs(th - TARGET).max() >= SETTLING_TOLERANCE:
             self.left_at = self.t
         self.worst_rate = max(self.worst_rate, float(np.abs(thd).max()))
         self.worst_theta2 = max(self.worst_theta2, float(abs(th[1])))
@@ -130,7 +131,7 @@ def one_lockstep_run(watch: Watch, sim_params: dict, pd_params: dict, delay_step
         th, thd = watch.last
         if watch.left_at is not None:
             return False, f"left the target at t = {watch.left_at:.3f} s; {watch.worst()}", final
-        if watch.settled_at is None or np.abs(th - TARGET).max() >= 5e-3 or np.abs(thd).max() >= 1e-2:
+        if watch.settled_at is None or not at_target(th, thd, TARGET):
             return False, f"not at the target at t = {end:g} s (error {np.abs(th - TARGET).max():.3g} rad)", final
         return True, (f"at the target at t = {watch.settled_at:.3f} s and held (simulation time; "
                       f"{end / wall:.2f}x real time); {watch.worst()}"), final
@@ -169,7 +170,7 @@ def one_run(watch: Watch, seconds: float, sim_params: dict, pd_params: dict) -> 
         if watch.left_at is not None:
             return False, (f"left the target at {watch.left_at - watch.t_start:.3f} s after settling at "
                            f"{watch.settled_at - watch.t_start:.3f} s; {watch.worst()}{ages}")
-        if np.abs(th - TARGET).max() >= 5e-3 or np.abs(thd).max() >= 1e-2:
+        if not at_target(th, thd, TARGET):
             return False, f"not at the target at the end (error {np.abs(th - TARGET).max():.3g} rad); {watch.worst()}{ages}"
         return True, f"at the target at {watch.settled_at - watch.t_start:.3f} s and held; {watch.worst()}{ages}"
     finally:

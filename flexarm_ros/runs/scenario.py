@@ -11,8 +11,17 @@ from pathlib import Path
 import numpy as np
 
 
-#: rad: the settling band of evaluate's metrics (and of what the example controllers call "at the target")
+#: rad: the settling band of evaluate's metrics (angles only) and of "at the target"
 SETTLING_TOLERANCE = 5e-3
+#: rad/s: "at the target" also asks every joint at rest within this (the controllers' log line, the benches)
+AT_REST = 1e-2
+
+
+def at_target(theta, theta_dot, target, tolerance: float = SETTLING_TOLERANCE) -> bool:
+    """"At the target", the one definition (the controllers' log line, bench/controller_runs.py, the
+    README): every joint within `tolerance` rad of its target and turning slower than AT_REST rad/s.
+    evaluate's settling_time asks the angles only, and that they stay (runs.metrics)."""
+    return bool(np.all(np.abs(np.asarray(theta) - target) < tolerance) and np.all(np.abs(theta_dot) < AT_REST))
 
 
 @dataclass

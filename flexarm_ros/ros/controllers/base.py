@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...runs.scenario import SETTLING_TOLERANCE
+from ...runs.scenario import AT_REST, SETTLING_TOLERANCE, at_target
 
 
 def declare_all(node, parameters) -> dict:
@@ -32,10 +32,8 @@ def joint_sample(node, msg, joint_names):
 
 class Progress:
     """What a controller says while it runs, for a newcomer without the ROS command-line tools: its first
-    answer, and (holding a target) when the joints first arrive within TOL rad at rest within TOL rad/s."""
-
-    #: rad and rad/s: evaluate's default settling band
-    TOL = SETTLING_TOLERANCE
+    answer, and (holding a target) when the joints first arrive at it (runs.scenario.at_target: within
+    SETTLING_TOLERANCE rad, at rest within AT_REST rad/s, as bench/controller_runs.py counts it)."""
 
     def __init__(self, node, target=None):
         self.node, self.target = node, None if target is None else np.asarray(target, dtype=float)
@@ -46,11 +44,10 @@ class Progress:
         if self.first:
             self.first = False
             self.node.get_logger().info(f"first answer, to the state at t = {t:.6f} s")
-        if self.target is not None and not self.arrived and np.all(np.abs(th - self.target) < self.TOL) \
-                and np.all(np.abs(thd) < self.TOL):
+        if self.target is not None and not self.arrived and at_target(th, thd, self.target):
             self.arrived = True
-            self.node.get_logger().info(f"at the target (joints within {self.TOL:g} rad, rates within {self.TOL:g} "
-                                        f"rad/s) at t = {t:.6f} s")
+            self.node.get_logger().info(f"at the target (joints within {SETTLING_TOLERANCE:g} rad, rates within "
+                                        f"{AT_REST:g} rad/s) at t = {t:.6f} s")
 
 
 class CommandLink:
