@@ -37,7 +37,8 @@ def _isolate(mode: str, address: str | None, argv: list[str]) -> int | None:
     import subprocess
 
     print("sweep: running inside a loopback-only network namespace (Ray binds to loopback alone; --isolate off "
-          "to run as is)", file=sys.stderr)
+          "to run as is). Ray's warning 'Failed to determine local IP via external connectivity to: 8.8.8.8' "
+          "is its address probe failing there, as it must: nothing leaves this host", file=sys.stderr)
     proc = subprocess.Popen(cmd)
     while True:
         try:

@@ -85,7 +85,7 @@ def batch_task(spec: SweepSpec, cases: list[dict], out_dir: str, attempt: int) -
 
 def start_ray(address: str | None, num_cpus: int | None):
     """ray.init: a local cluster (address None; num_cpus None: every core) or an existing one. A local
-    cluster is on loopback (127.0.0.1): named so, Ray does not probe 8.8.8.8 for the machine's address."""
+    cluster is on loopback (127.0.0.1)."""
     import ray
 
     kw = dict(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
