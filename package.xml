@@ -31,6 +31,12 @@
   <exec_depend>launch_xml</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz2</exec_depend>
+  <!-- launch/ros2_control.launch.xml: ros2_control with the topic-based hardware interface -->
+  <exec_depend>controller_manager</exec_depend>
+  <exec_depend>joint_state_topic_hardware_interface</exec_depend>
+  <exec_depend>joint_state_broadcaster</exec_depend>
+  <exec_depend>joint_trajectory_controller</exec_depend>
+  <exec_depend>effort_controllers</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

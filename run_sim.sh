@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Set up (first run only) and start the simulator with the default configuration
-# (the paper's thin arm). Extra arguments go to the node, e.g.
+# Set up (first run only: the runtime set, requirements.txt) and start the simulator with the default
+# configuration (the paper's thin arm). Extra arguments go to the node, e.g.
 #   ./run_sim.sh --ros-args --params-file config/thick_arm.yaml
 set -e
 cd "$(dirname "$0")"
-. scripts/setup.sh
+FLEXARM_SETUP=runtime . scripts/setup.sh
 if [ $# -eq 0 ]; then set -- --ros-args --params-file config/thin_arm.yaml; fi
 exec python -m flexarm_ros.sim "$@"

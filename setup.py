@@ -1,8 +1,17 @@
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 package_name = "flexarm_ros"
+
+
+def requirements(name: str) -> list:
+    """The pinned requirements of a requirements file beside this one (comments and -r lines dropped)."""
+    path = Path(__file__).resolve().parent / name
+    lines = path.read_text().splitlines() if path.is_file() else []
+    return [r for r in (ln.split("#", 1)[0].strip() for ln in lines) if r and not r.startswith("-")]
+
 
 setup(
     name=package_name,
@@ -15,7 +24,10 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.xml")),
         ("share/" + package_name + "/rviz", glob("rviz/*.rviz")),
     ],
+    # the runtime set comes from package.xml (rosdep) on a ROS install; requirements.txt pins it for a venv
     install_requires=["setuptools"],
+    # the Gymnasium environments, sweeps, tests and benches (pip install .[extras]; ./run_tests.sh)
+    extras_require={"extras": requirements("requirements-extras.txt")},
     zip_safe=False,  # numba caches compiled code beside the sources (or per user when read-only)
     maintainer="flexarm_ros developers",
     maintainer_email="flexarm@example.com",

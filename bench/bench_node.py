@@ -172,6 +172,9 @@ def startup(a) -> None:
             time.sleep(1.0)
     finally:
         shutil.rmtree(cache, ignore_errors=True)
+    from machine import machine
+
+    print(machine())
     print(f"config: {Path(a.config).name}; NUMBA_CACHE_DIR a new empty directory, then reused")
     print("| start | seconds from launch to the first /joint_states at a listener |")
     print("|---|---|")

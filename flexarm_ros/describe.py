@@ -5,7 +5,9 @@
 
 Each flexible link is K rigid segments joined by passive deflection joints plus a tip frame; `sim`
 publishes their angles on ~/deflection_joint_states (see flexarm_ros/ros/description.py). The
-configuration is read exactly as the node reads it, so the joint and link names always match.
+configuration is read exactly as the node reads it, so the joint and link names always match. With
+--ros2-control position|effort the description carries the <ros2_control> block of
+joint_state_topic_hardware_interface/JointStateTopicSystem (launch/ros2_control.launch.xml).
 """
 from __future__ import annotations
 
@@ -21,6 +23,9 @@ def main(argv=None) -> int:
     add_config_arguments(p)
     p.add_argument("--segments", type=int, default=None, help="segments per link (default: description_segments)")
     p.add_argument("--name", default="flexarm", help="robot name (default flexarm)")
+    p.add_argument("--ros2-control", choices=("position", "effort"),
+                   help="add the <ros2_control> block of JointStateTopicSystem with this command interface "
+                        "(docs/ros2_control.md)")
     args = p.parse_args(argv)
     default_sigpipe()
     from .core.chain import ChainModel
@@ -34,7 +39,7 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError) as exc:
         print(f"describe: configuration error: {exc}", file=sys.stderr)
         return 1
-    sys.stdout.write(desc.urdf(args.name))
+    sys.stdout.write(desc.urdf(args.name, args.ros2_control))
     return 0
 
 

@@ -6,7 +6,11 @@
     ros2 launch flexarm_ros sim.launch.xml
     ros2 launch flexarm_ros sim.launch.xml config:=$(ros2 pkg prefix flexarm_ros)/share/flexarm_ros/config/thick_arm.yaml rviz:=true
     ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd
-    ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd lockstep:=true
+    ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd lockstep:=true \
+        sim_args:="-p link1.damping_ratio:=0.01 -p link2.damping_ratio:=0.01"     # the README's lockstep recipe
+    ros2 launch flexarm_ros sim.launch.xml config:=<spinup_beam.yaml> controller:=lqg target:="[0.5]" lockstep:=true
+    ros2 launch flexarm_ros sim.launch.xml config:=<quanser_2dof_serial_flexible_link.yaml> controller:=rig \
+        target:="[0.25, 0.1]" lockstep:=true sim_args:="-p lockstep_period:=0.002"
 
   robot_state_publisher reads the sim's ~/deflection_joint_states (actuated + passive segment joints,
   remapped from its joint_states input), so TF carries the deformed arm and every link's tip frame;
@@ -16,15 +20,18 @@
   <arg name="config" default="$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
        description="parameter file of the arm and the simulator (config/*.yaml)"/>
   <arg name="rviz" default="false" description="start rviz2 with the shipped view (rviz/flexarm.rviz)"/>
-  <arg name="controller" default="none" description="none | pd (the pd_controller example)"/>
+  <arg name="controller" default="none"
+       description="none | pd (pd_controller) | lqg (lqg_controller, designed on config) | rig (the controller node with the Quanser rig's LQR, quanser_lqr:rig; the Quanser 2-DOF preset)"/>
   <arg name="lockstep" default="false"
        description="the sim waits for the controller's answer to every state instead of the wall clock (docs/lockstep.md)"/>
   <arg name="use_sim_time" default="false" description="robot_state_publisher, rviz2 and the controller run on /clock"/>
-  <arg name="pd_target" default="[0.6, -0.8]" description="pd_controller target, rad"/>
+  <arg name="target" default="[0.6, -0.8]" description="the controller's target (pd, lqg) or set-point (rig), rad per joint"/>
   <arg name="pd_kp" default="[5.0, 0.5]" description="pd_controller kp, N m/rad (the README's thick-arm recipe)"/>
   <arg name="pd_kd" default="[0.2, 0.02]" description="pd_controller kd, N m s/rad"/>
+  <arg name="sim_args" default=""
+       description="more ROS arguments for the sim, e.g. '-p link1.damping_ratio:=0.01 -p link1.hub_inertia:=0.05' (the README's recipes)"/>
 
-  <node pkg="flexarm_ros" exec="sim" name="flexarm_sim" output="screen">
+  <node pkg="flexarm_ros" exec="sim" name="flexarm_sim" output="screen" ros_args="$(var sim_args)">
     <param from="$(var config)"/>
     <param name="lockstep" value="$(var lockstep)"/>
   </node>
@@ -44,9 +51,24 @@
 
   <node pkg="flexarm_ros" exec="pd_controller" name="pd_controller" output="screen"
         if="$(eval &quot;'$(var controller)' == 'pd'&quot;)">
-    <param name="target" value="$(var pd_target)"/>
+    <param name="target" value="$(var target)"/>
     <param name="kp" value="$(var pd_kp)"/>
     <param name="kd" value="$(var pd_kd)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+
+  <node pkg="flexarm_ros" exec="lqg_controller" name="lqr_controller" output="screen"
+        if="$(eval &quot;'$(var controller)' == 'lqg'&quot;)">
+    <param name="config" value="$(var config)"/>
+    <param name="target" value="$(var target)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+
+  <node pkg="flexarm_ros" exec="controller" name="controller" output="screen"
+        if="$(eval &quot;'$(var controller)' == 'rig'&quot;)">
+    <param name="controller" value="quanser_lqr:rig"/>
+    <param name="config" value="$(var config)"/>
+    <param name="setpoint" value="$(var target)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
 </launch>

@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""Regenerate (or, with --check, verify) the README's generated blocks from the code they describe.
+"""Regenerate (or, with --check, verify) the docs' generated blocks from the code they describe.
 
-    python scripts/readme_tables.py           # rewrite the blocks in README.md
-    python scripts/readme_tables.py --check   # exit 1, naming the block, when README.md is out of date
+    python scripts/readme_tables.py           # rewrite the blocks (README.md, docs/parameters.md)
+    python scripts/readme_tables.py --check   # exit 1, naming the file and block, when one is out of date
 
 A block sits between ``<!-- generated: NAME (scripts/readme_tables.py) -->`` and ``<!-- end generated -->``:
 
-- ``launch-args``: the arguments of launch/sim.launch.xml (name, default, description);
-- ``sim-parameters``: the sim's parameter tables, as ``sim --help`` prints them (flexarm_ros.core.arm).
+- ``launch-args`` (README.md): the arguments of launch/sim.launch.xml (name, default, description);
+- ``ros2-control-args`` (README.md): those of launch/ros2_control.launch.xml;
+- ``sim-parameters`` (docs/parameters.md): the sim's parameter tables, as ``sim --help`` prints them
+  (flexarm_ros.core.arm).
 """
 from __future__ import annotations
 
@@ -33,9 +35,9 @@ def cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def launch_table() -> str:
+def launch_table(name: str = "sim.launch.xml") -> str:
     rows = ["| argument | default | what |", "|---|---|---|"]
-    rows += [f"| `{n}` | `{d}` | {cell(text)} |" for n, d, text in launch_arguments()]
+    rows += [f"| `{n}` | `{d}` | {cell(text)} |" for n, d, text in launch_arguments(ROOT / "launch" / name)]
     return "\n".join(rows)
 
 
@@ -46,17 +48,20 @@ def sim_parameters() -> str:
     return markdown_table()
 
 
-GENERATORS = {"launch-args": launch_table, "sim-parameters": sim_parameters}
+GENERATORS = {"launch-args": launch_table, "ros2-control-args": lambda: launch_table("ros2_control.launch.xml"),
+              "sim-parameters": sim_parameters}
+#: which file holds which blocks
+FILES = {README: ("launch-args", "ros2-control-args"), ROOT / "docs" / "parameters.md": ("sim-parameters",)}
 
 
-def regenerated(text: str) -> tuple[str, list[str]]:
-    """(the README with every block regenerated, names of the blocks that changed)."""
+def regenerated(text: str, names=tuple(GENERATORS), where: str = "README.md") -> tuple[str, list[str]]:
+    """(text with every block regenerated, names of the blocks that changed); `names`: the blocks it must hold."""
     changed, seen = [], set()
 
     def fill(m):
         name = m.group(2)
-        if name not in GENERATORS:
-            raise SystemExit(f"README.md: unknown generated block {name!r} (known: {', '.join(GENERATORS)})")
+        if name not in names:
+            raise SystemExit(f"{where}: unknown generated block {name!r} (known here: {', '.join(names)})")
         seen.add(name)
         body = GENERATORS[name]().rstrip("\n") + "\n"
         if body != m.group(3):
@@ -64,25 +69,28 @@ def regenerated(text: str) -> tuple[str, list[str]]:
         return m.group(1) + body + m.group(4)
 
     out = BLOCK.sub(fill, text)
-    missing = set(GENERATORS) - seen
+    missing = set(names) - seen
     if missing:
-        raise SystemExit(f"README.md: no generated block {sorted(missing)[0]!r}")
+        raise SystemExit(f"{where}: no generated block {sorted(missing)[0]!r}")
     return out, changed
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    text = README.read_text(encoding="utf-8")
-    new, changed = regenerated(text)
-    if "--check" in argv:
-        if changed:
-            print(f"README.md: the generated block(s) {', '.join(changed)} are out of date: "
-                  "run python scripts/readme_tables.py", file=sys.stderr)
-            return 1
-        return 0
-    README.write_text(new, encoding="utf-8")
-    print(f"README.md: {', '.join(changed) or 'nothing'} regenerated")
-    return 0
+    stale = 0
+    for path, names in FILES.items():
+        where = str(path.relative_to(ROOT))
+        text = path.read_text(encoding="utf-8")
+        new, changed = regenerated(text, names, where)
+        if "--check" in argv:
+            if changed:
+                print(f"{where}: the generated block(s) {', '.join(changed)} are out of date: "
+                      "run python scripts/readme_tables.py", file=sys.stderr)
+                stale = 1
+            continue
+        path.write_text(new, encoding="utf-8")
+        print(f"{where}: {', '.join(changed) or 'nothing'} regenerated")
+    return stale
 
 
 if __name__ == "__main__":

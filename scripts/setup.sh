@@ -10,18 +10,27 @@ if [ ! -x "$_root/.venv/bin/python" ]; then
   "$_py" -m venv "$_root/.venv" || { echo "scripts/setup.sh: '$_py -m venv $_root/.venv' failed" \
       "(Debian/Ubuntu: apt install python3-venv; or set PYTHON to a Python 3.11 with venv)" >&2; _flexarm_setup_ok=0; }
 fi
+# which set: FLEXARM_SETUP=runtime (what ./run_sim.sh asks) installs requirements.txt alone; unset (a
+# terminal, ./run_tests.sh) requirements-extras.txt too (the gym, sweeps, tests, benches)
+_reqs=("$_root/requirements.txt" "$_root/requirements-interfaces.txt")
+[ "${FLEXARM_SETUP:-}" = runtime ] || _reqs+=("$_root/requirements-extras.txt")
 _stamp="$_root/.venv/.flexarm_requirements"
-if [ "$_flexarm_setup_ok" = 1 ] && { [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); }; then
-  if ! "$_root/.venv/bin/pip" install --disable-pip-version-check -q -r "$_root/requirements.txt" \
-      -r "$_root/requirements-interfaces.txt" -c "$_root/constraints.txt"; then
+_want() { cat "${_reqs[@]}" "$_root/constraints.txt"; }
+_all() { cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/requirements-extras.txt" \
+  "$_root/constraints.txt"; }
+# installed already: the set asked for, or everything (runtime is within it)
+_installed() { [ -f "$_stamp" ] && { cmp -s "$_stamp" <(_want) || cmp -s "$_stamp" <(_all); }; }
+if [ "$_flexarm_setup_ok" = 1 ] && ! _installed; then
+  _args=()
+  for _r in "${_reqs[@]}"; do _args+=(-r "$_r"); done
+  if ! "$_root/.venv/bin/pip" install --disable-pip-version-check -q "${_args[@]}" -c "$_root/constraints.txt"; then
     echo "scripts/setup.sh: installing the pinned requirements into $_root/.venv failed (see above)" >&2
     _flexarm_setup_ok=0
+  else
+    _want > "$_stamp"
+    # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
+    PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel_cache || true
   fi
-fi
-if [ "$_flexarm_setup_ok" = 1 ] && { [ ! -f "$_stamp" ] || ! cmp -s "$_stamp" <(cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt"); }; then
-  cat "$_root/requirements.txt" "$_root/requirements-interfaces.txt" "$_root/constraints.txt" > "$_stamp"
-  # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
-  PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel_cache || true
 fi
 # control_msgs and simulation_interfaces are not wheels: built once from interfaces/ into a cache shared by
 # every checkout on this machine (scripts/build_interfaces.py; nothing is built where a ROS install has them)
@@ -46,7 +55,8 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf %s "$_root" | cksum | cut -d' ' -f1) % 100 + 1 ))}"
 export PYTHONPATH="$_root${PYTHONPATH:+:$PYTHONPATH}"
 export PATH="$_root/.venv/bin:$PATH"
-unset _root _py _stamp _ifaces
+unset _root _py _stamp _ifaces _reqs _args _r
+unset -f _want _all _installed
 if [ "$_flexarm_setup_ok" != 1 ]; then
   unset _flexarm_setup_ok
   return 1 2>/dev/null || exit 1  # sourced: back to the caller's shell with status 1; run: exit 1

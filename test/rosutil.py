@@ -33,10 +33,10 @@ class SimProcess(NodeProcess):
     written as floats (the sim's arrays are float arrays: [0, 1] means [0.0, 1.0])."""
 
     def __init__(self, params_file=None, params: dict | None = None, module="flexarm_ros.sim",
-                 executable: list[str] | None = None, env: dict | None = None):
+                 executable: list[str] | None = None, env: dict | None = None, remaps: dict | None = None):
         params = {k: [float(x) if isinstance(x, int) and not isinstance(x, bool) else x for x in v]
                   if isinstance(v, (list, tuple)) else v for k, v in (params or {}).items()}
-        super().__init__(module, params_file, params, env, executable=executable)
+        super().__init__(module, params_file, params, env, executable=executable, remaps=remaps)
 
 
 class Probe(Node):

@@ -88,9 +88,12 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
     assert args["config"] == "$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
     assert "config/thin_arm.yaml" in files and "rviz/flexarm.rviz" in files
     rsp_documented = {"robot_description", "use_sim_time", "publish_frequency", "frame_prefix", "ignore_timestamp"}
+    from flexarm_ros.ros.controllers.host import PARAMETERS as HOST_PARAMETERS
+    from flexarm_ros.ros.controllers.lqr import PARAMETERS as LQG_PARAMETERS
     from flexarm_ros.ros.controllers.pd import PARAMETERS as PD_PARAMETERS
 
-    pd_declared = {name for name, _, _ in PD_PARAMETERS}
+    declared = {exe: {name for name, _, _ in table} | {"use_sim_time"} for exe, table in
+                (("pd_controller", PD_PARAMETERS), ("lqg_controller", LQG_PARAMETERS), ("controller", HOST_PARAMETERS))}
     package_xml = (root / "package.xml").read_text()
     for node in tree.iter("node"):
         pkg, exe = node.get("pkg"), node.get("exec")
@@ -105,14 +108,15 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
             name = p.get("name")
             if exe == "sim":
                 assert name in SPEC or name == "use_sim_time"
-            elif exe == "pd_controller":
-                assert name == "use_sim_time" or name in pd_declared, name
+            elif exe in declared:
+                assert name in declared[exe], (exe, name)
             elif exe == "robot_state_publisher":
                 assert name in rsp_documented, name
         for r in node.iter("remap"):
             assert r.get("to") == "/flexarm_sim/deflection_joint_states"
         if exe == "rviz2":
             assert "$(find-pkg-share flexarm_ros)/rviz/flexarm.rviz" in node.get("args")
+    assert {n.get("exec") for n in tree.iter("node")} >= {"sim", "pd_controller", "lqg_controller", "controller"}
     for dep in ("launch_ros", "launch_xml", "robot_state_publisher", "rviz2"):
         assert f"<exec_depend>{dep}</exec_depend>" in package_xml
     # the description command the launch file runs is the installed describe executable
@@ -177,3 +181,74 @@ def test_published_deflection_joints_put_the_urdf_tip_on_the_published_end_effec
     p = pose.pose.position
     assert np.abs(js.position[2:11]).max() > 1e-4  # the segments are turned: the link is bent
     assert np.hypot(tip[0] - p.x, tip[1] - p.y) < 1e-3 * 16.0  # the in-process test checks the exact bound
+
+
+@pytest.mark.parametrize("interface", ["position", "effort"])
+def test_the_ros2_control_description_is_joint_state_topic_system_on_the_sim_s_topics(root, interface):
+    """`describe --ros2-control`: a <ros2_control> block of JointStateTopicSystem naming the actuated joints only,
+    one command interface each, the three state interfaces, the sim's topics set explicitly (the plugin's
+    defaults /robot_joint_commands and /robot_joint_states are not the sim's), and the effort variant
+    publishing at every update (threshold −1); yourdfpy still reads the URDF."""
+    from flexarm_ros.ros.description import ROS2_CONTROL_TOPICS
+
+    res = describe(root, "--config", "config/thin_arm.yaml", "--ros2-control", interface)
+    assert res.returncode == 0, res.stderr
+    tree = ET.fromstring(res.stdout)
+    (block,) = tree.findall("ros2_control")
+    hw = block.find("hardware")
+    assert hw.find("plugin").text == "joint_state_topic_hardware_interface/JointStateTopicSystem"
+    params = {p.get("name"): p.text for p in hw.findall("param")}
+    assert params["joint_commands_topic"] == ROS2_CONTROL_TOPICS["joint_commands_topic"] == "/flexarm_sim/joint_commands"
+    assert params["joint_states_topic"] == ROS2_CONTROL_TOPICS["joint_states_topic"]
+    assert float(params["trigger_joint_command_threshold"]) == (1e-5 if interface == "position" else -1.0)
+    joints = block.findall("joint")
+    assert [j.get("name") for j in joints] == ["joint1", "joint2"]  # the actuated joints, not the segments
+    for j in joints:
+        assert [c.get("name") for c in j.findall("command_interface")] == [interface]
+        assert [s.get("name") for s in j.findall("state_interface")] == ["position", "velocity", "effort"]
+    urdf_joints = {j.get("name") for j in tree.findall("joint")}
+    assert {"joint1", "joint2"} <= urdf_joints
+    yourdfpy.URDF.load(io.StringIO(res.stdout), build_scene_graph=False, load_meshes=False)
+    bad = describe(root, "--config", "config/thin_arm.yaml", "--ros2-control", "velocity")
+    assert bad.returncode == 2 and "--ros2-control" in bad.stderr
+
+
+def test_the_ros2_control_launch_file_wires_the_sim_the_manager_and_the_controllers(root):
+    """launch/ros2_control.launch.xml: the sim's joint_states remapped to the topic the description names (so
+    /joint_states is joint_state_broadcaster's), the description with the chosen command interface, the
+    controller_manager reading it from /robot_description, spawners for controllers config/ros2_controllers.yaml
+    defines with the interfaces the description offers; every package an exec_depend."""
+    from flexarm_ros.ros.description import ROS2_CONTROL_TOPICS
+
+    tree = ET.parse(root / "launch" / "ros2_control.launch.xml").getroot()
+    package_xml = (root / "package.xml").read_text()
+    args = {a.get("name"): a.get("default") for a in tree.iter("arg")}
+    assert args["command_interface"] == "position" and args["controller"] == "joint_trajectory_controller"
+    nodes = {n.get("exec"): n for n in tree.iter("node") if n.get("exec") != "spawner"}
+    sim = nodes["sim"]
+    assert {r.get("from"): r.get("to") for r in sim.iter("remap")} == {
+        "joint_states": ROS2_CONTROL_TOPICS["joint_states_topic"]}
+    (let,) = [x for x in tree.iter("let") if x.get("name") == "robot_description"]
+    assert "describe --config $(var config) --ros2-control $(var command_interface)" in let.get("value")
+    cm = nodes["ros2_control_node"]
+    assert {r.get("from"): r.get("to") for r in cm.iter("remap")} == {"~/robot_description": "/robot_description"}
+    for n in tree.iter("node"):
+        if n.get("pkg") != "flexarm_ros":
+            assert f"<exec_depend>{n.get('pkg')}</exec_depend>" in package_xml, n.get("pkg")
+    spawned = [n.get("args").split(" --")[0] for n in tree.iter("node") if n.get("exec") == "spawner"]
+    assert spawned == ["joint_state_broadcaster", "$(var controller)"]
+    cfg = yaml.safe_load((root / "config" / "ros2_controllers.yaml").read_text())
+    manager = cfg["controller_manager"]["ros__parameters"]
+    assert manager["use_sim_time"] is True and manager["update_rate"] > 0
+    types = {k: v["type"] for k, v in manager.items() if isinstance(v, dict)}
+    assert types["joint_state_broadcaster"] == "joint_state_broadcaster/JointStateBroadcaster"
+    assert types["joint_trajectory_controller"] == types["effort_trajectory_controller"] == \
+        "joint_trajectory_controller/JointTrajectoryController"
+    for name, want in (("joint_trajectory_controller", ["position"]), ("effort_trajectory_controller", ["effort"])):
+        p = cfg[name]["ros__parameters"]
+        assert p["joints"] == ["joint1", "joint2"] and p["command_interfaces"] == want
+        assert set(p["state_interfaces"]) <= {"position", "velocity", "effort"}
+    assert all(g["p"] > 0 for g in cfg["effort_trajectory_controller"]["ros__parameters"]["gains"].values())
+    for dep in ("controller_manager", "joint_state_topic_hardware_interface", "joint_state_broadcaster",
+                "joint_trajectory_controller", "effort_controllers"):
+        assert f"<exec_depend>{dep}</exec_depend>" in package_xml, dep

@@ -17,7 +17,7 @@ scalar given for a per-joint name is every joint's value. One message for a bad 
 ConfigError that starts with the name.
 
 The table :data:`SIM_PARAMETERS` is what the node declares, `sim --help` and `python -m flexarm_ros.core.arm`
-print (and scripts/readme_tables.py puts in the README). The arm's, the simulator's and the drives' entries
+print (and scripts/readme_tables.py puts in docs/parameters.md). The arm's, the simulator's and the drives' entries
 are derived from the core records' declarations (core.parameters: default, unit, range, description written
 once, beside the field); the node's own (rates, lockstep, the action) are written here. Link parameters are
 declared per link name listed in ``links``, defaulting per link to the paper's thin arm
@@ -527,7 +527,7 @@ def default_config() -> str:
 
 
 def markdown_table() -> str:
-    """The parameter tables of `sim --help` and the README (a | inside a cell escaped)."""
+    """The parameter tables of `sim --help` and docs/parameters.md (a | inside a cell escaped)."""
     rows = ["| parameter | type | default | range / choices | read-only | description |",
             "|---|---|---|---|---|---|"]
 

@@ -170,20 +170,22 @@ class Process:
 
 
 class NodeProcess(Process):
-    """A node executable (`python -m module`, or `executable`) with parameters files and `params` (a
-    parameters file of their own). Every instance is registered until stopped, so that a test session or a
+    """A node executable (`python -m module`, or `executable`) with parameters files, `params` (a
+    parameters file of their own) and `remaps` ({from: to}, as `-r from:=to`). Every instance is registered
+    until stopped, so that a test session or a
     benchmark can stop whatever a failure left running (stop_all)."""
 
     running: list["NodeProcess"] = []
 
     def __init__(self, module: str = "flexarm_ros.sim", params_file=None, params: dict | None = None,
                  env: dict | None = None, log: Path | None = None, executable: list[str] | None = None,
-                 workdir: Path | None = None):
+                 workdir: Path | None = None, remaps: dict | None = None):
         files = [params_file] if params_file else []
         cmd = node_command(module, files, params, workdir)
         #: the parameters file of `params` written to the temporary directory (removed at stop; one written to
         #: a workdir of the caller's stays with the rest of its run)
         self.own_params = Path(cmd[-1]) if params and workdir is None else None
+        cmd[4:4] = [a for old, new in (remaps or {}).items() for a in ("-r", f"{old}:={new}")]
         if executable:
             cmd = list(executable) + cmd[3:]  # the same --ros-args, another program
         super().__init__(cmd, log, child_environment(env), cwd=str(ROOT), name=module.rsplit(".", 1)[-1])

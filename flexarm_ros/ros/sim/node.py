@@ -110,6 +110,7 @@ class SimNode(Node):
         self.lock = threading.Lock()
         self.rejected = 0
         self._warned: dict = {}
+        self._velocity_noted = False
         self.last_rejection = ""
         self.callback_guards = CallbackGuards(self.get_logger())
         self.exit_code = 0
@@ -296,6 +297,10 @@ class SimNode(Node):
         except cmd.CommandError as exc:
             self.reject("joint_commands", exc)
             return None
+        if len(msg.velocity) and not self._velocity_noted:  # a ros2_control velocity command interface: said once
+            self._velocity_noted = True
+            self.get_logger().warning("joint_commands: the velocity field is ignored (the sim takes position "
+                                      "set-points and/or efforts: declare position or effort command interfaces)")
         return cmd.header_stamp_ns(msg.header.stamp), lambda sim: sim.command_joints(idx, pos, eff), "joint_commands"
 
     def _parse_trajectory(self, msg):
