@@ -152,6 +152,9 @@ def main() -> None:
     ref = reference(8)
     ref6 = reference(6)
     conv = 100 * np.abs(ref - ref6).max() / np.abs(ref).max()
+    from machine import machine
+
+    print(machine())
     print(f"spin-up beam L = {L:g} m, EI = {EI:g} N m², ρA = {RHOA:g} kg/m, ω_s = {OMEGA:g} rad/s, T_s = {TS:g} s, "
           f"{T_END:g} s; reference: Radau, eigen+static, 8 modes (6 modes differ by {conv:.4f} % of peak; "
           f"{time.perf_counter() - w0:.0f} s), peak tip deflection {np.abs(ref).max():.4f} m")
