@@ -5,5 +5,10 @@
 set -e
 cd "$(dirname "$0")"
 FLEXARM_SETUP=runtime . scripts/setup.sh
-if [ $# -eq 0 ]; then set -- --ros-args --params-file config/thin_arm.yaml; fi
+if [ $# -eq 0 ]; then
+  set -- --ros-args --params-file config/thin_arm.yaml
+  echo "run_sim.sh: the paper's thin arm in real time (Ctrl-C stops). Next, in another terminal:" \
+       ". scripts/setup.sh && python -m flexarm_ros.pd_controller --ros-args -p target:=\"[0.5, 0.5]\"" \
+       "(its default gains are this arm's); the README's workflow tests a controller in lockstep" >&2
+fi
 exec python -m flexarm_ros.sim "$@"

@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Regenerate (or, with --check, verify) the docs' generated blocks from the code they describe.
 
-    python scripts/readme_tables.py           # rewrite the blocks (README.md, docs/parameters.md)
+    python scripts/readme_tables.py           # rewrite the blocks (README.md, docs/parameters.md, docs/ros2_control.md)
     python scripts/readme_tables.py --check   # exit 1, naming the file and block, when one is out of date
 
 A block sits between ``<!-- generated: NAME (scripts/readme_tables.py) -->`` and ``<!-- end generated -->``:
 
 - ``launch-args`` (README.md): the arguments of launch/sim.launch.xml (name, default, description);
-- ``ros2-control-args`` (README.md): those of launch/ros2_control.launch.xml;
+- ``ros2-control-args`` (docs/ros2_control.md): those of launch/ros2_control.launch.xml;
 - ``sim-parameters`` (docs/parameters.md): the sim's parameter tables, as ``sim --help`` prints them
   (flexarm_ros.core.arm).
 """
@@ -51,7 +51,8 @@ def sim_parameters() -> str:
 GENERATORS = {"launch-args": launch_table, "ros2-control-args": lambda: launch_table("ros2_control.launch.xml"),
               "sim-parameters": sim_parameters}
 #: which file holds which blocks
-FILES = {README: ("launch-args", "ros2-control-args"), ROOT / "docs" / "parameters.md": ("sim-parameters",)}
+FILES = {README: ("launch-args",), ROOT / "docs" / "parameters.md": ("sim-parameters",),
+         ROOT / "docs" / "ros2_control.md": ("ros2-control-args",)}
 
 
 def regenerated(text: str, names=tuple(GENERATORS), where: str = "README.md") -> tuple[str, list[str]]:

@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PROVENANCE = re.compile(r"(\d{4}-\d{2}-\d{2}).*commit ([0-9a-f]{7,40})(\+modified)?.*this machine: ", re.S)
 BOLD = re.compile(r"\*\*(.+?)\*\*")
-LINK = re.compile(r"\((bench/results/[\w./-]+\.md)\)")
+LINK = re.compile(r"\((?:\.\./)?(bench/results/[\w./-]+\.md)\)")
 #: the pages whose "| what | figure | measured with | results |" tables are held to their results files
 PAGES = ("README.md", "docs/gym.md", "docs/sweeps.md")
 
