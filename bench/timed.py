@@ -1,6 +1,6 @@
 """A README command timed as a user runs it: the machine line, the command's own output, its wall time.
 
-    python bench/timed.py [--runs 3] -- python -m flexarm_ros.sweep config/sweep_example.yaml --out sweep_out
+    python bench/timed.py [--runs 1] -- python -m flexarm_ros.sweep config/sweep_example.yaml --out sweep_out
 
 For the figures that are a whole command's duration (the sweep example, training, an identify job): the
 results file then holds the output the figure is read from, under the date, commit and machine. Runs the

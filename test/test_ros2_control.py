@@ -35,10 +35,14 @@ class TopicSystem(Node):
     """JointStateTopicSystem's read() and write() over rclpy, as its source does them; `command` (per joint, by
     interface) is what the active controller wrote into the command interfaces."""
 
+    count = 0  #: nodes made (each its own name)
+
     def __init__(self, joints, interfaces, threshold: float = 1e-5, use_sim_time: bool = False):
         from rclpy.parameter import Parameter
 
-        super().__init__("topic_based_system", parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        TopicSystem.count += 1
+        super().__init__(f"topic_based_system_{TopicSystem.count}",
+                         parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         self.joints, self.interfaces, self.threshold = list(joints), tuple(interfaces), threshold
         n = len(self.joints)
         self.state = {k: np.zeros(n) for k in ("position", "velocity", "effort")}
@@ -143,7 +147,7 @@ def test_a_position_command_is_reached_held_through_the_silence_and_a_partial_co
     finally:
         system.destroy_node()
     partial = TopicSystem(["joint1"], ("position", "velocity"))
-    watch = TopicSystem(["joint1", "joint2"], ())  # reads both joints, writes nothing (no interfaces: empty fields)
+    watch = TopicSystem(["joint1", "joint2"], (), threshold=float("inf"))  # reads both joints, never writes
 
     def move_joint1(s):
         s.command["position"][:] = [0.1]
@@ -200,10 +204,22 @@ def test_lockstep_holds_the_last_command_through_the_plugin_s_silence(probe):
 
     try:
         run_updates(system, probe, lambda: system.published > 0 and system.silent_for >= 20, jtc)
-        published, stamp = system.published, _stamp(system)
-        run_updates(system, probe, lambda: int(probe.last_diag().get("lockstep_timeouts", 0) or 0) >= 3, jtc)
-        assert system.published == published
-        assert _stamp(system) > stamp  # the sim went on past its timeouts
+        # the arm rings down through the timeouts (the plugin speaks again while it is past 1e-5): until three
+        # /diagnostics periods in a row count new timeouts and no publication
+        seen = {"timeouts": None, "published": None, "quiet": 0, "stamp": None}
+
+        def quiet_timeouts():
+            n = int(probe.last_diag().get("lockstep_timeouts", 0) or 0)
+            if n != seen["timeouts"]:
+                quiet = seen["published"] == system.published and seen["timeouts"] is not None
+                seen["quiet"] = seen["quiet"] + 1 if quiet else 0
+                if seen["quiet"] == 1:
+                    seen["stamp"] = _stamp(system)
+                seen["timeouts"], seen["published"] = n, system.published
+            return seen["quiet"] >= 3
+
+        run_updates(system, probe, quiet_timeouts, jtc)
+        assert _stamp(system) > seen["stamp"]  # the sim went on past its timeouts, under the last command
         assert np.abs(_theta(system) - target).sum() <= 1e-5
     finally:
         system.destroy_node()
