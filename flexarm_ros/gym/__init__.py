@@ -9,7 +9,11 @@ Keywords of make: config (a parameter YAML), render_mode ("rgb_array", "human"),
 gym.task.ReachTask (control_period, episode_time, target_low, …). docs/gym.md has the spaces, the
 reward terms and weights, and the benchmark.
 """
-from gymnasium.envs.registration import register, registry
+try:
+    from gymnasium.envs.registration import register, registry
+except ImportError as exc:  # the runtime set (./run_sim.sh) has no gymnasium
+    raise ImportError("flexarm_ros.gym needs gymnasium, of the extras: pip install -r requirements-extras.txt -c "
+                      "constraints.txt (`. scripts/setup.sh` installs them)") from exc
 
 from .env import FlexArmReachEnv
 from .task import ReachTask

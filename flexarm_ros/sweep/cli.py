@@ -15,6 +15,7 @@ the sweep file is wrong or the run could not start.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 from pathlib import Path
 
@@ -63,6 +64,12 @@ def main(argv=None) -> int:
                    help="run inside a loopback-only network namespace (auto: for a local cluster, where possible)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
+    missing = [m for m in ("ray", "pyarrow") + (("optuna",) if a.search else ()) if importlib.util.find_spec(m) is None]
+    if missing and a.replay is None:
+        print(f"sweep: needs {', '.join(missing)}, of the extras: pip install -r requirements-extras.txt -c "
+              "constraints.txt (`. scripts/setup.sh` installs them; ./run_sim.sh installs the runtime set only)",
+              file=sys.stderr)
+        return 2
     from .spec import load_spec
 
     try:
