@@ -65,7 +65,10 @@ def main(argv=None) -> int:
                            f"-p target:={tgt} -p move_time:={a.move_time}"),
     }
     results, runs = {}, {}
+    print(machine(), flush=True)
     for name, cmd in controllers.items():
+        print(f"running {name} in lockstep against the sim ({a.duration:g} s of simulation; evaluate's output in "
+              f"{out / name}) ...", file=sys.stderr, flush=True)
         res = evaluate(sc, cmd, str(arm), out / name)
         results[name] = res.metrics
         cols, data = read_run(str(out / name / "bag"))
@@ -76,7 +79,6 @@ def main(argv=None) -> int:
     for name, (cols, data) in runs.items():
         sel = data[:, 0] >= after
         vib[name] = float(np.nanmax(np.abs(data[sel, cols.index("tip_v1")]))) if sel.any() else float("nan")
-    print(machine())
     print(f"scenario: {Path(a.config).name} (damping {a.damping:g}), 0 → {a.target} rad in {a.move_time} s, "
           f"{a.duration} s, lockstep\n")
     print("| metric | pd_controller | lqr_controller | what |\n|---|---|---|---|")

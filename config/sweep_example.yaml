@@ -1,6 +1,7 @@
 # A sweep (python -m flexarm_ros.sweep config/sweep_example.yaml): the README's PD recipe on the thick
 # arm, over the payload, the links' damping and a loop delay — is it robust to what I am unsure of?
-# 3 × 3 grid × 4 draws = 36 in-process cases; about a minute on two cores. Every key:
+# 3 × 3 grid × 4 draws = 36 in-process cases; 10.9 s on two cores, Ray's start included
+# (bench/results/sweep_example.md); the command exits 1: 24 cases fail by design. Every key:
 config: thick_arm.yaml          # the arm: a parameter file (a path, or a shipped config/ file's name)
 scenario:                       # evaluate's scenario keys (s of simulation time, rad, N m)
   target: [0.6, -0.8]           # joint targets

@@ -145,7 +145,8 @@ def figure(ppo, pd, path: Path) -> None:
         ax[0].plot(t, 100 * data[:, cols.index("distance")], color=colour, label=name)
         for i, style in ((1, "-"), (2, "--")):
             ax[1].plot(t, 1000 * data[:, cols.index(f"tip_v{i}")], style, color=colour, label=f"{name} link {i}")
-    ax[0].axhline(1.0, color="k", lw=0.6, ls=":")
+    ax[0].axhline(1.0, color="k", lw=0.6, ls=":", label="1 cm: reached (reach_tolerance)")
+    ax[0].set_title("FlexArmReach-v0, one evaluation episode: PPO against the joint PD")
     ax[0].set_ylabel("end-effector distance (cm)")
     ax[1].set_ylabel("tip deflection v(L) (mm)")
     ax[1].set_xlabel("t (s)")

@@ -12,8 +12,10 @@ controller is a command line that starts your node (or `ros2 launch your_pkg you
 trajectory, when it has one: see Scenario). The run: the sim in lockstep (so the
 verdict is the same on every machine) with ``end_time`` = the duration, `record` writing every
 topic of the sim to ``<out>/bag``, then the controller; when the simulation time reaches the
-duration everything is stopped, ``<out>/run.png`` drawn and ``<out>/metrics.json`` written; the
-metrics are printed as a table. Exit 0, or 1 when a metric misses a ``--max`` / ``--min``
+duration everything is stopped, ``<out>/run.png`` drawn (the settling band and time, the disturbance
+pulses marked) and ``<out>/metrics.json`` written; ``<out>/sim_parameters.yaml`` holds the parameters the
+scenario gave the sim (with the config file, what reproduces the run), the logs ``sim.log``,
+``record.log`` and ``controller.log``; the metrics are printed as a table. Exit 0, or 1 when a metric misses a ``--max`` / ``--min``
 threshold (each named; ``faults`` ≤ 0 is one by default: a run that ended at a fault fails unless
 ``--max faults=N`` says otherwise), or 2 when the run itself failed (no start, a controller that exited).
 
@@ -54,7 +56,8 @@ def main(argv=None) -> int:
     p.add_argument("--tolerance", type=float, default=None,
                    help=f"rad, settling band (default {SETTLING_TOLERANCE:g})")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="an extra sim parameter")
-    p.add_argument("--out", default="evaluation", help="directory for bag/, run.png, metrics.json")
+    p.add_argument("--out", default="evaluation", help="directory for bag/, run.png, metrics.json, "
+                                                    "sim_parameters.yaml, the logs")
     p.add_argument("--max", action="append", default=[], metavar="METRIC=VALUE", help="fail above this")
     p.add_argument("--min", action="append", default=[], metavar="METRIC=VALUE", help="fail below this")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -52,7 +52,7 @@ def run_all(t_end: float, quiet: bool, paper_basis: bool = False):
 
 #: figures whose fast oscillation (the thick arm's first modes, tens of Hz) a 20 s axis draws as a solid band:
 #: an inset shows ZOOM_WINDOW s of it near the end, where the four models' phases can be told apart
-ZOOMED = (8, 9)
+ZOOMED = (7, 8, 9)
 ZOOM_WINDOW = 0.1
 
 

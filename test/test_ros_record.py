@@ -169,3 +169,29 @@ def test_plot_draws_a_bag_and_a_csv(tmp_path):
     res = subprocess.run([sys.executable, "-m", "flexarm_ros.plot", str(tmp_path / "nothing.csv")], cwd=ROOT,
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 1 and "nothing.csv" in res.stderr
+
+
+def test_plot_marks_the_settling_band_and_time_the_pulses_and_draws_a_window(tmp_path):
+    """What evaluate's and a sweep replay's figure mark (runs.plots.plot_run): the target's ±tolerance band, the
+    settling time, the disturbance pulses; `plot --window T0:T1` draws that part only, a bad window exits 2
+    naming the option."""
+    from flexarm_ros.runs.offline import OfflineOptions, run
+    from flexarm_ros.runs.plots import plot_run
+
+    cols, data, _ = run(OfflineOptions(t_end=1.0, no_estimate=True))
+    drawn = plot_run(cols, data, str(tmp_path / "a.png"), "a run", target=[0.1, 0.2], tolerance=0.005,
+                     settling_time=0.42, disturbances=[(0.3, 0.35)], window=(0.2, 0.8))
+    assert {"±0.005 rad", "settled, 0.420 s", "disturbance", "target1"} <= set(drawn["legends"][0])
+    assert "disturbance" in drawn["legends"][2] and drawn["xlim"] == pytest.approx((0.2, 0.8), abs=0.011)  # a sample
+    plain = plot_run(cols, data, str(tmp_path / "b.png"))
+    assert not any("settled" in x or "±" in x or "disturbance" in x for x in plain["legends"][0])
+    assert plain["xlim"][1] > 0.99
+    csv = tmp_path / "run.csv"
+    np.savetxt(csv, data, delimiter=",", header=",".join(cols), comments="")
+    res = subprocess.run([sys.executable, "-m", "flexarm_ros.plot", str(csv), "--out", str(tmp_path / "w.png"),
+                          "--window", "0.25:0.5"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "drawn 0.25 … 0.5 s" in res.stderr, res.stderr
+    for bad in ("0.5:0.25", "x", "5:6"):
+        res = subprocess.run([sys.executable, "-m", "flexarm_ros.plot", str(csv), "--window", bad], cwd=ROOT,
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 2 and "--window" in res.stderr, (bad, res.stderr)

@@ -83,7 +83,7 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
                                                         for k in ("measured", "before", "after")) + " |")
     text = "\n".join(lines) + "\n"
     (out_dir / "report.md").write_text(text, encoding="utf-8")
-    _figure(p0, sim0, sim1, out_dir / "fit.png", units)
+    _figure(p0, sim0, sim1, out_dir / "fit.png", units, checks)
     summary = {"values": res.values, "start": res.start, "stderr": res.stderr, "not_identifiable": weak,
                "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
                "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
@@ -136,7 +136,7 @@ def _jsonable(x):
     return str(x)
 
 
-def _figure(prob, sim0, sim1, path: Path, units) -> None:
+def _figure(prob, sim0, sim1, path: Path, units, checks=()) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -146,16 +146,31 @@ def _figure(prob, sim0, sim1, path: Path, units) -> None:
     t = rec.t[prob.k0:prob.k1]
     chans = list(prob.compare)
     N = rec.n_joints
-    fig, axes = plt.subplots(len(chans) * N, 1, figsize=(11, 2.2 * len(chans) * N), sharex=True, squeeze=False)
+    # per channel and joint: the signals, then their residuals (simulated − measured), before and after the fit;
+    # the fitted segments shaded green, the checked ones grey
+    fig, axes = plt.subplots(2 * len(chans) * N, 1, figsize=(11, 2.0 * 2 * len(chans) * N), sharex=True,
+                             squeeze=False, height_ratios=[2, 1] * (len(chans) * N))
     for ci, c in enumerate(chans):
         scale, unit = units.get(c, (1.0, ""))
         for j in range(N):
-            ax = axes[ci * N + j, 0]
-            ax.plot(t, scale * rec.need(c)[prob.k0:prob.k1, j], "k", lw=0.8, label="measured")
-            ax.plot(t, scale * sim0[c][:, j], color="tab:orange", lw=0.7, label="before")
+            ax, res = axes[2 * (ci * N + j), 0], axes[2 * (ci * N + j) + 1, 0]
+            y = scale * rec.need(c)[prob.k0:prob.k1, j]
+            ax.plot(t, y, "k", lw=1.2, label="measured")
+            ax.plot(t, scale * sim0[c][:, j], color="tab:orange", lw=0.8, ls="--", label="before")
             ax.plot(t, scale * sim1[c][:, j], color="tab:blue", lw=0.8, label="after")
-            ax.set_ylabel(f"{c} {j + 1} ({unit})")
-    axes[0, 0].legend(loc="upper right", ncol=3, fontsize=8)
+            res.plot(t, scale * sim0[c][:, j] - y, color="tab:orange", lw=0.7, ls="--", label="before − measured")
+            res.plot(t, scale * sim1[c][:, j] - y, color="tab:blue", lw=0.7, label="after − measured")
+            res.axhline(0.0, color="k", lw=0.5)
+            ax.set_ylabel(f"{c} {j + 1} ({unit})", fontsize=8)
+            res.set_ylabel(f"residual ({unit})", fontsize=8)
+            for a in (ax, res):
+                for k, (t0, t1) in enumerate(prob.segments):
+                    a.axvspan(t0, t1, color="tab:green", alpha=0.08, lw=0, label="fitted" if k == 0 and a is ax else None)
+                for k, (t0, t1) in enumerate(checks or ()):
+                    a.axvspan(t0, t1, color="0.5", alpha=0.12, lw=0, label="checked" if k == 0 and a is ax else None)
+    axes[0, 0].legend(loc="upper right", ncol=5, fontsize=8)
+    axes[1, 0].legend(loc="upper right", ncol=2, fontsize=7)
+    axes[0, 0].set_title("identify: the recording against the model before and after the fit (residuals below each)")
     axes[-1, 0].set_xlabel("t (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=80)

@@ -55,15 +55,17 @@ def parameters_file(params: dict, path: Path) -> Path:
 
 def node_command(module: str, params_files=(), params: dict | None = None, workdir: Path | None = None,
                  python: str = sys.executable) -> list[str]:
-    """`python -m module --ros-args --params-file …`: the files given, then `params` as a file of their own
-    (written to workdir), which overrides them."""
+    """`python -m module --ros-args --params-file …`: the files given, then `params` as a file of their own,
+    which overrides them: in workdir as `<module>_parameters.yaml`, part of that run's record (evaluate's output
+    folder), else a uniquely named temporary file (the caller removes it: NodeProcess does at stop)."""
     cmd = [python, "-m", module, "--ros-args"]
     for f in params_files:
         cmd += ["--params-file", str(f)]
     if params:
-        workdir = Path(workdir) if workdir is not None else Path(os.environ.get("TMPDIR", "/tmp"))
-        f = parameters_file(params, workdir / f"{module.rsplit('.', 1)[-1]}_{os.getpid()}_{time.time_ns()}.yaml")
-        cmd += ["--params-file", str(f)]
+        short = module.rsplit(".", 1)[-1]
+        f = (Path(workdir) / f"{short}_parameters.yaml" if workdir is not None else
+             Path(os.environ.get("TMPDIR", "/tmp")) / f"{short}_{os.getpid()}_{time.time_ns()}.yaml")
+        cmd += ["--params-file", str(parameters_file(params, f))]
     return cmd
 
 

@@ -127,9 +127,14 @@ def replay(spec, case_id: int, out: Path) -> int:
         from .spec import case_arm
 
         metrics, failed, cols, data = run_in_process(spec, case)
-        arm = case_arm(spec, sim_overrides(case), case_scenario(spec, case))
+        scenario = case_scenario(spec, case)
+        arm = case_arm(spec, sim_overrides(case), scenario)
         write_bag(str(out / "bag"), cols, data, arm.link_names, arm.joint_names)
-        plot_run(cols, data, str(out / "run.png"), f"sweep case {case_id}", target=spec.scenario.target)
+        values = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                           for k, v in case.items() if k != "case")
+        plot_run(cols, data, str(out / "run.png"), f"sweep case {case_id}: {values}", target=scenario.target,
+                 tolerance=scenario.tolerance, settling_time=metrics.get("settling_time"),
+                 disturbances=[(float(d["start"]), float(d["end"])) for d in scenario.disturbances])
     else:
         metrics, failed = run_across_processes(spec, case, out)
     write_metrics(out / "metrics.json", {"case": case, "metrics": metrics, "failed": failed})

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..runs.metrics import METRICS
+
 from .spec import SweepSpec
 
 WORST = 5
@@ -88,6 +90,11 @@ def write_report(spec: SweepSpec, rows: list[dict], out_dir) -> str:
     return text
 
 
+#: each metric's unit, from runs.metrics.METRICS' descriptions (the text before the first comma)
+METRIC_UNITS = {name: text.split(",", 1)[0] if text.split(",", 1)[0] in ("s", "rad", "m", "N m") else ""
+                for name, text in METRICS.items()}
+
+
 def _figure(spec: SweepSpec, rows: list[dict], path: Path) -> None:
     import matplotlib
 
@@ -128,8 +135,11 @@ def _figure(spec: SweepSpec, rows: list[dict], path: Path) -> None:
             if i == len(metrics) - 1:
                 ax.set_xlabel(a)
             if j == 0:
-                ax.set_ylabel(m)
+                ax.set_ylabel(f"{m}\n[{METRIC_UNITS.get(m, '')}]" if METRIC_UNITS.get(m) else m, fontsize=8)
     grid[0][0].legend(fontsize=7)
+    name = Path(spec.source).name if spec.source else "sweep"
+    fig.suptitle(f"{name}: {len(rows)} cases, every metric against every swept parameter (dashed: its threshold)",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
