@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up (first run only) and run the whole test suite, a worker per core (pytest-xdist; about 12 min on the
-# 2-core machine after a 3-5 min first set-up, docs/benchmarks.md). Extra arguments go to pytest
+# 2-core machine, ~2.5 min of first set-up included, bench/results/tests.md). Extra arguments go to pytest
 # (e.g. -n 0 for one process, -m physics for the tests that start no ROS process).
 set -e
 cd "$(dirname "$0")"
