@@ -6,11 +6,11 @@
     ros2 launch flexarm_ros sim.launch.xml
     ros2 launch flexarm_ros sim.launch.xml config:=$(ros2 pkg prefix flexarm_ros)/share/flexarm_ros/config/thick_arm.yaml rviz:=true
     ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd
-    ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> controller:=pd lockstep:=true \
-        sim_args:="-p link1.damping_ratio:=0.01 -p link2.damping_ratio:=0.01"     # the README's lockstep recipe
+    ros2 launch flexarm_ros sim.launch.xml config:=<thick_arm.yaml> overrides:=<recipe_lockstep.yaml> \
+        controller:=pd lockstep:=true                                               # the README's lockstep recipe
     ros2 launch flexarm_ros sim.launch.xml config:=<spinup_beam.yaml> controller:=lqg target:="[0.5]" lockstep:=true
     ros2 launch flexarm_ros sim.launch.xml config:=<quanser_2dof_serial_flexible_link.yaml> controller:=rig \
-        target:="[0.25, 0.1]" lockstep:=true sim_args:="-p lockstep_period:=0.002"
+        target:="[0.25, 0.1]" lockstep:=true lockstep_period:=0.002
 
   robot_state_publisher reads the sim's ~/deflection_joint_states (actuated + passive segment joints,
   remapped from its joint_states input), so TF carries the deformed arm and every link's tip frame;
@@ -28,12 +28,16 @@
   <arg name="target" default="[0.6, -0.8]" description="the controller's target (pd, lqg) or set-point (rig), rad per joint"/>
   <arg name="pd_kp" default="[5.0, 0.5]" description="pd_controller kp, N m/rad (the README's thick-arm recipe)"/>
   <arg name="pd_kd" default="[0.2, 0.02]" description="pd_controller kd, N m s/rad"/>
-  <arg name="sim_args" default=""
-       description="more ROS arguments for the sim, e.g. '-p link1.damping_ratio:=0.01 -p link1.hub_inertia:=0.05' (the README's recipes)"/>
+  <arg name="overrides" default="$(var config)"
+       description="a second parameter file read after config, e.g. config/recipe_lockstep.yaml or recipe_realtime.yaml (the README's recipes: damping, hub inertia)"/>
+  <arg name="lockstep_period" default="0.0"
+       description="lockstep: s of simulation time between wait points (0: every joint_states sample; the rig's controller: 0.002); overrides the files' value"/>
 
-  <node pkg="flexarm_ros" exec="sim" name="flexarm_sim" output="screen" ros_args="$(var sim_args)">
+  <node pkg="flexarm_ros" exec="sim" name="flexarm_sim" output="screen">
     <param from="$(var config)"/>
+    <param from="$(var overrides)"/>
     <param name="lockstep" value="$(var lockstep)"/>
+    <param name="lockstep_period" value="$(var lockstep_period)"/>
   </node>
 
   <node pkg="robot_state_publisher" exec="robot_state_publisher" name="robot_state_publisher" output="screen">

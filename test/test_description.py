@@ -86,6 +86,7 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
     args = {a.get("name"): a.get("default") for a in tree.iter("arg")}
     assert {"config", "rviz", "controller", "use_sim_time"} <= set(args)
     assert args["config"] == "$(find-pkg-share flexarm_ros)/config/thin_arm.yaml"
+    assert args["overrides"] == "$(var config)"  # unset: the config read twice, nothing changed
     assert "config/thin_arm.yaml" in files and "rviz/flexarm.rviz" in files
     rsp_documented = {"robot_description", "use_sim_time", "publish_frequency", "frame_prefix", "ignore_timestamp"}
     from flexarm_ros.ros.controllers.host import PARAMETERS as HOST_PARAMETERS
@@ -103,7 +104,7 @@ def test_launch_file_names_installed_executables_files_and_declared_parameters(r
             assert f"<exec_depend>{pkg}</exec_depend>" in package_xml, pkg
         for p in node.iter("param"):
             if p.get("from"):
-                assert p.get("from") == "$(var config)"
+                assert p.get("from") in ("$(var config)", "$(var overrides)")
                 continue
             name = p.get("name")
             if exe == "sim":

@@ -113,3 +113,16 @@ def test_the_bench_runs_the_readme_recipes(lockstep):
     bench_sim, bench_pd, _ = RECIPES["direct" if lockstep else "geared"]
     assert bench_sim == sim_values
     assert bench_pd == pd_values
+
+
+@pytest.mark.parametrize("lockstep, name", [(True, "recipe_lockstep.yaml"), (False, "recipe_realtime.yaml")])
+def test_the_recipe_files_are_the_readme_s_sim_settings(lockstep, name):
+    """config/recipe_*.yaml (the launch file's `overrides:=`) set exactly what the README's sim line sets on top
+    of thick_arm.yaml (but lockstep itself, a launch argument)."""
+    from flexarm_ros.core.config import parameters_from_yaml
+
+    sim_values, _ = readme_recipe(lockstep)
+    got = parameters_from_yaml(str(ROOT / "config" / name))
+    flat = {f"{k}.{f}": v for k, fields in got.items() if isinstance(fields, dict) for f, v in fields.items()}
+    flat.update({k: v for k, v in got.items() if not isinstance(v, dict)})
+    assert flat == sim_values
