@@ -83,7 +83,7 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
                                                         for k in ("measured", "before", "after")) + " |")
     text = "\n".join(lines) + "\n"
     (out_dir / "report.md").write_text(text, encoding="utf-8")
-    _figure(p0, sim0, sim1, out_dir / "fit.png", units, checks)
+    _figure(p0, sim0, sim1, out_dir / "fit.png", units, checks, fitted=prob.segments)
     summary = {"values": res.values, "start": res.start, "stderr": res.stderr, "not_identifiable": weak,
                "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
                "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
@@ -136,7 +136,7 @@ def _jsonable(x):
     return str(x)
 
 
-def _figure(prob, sim0, sim1, path: Path, units, checks=()) -> None:
+def _figure(prob, sim0, sim1, path: Path, units, checks=(), fitted=None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -164,7 +164,7 @@ def _figure(prob, sim0, sim1, path: Path, units, checks=()) -> None:
             ax.set_ylabel(f"{c} {j + 1} ({unit})", fontsize=8)
             res.set_ylabel(f"residual ({unit})", fontsize=8)
             for a in (ax, res):
-                for k, (t0, t1) in enumerate(prob.segments):
+                for k, (t0, t1) in enumerate(prob.segments if fitted is None else fitted):
                     a.axvspan(t0, t1, color="tab:green", alpha=0.08, lw=0, label="fitted" if k == 0 and a is ax else None)
                 for k, (t0, t1) in enumerate(checks or ()):
                     a.axvspan(t0, t1, color="0.5", alpha=0.12, lw=0, label="checked" if k == 0 and a is ax else None)
