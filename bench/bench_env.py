@@ -9,9 +9,10 @@ generator. Prints:
   overhead, against the same period stepped by core.batch.ArmBatch alone (one compiled call); the two
   are timed in alternating windows (--rounds pairs), so that a shared machine's drift hits both alike,
   and the overhead is the median of the rounds' (its range beside it);
-- the vector env (one compiled call per period for N arms) and gymnasium's SyncVectorEnv of N single
-  envs, for each N: arm-steps/s and their ratio (per core: both run on one core).
-Single core, a shared machine: indicative figures; the machine line says how fast this one was.
+- the vector env (one compiled call per period for N arms, split over every core numba has:
+  core.batch.ArmBatch's threads), the same on one thread, and gymnasium's SyncVectorEnv of N single envs
+  (one core), for each N: arm-steps/s, the ratio vector / sync and what the threads gain.
+A shared machine: indicative figures; the machine line says how fast this one was.
 """
 from __future__ import annotations
 
@@ -84,17 +85,22 @@ def main() -> None:
           f"{env.arms.dt * 1e3:g} ms); the physics alone (ArmBatch, one compiled call): {phys_us:.0f} µs; "
           f"Python overhead {float(np.median(share)):.0f} % of a step, median of {a.rounds} paired rounds "
           f"(range {share[0]:.0f}–{share[-1]:.0f} %; goal: under 25 %)")
-    print("| N | vector env arm-steps/s | SyncVectorEnv arm-steps/s | ratio vector / sync |\n|---|---|---|---|")
+    from flexarm_ros.core import kernel
+
+    T = kernel.thread_count()
+    print(f"| N | vector env arm-steps/s ({T} threads) | the same, 1 thread | SyncVectorEnv arm-steps/s | "
+          "ratio vector / sync | threads' gain |\n|---|---|---|---|---|---|")
     for n in [int(x) for x in a.sizes.split(",")]:
-        vec = gymnasium.make_vec("flexarm_ros.gym:FlexArmReach-v0", num_envs=n, vectorization_mode="vector_entry_point")
-        sync = gymnasium.make_vec("flexarm_ros.gym:FlexArmReach-v0", num_envs=n, vectorization_mode="sync")
         out = []
-        for v in (vec, sync):
+        for mode, threads in (("vector_entry_point", None), ("vector_entry_point", 1), ("sync", None)):
+            v = gymnasium.make_vec("flexarm_ros.gym:FlexArmReach-v0", num_envs=n, vectorization_mode=mode)
+            if threads is not None:
+                v.unwrapped.arms.batch.threads = threads
             v.reset(seed=0)
             r, _ = rate(lambda: v.step(rng.uniform(-1, 1, (n, N)).astype(np.float32)), a.seconds)
             out.append(r * n)
             v.close()
-        print(f"| {n} | {out[0]:,.0f} | {out[1]:,.0f} | {out[0] / out[1]:.2f} |")
+        print(f"| {n} | {out[0]:,.0f} | {out[1]:,.0f} | {out[2]:,.0f} | {out[0] / out[2]:.2f} | {out[0] / out[1]:.2f} |")
 
 
 if __name__ == "__main__":

@@ -284,3 +284,32 @@ def test_the_training_example_runs_as_written(tmp_path):
     assert summary["timesteps"] == 2048 and summary["ppo"]["episodes"] == summary["pd"]["episodes"] == 2
     assert -3.0 < summary["pd"]["mean_return"] < 0 and (tmp_path / "reach.png").stat().st_size > 10_000
     assert (tmp_path / "ppo_reach.zip").is_file() and (tmp_path / "vecnormalize.pkl").is_file()
+
+
+def test_arms_split_over_threads_are_the_serial_arms_bit_for_bit():
+    """ArmBatch over two threads (kernel.advance_many_threads, the vector env's default where there are cores)
+    and on one: the same states, outputs, status and step counts bit for bit, a subset of active arms and a
+    fault included (each arm's steps are the serial path's whatever thread takes them)."""
+    from flexarm_ros.core import kernel
+    from flexarm_ros.core.batch import ArmBatch
+    from flexarm_ros.gym.env import arm_config
+
+    arm = arm_config(None, None)
+    B = 9
+    rng = np.random.default_rng(3)
+    one, two = ArmBatch(arm, B, threads=1), ArmBatch(arm, B, threads=2)
+    start = rng.uniform(-0.5, 0.5, (B, 2))
+    for b in (one, two):
+        b.reset(slice(None), start)
+    for period in range(20):
+        tau = rng.uniform(-1.0, 1.0, (B, 2)) * [0.9, 0.1]
+        tau[4] = [500.0, 500.0] if period == 10 else tau[4]  # one arm driven into a fault
+        active = None if period % 3 else rng.random(B) < 0.6
+        for b in (one, two):
+            b.advance(tau, 10, active)
+        for name in ("Q", "Qd", "Qdd", "a", "out", "t", "status", "done", "unconverged"):
+            np.testing.assert_array_equal(getattr(one, name), getattr(two, name), err_msg=f"{name}, period {period}")
+    assert two.status[4] >= kernel.NONFINITE and one.status[4] == two.status[4]  # the fault happened, alike
+    assert np.ptp(one.Q[:, 0]) > 1e-3  # the arms went their own ways
+    if kernel.thread_count() > 1:
+        assert two.threads == 2

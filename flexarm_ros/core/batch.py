@@ -30,9 +30,11 @@ STATUS_TEXT = {kernel.OK: "ok", kernel.UNCONVERGED: "ok", kernel.NONFINITE: "non
 class ArmBatch:
     """B copies of an Arm's model (constant) with their own mutable states, stepped by :meth:`advance`: the
     Arm's integrator settings and drives (Coulomb friction and breakaway at most: a motor or a torque lag
-    needs core.simulator.Simulator); `model` replaces the Arm's (e.g. an uncompiled one, for comparisons)."""
+    needs core.simulator.Simulator); `model` replaces the Arm's (e.g. an uncompiled one, for comparisons);
+    threads: how many the arms are split over (None: every core numba has, kernel.thread_count; 1: this
+    thread) — the same result bit for bit whatever the count."""
 
-    def __init__(self, arm, B: int, model: ChainModel | None = None):
+    def __init__(self, arm, B: int, model: ChainModel | None = None, threads: int | None = None):
         if int(B) < 1:
             raise ValueError(f"B: need at least one arm, got {B!r}")
         from .actuators import Actuators
@@ -40,6 +42,9 @@ class ArmBatch:
         s = arm.settings
         self.model = model = arm.model if model is None else model
         self.B = int(B)
+        self.threads = kernel.thread_count() if threads is None else int(threads)
+        if self.threads < 1:
+            raise ValueError(f"threads: need at least 1, got {threads!r}")
         self.N = model.layout.n_joints
         self.stepper = s.stepper(model)
         self.dt = self.stepper.dt
@@ -81,7 +86,7 @@ class ArmBatch:
         tau = np.ascontiguousarray(tau, dtype=float).reshape(self.B, self.N)
         if active is None or np.all(active):
             self.stepper.hold_many(self.Q, self.Qd, self.Qdd, self.a, tau, n, self.out, self.drives, self.status,
-                                   self.done, self.unconverged)
+                                   self.done, self.unconverged, self.threads)
             self.t += self.done * self.dt
             return
         rows = np.flatnonzero(active)
@@ -90,7 +95,8 @@ class ArmBatch:
         # a subset: step it in contiguous copies, then put them back
         Q, Qd, Qdd, a, out = (np.ascontiguousarray(x[rows]) for x in (self.Q, self.Qd, self.Qdd, self.a, self.out))
         status, done, unc = (np.zeros(rows.size, dtype=np.int64) for _ in range(3))
-        self.stepper.hold_many(Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), n, out, self.drives, status, done, unc)
+        self.stepper.hold_many(Q, Qd, Qdd, a, np.ascontiguousarray(tau[rows]), n, out, self.drives, status, done, unc,
+                               self.threads)
         self.Q[rows], self.Qd[rows], self.Qdd[rows], self.a[rows], self.out[rows] = Q, Qd, Qdd, a, out
         self.status[rows], self.done[rows], self.unconverged[rows] = status, done, unc
         self.t[rows] += self.done[rows] * self.dt

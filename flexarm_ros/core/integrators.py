@@ -347,15 +347,23 @@ class GeneralizedAlpha:
             raise self._kernel_fault(code, st.t + self.dt, out, st.Qd[:N])
         return st
 
-    def hold_many(self, Q, Qd, Qdd, a, tau, n: int, out, drives, status, done, unconverged) -> None:
+    def hold_many(self, Q, Qd, Qdd, a, tau, n: int, out, drives, status, done, unconverged,
+                  threads: int = 1) -> None:
         """:meth:`hold` for B states of this model at once, in place: the rows of Q, Qd, Qdd, a (B, n_dof)
         under tau (B, N) N m, each for n steps or up to its first fault. Per arm: status (B,) kernel.OK /
         NONFINITE / DIVERGED, done (B,) steps completed, unconverged (B,), out (B, kernel.output_layout size)
-        the outputs of its last completed step. Compiled: one call for all (kernel.advance_many), else
-        hold() arm by arm."""
+        the outputs of its last completed step. Compiled: one call for all — over `threads` threads
+        (kernel.advance_many_threads; the same result bit for bit, tested) or on this one
+        (kernel.advance_many) —, else hold() arm by arm."""
         if self.packed is not None:
-            kernel.advance_many(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out,
-                                *self._friction_law(drives), status, done, unconverged)
+            threads = min(int(threads), kernel.thread_count(), Q.shape[0])
+            if threads > 1:
+                kernel.numba.set_num_threads(threads)
+                call = kernel.advance_many_threads
+            else:
+                call = kernel.advance_many
+            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self._friction_law(drives),
+                 status, done, unconverged)
             return
         for b in range(Q.shape[0]):
             st = StepState(0.0, Q[b].copy(), Qd[b].copy(), Qdd[b].copy(), a[b].copy(), np.zeros(tau.shape[1]))

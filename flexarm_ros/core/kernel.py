@@ -35,11 +35,12 @@ try:  # the kernel is optional: without numba, chain.py's numpy path runs
     if os.environ.get("FLEXARM_KERNEL", "1") == "0":
         raise ImportError("disabled by FLEXARM_KERNEL=0")
     import numba
-    from numba import njit
+    from numba import njit, prange
     AVAILABLE = True
 except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
     AVAILABLE = False
+    prange = range
 
     def njit(*a, **k):
         return (lambda f: f) if not (a and callable(a[0])) else a[0]
@@ -738,6 +739,23 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, 
         status[b] = c
         done[b] = k
         unconverged[b] = u
+
+
+@njit(parallel=True, **_JIT)
+def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, status, done, unconverged):
+    """:func:`advance_many` with the arms split over numba's threads (``prange``, the GIL released): each arm's
+    steps are :func:`advance`'s, in the same order, so the result is the serial one bit for bit whatever the
+    number of threads (numba.set_num_threads)."""
+    for b in prange(Q.shape[0]):
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s)
+        status[b] = c
+        done[b] = k
+        unconverged[b] = u
+
+
+def thread_count() -> int:
+    """The threads the batched calls may use: numba's (NUMBA_NUM_THREADS, every core by default); 1 without it."""
+    return int(numba.config.NUMBA_NUM_THREADS) if AVAILABLE else 1
 
 
 @njit(**_JIT)

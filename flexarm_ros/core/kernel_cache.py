@@ -14,7 +14,8 @@ from . import kernel
 
 def warm_up() -> float:
     """Compile every kernel function into the cache — the step, the held loop and the breakaway level
-    (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch)
+    (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch,
+    on this thread and over threads)
     — on a small arm; wall s taken. The signatures do not depend on the arm (float64 arrays and ints), so
     any configuration reuses them (kernel.cache_is_warm checks every one)."""
     from .arm import build_arm
@@ -30,9 +31,12 @@ def warm_up() -> float:
     sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
     arm.model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
-    batch = ArmBatch(arm, 2)
+    batch = ArmBatch(arm, 2, threads=1)
     batch.reset(slice(None), [0.0, 0.0])
     batch.advance(np.zeros((2, 2)), 2)
+    st = batch.stepper  # and the threaded call, which ArmBatch takes only where there is more than one core
+    kernel.advance_many_threads(st.packed.f, st.packed.i, batch.Q, batch.Qd, batch.Qdd, batch.a, np.zeros((2, 2)), 1,
+                                batch.out, *st._friction_law(batch.drives), batch.status, batch.done, batch.unconverged)
     return time.perf_counter() - t0
 
 
