@@ -178,8 +178,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, address: str | None = None, 
                     pending.pop(ref)
                     retry_or_record(batch, attempt, f"timeout: over {spec.timeout:g} s per case")
     except KeyboardInterrupt:
-        for ref in pending:
-            ray.cancel(ref, force=True)
+        # no ray.cancel here: Ctrl-C reached the workers too (one process group), and a forced cancel racing
+        # their replies trips Ray's own check ("not pending", a C++ abort: exit 1, not 130); shutdown ends them
         raise
     finally:
         journal.close()
