@@ -43,7 +43,8 @@ CASES = {
     "bench_identify": (["bench/bench_identify.py", "--seconds", "0.5", "--repeat", "1"],
                        rf"outputs identical: True\n(.|\n)*\| step by step \| {NUM} \| {NUM} \|"),
     "bench_env": (["bench/bench_env.py", "--seconds", "0.4", "--rounds", "2", "--sizes", "2"],
-                  rf"Python overhead -?{NUM} % of a step, median of 2 paired rounds(.|\n)*\| 2 \| [0-9,]+ \| [0-9,]+ \| {NUM} \|"),
+                  rf"Python overhead -?{NUM} % of a step, median of 2 paired rounds(.|\n)*"
+                  rf"\| 2 \| [0-9,]+ \| [0-9,]+ \| [0-9,]+ \| {NUM} \| {NUM} \|"),
     "controller_design": (["bench/controller_design.py", "--duration", "1.5", "--move-time", "1.0"],
                           rf"ratios PD / LQR: residual_tip_rms {NUM}, tip_vibration_after_move (?:{NUM}|nan), "
                           rf"settling_time (?:{NUM}|nan|inf)"),
