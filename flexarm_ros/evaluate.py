@@ -15,8 +15,8 @@ topic of the sim to ``<out>/bag``, then the controller; when the simulation time
 duration everything is stopped, ``<out>/run.png`` drawn (the settling band and time, the disturbance
 pulses marked) and ``<out>/metrics.json`` written; ``<out>/sim_parameters.yaml`` holds the parameters the
 scenario gave the sim (with the config file, what reproduces the run), the logs ``sim.log``,
-``record.log`` and ``controller.log``; the metrics are printed as a table. Exit 0, or 1 when a metric misses a ``--max`` / ``--min``
-threshold (each named; ``faults`` ≤ 0 is one by default: a run that ended at a fault fails unless
+``record.log`` and ``controller.log``; the metrics are printed as a table. Exit 0, or 1 when a metric
+misses a ``--max`` / ``--min`` threshold (each named; ``faults`` ≤ 0 is one by default: a run that ended at a fault fails unless
 ``--max faults=N`` says otherwise), or 2 when the run itself failed (no start, a controller that exited).
 
 Every process runs on a ROS_DOMAIN_ID of its own (reserved on this host: harness.domains), on

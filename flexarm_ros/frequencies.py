@@ -57,7 +57,9 @@ def _plot(path, model, theta, sp, elbow, table, count) -> None:
     # colour = mode, line style = payload: two short legends instead of one entry per (mode, payload)
     for j, (mp, f) in enumerate(table.items()):
         for k in range(count):
-            ax1.plot(np.degrees(elbow), f[:, k], styles[j % 4], color=f"C{k}", lw=1.4, marker=None if elbow.size > 1 else "o")  # no markers on a sweep: they hid the line styles
+            # no markers on a sweep: they hid the line styles
+            ax1.plot(np.degrees(elbow), f[:, k], styles[j % 4], color=f"C{k}", lw=1.4,
+                     marker=None if elbow.size > 1 else "o")
     ax1.set_xlabel("elbow angle θ2 [deg]")
     ax1.set_ylabel("frequency [Hz] (log scale)")
     ax1.set_yscale("log")

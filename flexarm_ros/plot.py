@@ -46,6 +46,8 @@ def main(argv=None) -> int:
         plot_run(cols, data, args.out, args.title if args.title is not None else args.run, fault_time=t_fault,
                  window=window)
     except ValueError as exc:
+        if window is None:
+            raise
         print(f"plot: --window: {exc}", file=sys.stderr)
         return 2
     if t_fault is not None:

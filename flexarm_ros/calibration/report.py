@@ -165,7 +165,8 @@ def _figure(prob, sim0, sim1, path: Path, units, checks=(), fitted=None) -> None
             res.set_ylabel(f"residual ({unit})", fontsize=8)
             for a in (ax, res):
                 for k, (t0, t1) in enumerate(prob.segments if fitted is None else fitted):
-                    a.axvspan(t0, t1, color="tab:green", alpha=0.08, lw=0, label="fitted" if k == 0 and a is ax else None)
+                    a.axvspan(t0, t1, color="tab:green", alpha=0.08, lw=0,
+                              label="fitted" if k == 0 and a is ax else None)
                 for k, (t0, t1) in enumerate(checks or ()):
                     a.axvspan(t0, t1, color="0.5", alpha=0.12, lw=0, label="checked" if k == 0 and a is ax else None)
     axes[0, 0].legend(loc="upper right", ncol=5, fontsize=8)

@@ -208,6 +208,8 @@ class GeneralizedAlpha:
         self.packed = kernel.PackedModel(model, self) if model.compiled else None
         self.last_outputs: np.ndarray | None = None
         self._cmd = np.zeros((kernel.CMD_ROWS, model.layout.n_joints))
+        zero, one = np.zeros(model.layout.n_joints), np.ones(model.layout.n_joints)
+        self._no_friction = (zero, one, zero, one)  #: the compiled loops' friction law of frictionless joints
 
     # ------------------------------------------------------------------
     def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
@@ -335,7 +337,7 @@ class GeneralizedAlpha:
             return st
         out = np.empty(self.packed.layout["size"])
         code, k, unconverged = kernel.advance(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, tau, n, out,
-                                              *self._friction_law(drives))
+                                              *self.friction_law(drives))
         self.unconverged_steps += unconverged
         for _ in range(k):  # the clock as step() keeps it, a step at a time
             st.t = st.t + self.dt
@@ -362,7 +364,7 @@ class GeneralizedAlpha:
                 call = kernel.advance_many_threads
             else:
                 call = kernel.advance_many
-            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self._friction_law(drives),
+            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.friction_law(drives),
                  status, done, unconverged)
             return
         for b in range(Q.shape[0]):
@@ -376,13 +378,10 @@ class GeneralizedAlpha:
             Q[b], Qd[b], Qdd[b], a[b] = st.Q, st.Qd, st.Qdd, st.a
             self.model.output_row(st.t, st.Q, st.Qd, st.Qdd, st.tau, out[b])
 
-    def _friction_law(self, drives) -> tuple:
+    def friction_law(self, drives) -> tuple:
         """(tau_c, omega_s, tau_s, v_s) (N,) of `drives` (core.actuators.Actuators) for the compiled loops; none:
         zero levels."""
-        if drives is None:
-            zero, one = np.zeros(self.model.layout.n_joints), np.ones(self.model.layout.n_joints)
-            return zero, one, zero, one
-        return drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s
+        return self._no_friction if drives is None else (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s)
 
     #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192

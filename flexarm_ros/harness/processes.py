@@ -174,8 +174,7 @@ class Process:
 class NodeProcess(Process):
     """A node executable (`python -m module`, or `executable`) with parameters files, `params` (a
     parameters file of their own) and `remaps` ({from: to}, as `-r from:=to`). Every instance is registered
-    until stopped, so that a test session or a
-    benchmark can stop whatever a failure left running (stop_all)."""
+    until stopped, so that a test session or a benchmark can stop whatever a failure left running (stop_all)."""
 
     running: list["NodeProcess"] = []
 

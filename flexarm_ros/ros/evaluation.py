@@ -114,12 +114,7 @@ def evaluate(scenario: Scenario, controller: str, config: str | None = None, out
     plot_run(cols, data, str(out / "run.png"), f"evaluate: {Path(config).name if config else 'default arm'}, "
              + (f"trajectory to {target_text}" if reference is not None else f"target {target_text}"), ref_curve,
              target=scenario.target, fault_time=t_fault, tolerance=scenario.tolerance,
-             settling_time=metrics.get("settling_time"), disturbances=_pulses(scenario))
+             settling_time=metrics.get("settling_time"), disturbances=scenario.pulse_windows())
     write_metrics(out / "metrics.json", {"scenario": asdict(scenario), "controller": ctl_cmd, "config": config,
                                          "metrics": metrics, "failed": failed})
     return Result(metrics, failed, out, fault_time=t_fault)
-
-
-def _pulses(scenario) -> list:
-    """[(t_start, t_end)] s of the scenario's torque pulses (for the plot)."""
-    return [(float(d["start"]), float(d["end"])) for d in scenario.disturbances]

@@ -118,3 +118,7 @@ class Scenario:
                     raise ValueError(f"disturbances[{k}]: need start, end and torque (one per joint): {exc}") from None
             p["disturbance"] = flat
         return p
+
+    def pulse_windows(self) -> list[tuple[float, float]]:
+        """[(start, end)] s of the torque pulses (what the plots shade); parameters() checks them."""
+        return [(float(d["start"]), float(d["end"])) for d in self.disturbances]

@@ -134,7 +134,7 @@ def replay(spec, case_id: int, out: Path) -> int:
                            for k, v in case.items() if k != "case")
         plot_run(cols, data, str(out / "run.png"), f"sweep case {case_id}: {values}", target=scenario.target,
                  tolerance=scenario.tolerance, settling_time=metrics.get("settling_time"),
-                 disturbances=[(float(d["start"]), float(d["end"])) for d in scenario.disturbances])
+                 disturbances=scenario.pulse_windows())
     else:
         metrics, failed = run_across_processes(spec, case, out)
     write_metrics(out / "metrics.json", {"case": case, "metrics": metrics, "failed": failed})

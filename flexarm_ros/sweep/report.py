@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from ..runs.metrics import METRICS
-
 from .spec import SweepSpec
 
 WORST = 5
@@ -91,8 +90,8 @@ def write_report(spec: SweepSpec, rows: list[dict], out_dir) -> str:
 
 
 #: each metric's unit, from runs.metrics.METRICS' descriptions (the text before the first comma)
-METRIC_UNITS = {name: text.split(",", 1)[0] if text.split(",", 1)[0] in ("s", "rad", "m", "N m") else ""
-                for name, text in METRICS.items()}
+METRIC_UNITS = {name: unit for name, text in METRICS.items() for unit in [text.split(",", 1)[0]]
+                if unit in ("s", "rad", "m", "N m")}
 
 
 def _figure(spec: SweepSpec, rows: list[dict], path: Path) -> None:
