@@ -15,8 +15,9 @@
 #     the body's own centre, is 0.1704 − 1.578 × 0.202² = 0.106; likewise the end-effector's J22 = 0.00644 is
 #     0.157 × 0.20185² (0.0064) about stage 2's axis, leaving 4e-5 about its centre. The calibrated preset
 #     (quanser_2dof_serial_flexible_link.yaml) is this file fitted to a real rig's run;
-#   - the drives are current-controlled (torque commands, ideal: the amplifiers' motor constants are
-#     not given, so no voltage model); hub damping as joint_friction;
+#   - the drives are current-controlled amplifiers (torque commands) with the data sheet's motor constants
+#     (config_2dslf.m: V_MAX 28 V, Kt = Km, Kg): a command's current is delivered until the supply voltage
+#     runs out; hub damping as joint_friction;
 #   - encoders: 409600 and 204800 counts per output revolution (4096 × gear ratio), no noise.
 # Start it with
 #   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link_datasheet.yaml
@@ -63,6 +64,17 @@
       hub_inertia: 0.00302          # kg m², hub: Kg²·Jm + fixture
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
       joint_friction: 1.5           # N m s/rad, hub viscous damping
+    # --- actuator: the amplifiers, current-mode (a current command, tracked until the 28 V supply runs out
+    #     against R·i + the back-EMF Km·Kg·θ̇: the drive's speed ceiling); the data sheet's constants ---
+    actuator:
+      torque_constant: [0.119, 0.0232]     # N m/A, Kt of the motors (Kt1, Kt2)
+      back_emf_constant: [0.119, 0.0232]   # V s/rad, Km (Km1, Km2)
+      gear_ratio: [100.0, 50.0]            # harmonic drives (Kg1, Kg2)
+      motor_efficiency: [0.75, 0.75]       # the data sheet's torque per amp 0.75·Kt·Kg: 8.925, 0.87 N m/A
+      voltage_limit: [28.0, 28.0]          # V, the amplifiers' output V_MAX (speed ceiling 2.35 rad/s at no load)
+      resistance: [11.0, 11.0]             # Ω, armature and amplifier (not given): stage 1's from the rig's speed
+                                           # ceiling, (V_MAX − Km·Kg·1.48 rad/s) / 0.94 A; stage 2 never reaches
+                                           # its ceiling in the rig's runs below 22 Ω (1.2 A at 1.1 rad/s)
     # --- sensors: the motors' encoders through the gears (other sensors exact; docs/lab_arms.md) ---
     sensors:
       joint_position:

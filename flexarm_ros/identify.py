@@ -13,7 +13,10 @@ Closed loop (default) replays the recorded set-points through an in-process cont
 quanser_lqr | pd:KP,KD); --open-loop applies the recorded torques. Outputs are compared through the
 rig's logger filters (--filter CHANNEL=F_C:ZETA[:zoh|euler]; a rate channel is the derivative through
 its angle's filter; euler: the discretisation of a Simulink logger under ode1, core.filters). Segments
-(--segment, repeatable) are fitted; --check segments are only scored. --decay T0:T1
+(--segment, repeatable) are fitted; --check segments are only scored. --scan NAME=V1,V2,… replays each
+value before the fit and keeps the cheapest on the fitted segments (a structure choice, or a starting
+value where the cost is flat). --cross-validate leaves each segment out in turn, scans and fits on the
+others and scores the one left out (k-fold), then fits on all of them. --decay T0:T1
 (repeatable) fits nothing: it reads each window of a free decay (or of ringing after a step) as a damped
 sinusoid (calibration/ringing.py) and prints each gauge channel's frequency and damping ratio — the
 numbers to give --frequencies, or to compare a model's replay with.
@@ -23,7 +26,8 @@ or `--config BASE --overlay overlay.yaml` for the offline commands), report.md (
 what the data do not pin down, NRMSE and RMS per channel and segment before and after, the first
 modes before and after), fit.png (measured against simulated, before and after) and result.json.
 A job file (--job) holds the same options as YAML keys (recording, config, map, controller, free,
-segment, check, filter, compare, set, dt, frequencies, hold_joints); the command line adds to it.
+segment, check, scan, cross_validate, filter, compare, set, dt, frequencies, hold_joints); the command
+line adds to it.
 Exit status 0 on a fit, 2 on bad input (the message names it).
 """
 from __future__ import annotations
@@ -81,6 +85,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--hold-joints", action="store_true", help="with --frequencies: joints held")
     p.add_argument("--decay", action="append", default=[], metavar="T0:T1",
                    help="a free-decay window: print its damped frequency and damping ratio per gauge, fit nothing")
+    p.add_argument("--scan", action="append", default=[], metavar="NAME=V1,V2,…",
+                   help="before the fit, replay each value and keep the cheapest (on the fitted segments only): the "
+                   "starting value of a free parameter, the held value of any other (repeatable, in order)")
+    p.add_argument("--cross-validate", action="store_true",
+                   help="k-fold over the segments: leave each out in turn, scan and fit on the others, score it; "
+                   "then the fit on all of them")
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
     p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
@@ -106,7 +116,7 @@ def _options(argv) -> dict:
             raise ConfigError(f"--job: {a.job} must hold a mapping of options")
         known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
                  "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay",
-                 "jacobian_step"}
+                 "jacobian_step", "scan", "cross_validate"}
         unknown = sorted(set(job) - known)
         if unknown:
             raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
@@ -118,13 +128,14 @@ def _options(argv) -> dict:
     for key in ("recording", "config", "controller", "compare", "frequencies", "dt", "jacobian_step"):
         if getattr(a, key) is not None:
             o[key] = getattr(a, key)
-    for key in ("set", "map", "free", "segment", "check", "filter", "decay"):
+    for key in ("set", "map", "free", "segment", "check", "filter", "decay", "scan"):
         given = job.get(key, [])
         if isinstance(given, dict):  # a job's mapping; `set` keeps YAML's values (4e-05 would read back a string)
             given = list(given.items()) if key == "set" else [f"{k}={v}" for k, v in given.items()]
         o[key] = list(given) + list(getattr(a, key))
     o["open_loop"] = bool(job.get("open_loop")) or a.open_loop
     o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
+    o["cross_validate"] = bool(job.get("cross_validate")) or a.cross_validate
     o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
     o["max_evaluations"] = int(job.get("max_evaluations", a.max_evaluations))
     return o
@@ -239,10 +250,17 @@ def run(o: dict) -> dict:
     if not free:
         raise ConfigError("--free: name at least one parameter to fit (NAME=LOW:HIGH)")
     step = o.get("jacobian_step")
-    res = idf.identify(prob, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"],
-                       jacobian_step=None if step is None else float(step))
+    scans = [idf.parse_scan(s) for s in o["scan"]]
+
+    def fit(p):
+        return idf.identify(p, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"],
+                            jacobian_step=None if step is None else float(step))
+
+    folds = idf.cross_validate(prob, fit, scans, o["jobs"]) if o["cross_validate"] else []
+    prob, scanned = idf.apply_scans(prob, scans, o["jobs"])
+    res = fit(prob)
     out_dir.mkdir(parents=True, exist_ok=True)
-    summary = report.write(res, out_dir, checks, UNITS)
+    summary = report.write(res, out_dir, checks, UNITS, scanned, folds)
     print(summary["text"])
     return summary
 

@@ -405,6 +405,92 @@ def test_a_trial_point_whose_configuration_is_refused_scores_as_a_failed_replay_
     assert res.values["actuator.static_friction[0]"] >= 0.002
 
 
+def test_a_scan_keeps_the_cheapest_value_judged_on_the_fitted_segments_only():
+    """--scan replays each value and keeps the cheapest: on the simulator's own run (damping ratio 0.02) it
+    picks 0.02 from 0.005, 0.02, 0.08 and writes it into the base. Its costs are those of the fitted segment
+    alone: wrecking the recording after it (the gauge ×3 from 3 s on) leaves every cost unchanged, while the
+    same scan over the whole run sees the wreck."""
+    from flexarm_ros.calibration.identify import Problem, apply_scans, get_value, parse_scan
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+
+    rec = _own_recording({}, 0.02, seed=5)
+    gauge = rec.channels["gauge_angle"].copy()
+    gauge[rec.t >= 3.0] *= 3.0
+    wrecked = Recording(rec.t, {**rec.channels, "gauge_angle": gauge}, "wrecked")
+    spec = parse_scan("link1.damping_ratio=0.005,0.02,0.08")
+    assert parse_scan("link1.damping_ratio=[0.005, 0.02, 0.08]") == spec  # a job's list
+
+    def scanned(recording, segments):
+        prob = Problem(_arm_mapping(), [], recording, segments, controller=lambda: JointPD(2.0, 0.05, 0.002),
+                       dt=0.002)
+        return apply_scans(prob, [spec])
+
+    p, (sc,) = scanned(rec, [(0.0, 3.0)])
+    assert sc.chosen == 0.02 and get_value(p.base, "link1.damping_ratio") == 0.02 and sc.segments == [(0.0, 3.0)]
+    _, (sc_w,) = scanned(wrecked, [(0.0, 3.0)])
+    assert [c for _, c in sc_w.trials] == [c for _, c in sc.trials]
+    _, (sc_all,) = scanned(wrecked, [(0.0, 6.0)])
+    assert all(a > 2 * b for (_, a), (_, b) in zip(sc_all.trials, sc.trials))
+    for bad in ("link1.damping_ratio=0.01", "link1.damping_ratio", "link1.damping_ratio=a,b"):
+        with pytest.raises(ConfigError, match=r"^--scan .*write NAME=V1,V2"):
+            parse_scan(bad)
+
+
+def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_reports_it(tmp_path):
+    """--cross-validate (k-fold over the segments): on the simulator's own run with white noise, each fold,
+    fitted on one half from 2× off, recovers the clamp's stiffness (3.0) within 5 %, and its error on the half
+    it left out is within 20 % of its error on the half it was fitted on (noise of one level on both: no
+    over-fit). A fold never sees its left-out half: fitted on a recording whose second half is wrecked, fold 1
+    (which leaves that half out) finds what it finds on the clean one, while fold 2 (fitted on the wreck) does
+    not. The report has the fold table, every fold's values beside the fit on all segments, and the JSON."""
+    import json
+
+    from flexarm_ros.calibration import report
+    from flexarm_ros.calibration.identify import Problem, cross_validate, identify, parse_free
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+    from flexarm_ros.identify import UNITS
+
+    start = _arm_mapping()
+    start["link1"].update(root_stiffness=6.0)
+    free = [parse_free("link1.root_stiffness=0.3:30")]
+    rec = _own_recording({}, 0.05, seed=12)
+    halves = [(0.0, 3.0), (3.0, 6.0)]
+
+    def problem(recording):
+        return Problem(start, free, recording, halves, controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+
+    def fit(p):
+        return identify(p, max_evaluations=40, progress=False)
+
+    prob = problem(rec)
+    folds = cross_validate(prob, fit)
+    assert [f.left_out for f in folds] == halves
+    assert [f.result.problem.segments for f in folds] == [[halves[1]], [halves[0]]]
+    for f in folds:
+        assert f.result.values["link1.root_stiffness"] == pytest.approx(3.0, rel=0.05)
+        rms = {(tuple(seg), c, j): r for seg, c, j, _, r, _ in f.scores.rows}
+        for c in ("theta", "gauge_angle"):
+            fitted_seg = f.result.problem.segments[0]
+            assert rms[(tuple(f.left_out), c, 0)] == pytest.approx(rms[(fitted_seg, c, 0)], rel=0.2), (f.left_out, c)
+    gauge = rec.channels["gauge_angle"].copy()
+    gauge[rec.t >= 3.0] *= 3.0
+    wrecked = cross_validate(problem(Recording(rec.t, {**rec.channels, "gauge_angle": gauge}, "w")), fit)
+    assert wrecked[1].result.values == folds[1].result.values
+    assert wrecked[0].result.values != folds[0].result.values
+    res = fit(prob)
+    summary = report.write(res, tmp_path, [], UNITS, folds=folds)
+    text = (tmp_path / "report.md").read_text()
+    assert "## Cross-validation" in text and text.count("**left out**") == 2
+    assert "| fold 1 (without 0–3 s) | fold 2 (without 3–6 s) | all segments |" in text
+    saved = json.loads((tmp_path / "result.json").read_text())["cross_validation"]
+    assert [s["left_out"] for s in saved] == [list(h) for h in halves] and summary["values"] == res.values
+    with pytest.raises(ConfigError, match="^--cross-validate: needs two segments"):
+        cross_validate(Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002),
+                               dt=0.002), fit)
+
+
 def _still_recording():
     """1 s of a one-joint arm at rest (θ, gauge angle, set-point all zero), 500 Hz: input for the refusals."""
     from flexarm_ros.calibration.recording import Recording

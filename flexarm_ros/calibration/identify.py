@@ -20,7 +20,7 @@ another exceeds 0.99, as not identifiable from that data.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -397,6 +397,117 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
     stderr = {p.name: abs(p.value_per_x(values[p.name])) * se_x[i] for i, p in enumerate(problem.free)}
     return Result(problem, start, values, stderr, corr, float(np.sum(f0 ** 2)), float(np.sum(sol.fun ** 2)),
                   ev.evaluations, sol.message, problem.simulate(start), problem.simulate(values))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Choices before a fit (scans) and the fit's cross-validation over its segments
+
+@dataclass(frozen=True)
+class ScanSpec:
+    """One parameter to try at each of `values` before the fit (`--scan NAME=V1,V2,…`)."""
+
+    name: str
+    values: tuple
+
+
+def parse_scan(text) -> ScanSpec:
+    """'NAME=V1,V2,…' (or a job's NAME: [V1, V2, …]) → ScanSpec (ConfigError naming what is malformed)."""
+    name, eq, rest = str(text).partition("=")
+    try:
+        values = tuple(float(v) for v in rest.strip().strip("[]").split(","))
+    except ValueError:
+        values = ()
+    if not eq or not name.strip() or len(values) < 2 or not all(map(math.isfinite, values)):
+        raise ConfigError(f"--scan {text!r}: write NAME=V1,V2,… (two values or more), e.g. link2.joint_friction=0,0.1,0.2")
+    return ScanSpec(name.strip(), values)
+
+
+@dataclass
+class Scan:
+    """What a scan found: [(value, cost)] on `segments`, and the value it chose (the cheapest)."""
+
+    name: str
+    trials: list
+    chosen: float
+    segments: list
+
+
+def _cost_at(problem: Problem, values: dict) -> float:
+    try:
+        sim = problem.simulate(values)
+    except ConfigError:
+        return math.inf
+    return float(np.sum(problem.residuals(sim) ** 2))
+
+
+def _pool_cost(values: dict) -> float:
+    return _cost_at(_POOL_PROBLEM, values)
+
+
+def costs(problem: Problem, trials: list[dict], jobs: int = 1) -> list[float]:
+    """The fit's cost (Σ squared residuals over problem.segments) of each trial {name: value} set on the
+    starting configuration, over `jobs` processes; inf where the configuration is refused."""
+    if jobs <= 1 or len(trials) < 2:
+        return [_cost_at(problem, v) for v in trials]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    global _POOL_PROBLEM
+    _POOL_PROBLEM = problem
+    with ProcessPoolExecutor(min(jobs, len(trials)), mp_context=mp.get_context("fork")) as pool:
+        return list(pool.map(_pool_cost, trials))
+
+
+def apply_scans(problem: Problem, scans, jobs: int = 1) -> tuple[Problem, list[Scan]]:
+    """Each scan in turn: its parameter tried at each value (the others at their starting values and the
+    earlier scans' choices), judged on problem.segments only, and set to the cheapest in the problem's
+    base: the starting value of a free parameter, the held value of any other. Returns the problem to fit
+    and what each scan found."""
+    done = []
+    for spec in scans:
+        get_value(problem.base, spec.name)  # ConfigError naming an unknown parameter
+        c = costs(problem, [{spec.name: v} for v in spec.values], jobs)
+        best = spec.values[int(np.argmin(c))]
+        free = next((p for p in problem.free if p.name == spec.name), None)
+        if free is not None and not free.low <= best <= free.high:
+            raise ConfigError(f"--scan {spec.name}: the chosen {best:g} is outside its --free bounds "
+                              f"[{free.low:g}, {free.high:g}]")
+        done.append(Scan(spec.name, list(zip(spec.values, c)), best, list(problem.segments)))
+        problem = replace(problem, base=set_values(problem.base, {spec.name: best}))
+    return problem, done
+
+
+def replay_through(problem: Problem, values: dict, windows) -> tuple[Problem, dict, Scores]:
+    """The problem's configuration with `values` set, replayed through every window (T0, T1) s: the
+    problem of those windows, its replay, and the scores of each window."""
+    p = replace(problem, base=problem.configuration(values), free=[], segments=[tuple(w) for w in windows])
+    sim = p.simulate()
+    return p, sim, score(p, sim, p.segments)
+
+
+@dataclass
+class Fold:
+    """One fold of a cross-validation: fitted (after its scans) on every segment but `left_out`, then
+    scored on all of them."""
+
+    left_out: tuple
+    scans: list
+    result: Result
+    scores: Scores  #: over the fold's fitted segments and the left-out one
+
+
+def cross_validate(problem: Problem, fit: Callable[[Problem], Result], scans=(), jobs: int = 1) -> list[Fold]:
+    """k-fold over problem.segments (k = their number, ≥ 2): each segment left out in turn; the scans and
+    the fit see the others only, from the same starting values; the fold is then scored on every segment."""
+    if len(problem.segments) < 2:
+        raise ConfigError("--cross-validate: needs two segments or more (--segment T0:T1, repeated)")
+    folds = []
+    for i, left in enumerate(problem.segments):
+        others = [s for j, s in enumerate(problem.segments) if j != i]
+        p, done = apply_scans(replace(problem, segments=others), scans, jobs)
+        res = fit(p)
+        folds.append(Fold(tuple(left), done, res, replay_through(p, res.values, others + [left])[2]))
+    return folds
 
 
 @dataclass

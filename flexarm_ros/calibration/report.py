@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 
 from . import ringing
-from .identify import FrequencyFit, Result, flexible_frequencies, score
+from .identify import FrequencyFit, Result, flexible_frequencies, replay_through, score
 
 
 def _values_table(res, stderr=None) -> list[str]:
@@ -27,8 +27,9 @@ def _modes(data: dict) -> tuple[list, list]:
         return [f"({exc})"], []
 
 
-def write(res: Result, out_dir: Path, checks, units) -> dict:
-    """overlay.yaml, report.md, fit.png, result.json in out_dir; returns the summary (with its text)."""
+def write(res: Result, out_dir: Path, checks, units, scans=(), folds=()) -> dict:
+    """overlay.yaml, report.md, fit.png, result.json in out_dir; returns the summary (with its text). scans:
+    what the scans before the fit chose (calibration.identify.Scan); folds: its cross-validation (Fold)."""
     prob = res.problem
     out_dir = Path(out_dir)
     with open(out_dir / "overlay.yaml", "w", encoding="utf-8") as fh:
@@ -36,19 +37,11 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
         yaml.safe_dump(res.overlay(), fh, sort_keys=False)
     windows = list(prob.segments) + [tuple(c) for c in checks]
     if checks:  # score the check windows on replays that run through them
-        from .identify import Problem
-
-        def through(values):
-            p = Problem(prob.configuration(values), [], prob.recording, windows, mode=prob.mode,
-                        controller=prob.controller, compare=prob.compare, filters=prob.filters, dt=prob.dt,
-                        start=prob.start)
-            return p, p.simulate()
-
-        p0, sim0 = through(res.start)
-        p1, sim1 = through(res.values)
+        p0, sim0, before = replay_through(prob, res.start, windows)
+        p1, sim1, after = replay_through(prob, res.values, windows)
     else:
         p0, sim0, p1, sim1 = prob, res.sim_start, prob, res.sim
-    before, after = score(p0, sim0, windows), score(p1, sim1, windows)
+        before, after = score(p0, sim0, windows), score(p1, sim1, windows)
     held0, free0 = _modes(prob.configuration(res.start))
     held1, free1 = _modes(prob.configuration(res.values))
     lines = ["# identify report", "", f"Recording `{prob.recording.source}`, {prob.mode.replace('_', ' ')} replay, "
@@ -56,6 +49,7 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
              + (f", checked on {', '.join(f'{a:g}–{b:g} s' for a, b in checks)}" if checks else "")
              + f". {res.evaluations} replays; cost {res.cost_start:.4g} → {res.cost:.4g} ({res.message}).", ""]
     lines += _values_table(res, res.stderr)
+    lines += _scan_lines(scans, "before the fit")
     weak = res.not_identifiable()
     lines += ["", "Not identifiable from these data: " + ("; ".join(weak) if weak else "none (every relative "
               "standard error < 1, every correlation ≤ 0.99)") + ". Standard errors assume white residuals; "
@@ -81,6 +75,7 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
             lines.append(f"| {r['window'][0]:g}–{r['window'][1]:g} s | setpoint {r['steps_of']} | {r['gauge']} | "
                          f"{r['count']} | " + " | ".join(f"{r[k][0]:.4g}, {r[k][1]:.3f}"
                                                         for k in ("measured", "before", "after")) + " |")
+    lines += _fold_lines(folds, res, units)
     text = "\n".join(lines) + "\n"
     (out_dir / "report.md").write_text(text, encoding="utf-8")
     _figure(p0, sim0, sim1, out_dir / "fit.png", units, checks, fitted=prob.segments)
@@ -88,10 +83,65 @@ def write(res: Result, out_dir: Path, checks, units) -> dict:
                "cost_start": res.cost_start, "cost": res.cost, "evaluations": res.evaluations,
                "scores_before": before.rows, "scores_after": after.rows, "modes_held_after": held1,
                "modes_free_after": free1, "ringing": rings,
+               "scans": [_scan_json(sc) for sc in scans],
+               "cross_validation": [{"left_out": f.left_out, "fitted_on": f.result.problem.segments,
+                                     "values": f.result.values, "scans": [_scan_json(sc) for sc in f.scans],
+                                     "scores": f.scores.rows} for f in folds],
                "correlation": {"names": list(res.values), "matrix": np.nan_to_num(res.correlation).tolist()}}
     (out_dir / "result.json").write_text(json.dumps(summary, indent=1, default=_jsonable), encoding="utf-8")
     summary["text"] = text
     return summary
+
+
+def _windows(segments) -> str:
+    return ", ".join(f"{a:g}–{b:g} s" for a, b in segments)
+
+
+def _scan_json(sc) -> dict:
+    return {"name": sc.name, "chosen": sc.chosen, "segments": sc.segments, "trials": sc.trials}
+
+
+def _scan_lines(scans, when: str) -> list[str]:
+    """A line per scan: what it tried, on which data, and what it chose."""
+    if not scans:
+        return []
+    out = ["", f"Scans {when} (each value replayed, the cheapest kept; judged on the data named, nothing else):"]
+    for sc in scans:
+        tried = ", ".join(f"{v:g}: {c:.4g}" for v, c in sc.trials)
+        out.append(f"- `{sc.name}` = **{sc.chosen:g}**, chosen on {_windows(sc.segments)} (cost per value: {tried})")
+    return out
+
+
+def _fold_lines(folds, res, units) -> list[str]:
+    """The cross-validation: each fold's RMS errors on the segment it left out and on those it was fitted on,
+    and the fitted values of every fold beside the fit on all segments."""
+    if not folds:
+        return []
+    prob = folds[0].result.problem
+    cols = [(c, j) for c in prob.compare for j in range(prob.recording.n_joints)]
+    head = " | ".join(f"{c} {j + 1}" for c, j in cols)
+    out = ["", "## Cross-validation: each segment left out in turn", "",
+           "Each fold's scans and fit see the other segments only, from the same starting values; the left-out "
+           "segment's scores are what the model does on data it was not fitted on. Cells: RMS error "
+           "(RMS error / RMS signal).", "", f"| fold | window | role | {head} |", "|---|---|---|" + "---|" * len(cols)]
+    for k, f in enumerate(folds, 1):
+        by = {}
+        for seg, c, j, _, rms, rel in f.scores.rows:
+            by.setdefault(tuple(seg), {})[(c, j)] = (rms, rel)
+        for seg, cells in by.items():
+            role = "**left out**" if seg == tuple(f.left_out) else "fitted"
+            row = " | ".join(f"{cells[c, j][0] * units.get(c, (1.0, ''))[0]:.4g} {units.get(c, (1.0, ''))[1]} "
+                             f"({100 * cells[c, j][1]:.1f} %)" for c, j in cols)
+            out.append(f"| {k} | {seg[0]:g}–{seg[1]:g} s | {role} | {row} |")
+    out += ["", "| parameter | " + " | ".join(f"fold {k} (without {_windows([f.left_out])})"
+                                               for k, f in enumerate(folds, 1)) + " | all segments |",
+            "|---|" + "---|" * (len(folds) + 1)]
+    for n, v in res.values.items():
+        out.append(f"| `{n}` | " + " | ".join(f"{f.result.values.get(n, float('nan')):.5g}" for f in folds)
+                   + f" | {v:.5g} |")
+    for k, f in enumerate(folds, 1):
+        out += _scan_lines(f.scans, f"in fold {k}")
+    return out
 
 
 def strong_correlations(res, above: float = 0.8) -> list[tuple[str, str, float]]:
