@@ -106,6 +106,24 @@ def test_the_current_mode_drive_delivers_torque_commands_until_the_voltage_satur
         assert a.torque([w], tau_cmd=[1e-3])[0] == pytest.approx(1e-3, rel=1e-12)
 
 
+def test_a_current_mode_drive_s_speed_ceiling_is_where_its_supply_runs_out():
+    """A torque (current) command beyond what the supply can push at speed: the arm spins up to where
+    R·i + k_m K_g ω reaches V_max, ω∞ = GAIN·V_max / (b + GAIN·EMF) with b the viscous friction, and is held
+    there (the rig's plateau at 1.44–1.48 rad/s, docs/lab_arms.md); a command whose speed τ/b is below that
+    ceiling is delivered in full (ω∞ = τ/b, the back-EMF unseen)."""
+    link = strip(stiff=1e4, joint_friction=0.015)
+    b, v_max = 0.015, 6.0
+    ceiling = GAIN * v_max / (b + GAIN * EMF)
+    for tau, w_inf in ((10.0, ceiling), (0.5 * b * ceiling, 0.5 * ceiling)):
+        sim = sim_of(link, ActuatorParams.make(1, **SRV02, voltage_limit=v_max))
+        sim.command_torque(np.array([tau]))
+        for _ in range(3000):  # 3 s: 47 time constants J / (b + GAIN·EMF) at the ceiling, 8 of J / b below (e⁻⁸)
+            sim.update()
+        assert sim.state.Qd[0] == pytest.approx(w_inf, rel=1e-3), tau
+        expected_tau = min(tau, GAIN * (v_max - EMF * w_inf))
+        assert sim.state.tau[0] == pytest.approx(expected_tau, rel=2e-3), tau
+
+
 def test_the_torque_lag_is_the_exact_first_order_step_response():
     fc, dt = 20.0, 0.001
     a = Actuators(ActuatorParams.make(1, torque_bandwidth=fc), dt)
