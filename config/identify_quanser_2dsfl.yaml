@@ -15,33 +15,23 @@ controller: quanser_lqr:rig   # the rig's LQR with its filters, in process (flex
 filter:                       # the rig's logger: α through 2 Hz ζ 0.9 (its rate the same filter times s),
   gauge_angle: "2:0.9:euler"  # the hub rate a derivative through the same filter at 40 Hz; forward Euler, as
   theta_dot: "40:0.9:euler"   # the rig runs them (Simulink ode1 at 2 ms: the logged states are that recursion)
+gauge_start: [1.0, 0.2]       # s: the rig switches its gauges in late (their bias removal): the logged gauge
+                              # angles are exactly 0 until 1.004 s (stage 1) and 0.204 s (stage 2), two samples
+                              # of the logger's filter after 1.0 and 0.2 s, then rise from 0; the LQR saw the same
+                              # 0 (replayed without it, the first 3 s score 0.89° / 0.79° on the hubs, 0.20° with)
 compare: theta,gauge_angle    # the channels fitted (their rates follow from them)
 dt: 0.0005                    # s, the replay's step, four per controller period: at 2 ms and at 1 ms the replay of
                               # this loop (its 40 Hz rate filter) leaves the stage-1 hub in a 31–38 Hz limit cycle
                               # of 0.10–0.15° RMS that the rig does not have; gone at 0.5 ms (and at 0.25 ms)
 jacobian_step: 0.02            # of each parameter's bounds: the stage-1 hub sticks or slips from one replay to the
                               # next (a breakaway friction), so a local slope says nothing (docs/calibration.md)
-set:                          # starting values: the two scratch passes before this one (docs/lab_arms.md), which
-                              # started from the previous calibration with a sticking stage-1 hub and the gauges'
-                              # sensitivity free; J12, J22 read as inertias about the stage axes
-  link1.tip_inertia: 0.044759   #   (0.1704 − 1.578 × 0.202² = 0.106 as read)
-  payload_inertia: 0.00004    #   0.00644 − 0.157 × 0.20185²
-  payload_mass: 0.2782
-  link1.damping_ratio: 0.0085554
-  link2.damping_ratio: 0.03679
-  link1.joint_friction: 3.7023
-  link2.joint_friction: 0.15   # N m s/rad, held (not free): the output error cannot see it (standard error 0.0054
-                              # against 1e-4 when free); on this fit half a scan 0 … 0.25 puts stage 2's hub error
-                              # lowest at 0.1–0.15 (0.308° against 0.339° at 0) and stage 2's ringing damping within
-                              # 0.004 of the rig's from 0.15 (docs/lab_arms.md)
-  link1.hub_inertia: 0.057904
-  link2.hub_inertia: 0.0045826
-  actuator.coulomb_friction[0]: 0.5298
-  actuator.coulomb_friction[1]: 0.081779
-  actuator.static_friction[0]: 0.94525
-  actuator.stribeck_velocity[0]: 0.11827
-  sensors.root_wrench.scale_factor[0]: 1.2471
-  sensors.root_wrench.scale_factor[1]: 1.2432
+set:                          # starting values the data sheet does not give (everything else is the data sheet's)
+  actuator.coulomb_friction[0]: 0.3    # N m, a guess: the drives' friction is not quoted
+  actuator.coulomb_friction[1]: 0.05
+  actuator.static_friction[0]: 0.6     # N m, the breakaway's lower bound
+scan:                         # before each fit, each value replayed and the cheapest kept (on that fit's segments)
+  link2.joint_friction: [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.5, 1.0, 1.5]  # N m s/rad, held: the fit cannot see it
+  actuator.resistance[0]: [11.0, 14.0, 17.0, 20.0, 23.0, 26.0]   # Ω: below the ceiling the cost is flat in R
 free:
   link1.tip_inertia: "0.02:0.2"
   link1.hub_inertia: "0.03:0.2"
@@ -56,6 +46,7 @@ free:
   actuator.stribeck_velocity[0]: "0.02:0.5"
   sensors.root_wrench.scale_factor[0]: "0.7:2.5"
   sensors.root_wrench.scale_factor[1]: "0.7:2.5"
-segment: ["0:51"]
-check: ["51:102.17"]
+  actuator.resistance[0]: "5:40"
+segment: ["0:51", "51:102.17"]   # the two halves: cross-validated (each fitted on the other), then fitted together
+cross_validate: true
 max_evaluations: 150

@@ -26,7 +26,7 @@ or `--config BASE --overlay overlay.yaml` for the offline commands), report.md (
 what the data do not pin down, NRMSE and RMS per channel and segment before and after, the first
 modes before and after), fit.png (measured against simulated, before and after) and result.json.
 A job file (--job) holds the same options as YAML keys (recording, config, map, controller, free,
-segment, check, scan, cross_validate, filter, compare, set, dt, frequencies, hold_joints); the command
+segment, check, scan, cross_validate, gauge_start, filter, compare, set, dt, frequencies, hold_joints); the command
 line adds to it.
 Exit status 0 on a fit, 2 on bad input (the message names it).
 """
@@ -91,6 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--cross-validate", action="store_true",
                    help="k-fold over the segments: leave each out in turn, scan and fit on the others, score it; "
                    "then the fit on all of them")
+    p.add_argument("--gauge-start", metavar="T1,T2", help="each gauge reads 0 until its time, s, to the controller "
+                   "and the logger (a rig that switches its gauges in after removing their bias)")
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
     p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
@@ -116,7 +118,7 @@ def _options(argv) -> dict:
             raise ConfigError(f"--job: {a.job} must hold a mapping of options")
         known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
                  "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay",
-                 "jacobian_step", "scan", "cross_validate"}
+                 "jacobian_step", "scan", "cross_validate", "gauge_start"}
         unknown = sorted(set(job) - known)
         if unknown:
             raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
@@ -125,7 +127,8 @@ def _options(argv) -> dict:
             if key in job and not Path(str(job[key])).is_absolute():
                 job[key] = str((base / str(job[key])).resolve())
     o = dict(job)
-    for key in ("recording", "config", "controller", "compare", "frequencies", "dt", "jacobian_step"):
+    for key in ("recording", "config", "controller", "compare", "frequencies", "dt", "jacobian_step",
+                "gauge_start"):
         if getattr(a, key) is not None:
             o[key] = getattr(a, key)
     for key in ("set", "map", "free", "segment", "check", "filter", "decay", "scan"):
@@ -220,7 +223,19 @@ def problem_of(o: dict, base: dict, free=(), segments=None, rec=None):
     dt = float(o["dt"]) if o.get("dt") else None  # the replay's own step (None: the arm's dt)
     return idf.Problem(base, list(free), rec, list(segments), mode=mode,
                        controller=controller_factory(o.get("controller")), compare=compare,
-                       filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"))
+                       filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"),
+                       gauge_start=_times_of(o.get("gauge_start"), "--gauge-start"))
+
+
+def _times_of(given, option: str):
+    """'T1,T2' or a job's [T1, T2] → a tuple of floats (None stays None); ConfigError naming the option."""
+    if given is None:
+        return None
+    items = given if isinstance(given, (list, tuple)) else str(given).split(",")
+    try:
+        return tuple(float(x) for x in items)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{option} {given!r}: write T1,T2 (s, one per gauge)") from None
 
 
 def run(o: dict) -> dict:

@@ -491,6 +491,54 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
                                dt=0.002), fit)
 
 
+def test_gauge_start_zeroes_each_gauge_to_the_controller_and_the_logger_until_its_time():
+    """Problem.gauge_start (identify --gauge-start, the rig's job): a gauge reads 0 until its time, to the
+    controller and in the replayed channel, and its true reading after. With a hub-only PD (blind to the
+    gauge) the arm moves the same as without; the replayed gauge (ringing from the 0.5 s step) is 0 before
+    1 s and the ungated one's after; a controller that records what it reads saw those same zeros. The real rig's logged gauges are
+    exactly 0 until 1.004 s and 0.204 s: switched in at the job's 1.0 and 0.2 s."""
+    from flexarm_ros import identify as cli
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.control.pd import JointPD
+    from conftest import ROOT
+
+    seen = []
+
+    class Spy:  # the PD, recording the gauge it reads
+        def __init__(self, law):
+            self.law = law
+
+        def __getattr__(self, name):
+            return getattr(self.law, name)
+
+        def __call__(self, m):
+            seen.append((m.t, float(m.gauge_angle[0])))
+            return self.law(m)
+
+    rec = _own_recording({}, 0.0, seed=1)
+    kw = dict(controller=lambda: Spy(JointPD(2.0, 0.05, 0.002)), dt=0.002)
+    free_run = Problem(_arm_mapping(), [], rec, [(0, 6.0)], **kw).simulate()
+    seen.clear()
+    gated = Problem(_arm_mapping(), [], rec, [(0, 6.0)], gauge_start=(1.0,), **kw).simulate()
+    t = rec.t
+    np.testing.assert_array_equal(gated["theta"], free_run["theta"])
+    assert np.all(gated["gauge_angle"][t < 1.0] == 0) and np.any(free_run["gauge_angle"][t < 1.0] != 0)
+    np.testing.assert_array_equal(gated["gauge_angle"][t >= 1.0], free_run["gauge_angle"][t >= 1.0])
+    read = np.array(seen)
+    assert np.all(read[read[:, 0] < 1.0, 1] == 0) and np.any(read[read[:, 0] >= 1.0, 1] != 0)
+    with pytest.raises(ConfigError, match=r"^gauge_start: need 1 finite times"):
+        Problem(_arm_mapping(), [], rec, [(0, 6.0)], gauge_start=(0.5, 0.2), **kw)
+    with pytest.raises(ConfigError, match=r"^--gauge-start 'a,b': write T1,T2"):
+        cli._times_of("a,b", "--gauge-start")
+    job = cli.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
+    raw = load(job["recording"], cli._mapping_of(job["map"])).need("gauge_angle")
+    t_rig = load(job["recording"], cli._mapping_of(job["map"])).t
+    first = [float(t_rig[np.nonzero(raw[:, j])[0][0]]) for j in range(2)]
+    # a forward-Euler second-order filter's output leaves 0 two samples (4 ms) after its input does
+    assert first == pytest.approx([1.004, 0.204], abs=1e-6) and job["gauge_start"] == [1.0, 0.2]
+
+
 def _still_recording():
     """1 s of a one-joint arm at rest (θ, gauge angle, set-point all zero), 500 Hz: input for the refusals."""
     from flexarm_ros.calibration.recording import Recording

@@ -133,9 +133,18 @@ class Problem:
     filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ[, method]): the rig's logger filters
     dt: float | None = None
     start: float | None = None
+    #: (N,) s on the recording's clock: each gauge reads 0 until then, to the controller and the logger (a rig
+    #: that switches its gauges in after removing their bias); None: from the start
+    gauge_start: tuple | None = None
 
     def __post_init__(self):
         self.base = arm_values(self.base)
+        if self.gauge_start is not None:
+            g = np.asarray(self.gauge_start, dtype=float).ravel()
+            if g.size != self.recording.n_joints or not np.all(np.isfinite(g)):
+                raise ConfigError(f"gauge_start: need {self.recording.n_joints} finite times (s, one per gauge), "
+                                  f"got {self.gauge_start!r}")
+            self.gauge_start = tuple(float(x) for x in g)
         if self.mode not in MODES:
             raise ConfigError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.mode == "closed_loop" and self.controller is None:
@@ -177,13 +186,15 @@ class Problem:
         k0, k1 = self.k0, self.k1
         t = rec.t[k0:k1] - rec.t[k0]
         theta0 = rec.need("theta")[k0]
+        gauge_start = None if self.gauge_start is None else np.asarray(self.gauge_start) - rec.t[k0]
         if self.mode == "closed_loop":
-            rep = _replay.closed_loop(arm, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt)
+            rep = _replay.closed_loop(arm, self.controller(), t, rec.need("setpoint")[k0:k1], theta0, dt=self.dt,
+                                      gauge_start=gauge_start)
         else:
             tau = rec.need("torque")
             if rec.torque_ends_step:  # the torque over [t_k, t_k+1) is the one stamped t_k+1
                 tau = np.vstack([tau[1:], tau[-1:]])
-            rep = _replay.open_loop(arm, t, tau[k0:k1], theta0, dt=self.dt)
+            rep = _replay.open_loop(arm, t, tau[k0:k1], theta0, dt=self.dt, gauge_start=gauge_start)
         spacing = float(np.median(np.diff(t)))
         raw = {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "tip_v": rep.tip_v,
                "root_moment": rep.gauge_angle * np.array([3 * lk.EI / lk.params.length for lk in model.links])}

@@ -56,7 +56,7 @@ class _Stepped:
     """An Arm's Simulator for a replay (its drives; no watchdog, no disturbance, exact readings: the replay
     reads its gauges through their sensitivity itself) and what the replay reads of it."""
 
-    def __init__(self, arm, dt: float | None = None, setpoint=None):
+    def __init__(self, arm, dt: float | None = None, setpoint=None, gauge_start=None):
         changes = {"command_timeout": 0.0, "disturbance": (), "sensors": {}}
         if dt is not None:
             changes["dt"] = dt
@@ -66,6 +66,8 @@ class _Stepped:
         self.V = model.tip_deflection_rows
         self.N = model.layout.n_joints
         self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
+        #: (N,) s: each gauge reads 0 until then (None: from the start)
+        self.gauge_start = None if gauge_start is None else np.asarray(gauge_start, dtype=float)
 
     @property
     def dt(self) -> float:
@@ -84,7 +86,10 @@ class _Stepped:
 
     def measure(self, st, k: int) -> Measurement:
         """The measurement at sample k (its set-point row)."""
-        return Measurement(st.t, st.Q[: self.N].copy(), st.Qd[: self.N].copy(), self.G @ st.Q, self.V @ st.Q,
+        gauge = self.G @ st.Q
+        if self.gauge_start is not None:
+            gauge[st.t < self.gauge_start - 1e-9] = 0.0
+        return Measurement(st.t, st.Q[: self.N].copy(), st.Qd[: self.N].copy(), gauge, self.V @ st.Q,
                            self.setpoint[min(k, len(self.setpoint) - 1)])
 
 
@@ -112,13 +117,16 @@ def _run(arm: _Stepped, t: np.ndarray, theta0, steps: int, command, output: str 
                   fault)
 
 
-def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float | None = None) -> Replay:
+def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *, dt: float | None = None,
+                gauge_start=None) -> Replay:
     """Closed-loop replay of an Arm on the sample times t (K,), set-points (K, N); controller.period = t's
     spacing; the arm's drives between the controller's command and the joint, its gauges' sensitivity in what
-    the controller reads and the replay returns; dt s: the replay's step (None: the arm's)."""
+    the controller reads and the replay returns; dt s: the replay's step (None: the arm's); gauge_start (N,) s
+    on t's clock: each gauge reads 0 until then, to the controller and in what the replay returns (a rig that
+    switches its gauges in after removing their bias; None: from the start)."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Stepped(arm, dt, setpoint)
+    arm = _Stepped(arm, dt, setpoint, gauge_start)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
     n = check_controller(controller, arm.dt, arm.N)
@@ -126,12 +134,13 @@ def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *,
     return _run(arm, t, theta0, n, lambda k, m: controller(m), controller.output, controller)
 
 
-def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | None = None) -> Replay:
+def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | None = None,
+              gauge_start=None) -> Replay:
     """Open-loop replay of recorded joint torques (K, N), N m, each held over its sample (as commands to the
-    arm's drives); dt as closed_loop's."""
+    arm's drives); dt and gauge_start as closed_loop's."""
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
-    arm = _Stepped(arm, dt)
+    arm = _Stepped(arm, dt, gauge_start=gauge_start)
     dt = arm.dt
     spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
     return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])
