@@ -49,4 +49,6 @@ free:
   actuator.resistance[0]: "5:40"
 segment: ["0:51", "51:102.17"]   # the two halves: cross-validated (each fitted on the other), then fitted together
 cross_validate: true
-max_evaluations: 150
+passes: 2                     # two rounds of scans and fit, the second from the first's values (from the data sheet
+                              # one round of 150 replays ends short of the minimum, and its scans judge a poor model)
+max_evaluations: 150          # replays per round

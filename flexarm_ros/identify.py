@@ -15,7 +15,8 @@ rig's logger filters (--filter CHANNEL=F_C:ZETA[:zoh|euler]; a rate channel is t
 its angle's filter; euler: the discretisation of a Simulink logger under ode1, core.filters). Segments
 (--segment, repeatable) are fitted; --check segments are only scored. --scan NAME=V1,V2,… replays each
 value before the fit and keeps the cheapest on the fitted segments (a structure choice, or a starting
-value where the cost is flat). --cross-validate leaves each segment out in turn, scans and fits on the
+value where the cost is flat); --passes N repeats scans and fit, each round from the last one's values.
+--cross-validate leaves each segment out in turn, scans and fits on the
 others and scores the one left out (k-fold), then fits on all of them. --decay T0:T1
 (repeatable) fits nothing: it reads each window of a free decay (or of ringing after a step) as a damped
 sinusoid (calibration/ringing.py) and prints each gauge channel's frequency and damping ratio — the
@@ -26,7 +27,7 @@ or `--config BASE --overlay overlay.yaml` for the offline commands), report.md (
 what the data do not pin down, NRMSE and RMS per channel and segment before and after, the first
 modes before and after), fit.png (measured against simulated, before and after) and result.json.
 A job file (--job) holds the same options as YAML keys (recording, config, map, controller, free,
-segment, check, scan, cross_validate, gauge_start, filter, compare, set, dt, frequencies, hold_joints); the command
+segment, check, scan, passes, cross_validate, gauge_start, filter, compare, set, dt, frequencies, hold_joints); the command
 line adds to it.
 Exit status 0 on a fit, 2 on bad input (the message names it).
 """
@@ -88,6 +89,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--scan", action="append", default=[], metavar="NAME=V1,V2,…",
                    help="before the fit, replay each value and keep the cheapest (on the fitted segments only): the "
                    "starting value of a free parameter, the held value of any other (repeatable, in order)")
+    p.add_argument("--passes", type=int, help="rounds of scans and fit, each from the last one's values "
+                   "(default 1)")
     p.add_argument("--cross-validate", action="store_true",
                    help="k-fold over the segments: leave each out in turn, scan and fit on the others, score it; "
                    "then the fit on all of them")
@@ -118,7 +121,7 @@ def _options(argv) -> dict:
             raise ConfigError(f"--job: {a.job} must hold a mapping of options")
         known = {"recording", "config", "set", "map", "controller", "open_loop", "free", "segment", "check",
                  "filter", "compare", "frequencies", "hold_joints", "dt", "max_evaluations", "start", "decay",
-                 "jacobian_step", "scan", "cross_validate", "gauge_start"}
+                 "jacobian_step", "scan", "cross_validate", "gauge_start", "passes"}
         unknown = sorted(set(job) - known)
         if unknown:
             raise ConfigError(f"{unknown[0]}: unknown key in {a.job} (known: {', '.join(sorted(known))})")
@@ -128,7 +131,7 @@ def _options(argv) -> dict:
                 job[key] = str((base / str(job[key])).resolve())
     o = dict(job)
     for key in ("recording", "config", "controller", "compare", "frequencies", "dt", "jacobian_step",
-                "gauge_start"):
+                "gauge_start", "passes"):
         if getattr(a, key) is not None:
             o[key] = getattr(a, key)
     for key in ("set", "map", "free", "segment", "check", "filter", "decay", "scan"):
@@ -141,6 +144,7 @@ def _options(argv) -> dict:
     o["cross_validate"] = bool(job.get("cross_validate")) or a.cross_validate
     o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
     o["max_evaluations"] = int(job.get("max_evaluations", a.max_evaluations))
+    o.setdefault("passes", 1)
     return o
 
 
@@ -271,9 +275,11 @@ def run(o: dict) -> dict:
         return idf.identify(p, max_evaluations=o["max_evaluations"], jobs=o["jobs"], progress=o["progress"],
                             jacobian_step=None if step is None else float(step))
 
-    folds = idf.cross_validate(prob, fit, scans, o["jobs"]) if o["cross_validate"] else []
-    prob, scanned = idf.apply_scans(prob, scans, o["jobs"])
-    res = fit(prob)
+    def fit_staged(p):
+        return idf.staged(p, fit, scans, int(o["passes"]), o["jobs"])
+
+    folds = idf.cross_validate(prob, fit_staged) if o["cross_validate"] else []
+    res, scanned = fit_staged(prob)
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = report.write(res, out_dir, checks, UNITS, scanned, folds)
     print(summary["text"])

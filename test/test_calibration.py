@@ -447,7 +447,7 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
     import json
 
     from flexarm_ros.calibration import report
-    from flexarm_ros.calibration.identify import Problem, cross_validate, identify, parse_free
+    from flexarm_ros.calibration.identify import Problem, cross_validate, identify, parse_free, staged
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.identify import UNITS
@@ -462,7 +462,7 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
         return Problem(start, free, recording, halves, controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
 
     def fit(p):
-        return identify(p, max_evaluations=40, progress=False)
+        return staged(p, lambda q: identify(q, max_evaluations=40, progress=False))
 
     prob = problem(rec)
     folds = cross_validate(prob, fit)
@@ -479,7 +479,7 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
     wrecked = cross_validate(problem(Recording(rec.t, {**rec.channels, "gauge_angle": gauge}, "w")), fit)
     assert wrecked[1].result.values == folds[1].result.values
     assert wrecked[0].result.values != folds[0].result.values
-    res = fit(prob)
+    res, _ = fit(prob)
     summary = report.write(res, tmp_path, [], UNITS, folds=folds)
     text = (tmp_path / "report.md").read_text()
     assert "## Cross-validation" in text and text.count("**left out**") == 2
@@ -537,6 +537,32 @@ def test_gauge_start_zeroes_each_gauge_to_the_controller_and_the_logger_until_it
     first = [float(t_rig[np.nonzero(raw[:, j])[0][0]]) for j in range(2)]
     # a forward-Euler second-order filter's output leaves 0 two samples (4 ms) after its input does
     assert first == pytest.approx([1.004, 0.204], abs=1e-6) and job["gauge_start"] == [1.0, 0.2]
+
+
+def test_staged_passes_start_each_round_from_the_last_and_keep_the_first_start():
+    """--passes N: each round's scans and fit start from the previous round's values. Two short rounds (6
+    replays each, the first one cut off far from the truth) end where the second left off, report the first
+    round's start and starting cost and count every replay; the second starts where the first ended."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free, staged
+    from flexarm_ros.control.pd import JointPD
+
+    start = _arm_mapping()
+    start["link1"].update(root_stiffness=20.0)
+    prob = Problem(start, [parse_free("link1.root_stiffness=0.3:30")], _own_recording({}, 0.02, seed=4),
+                   [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    rounds = []
+
+    def fit(p):
+        rounds.append(p.start_values["link1.root_stiffness"])
+        return identify(p, max_evaluations=6, progress=False)
+
+    one, _ = staged(prob, fit)
+    two, _ = staged(prob, fit, passes=2)
+    assert rounds[:2] == [20.0, 20.0] and rounds[2] == pytest.approx(one.values["link1.root_stiffness"], rel=1e-12)
+    assert two.start == one.start and two.cost_start == one.cost_start
+    assert two.cost < one.cost and two.evaluations > one.evaluations
+    with pytest.raises(ConfigError, match=r"^passes: need 1 or more"):
+        staged(prob, fit, passes=0)
 
 
 def _still_recording():

@@ -507,16 +507,35 @@ class Fold:
     scores: Scores  #: over the fold's fitted segments and the left-out one
 
 
-def cross_validate(problem: Problem, fit: Callable[[Problem], Result], scans=(), jobs: int = 1) -> list[Fold]:
-    """k-fold over problem.segments (k = their number, ≥ 2): each segment left out in turn; the scans and
-    the fit see the others only, from the same starting values; the fold is then scored on every segment."""
+def staged(problem: Problem, fit: Callable[[Problem], Result], scans=(), passes: int = 1,
+           jobs: int = 1) -> tuple[Result, list[Scan]]:
+    """`passes` rounds of the scans, then the fit, each round from the previous one's values (a scan judged on
+    a fitted model sees what it cannot at a data sheet's values; a fresh trust region goes on where the last
+    one ran out). The Result's start and its starting cost are the first round's; its replays all of them."""
+    if passes < 1:
+        raise ConfigError(f"passes: need 1 or more, got {passes!r}")
+    first, found, res, spent = None, [], None, 0
+    for _ in range(passes):
+        problem, done = apply_scans(problem, scans, jobs)
+        found += done
+        res = fit(problem)
+        first, spent = first or res, spent + res.evaluations
+        problem = replace(problem, base=problem.configuration(res.values))
+    return replace(res, start=first.start, cost_start=first.cost_start, sim_start=first.sim_start,
+                   evaluations=spent), found
+
+
+def cross_validate(problem: Problem, fit: Callable[[Problem], tuple[Result, list[Scan]]]) -> list[Fold]:
+    """k-fold over problem.segments (k = their number, ≥ 2): each segment left out in turn; fit(problem) (its
+    scans and fit: :func:`staged`) sees the others only, from the same starting values; the fold is then
+    scored on every segment."""
     if len(problem.segments) < 2:
         raise ConfigError("--cross-validate: needs two segments or more (--segment T0:T1, repeated)")
     folds = []
     for i, left in enumerate(problem.segments):
         others = [s for j, s in enumerate(problem.segments) if j != i]
-        p, done = apply_scans(replace(problem, segments=others), scans, jobs)
-        res = fit(p)
+        p = replace(problem, segments=others)
+        res, done = fit(p)
         folds.append(Fold(tuple(left), done, res, replay_through(p, res.values, others + [left])[2]))
     return folds
 
