@@ -66,8 +66,16 @@
       hub_inertia: 0.0026449      # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
       joint_friction: 0.15        # N m s/rad (chosen on the fit half, not identifiable by the fit; quoted 1.5)
-    # --- actuator: the harmonic drives' friction (fitted); torques otherwise ideal (current-mode) ---
+    # --- actuator: the current-mode amplifiers (the data sheet's constants, V_MAX 28 V; the resistance fitted)
+    #     and the harmonic drives' friction (fitted) ---
     actuator:
+      torque_constant: [0.119, 0.0232]     # N m/A, Kt of the motors (data sheet)
+      back_emf_constant: [0.119, 0.0232]   # V s/rad, Km (data sheet)
+      gear_ratio: [100.0, 50.0]            # harmonic drives (data sheet)
+      motor_efficiency: [0.75, 0.75]       # the data sheet's torque per amp 0.75·Kt·Kg: 8.925, 0.87 N m/A
+      voltage_limit: [28.0, 28.0]          # V, the amplifiers' output V_MAX: the drive's speed ceiling
+      resistance: [11.0, 11.0]             # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
+                                           # data-sheet preset's (not reached below 22 Ω in the rig's runs)
       coulomb_friction: [0.87101, 0.075645]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
       coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)
       static_friction: [0.87149, 0.0]      # N m, stage 1's breakaway at rest (fitted: it ran down to the Coulomb level)

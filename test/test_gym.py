@@ -289,12 +289,14 @@ def test_the_training_example_runs_as_written(tmp_path):
 def test_arms_split_over_threads_are_the_serial_arms_bit_for_bit():
     """ArmBatch over two threads (kernel.advance_many_threads, the vector env's default where there are cores)
     and on one: the same states, outputs, status and step counts bit for bit, a subset of active arms and a
-    fault included (each arm's steps are the serial path's whatever thread takes them)."""
+    fault included (each arm's steps are the serial path's whatever thread takes them). The fault: one arm
+    at its amplifiers' full torque (the supply caps 500 N m at ~23 N m) against a divergence limit of 1 % of
+    a link's length, which the others' torques stay inside."""
     from flexarm_ros.core import kernel
     from flexarm_ros.core.batch import ArmBatch
     from flexarm_ros.gym.env import arm_config
 
-    arm = arm_config(None, None)
+    arm = arm_config(None, {"divergence_limit": 0.01})
     B = 9
     rng = np.random.default_rng(3)
     one, two = ArmBatch(arm, B, threads=1), ArmBatch(arm, B, threads=2)
@@ -310,6 +312,7 @@ def test_arms_split_over_threads_are_the_serial_arms_bit_for_bit():
         for name in ("Q", "Qd", "Qdd", "a", "out", "t", "status", "done", "unconverged"):
             np.testing.assert_array_equal(getattr(one, name), getattr(two, name), err_msg=f"{name}, period {period}")
     assert two.status[4] >= kernel.NONFINITE and one.status[4] == two.status[4]  # the fault happened, alike
+    assert np.all(np.delete(one.status, 4) == kernel.OK)
     assert np.ptp(one.Q[:, 0]) > 1e-3  # the arms went their own ways
     if kernel.thread_count() > 1:
         assert two.threads == 2

@@ -278,13 +278,17 @@ def test_compiled_false_is_the_numpy_path_and_compiled_outputs_carry_their_time(
 @pytest.mark.parametrize("compiled", [False, True])
 def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compiled):
     """GeneralizedAlpha.hold (kernel.advance: one call) against n calls of step with Actuators'
-    friction_over_step — a Coulomb joint and a breakaway one, under gravity — bit for bit; a
-    divergence stops both at the same last valid state with the same fault."""
+    drive_torque and friction_over_step — a Coulomb joint and a breakaway one, under gravity, joint 1
+    through a current-mode drive whose supply caps it — bit for bit; a divergence stops both at the same
+    last valid state with the same fault."""
     from flexarm_ros.core.actuators import ActuatorParams, Actuators
 
     m = ChainModel(chain(2, "euler_bernoulli", True, "eigen+static", True), compiled=compiled)
     drives = Actuators(ActuatorParams.make(2, coulomb_friction=(0.3, 0.2), static_friction=(0.0, 0.5),
-                                           stribeck_velocity=(0.1, 0.05), coulomb_velocity=(1e-3, 1e-5)), 1e-3)
+                                           stribeck_velocity=(0.1, 0.05), coulomb_velocity=(1e-3, 1e-5),
+                                           torque_constant=(0.1, 0.0), back_emf_constant=(0.1, 0.0),
+                                           gear_ratio=(20.0, 1.0), resistance=(1.0, 1.0), voltage_limit=(2.0, 0.0)),
+                       1e-3)
     for tau, limit, n in ((np.array([2.0, 0.4]), 0.5, 300), (np.array([400.0, 40.0]), 0.01, 5000)):
         a, b = GeneralizedAlpha(m, 1e-3, divergence_limit=limit), GeneralizedAlpha(m, 1e-3, divergence_limit=limit)
         sa = a.initial_state(np.zeros(m.n_dof))
@@ -292,7 +296,7 @@ def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compil
         fault_a = fault_b = None
         try:
             for _ in range(n):
-                a.step(sa, tau=tau, friction=drives.friction_over_step(sa.Qd[:2]))
+                a.step(sa, tau=drives.drive_torque(sa.Qd[:2], tau), friction=drives.friction_over_step(sa.Qd[:2]))
         except SimulationFault as exc:
             fault_a = exc
         try:

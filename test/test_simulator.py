@@ -201,12 +201,13 @@ def test_a_divergence_at_high_spin_is_the_step_and_the_fault_says_so():
     assert "divergence" in fault_coarse and "joint 2 turned" in fault_coarse and "a smaller dt does" in fault_coarse
 
 
-@pytest.mark.parametrize("case", ["friction", "breakaway", "watchdog", "encoders", "disturbance", "clamp"])
+@pytest.mark.parametrize("case", ["friction", "breakaway", "motor", "watchdog", "encoders", "disturbance", "clamp"])
 def test_hold_is_n_updates_bit_for_bit_on_its_fast_path_and_off_it(case):
     """Simulator.hold(n) (the engine's compiled run loop where nothing changes between steps) against n
     update() calls: the same state to the last bit, the same step count, the same events; the cases off the
     fast path (a watchdog that trips inside, encoder readings, a disturbance pulse) take the per-step path
-    and agree too."""
+    and agree too. "motor": joint 1 through a current-mode drive on its supply's ceiling from the start
+    (0.1 V against the 0.2 V its command needs at rest), so each step's torque follows the joint's rate."""
     from flexarm_ros.core.actuators import ActuatorParams
     from flexarm_ros.core.sensors import NoiseParams
 
@@ -215,6 +216,10 @@ def test_hold_is_n_updates_bit_for_bit_on_its_fast_path_and_off_it(case):
         kw["actuators"] = ActuatorParams.make(2, coulomb_friction=(0.02, 0.01),
                                               static_friction=(0.05, 0.0) if case == "breakaway" else (0.0, 0.0),
                                               stribeck_velocity=(0.1, 0.1))
+    if case == "motor":
+        kw["actuators"] = ActuatorParams.make(2, torque_constant=(0.05, 0.0), back_emf_constant=(0.05, 0.0),
+                                              gear_ratio=(10.0, 1.0), resistance=(2.0, 1.0), voltage_limit=(0.1, 0.0),
+                                              coulomb_friction=(0.02, 0.01))
     if case == "watchdog":
         kw["command_timeout"] = 0.03
     if case == "encoders":
@@ -235,3 +240,6 @@ def test_hold_is_n_updates_bit_for_bit_on_its_fast_path_and_off_it(case):
     np.testing.assert_array_equal(a.outputs.tip_v, b.outputs.tip_v)
     assert a.status.events == b.status.events and a.status.watchdog_tripped == b.status.watchdog_tripped
     assert (case == "watchdog") == a.status.watchdog_tripped
+    if case == "motor":  # on the ceiling: 0.25 N m/V × (0.1 V − 0.5 V s/rad × θ̇), not the 0.05 N m commanded
+        drive = a.actuators.drive_torque(a.state.Qd[:2], np.array([0.05, -0.02]))
+        assert drive[0] == pytest.approx(0.25 * (0.1 - 0.5 * a.state.Qd[0]), rel=1e-12) and drive[0] < 0.03

@@ -99,9 +99,10 @@ class ActuatorParams:
                     or any(self.static_friction))
 
     @property
-    def friction_only(self) -> bool:
-        """Ideal torque sources but for friction (no motor, no lag): what core.batch steps compiled."""
-        return not (self.motors().any() or any(self.torque_bandwidth))
+    def lag_free(self) -> bool:
+        """No torque lag: torque sources or current-mode motors (torque commands) and friction, which the
+        compiled loops step (kernel.advance: a lag's state is not in them)."""
+        return not any(self.torque_bandwidth)
 
     def validated(self, n_joints: int, prefix: str = "actuator") -> "ActuatorParams":
         """ConfigError naming `<prefix>.<field>[k]` unless every field has n_joints valid values."""

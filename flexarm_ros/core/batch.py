@@ -55,9 +55,9 @@ class ArmBatch:
         self.out = np.zeros((self.B, self.layout["size"]))
         self.status, self.done, self.unconverged = (np.zeros(self.B, dtype=np.int64) for _ in range(3))
         drives = s.actuators
-        if drives is not None and drives.active and not drives.friction_only:
-            raise ValueError("actuator: ArmBatch steps torque sources with friction only; a motor or a "
-                             "torque lag needs core.simulator.Simulator")
+        if drives is not None and drives.active and not drives.lag_free:
+            raise ValueError("actuator.torque_bandwidth: ArmBatch steps torque commands through drives without a "
+                             "lag; a torque lag needs core.simulator.Simulator")
         #: the joints' drives (core.actuators.Actuators: the law's arrays are read from it, never copied);
         #: None: no friction
         self.drives = Actuators(drives, self.dt) if drives is not None and drives.active else None

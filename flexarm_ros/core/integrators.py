@@ -209,7 +209,8 @@ class GeneralizedAlpha:
         self.last_outputs: np.ndarray | None = None
         self._cmd = np.zeros((kernel.CMD_ROWS, model.layout.n_joints))
         zero, one = np.zeros(model.layout.n_joints), np.ones(model.layout.n_joints)
-        self._no_friction = (zero, one, zero, one)  #: the compiled loops' friction law of frictionless joints
+        #: the compiled loops' drive law of ideal torque sources without friction (drive_law)
+        self._ideal_drives = (zero, one, zero, one, zero, zero, np.full(model.layout.n_joints, np.inf))
 
     # ------------------------------------------------------------------
     def initial_state(self, Q0: np.ndarray, Qd0: np.ndarray | None = None, t0: float = 0.0,
@@ -321,23 +322,27 @@ class GeneralizedAlpha:
         return st
 
     def hold(self, st: StepState, tau: np.ndarray, n: int, drives=None) -> StepState:
-        """n torque-driven steps with the joint torques tau (N,) N m held, in place, in one compiled call
-        (kernel.advance) when the model is compiled; each step with the joints' friction of `drives` (a
-        core.actuators.Actuators of torque sources with friction at most: its tau_c, omega_s, tau_s, v_s and
-        friction_over_step; None: no friction), the level from each step's start rate. Equal to n calls of
-        :meth:`step` with drives.friction_over_step (tested). Raises SimulationFault on a fault, st the last
-        valid state."""
+        """n torque-driven steps with the joint torques tau (N,) N m commanded, in place, in one compiled call
+        (kernel.advance) when the model is compiled; each step through the drives `drives` (a
+        core.actuators.Actuators without a lag: torque sources or current-mode motors, and friction; None:
+        ideal sources), the drive's torque and the friction level from each step's start rate. Equal to n
+        calls of :meth:`step` with drives.drive_torque and drives.friction_over_step (tested). Raises
+        SimulationFault on a fault, st the last valid state."""
         if n < 1:
             return st
         N = self.model.layout.n_joints
         tau = np.ascontiguousarray(tau, dtype=float)
         if self.packed is None:
             for _ in range(n):
-                self.step(st, tau=tau, friction=None if drives is None else drives.friction_over_step(st.Qd[:N]))
+                if drives is None:
+                    self.step(st, tau=tau)
+                else:
+                    self.step(st, tau=drives.drive_torque(st.Qd[:N], tau),
+                              friction=drives.friction_over_step(st.Qd[:N]))
             return st
         out = np.empty(self.packed.layout["size"])
         code, k, unconverged = kernel.advance(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, tau, n, out,
-                                              *self.friction_law(drives))
+                                              *self.drive_law(drives))
         self.unconverged_steps += unconverged
         for _ in range(k):  # the clock as step() keeps it, a step at a time
             st.t = st.t + self.dt
@@ -364,7 +369,7 @@ class GeneralizedAlpha:
                 call = kernel.advance_many_threads
             else:
                 call = kernel.advance_many
-            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.friction_law(drives),
+            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.drive_law(drives),
                  status, done, unconverged)
             return
         for b in range(Q.shape[0]):
@@ -378,10 +383,14 @@ class GeneralizedAlpha:
             Q[b], Qd[b], Qdd[b], a[b] = st.Q, st.Qd, st.Qdd, st.a
             self.model.output_row(st.t, st.Q, st.Qd, st.Qdd, st.tau, out[b])
 
-    def friction_law(self, drives) -> tuple:
-        """(tau_c, omega_s, tau_s, v_s) (N,) of `drives` (core.actuators.Actuators) for the compiled loops; none:
-        zero levels."""
-        return self._no_friction if drives is None else (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s)
+    def drive_law(self, drives) -> tuple:
+        """(tau_c, omega_s, tau_s, v_s, gain, emf, v_limit) (N,) of `drives` (core.actuators.Actuators, no lag)
+        for the compiled loops: the friction law and the current-mode drive (gain 0 where a joint has no
+        motor); None: ideal torque sources."""
+        if drives is None:
+            return self._ideal_drives
+        return (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s, np.where(drives.motor, drives.gain, 0.0),
+                drives.emf, drives.v_limit)
 
     #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192

@@ -700,11 +700,14 @@ def friction_levels(theta_dot, tau_c, tau_s, v_s, level):
 
 
 @njit(**_JIT)
-def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
-    """n torque-driven steps with the joint torques tau (N,) N m held, in place; stops at the first fault.
+def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit):
+    """n torque-driven steps with the joint torques tau (N,) N m commanded, in place; stops at the first fault.
 
-    Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)), its level at the
-    step's start and its sat(θ̇/ω_s) at the end, in the implicit solve (actuators.Actuators' law: tau_c,
+    Each step's torque is what a current-mode drive delivers for tau at the step's start rate θ̇ (the
+    supply's ceiling, actuators.Actuators.drive_torque): gain·(clip(τ/gain + emf·θ̇, ±v_limit) − emf·θ̇)
+    where gain (N,) N m/V > 0 (a motor), τ itself where gain = 0; emf (N,) V s/rad, v_limit (N,) V (inf:
+    none). Each step adds the joints' friction −sat(θ̇/ω_s)·(τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²)), its level at
+    the step's start and its sat(θ̇/ω_s) at the end, in the implicit solve (actuators.Actuators' law: tau_c,
     omega_s, tau_s, v_s (N,); τ_s = τ_c: Coulomb alone; 0: none).
     Returns (status of the last step taken, steps completed, unconverged steps among them): on a fault the
     state is the last valid one, `steps completed` < n and the status says which fault. out holds the
@@ -721,6 +724,10 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
         friction_levels(Qd[:N], tau_c, tau_s, v_s, level)
         for j in range(N):
             cmd[C_FRICTION, j] = level[j]
+            if gain[j] > 0.0:  # in the order of drive_torque's numpy, so that the two agree bit for bit
+                v = tau[j] / gain[j] + emf[j] * Qd[j]
+                v = min(max(v, -v_limit[j]), v_limit[j])
+                cmd[C_TAU, j] = gain[j] * (v - emf[j] * Qd[j])
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
         if code == UNCONVERGED:
             unconverged += 1
@@ -730,24 +737,28 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s):
 
 
 @njit(**_JIT)
-def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, status, done, unconverged):
+def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
+                 unconverged):
     """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
-    out (B, output size), tau_c, omega_s, tau_s, v_s (N,); per arm status, done (steps completed),
-    unconverged (B,)."""
+    out (B, output size), tau_c, omega_s, tau_s, v_s, gain, emf, v_limit (N,); per arm status, done (steps
+    completed), unconverged (B,)."""
     for b in range(Q.shape[0]):
-        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s)
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s, gain,
+                          emf, v_limit)
         status[b] = c
         done[b] = k
         unconverged[b] = u
 
 
 @njit(parallel=True, **_JIT)
-def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, status, done, unconverged):
+def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
+                         done, unconverged):
     """:func:`advance_many` with the arms split over numba's threads (``prange``, the GIL released): each arm's
     steps are :func:`advance`'s, in the same order, so the result is the serial one bit for bit whatever the
     number of threads (numba.set_num_threads)."""
     for b in prange(Q.shape[0]):
-        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s)
+        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s, gain,
+                          emf, v_limit)
         status[b] = c
         done[b] = k
         unconverged[b] = u

@@ -312,16 +312,17 @@ class Simulator:
 
     def hold(self, n: int) -> bool:
         """n steps under the command in force, as n calls of :meth:`update` (bit for bit, tested); True if all
-        n were taken. Where nothing in them changes from step to step — a torque command through drives of
-        friction at most, no sensor model, no disturbance, a watchdog that cannot trip — they run in one
-        compiled call (GeneralizedAlpha.hold: kernel.advance); else one update() each."""
+        n were taken. Where nothing in them changes from step to step but the state — a torque command
+        through drives without a lag (torque sources or current-mode motors, friction), no sensor model, no
+        disturbance, a watchdog that cannot trip — they run in one compiled call (GeneralizedAlpha.hold:
+        kernel.advance); else one update() each."""
         s, st = self.settings, self.state
         act = self.actuators
         timeout = s.command_timeout
         fast = (self.status.state == "running" and self.status.mode == "torque" and self.pending is None
                 and self.trajectory is None and self.setpoint is None and self.hold_position is None
                 and not self.status.watchdog_tripped and self.sensors is None and not self.disturbance
-                and (act is None or not (act.any_motor or act.any_lag))
+                and (act is None or not act.any_lag)
                 and not (timeout > 0 and self.status.watchdog_armed
                          and st.t + (n + 1) * s.dt - self.last_command_time > timeout))
         if not fast:

@@ -2,14 +2,16 @@
 
 Observation per arm (float32, N joints): [θ (N) rad, θ̇ (N) rad/s, v(L) (N) m, v̇(L) (N) m/s, θ* (N) rad]
 — joint angles and rates, each link's transverse tip deflection and its rate, the target. Action per
-arm: a ∈ [−1, 1]^N, scaled to the joints' effort_limit (N m), or on an arm whose every joint has a DC
-motor to its voltage_limit (V).
+arm: a ∈ [−1, 1]^N, scaled to the joints' effort_limit (N m: torque commands, through a current-mode
+drive where a joint has a motor), or, on an arm whose every joint has a DC motor and no effort_limit is
+set, to its voltage_limit (V: a voltage-driven rig).
 
 Two ways to step, one physics (test_gym.py checks them against each other and against Simulator):
-- torque drives with at most Coulomb friction, observed readings exact or encoder counts only:
+- torque commands through drives without a lag (torque sources or current-mode motors, friction),
+  observed readings exact or encoder counts only:
   core.batch.ArmBatch, every arm's control period in one compiled call (the counts applied to θ as
   core.sensors does: round(θ/q)·q, q = 2π/counts_per_revolution);
-- any other drive or sensor model (a motor, a lag, noise, latency, a filter): one
+- any other drive or sensor model (voltage commands, a lag, noise, latency, a filter): one
   core.simulator.Simulator per arm (the Python per step they need), its sensors sampled every step
   and read at the end of the period.
 
@@ -126,7 +128,9 @@ class ReachArms:
                               f"{s.dt:g} s")
         self.target_low, self.target_high = task.target_range(N)
         drives = s.actuators if s.actuators.active else None
-        self.voltage = drives is not None and bool(drives.motors().all())
+        # a motor at every joint and no torque clamp: a voltage-driven rig (an effort_limit is a current-mode
+        # amplifier's current limit times its torque per amp: torque commands)
+        self.voltage = drives is not None and bool(drives.motors().all()) and not any(s.effort_limit)
         if self.voltage:
             self.scale = np.asarray(drives.voltage_limit, dtype=float)
             if not np.all(self.scale > 0):
@@ -137,7 +141,7 @@ class ReachArms:
                 raise ConfigError(f"effort_limit: the action is scaled to it; set one > 0 per joint, got "
                                   f"{list(self.scale)}")
         self.counts = _encoder_only(s.sensors, N)
-        if (drives is not None and not drives.friction_only) or self.counts is None or compiled is False:
+        if self.voltage or (drives is not None and not drives.lag_free) or self.counts is None or compiled is False:
             # torques every period (no watchdog), every sensor sampled each step (read at the period's end),
             # the task's own pulses only (none of the file's disturbance)
             self.sims = [arm.simulator(command_timeout=0.0, disturbance=(), sensor_every={n: 1 for n in SENSORS})
