@@ -1,7 +1,8 @@
 """What one closed-loop replay of the real rig costs: the calibration's unit of work.
 
     python bench/bench_identify.py [--seconds 10] [--repeat 3]
-    python bench/bench_identify.py --score      # the presets' RMS errors on the fit and the held-out half
+    python bench/bench_identify.py --score      # the presets' RMS errors on each half of the rig's run
+    python bench/bench_identify.py --swing      # the held-back run's staircase: the amplifier's speed ceiling
 
 The Quanser 2-DOF Serial Flexible Link's recorded run (test/data/quanser_2dsfl) replayed through the
 calibrated preset, the rig's LQR, its amplifier offsets and its forward-Euler logger filters at the
@@ -61,14 +62,60 @@ def scores() -> int:
     return 0
 
 
+def swing(preset: str = "quanser_2dof_serial_flexible_link.yaml") -> int:
+    """--swing: the manoeuvre of the rig's held-back run (issue #40: a stage-1 staircase 0, ±5, ±10, ±20, ±30°,
+    stage 2 held at 0), each step shaped as the recorded run's set-point moves are, replayed in closed loop
+    through the rig's LQR and the preset with and without its amplifiers' supply ceiling: the stage-1 hub's
+    peak rate (the rig's levels off at 1.44–1.48 rad/s for 0.3 s in its +30° → −30° swing) and how long
+    it stays within 3 % of it."""
+    from math import radians
+
+    from flexarm_ros import identify
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.recording import load
+    from flexarm_ros.core.arm import build_arm
+
+    job = identify.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
+    rec = load(job["recording"], identify._mapping_of(job["map"]))
+    r1 = rec.need("setpoint")[:, 0]
+    shape = r1[: int(np.searchsorted(rec.t, 0.8))] / r1[int(np.searchsorted(rec.t, 0.8))]  # the first move, 0 → 1
+    levels = [0, 5, -5, 10, -10, 20, -20, 30, -30, 0]
+    period, hold_s = 0.002, 4.0
+    t = np.arange(0, hold_s * len(levels), period)
+    sp = np.zeros((t.size, 2))
+    k_hold = int(round(hold_s / period))
+    for i in range(1, len(levels)):
+        a, b = radians(levels[i - 1]), radians(levels[i])
+        k0 = i * k_hold
+        sp[k0:, 0] = b
+        sp[k0:k0 + shape.size, 0] = a + (b - a) * shape
+    print(machine())
+    print(f"the held-back run's staircase (stage 1 {', '.join(f'{v:+d}°' for v in levels)}, {hold_s:g} s each, stage 2 "
+          f"at 0) through {preset} and the rig's LQR at 0.5 ms; the stage-1 hub's rate")
+    print("| drive | peak rate, rad/s | within 3 % of it for, s | peak rate in the +30° → −30° swing |")
+    print("|---|---|---|---|")
+    for label, changes in (("the preset's (its 28 V ceiling)", {}), ("an ideal current source", {"actuator.voltage_limit": [0.0, 0.0]})):
+        arm = build_arm(str(ROOT / "config" / preset), changes)
+        rep = replay.closed_loop(arm, identify.controller_factory(job["controller"])(), t, sp, [0.0, 0.0],
+                                 dt=float(job["dt"]), gauge_start=job.get("gauge_start"))
+        w = np.abs(rep.theta_dot[:, 0])
+        big = (t >= 8 * hold_s) & (t < 9 * hold_s)
+        print(f"| {label} | {w.max():.3f} | {np.sum(w >= 0.97 * w.max()) * period:.3f} | {w[big].max():.3f} |")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="recording seconds replayed")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--score", action="store_true", help="instead: each preset's RMS errors on each half of the run")
+    ap.add_argument("--swing", action="store_true", help="instead: the held-back run's staircase, the stage-1 hub's "
+                    "peak rate with and without the amplifiers' ceiling")
     args = ap.parse_args(argv)
     if args.score:
         return scores()
+    if args.swing:
+        return swing()
     from flexarm_ros.calibration import replay
 
     prob = problem(args.seconds)

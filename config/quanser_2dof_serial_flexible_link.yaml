@@ -74,7 +74,7 @@
       gear_ratio: [100.0, 50.0]            # harmonic drives (data sheet)
       motor_efficiency: [0.75, 0.75]       # the data sheet's torque per amp 0.75·Kt·Kg: 8.925, 0.87 N m/A
       voltage_limit: [28.0, 28.0]          # V, the amplifiers' output V_MAX: the drive's speed ceiling
-      resistance: [11.0, 11.0]             # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
+      resistance: [22.1, 11.0]             # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
                                            # data-sheet preset's (not reached below 22 Ω in the rig's runs)
       coulomb_friction: [0.87101, 0.075645]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
       coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)

@@ -688,55 +688,62 @@ def test_the_guide_runs_as_written_and_recovers_the_clamp(tmp_path):
     assert (tmp_path / "own_fit" / "fit.png").stat().st_size > 10_000
 
 
-@functools.lru_cache(maxsize=None)  # a held-out replay at the job's 0.5 ms step is tens of seconds: once per preset
+#: the rig's run in halves: the shipped job cross-validates them (each fitted on the other), then fits both
+HALVES = ((0.0, 51.0), (51.0, 102.17))
+
+
+@functools.lru_cache(maxsize=None)  # a whole-run replay at the job's 0.5 ms step is seconds: once per preset
 def rig_replay(preset: str):
-    """The real rig's held-out half (51–102 s) replayed through `preset` in closed loop with the rig's LQR, its
-    amplifiers and logger filters, as config/identify_quanser_2dsfl.yaml sets them: (Problem, simulated channels)."""
+    """The real rig's run (0–102 s, scored in halves) replayed through `preset` in closed loop with the rig's LQR,
+    its amplifiers, its gauges' late start and its logger filters, as config/identify_quanser_2dsfl.yaml sets
+    them: (Problem, simulated channels)."""
     from conftest import ROOT
     from flexarm_ros import identify
     from flexarm_ros.core.config import parameters_from_yaml
 
     job = identify.job_options(ROOT / "config" / "identify_quanser_2dsfl.yaml")
-    prob = identify.problem_of(job, parameters_from_yaml(str(ROOT / "config" / preset)), segments=[(51.0, 102.17)])
+    prob = identify.problem_of(job, parameters_from_yaml(str(ROOT / "config" / preset)), segments=list(HALVES))
     return prob, prob.simulate()
 
 
 def rig_check(preset: str) -> dict:
-    """rig_replay's RMS errors: {(channel, stage): (RMS error, relative)}."""
+    """rig_replay's RMS errors: {(channel, stage, half 0 | 1): (RMS error, relative)}."""
     from flexarm_ros.calibration.identify import score
 
     prob, sim = rig_replay(preset)
-    return {(r[1], r[2] + 1): (r[4], r[5]) for r in score(prob, sim).rows}
+    return {(r[1], r[2] + 1, HALVES.index(tuple(r[0]))): (r[4], r[5]) for r in score(prob, sim).rows}
 
 
-def test_the_calibrated_2dof_preset_predicts_the_real_rig_held_out_half():
-    """A real Quanser 2-DOF Serial Flexible Link (test/data/quanser_2dsfl, MIT): on the half the fit never saw,
-    the calibrated preset meets the calibration issue's goals — both hubs within 0.25° RMS, both deflections
-    within 25 % RMS of the signal — beats the data-sheet preset on every channel, Quanser's own lumped stage-1
-    model (0.42° / 44 %) and a lumped model calibrated on the same half (0.26° / 31 %); its numbers are the
-    ones its comment states."""
+def test_the_calibrated_2dof_preset_meets_the_goals_on_both_halves_of_the_real_rig_s_run():
+    """A real Quanser 2-DOF Serial Flexible Link (test/data/quanser_2dsfl, MIT), replayed whole: on each half
+    the calibrated preset (the job's fit on both) meets the calibration issue's goals — both hubs within
+    0.25° RMS, both deflections within 25 % RMS of the signal — and beats the data-sheet preset on every
+    channel; on the second half, Quanser's own lumped stage-1 model (0.42° / 44 %) and a lumped model
+    calibrated on the first (0.26° / 31 %) too. Its numbers are the ones its comment states, to their printed
+    digits' half and a BLAS's last bits (a value at a rounding boundary passes on every machine)."""
     from math import degrees
 
     from conftest import ROOT
 
     cal = rig_check("quanser_2dof_serial_flexible_link.yaml")
     sheet = rig_check("quanser_2dof_serial_flexible_link_datasheet.yaml")
-    for key in (("gauge_angle", 1), ("gauge_angle", 2), ("theta", 1), ("theta", 2)):
+    for key in cal:
         assert cal[key][0] < sheet[key][0], key
-    for stage in (1, 2):
-        assert degrees(cal[("theta", stage)][0]) <= 0.25 and cal[("gauge_angle", stage)][1] <= 0.25, stage
-    assert degrees(cal[("theta", 1)][0]) < 0.26 and cal[("gauge_angle", 1)][1] < 0.31  # the lumped models'
+    for half in (0, 1):
+        for stage in (1, 2):
+            assert degrees(cal[("theta", stage, half)][0]) <= 0.25, (stage, half)
+            assert cal[("gauge_angle", stage, half)][1] <= 0.25, (stage, half)
+    assert degrees(cal[("theta", 1, 1)][0]) < 0.26 and cal[("gauge_angle", 1, 1)][1] < 0.31  # the lumped models'
     text = (ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml").read_text()
-    for stage in (1, 2):
-        line = re.search(rf"stage {stage} hub RMS ({NUM})° → ({NUM})°, deflection RMS ({NUM}) % → ({NUM}) %", text)
-        assert line, stage
-        stated = [float(x) for x in line.groups()]  # data sheet hub, calibrated hub, data sheet %, calibrated %
-        got = [degrees(sheet[("theta", stage)][0]), degrees(cal[("theta", stage)][0]),
-               100 * sheet[("gauge_angle", stage)][1], 100 * cal[("gauge_angle", stage)][1]]
-        # the comment's printed digits (3 decimals of a degree, 1 of a percent), half a digit and a BLAS's
-        # last bits of margin: a value that sits at a rounding boundary passes on every machine
-        for x, y, digit in zip(stated, got, (1e-3, 1e-3, 0.1, 0.1)):
-            assert abs(x - y) <= 0.6 * digit, (stage, stated, got)
+    for half, (t0, t1) in enumerate(HALVES):
+        line = re.search(rf"{t0:g}–{t1:g} s: +" + "; ".join(
+            [rf"stage {k} hub ({NUM})° → ({NUM})°, deflection ({NUM}) % → ({NUM}) %" for k in (1, 2)]), text)
+        assert line, (t0, t1)
+        stated = [float(x) for x in line.groups()]
+        got = [v for k in (1, 2) for v in (degrees(sheet[("theta", k, half)][0]), degrees(cal[("theta", k, half)][0]),
+                                          100 * sheet[("gauge_angle", k, half)][1], 100 * cal[("gauge_angle", k, half)][1])]
+        for x, y, digit in zip(stated, got, (1e-3, 1e-3, 0.1, 0.1) * 2):
+            assert abs(x - y) <= 0.6 * digit, (half, stated, got)
 
 
 def test_the_ringing_after_stage_2_steps_is_what_docs_lab_arms_states():

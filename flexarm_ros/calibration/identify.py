@@ -534,9 +534,9 @@ def cross_validate(problem: Problem, fit: Callable[[Problem], tuple[Result, list
     folds = []
     for i, left in enumerate(problem.segments):
         others = [s for j, s in enumerate(problem.segments) if j != i]
-        p = replace(problem, segments=others)
-        res, done = fit(p)
-        folds.append(Fold(tuple(left), done, res, replay_through(p, res.values, others + [left])[2]))
+        res, done = fit(replace(problem, segments=others))
+        # res.problem: the last round's, whose base holds what the scans chose (a held parameter's value)
+        folds.append(Fold(tuple(left), done, res, replay_through(res.problem, res.values, others + [left])[2]))
     return folds
 
 
