@@ -36,8 +36,8 @@ def problem(seconds: float, preset: str = "quanser_2dof_serial_flexible_link.yam
     return identify.problem_of(job, values, segments=[(start, start + seconds)])
 
 
-#: the recording's halves: the job fits the first, the second is held out (docs/lab_arms.md)
-HALVES = {"fit half": (0.0, 51.0), "held-out half": (51.0, 102.17)}
+#: the recording's halves: the job cross-validates them, then fits both (docs/lab_arms.md)
+HALVES = {"first half": (0.0, 51.0), "second half": (51.0, 102.17)}
 
 
 def scores() -> int:
