@@ -36,7 +36,7 @@ SPECIFIC = {
     "lockstep_period": 0.004,
     "disturbance": [1.0, 1.5, 0.1, -0.05],
     "initial_positions": [0.1, -0.2],
-    "actuator.static_friction": [0.9, 0.08],
+    "actuator.static_friction": [1.2, 0.12],  # above the preset's Coulomb levels and the override's
     "actuator.coulomb_friction": [0.5, 0.05],
     "actuator.stribeck_velocity": [0.2, 0.2],
     "sensors.joint_velocity.derivative_of_position": None,  # needs a low-pass on every joint: below
