@@ -299,14 +299,7 @@ class _Evaluator:
         self.problem, self.progress, self.step = problem, progress, step
         self.cache: dict[bytes, np.ndarray] = {}
         self.evaluations = 0
-        self.pool = None
-        if jobs > 1:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
-
-            global _POOL_PROBLEM
-            _POOL_PROBLEM = problem
-            self.pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork"))
+        self.pool = _fork_pool(problem, jobs) if jobs > 1 else None
 
     def __call__(self, x) -> np.ndarray:
         key = np.asarray(x, dtype=float).tobytes()
@@ -347,6 +340,16 @@ class _Evaluator:
 
 
 _POOL_PROBLEM: Problem | None = None
+
+
+def _fork_pool(problem: Problem, workers: int):
+    """A pool of `workers` forked processes that see `problem` (as _POOL_PROBLEM: forked, not pickled)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    global _POOL_PROBLEM
+    _POOL_PROBLEM = problem
+    return ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"))
 
 
 def _pool_residual(x) -> np.ndarray:
@@ -460,12 +463,7 @@ def costs(problem: Problem, trials: list[dict], jobs: int = 1) -> list[float]:
     starting configuration, over `jobs` processes; inf where the configuration is refused."""
     if jobs <= 1 or len(trials) < 2:
         return [_cost_at(problem, v) for v in trials]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    global _POOL_PROBLEM
-    _POOL_PROBLEM = problem
-    with ProcessPoolExecutor(min(jobs, len(trials)), mp_context=mp.get_context("fork")) as pool:
+    with _fork_pool(problem, min(jobs, len(trials))) as pool:
         return list(pool.map(_pool_cost, trials))
 
 

@@ -131,7 +131,8 @@ class Actuators:
         self.N, self.dt = N, dt
         p = {f.name: np.asarray(getattr(params, f.name), dtype=float) for f in fields(params)}
         self.motor = params.motors()
-        #: torque per volt at the output, N m/V (η_g η_m K_g k_t / R_m), and back-EMF damping, N m s/rad
+        #: torque per volt at the output, N m/V (η_g η_m K_g k_t / R_m; 0 without a motor, as the compiled
+        #: loops read it), and back-EMF damping, N m s/rad
         self.gain = np.where(self.motor, p["gear_efficiency"] * p["motor_efficiency"] * p["gear_ratio"]
                              * p["torque_constant"] / p["resistance"], 0.0)
         self.emf = p["back_emf_constant"] * p["gear_ratio"]  #: V per rad/s of the joint

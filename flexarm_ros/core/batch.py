@@ -29,8 +29,8 @@ STATUS_TEXT = {kernel.OK: "ok", kernel.UNCONVERGED: "ok", kernel.NONFINITE: "non
 
 class ArmBatch:
     """B copies of an Arm's model (constant) with their own mutable states, stepped by :meth:`advance`: the
-    Arm's integrator settings and drives (Coulomb friction and breakaway at most: a motor or a torque lag
-    needs core.simulator.Simulator); `model` replaces the Arm's (e.g. an uncompiled one, for comparisons);
+    Arm's integrator settings and drives (torque commands through torque sources or current-mode motors,
+    with friction: a torque lag needs core.simulator.Simulator); `model` replaces the Arm's (e.g. an uncompiled one, for comparisons);
     threads: how many the arms are split over (None: every core numba has, kernel.thread_count; 1: this
     thread) — the same result bit for bit whatever the count."""
 

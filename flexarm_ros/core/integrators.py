@@ -389,8 +389,7 @@ class GeneralizedAlpha:
         motor); None: ideal torque sources."""
         if drives is None:
             return self._ideal_drives
-        return (drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s, np.where(drives.motor, drives.gain, 0.0),
-                drives.emf, drives.v_limit)
+        return drives.tau_c, drives.omega_s, drives.tau_s, drives.v_s, drives.gain, drives.emf, drives.v_limit
 
     #: steps per compiled call of :meth:`run` (bounds its command table: CHUNK × kernel.CMD_ROWS × N floats)
     CHUNK = 8192

@@ -7,13 +7,15 @@
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
 Spaces (N joints): action Box(−1, 1, (N,), float32), scaled to effort_limit (N m; volts to voltage_limit
-on an arm with a motor at every joint and no effort_limit); observation Box(−inf, inf, (5N,), float32) = [θ, θ̇, v(L), v̇(L), θ*] (gym/arms.py).
+on an arm with a motor at every joint and no effort_limit); observation Box(−inf, inf, (5N,), float32) =
+[θ, θ̇, v(L), v̇(L), θ*] (gym/arms.py).
 One step is one control period (task.control_period, default 10 ms) of the simulator's dt steps.
 
 Default arm: config/quanser_2dof_serial_flexible_link.yaml — a real lab arm (two 0.2 m steel links,
 a heavy elbow stage, harmonic drives), calibrated against a real rig's run (docs/lab_arms.md), first
 modes at 1.7–2.3 Hz (well resolved by a 10 ms period), its current-mode amplifiers (their 28 V speed
-ceiling), friction and encoders stepped in the compiled loop; small enough that a policy learns to reach in minutes. One value is set here
+ceiling), friction and encoders stepped in the compiled loop; small enough that a policy learns to reach
+in minutes. One value is set here
 (DEFAULT_SET, only when no `config` is given): effort_limit [8.39, 1.044] N m, the rig's amplifier
 limits (0.94 A and 1.2 A at 8.925 and 0.87 N m/A; the preset leaves torques unclamped). Two others
 were tried and not taken: the paper's thin arm (8 m links, a 15 s manoeuvre: too slow to learn on),
