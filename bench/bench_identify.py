@@ -116,30 +116,25 @@ def main(argv=None) -> int:
         return scores()
     if args.swing:
         return swing()
-    from flexarm_ros.calibration import replay
+    from flexarm_ros.core.simulator import Simulator
 
     prob = problem(args.seconds)
-    held = replay._Stepped.hold
+    held = Simulator.hold
 
-    def stepwise(self, command, steps, output="torque"):  # the Simulator's update() per step, not its hold
-        sim = self.sim
-        (sim.command_voltage if output == "voltage" else sim.command_torque)(np.asarray(command, dtype=float))
-        for _ in range(steps):
-            if not sim.update():
-                return sim.status.fault
-        return ""
+    def stepwise(self, n):  # the Simulator's update() per step, not its hold
+        return all(self.update() for _ in range(n))
 
     times, outputs = {}, {}
     prob.simulate()  # warm: the kernel from numba's cache, the recording's arrays
     for name, hold in (("held (identify)", held), ("step by step", stepwise)):
-        replay._Stepped.hold = hold
+        Simulator.hold = hold
         best = np.inf
         for _ in range(args.repeat):
             t0 = time.perf_counter()
             outputs[name] = prob.simulate()
             best = min(best, time.perf_counter() - t0)
         times[name] = best
-    replay._Stepped.hold = held
+    Simulator.hold = held
     a, b = outputs.values()
     same = all(np.array_equal(a[k], b[k], equal_nan=True) if isinstance(a[k], np.ndarray) else a[k] == b[k]
                for k in a)

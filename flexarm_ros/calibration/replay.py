@@ -3,13 +3,15 @@
 Closed loop (what a rig logs: its controller ran): the controller (control.protocol) is called every
 `period` with the :class:`~flexarm_ros.control.protocol.Measurement` of the simulated arm and the
 recorded set-points; its command is held over the period (zero-order hold). Open loop: the recorded
-joint torques are applied, held over each sample (a free hub drifts: use short segments).
+joint torques are applied, held over each sample (a free hub drifts: use short segments). Both are
+runs.closed_loop's loop on the Arm's Simulator.
 
 Both start at rest at the recording's first joint angles (elastic coordinates at the static
 equilibrium of zero torque: undeformed) and return the simulated channels on the recording's
 time base. The arm is a core.arm.Arm: its model, its integrator settings (rho_inf, max_iterations,
 divergence_limit), its drives, and its root gauges' sensitivity (the root_wrench sensor's scale_factor:
-the gauge angle is M(0)·L/(3EI) times it). Only the step may differ from the arm's dt (a replay's own).
+the gauge angle is M(0)·L/(3EI) times it). The readings are exact (a replay is compared with the rig's
+own readings); no watchdog, no disturbance. Only the step may differ from the arm's dt (a replay's own).
 """
 from __future__ import annotations
 
@@ -17,19 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.protocol import Measurement, check_controller, gauge_per_moment
-from ..core.chain import ChainModel
-
-
-
-def gauge_rows(model: ChainModel, gauge_scale=None) -> np.ndarray:
-    """(N, n_dof): α = rows @ Q, the root strain gauge's angle M(0)·L/(3EI) of each link, rad, read with the
-    sensitivity gauge_scale (N,) (None: 1, exact)."""
-    rows = np.zeros((model.layout.n_joints, model.n_dof))
-    scale = np.ones(model.layout.n_joints) if gauge_scale is None else np.asarray(gauge_scale, dtype=float)
-    for i, (lk, per_moment) in enumerate(zip(model.links, gauge_per_moment(model))):
-        rows[i, model.layout.link(i)] = lk.root_moment * per_moment * scale[i]
-    return rows
+from ..control.protocol import check_controller, gauge_per_moment
+from ..runs.closed_loop import drive, measure
 
 
 @dataclass
@@ -46,72 +37,33 @@ class Replay:
     fault: str = ""
 
 
-def gauge_sensitivity(arm) -> np.ndarray:
-    """(N,) the root strain gauges' sensitivity of an Arm: sensors.root_wrench.scale_factor (1: exact)."""
-    model = arm.settings.sensors.get("root_wrench")
-    return np.ones(arm.n_joints) if model is None else np.asarray(model.scale_factor, dtype=float)
-
-
-class _Stepped:
-    """An Arm's Simulator for a replay (its drives; no watchdog, no disturbance, exact readings: the replay
-    reads its gauges through their sensitivity itself) and what the replay reads of it."""
-
-    def __init__(self, arm, dt: float | None = None, setpoint=None, gauge_start=None):
-        changes = {"command_timeout": 0.0, "disturbance": (), "sensors": {}}
-        if dt is not None:
-            changes["dt"] = dt
-        self.sim = arm.simulator(**changes)
-        self.model = model = arm.model
-        self.G = gauge_rows(model, gauge_sensitivity(arm))
-        self.V = model.tip_deflection_rows
-        self.N = model.layout.n_joints
-        self.setpoint = np.zeros((1, self.N)) if setpoint is None else setpoint  #: (K, N) or one row for all
-        #: (N,) s: each gauge reads 0 until then (None: from the start)
-        self.gauge_start = None if gauge_start is None else np.asarray(gauge_start, dtype=float)
-
-    @property
-    def dt(self) -> float:
-        return self.sim.settings.dt
-
-    def hold(self, command, steps: int, output: str = "torque") -> str:
-        """`steps` steps under one sample's command (the Simulator's hold: one compiled call where it can);
-        the fault's text, or ""."""
-        sim = self.sim
-        (sim.command_voltage if output == "voltage" else sim.command_torque)(np.asarray(command, dtype=float))
-        return "" if sim.hold(steps) else sim.status.fault
-
-    def start(self, theta0) -> object:
-        self.sim.reset(np.asarray(theta0, dtype=float))
-        return self.sim.state
-
-    def measure(self, st, k: int) -> Measurement:
-        """The measurement at sample k (its set-point row)."""
-        gauge = self.G @ st.Q
-        if self.gauge_start is not None:
-            gauge[st.t < self.gauge_start - 1e-9] = 0.0
-        return Measurement(st.t, st.Q[: self.N].copy(), st.Qd[: self.N].copy(), gauge, self.V @ st.Q,
-                           self.setpoint[min(k, len(self.setpoint) - 1)])
-
-
-def _run(arm: _Stepped, t: np.ndarray, theta0, steps: int, command, output: str = "torque", controller=None) -> Replay:
-    """Step the arm from rest at theta0 over the samples t, `steps` steps per sample, each sample's command
-    command(k, measurement) held over it; the controller's `signals` recorded when one is given."""
-    st = arm.start(np.asarray(theta0, dtype=float))
-    st.t = float(t[0])
-    out = {k: np.full((t.size, arm.N), np.nan) for k in ("theta", "theta_dot", "gauge_angle", "tip_v", "command")}
+def _replay(arm, t, setpoint, theta0, dt, gauge_start, n_of, command, output="torque", controller=None) -> Replay:
+    """The arm's Simulator from rest at theta0 over the samples t, each sample's command(k, measurement) held
+    over n_of(dt) steps; the controller's `signals` recorded when one is given."""
+    changes = {"command_timeout": 0.0, "disturbance": (), "sensors": {}}
+    sim = arm.simulator(**changes, **({} if dt is None else {"dt": dt}))
+    sim.reset(np.asarray(theta0, dtype=float))
+    sim.state.t = float(t[0])
+    sensor = arm.settings.sensors.get("root_wrench")
+    scale = gauge_per_moment(arm.model) * (1.0 if sensor is None else np.asarray(sensor.scale_factor, dtype=float))
+    read = lambda k: measure(sim, setpoint[min(k, len(setpoint) - 1)], scale, gauge_start)  # noqa: E731
+    out = {k: np.full((t.size, sim.N), np.nan) for k in ("theta", "theta_dot", "gauge_angle", "tip_v", "command")}
     sig: dict[str, list] = {}
-    fault = ""
-    for k in range(t.size):
-        m = arm.measure(st, k)
+    if controller is not None:
+        controller.reset(read(0))
+
+    def sample(k):
+        m = read(k)
         u = command(k, m)
         out["theta"][k], out["theta_dot"][k], out["gauge_angle"][k], out["tip_v"][k] = (m.theta, m.theta_dot,
                                                                                          m.gauge_angle, m.tip_v)
         out["command"][k] = u
         for name, v in getattr(controller, "signals", {}).items():
             sig.setdefault(name, []).append(np.array(v, dtype=float))
-        fault = arm.hold(u, steps, output)
-        if fault:
-            break
+        return u
+
+    n = n_of(sim.settings.dt)
+    fault = drive(sim, sample, n, t.size * n, output)
     signals = {k: np.array(v + [np.full_like(v[0], np.nan)] * (t.size - len(v))) for k, v in sig.items()}
     return Replay(t, out["theta"], out["theta_dot"], out["gauge_angle"], out["tip_v"], out["command"], signals,
                   fault)
@@ -126,12 +78,10 @@ def closed_loop(arm, controller, t: np.ndarray, setpoint: np.ndarray, theta0, *,
     switches its gauges in after removing their bias; None: from the start)."""
     t = np.asarray(t, dtype=float)
     setpoint = np.asarray(setpoint, dtype=float).reshape(t.size, -1)
-    arm = _Stepped(arm, dt, setpoint, gauge_start)
     if controller.output == "current":
         raise ValueError("controller.output: 'current' needs the drive's torque per amp: return torques")
-    n = check_controller(controller, arm.dt, arm.N)
-    controller.reset(arm.measure(arm.start(np.asarray(theta0, dtype=float)), 0))
-    return _run(arm, t, theta0, n, lambda k, m: controller(m), controller.output, controller)
+    return _replay(arm, t, setpoint, theta0, dt, gauge_start, lambda dt: check_controller(controller, dt, arm.n_joints),
+                   lambda k, m: controller(m), controller.output, controller)
 
 
 def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | None = None,
@@ -140,7 +90,6 @@ def open_loop(arm, t: np.ndarray, torque: np.ndarray, theta0, *, dt: float | Non
     arm's drives); dt and gauge_start as closed_loop's."""
     t = np.asarray(t, dtype=float)
     torque = np.asarray(torque, dtype=float).reshape(t.size, -1)
-    arm = _Stepped(arm, dt, gauge_start=gauge_start)
-    dt = arm.dt
-    spacing = float(np.median(np.diff(t))) if t.size > 1 else dt
-    return _run(arm, t, theta0, max(1, round(spacing / dt)), lambda k, m: torque[k])
+    spacing = float(np.median(np.diff(t))) if t.size > 1 else None
+    return _replay(arm, t, np.zeros((1, arm.n_joints)), theta0, dt, gauge_start,
+                   lambda dt: 1 if spacing is None else max(1, round(spacing / dt)), lambda k, m: torque[k])
