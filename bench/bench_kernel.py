@@ -6,6 +6,16 @@ One fixed generalised-α step of the two-link thin arm (dt = 1 ms, torque-driven
 steps it: Simulator.update, outputs included) for {EB, Timoshenko} × {stiffened, un-stiffened} and
 both bases, compiled and numpy; µs per step (median of 5 repeats) and the ratio. Single core; the
 machine is shared, so the timings are indicative. Also: the model evaluation M(Q), h(Q, Q̇) alone.
+
+    python bench/bench_kernel.py --bound [--steps 4000]
+
+Instead: the step against what its arithmetic needs, on the calibrated Quanser preset (14 coordinates)
+under the rig's LQR as the replays run it, and on the table's thin arm under a held torque. Printed: µs per step (kernel.advance, best of 5), Newton
+iterations per step (counted step by step), the flops per step counted from the model's sizes along the
+kernel's loops (step_flops: an add or a multiply is one, sin/cos/sqrt/divide one each), the scalar rate
+this machine gives the kernel's dominant loop (the stiffening term's matrix-vector products, compiled with
+the kernel's options: no fast-math, so no reordering into vector lanes), and the ratio of the time taken
+to flops / rate.
 """
 from __future__ import annotations
 
@@ -53,14 +63,139 @@ def per_eval(model, n) -> float:
     return statistics.median(times)
 
 
+def sweep_flops(ic, nd: int, assemble: bool, gravity: bool) -> int:
+    """Flops of one kernel._sweep, counted along its loops from the packed model's sizes."""
+    from flexarm_ros.core import kernel
+
+    N, stiff = int(ic[kernel.I_N]), bool(ic[kernel.I_STIFF])
+    n = 4 * nd * nd if assemble else 0  # h = K Q + C Q̇
+    for i in range(N):
+        P, ns, nv, ne, o = (int(x) for x in ic[kernel.I_LINKS + kernel.LINK_INTS * i:][:5])
+        nl = ns + nv
+        point = 4 * ns + 4 * nv + 1 + 11 + ((nv * (4 * nv + 6) + 3) if stiff else 0)
+        if assemble:
+            point += (4 if gravity else 0) + 19 + 6 * ns + 6 * nv + ((nv * (6 + 2 * ns) + nv * (nv + 1)) if stiff else 0)
+            pairs = o * (o + 1) // 2
+            n += 11 * o + 7 * pairs - o + 7 * o * nl + 6 * o + ns * ns + nv * nv + nl * (nl + 1) + nl
+        n += (P if assemble else 1) * point + 4 * nd + 3 + 4 * nd + 2 * nl
+        if i + 1 < N:
+            n += 2 * ne + 2 + 6 * nd + 6
+    return n
+
+
+def step_flops(ic, nd: int, iterations: float, gravity: bool = False) -> float:
+    """Flops of one torque-driven kernel.step with `iterations` Newton iterations (outputs included)."""
+    from flexarm_ros.core import kernel
+
+    N = int(ic[kernel.I_N])
+    cholesky = sum(2 * j + 1 + (nd - j - 1) * (2 * j + 1) for j in range(nd)) + 2 * nd * nd + 2 * nd
+    newton = sweep_flops(ic, nd, True, gravity) + nd * nd + nd * (2 * nd + 1) + cholesky + 5 * nd + 2
+    ne = sum(int(ic[kernel.I_LINKS + kernel.LINK_INTS * i + 3]) for i in range(N))
+    outputs = 8 * ne + N * 10 + 2 * nd + 4 * nd + 8
+    return (19 * nd + iterations * newton + 2 * nd + 2 * N * nd + 2 * nd + sweep_flops(ic, nd, False, gravity)
+            + outputs)
+
+
+def _closed_loop_states(steps: int):
+    """(label, model, its stepper, drive law, [(Q, Q̇, Q̈, a, τ)] at each command, steps per command): the calibrated
+    Quanser preset under the rig's LQR (a 0.25 / 0.1 rad step, test_one_arm_paths'), and the thin arm of the
+    table under τ = [20, 1] N m held, each as the replays and the node step it."""
+    from flexarm_ros.control.protocol import gauge_per_moment
+    from flexarm_ros.control.registry import factory
+    from flexarm_ros.core.arm import build_arm, shipped_config
+    from flexarm_ros.runs.closed_loop import drive, measure
+
+    arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
+    sim = arm.simulator(command_timeout=0.0, sensors={})
+    ctl, scale, states = factory("quanser_lqr")(), gauge_per_moment(arm.model), []
+
+    def command(k):
+        u = ctl(measure(sim, [0.25, 0.1], scale))
+        st = sim.state
+        states.append((st.Q.copy(), st.Qd.copy(), st.Qdd.copy(), st.a.copy(), u))
+        return u
+
+    ctl.reset(measure(sim, [0.25, 0.1], scale))
+    n = round(ctl.period / arm.settings.dt)
+    fault = drive(sim, command, n, steps)
+    assert not fault, fault
+    yield ("calibrated Quanser 2-DOF, the rig's LQR", arm.model, sim.stepper, sim.stepper.drive_law(sim.actuators),
+           states, n)
+    m = ChainModel(ChainParams(links=thin("euler_bernoulli", "eigen"), stiffening=True))
+    sim = Simulator(m, SimSettings(command_timeout=0.0))
+    tau, states = np.array([20.0, 1.0]), []
+    for _ in range(steps // 10):
+        st = sim.state
+        states.append((st.Q.copy(), st.Qd.copy(), st.Qdd.copy(), st.a.copy(), tau))
+        sim.command_torque(tau)
+        assert sim.hold(10)
+    yield "thin arm (the table's first row), τ = [20, 1] N m", m, sim.stepper, sim.stepper.drive_law(None), states, 10
+
+
+def bound(steps: int) -> None:
+    """--bound: the step against its arithmetic (see the module's docstring)."""
+    from numba import njit
+
+    from flexarm_ros.core import kernel
+
+    @njit(cache=False, fastmath=False, boundscheck=False, nogil=True)
+    def matvecs(H, q, reps):  # the stiffening term's loop: two nv×nv products per quadrature point
+        acc = 0.0
+        nv = q.size
+        for _ in range(reps):
+            for k in range(H.shape[0]):
+                for j in range(nv):
+                    s1 = 0.0
+                    s2 = 0.0
+                    for l in range(nv):
+                        s1 += H[k, j, l] * q[l]
+                        s2 += H[k, j, l] * q[(l + 1) % nv]
+                    acc += s1 * q[j] + s2
+        return acc
+
+    print(f"dt 1 ms, {steps} steps a case, kernel.advance (best of 5), stiffening on")
+    print("| case | coordinates, quadrature points per link | µs per step | Newton iterations per step | flops per step | scalar rate of the "
+          "dominant loop | arithmetic bound | step / bound |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, model, stepper, law, states, n in _closed_loop_states(steps):
+        p, nd = stepper.packed, model.n_dof  # the stepper's packing: its dt, α parameters, limits
+        out = np.empty(p.layout["size"])
+        iterations = 0
+        for Q, Qd, Qdd, a, u in states:  # the iterations of each step, one step a call
+            Q, Qd, Qdd, a = Q.copy(), Qd.copy(), Qdd.copy(), a.copy()
+            for _ in range(n):
+                assert kernel.advance(p.f, p.i, Q, Qd, Qdd, a, u, 1, out, *law)[0] == kernel.OK
+                iterations += int(out[-1])
+        best = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for Q, Qd, Qdd, a, u in states:
+                kernel.advance(p.f, p.i, Q.copy(), Qd.copy(), Qdd.copy(), a.copy(), u, n, out, *law)
+            # (the copies are ~1 % of a step: 4 arrays of 14 per n steps)
+            best = min(best, time.perf_counter() - t0)
+        us, per_it = best / (len(states) * n) * 1e6, iterations / (len(states) * n)
+        nv = int(p.i[kernel.I_LINKS + 2])
+        H, q = np.random.default_rng(0).normal(size=(26, nv, nv)), np.random.default_rng(1).normal(size=nv)
+        matvecs(H, q, 1)
+        t0 = time.perf_counter()
+        matvecs(H, q, 20000)
+        rate = 20000 * 26 * nv * (4 * nv + 3) / (time.perf_counter() - t0)
+        flops = step_flops(p.i, nd, per_it, model.gravity != 0.0)
+        print(f"| {label} | {nd}, {int(p.i[kernel.I_LINKS])} | {us:.1f} | {per_it:.2f} | {flops:,.0f} | {rate / 1e9:.2f} GFLOP/s | "
+              f"{flops / rate * 1e6:.1f} µs | {us / (flops / rate * 1e6):.2f} |")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=4000)
+    p.add_argument("--bound", action="store_true", help="instead: the step against what its arithmetic needs")
     a = p.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from machine import machine
 
     print(machine())
+    if a.bound:
+        return bound(a.steps)
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")
     print("| theory | stiffening | basis, modes | dof | compiled µs/step | numpy µs/step | ratio "
           "| compiled µs/eval | numpy µs/eval |")

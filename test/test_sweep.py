@@ -1,6 +1,7 @@
 """Sweeps: the cases a sweep file makes, one case in process and across processes, and the sweep on Ray —
-a local cluster, a two-node cluster, a node killed mid-sweep, errors and timeouts retried once, a rerun
-that skips what finished. Every Ray cluster runs inside a loopback-only network namespace
+errors and timeouts retried once, a rerun that skips what finished, a gain search, a three-node cluster
+and a node killed mid-sweep, all on one Ray cluster per test run (test/ray_sweeps.py), and the sweep command
+(its own cluster, as a user runs it). Every Ray cluster runs inside a loopback-only network namespace
 (test/ray_sweeps.py through harness.netns), as these machines require; where one cannot be made the
 tests fail, never skip."""
 import csv
@@ -27,6 +28,20 @@ BASE = {
     "axes": {"payload_mass": {"grid": [0.0, 0.05]}, "link1.damping_ratio": {"uniform": [0.002, 0.02]}},
     "samples": 4, "seed": 3, "maxima": {"settling_time": 1.2, "faults": 0}, "cases_per_task": 3,
 }
+#: the sweeps test/ray_sweeps.py runs on its one cluster, in its order: {name: changes to BASE}
+RAY_SPECS = {
+    "base": {},
+    "broken": {"controller": {"in_process": "pd", "kp": [5.0, 1.0, 1.0], "kd": [0.2, 0.02]},
+               "axes": {"payload_mass": {"grid": [0.0, 0.05]}}},
+    "slow": {"timeout": 0.01, "axes": {"payload_mass": {"grid": [0.0]}}, "scenario": {**BASE["scenario"], "duration": 5.0}},
+    "search": {"axes": {"payload_mass": {"grid": [0.0, 0.1]}}, "seed": 1, "cases_per_task": 1,
+               "scenario": {**BASE["scenario"], "duration": 6.0},
+               "maxima": {"settling_time": 5.0, "residual_tip_rms": 1e-3, "faults": 0},
+               "search": {"parameters": {"kp[0]": [1.0, 50.0], "kp[1]": [0.1, 5.0], "kd[0]": [0.02, 2.0],
+                                         "kd[1]": [0.002, 0.2]}, "objective": "settling_time", "trials": 10}},
+    "multi": {"cases_per_task": 1},
+    "kill": {"cases_per_task": 1, "samples": 6, "scenario": {**BASE["scenario"], "duration": 3.0}},
+}
 
 
 def spec_file(tmp_path, name, **changes):
@@ -36,12 +51,25 @@ def spec_file(tmp_path, name, **changes):
     return str(path)
 
 
-def ray_run(mode, out, *specs):
-    cmd = loopback_command([sys.executable, str(ROOT / "test" / "ray_sweeps.py"), mode, str(out), *specs])
-    assert cmd is not None, "Ray may run here only in a loopback-only network namespace: needs root, unshare and ip"
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=1800)
-    assert r.returncode == 0, r.stderr[-4000:]
-    return json.loads(r.stdout.strip().splitlines()[-1])
+@pytest.fixture(scope="module")
+def on_ray(tmp_path_factory, worker_id):
+    """(folder, result) of test/ray_sweeps.py: every sweep of this module on one Ray cluster, made once per
+    test run whichever workers ask (a lock in the run's shared temporary folder)."""
+    from filelock import FileLock
+
+    root = tmp_path_factory.getbasetemp()
+    root = root.parent if worker_id != "master" else root
+    folder = root / "ray_sweeps"
+    with FileLock(str(root / "ray_sweeps.lock")):
+        if not (folder / "result.json").exists():
+            folder.mkdir(exist_ok=True)
+            specs = [spec_file(folder, name, **changes) for name, changes in RAY_SPECS.items()]
+            cmd = loopback_command([sys.executable, str(ROOT / "test" / "ray_sweeps.py"), str(folder / "out"), *specs])
+            assert cmd is not None, "Ray may run here only in a loopback-only network namespace: needs root, unshare and ip"
+            r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=1800)
+            assert r.returncode == 0, r.stderr[-4000:]
+            (folder / "result.json").write_text(r.stdout.strip().splitlines()[-1])
+    return folder, json.loads((folder / "result.json").read_text())
 
 
 def table(out):
@@ -64,7 +92,7 @@ def same(a, b):
 
 def direct_rows(path):
     """Each case of a sweep file run alone in this process (no Ray), as CSV text would hold it."""
-    spec = load_spec(path)
+    spec = load_spec(str(path))
     return [{k: ("" if v is None else str(v)) for k, v in run_case(spec, c).items()} for c in spec.cases()]
 
 
@@ -159,57 +187,48 @@ def test_an_in_process_lqg_case_grades_as_the_lqr_controller_node_in_lockstep(tm
 
 
 # ---------------------------------------------------------------- on Ray
-def test_a_local_sweep_on_ray_equals_its_cases_run_alone_retries_errors_and_timeouts_and_resumes(tmp_path):
-    base = spec_file(tmp_path, "base")
-    broken = spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0, 1.0, 1.0], "kd": [0.2, 0.02]},
-                       axes={"payload_mass": {"grid": [0.0, 0.05]}})
-    slow = spec_file(tmp_path, "slow", timeout=0.01, axes={"payload_mass": {"grid": [0.0]}},
-                     scenario={**BASE["scenario"], "duration": 5.0})
-    ray_run("local", tmp_path / "out", base, broken, slow)
-    rows = table(tmp_path / "out" / "0")
-    direct = direct_rows(base)
+def test_a_local_sweep_on_ray_equals_its_cases_run_alone_retries_errors_and_timeouts_and_resumes(on_ray):
+    folder, res = on_ray
+    out = folder / "out"
+    rows = table(out / "base")
+    direct = direct_rows(folder / "base.yaml")
     assert len(rows) == len(direct) == 8
     for r, d in zip(rows, direct):
         same(r, d)
     assert {r["verdict"] for r in rows} <= {"pass", "fail"}
     import pyarrow.parquet as pq
 
-    pt = pq.read_table(tmp_path / "out" / "0" / "results.parquet").to_pylist()
+    pt = pq.read_table(out / "base" / "results.parquet").to_pylist()
     for r, p in zip(rows, pt):
         same(r, {k: ("" if v is None else v) for k, v in p.items()})
-    for r in table(tmp_path / "out" / "1"):   # a case that raises: recorded with its message, tried twice
+    for r in table(out / "broken"):   # a case that raises: recorded with its message, tried twice
         assert r["verdict"] == "error" and r["attempts"] == "2" and "controller.kp: need 2 gains" in r["error"]
-    for r in table(tmp_path / "out" / "2"):   # a case past its timeout: cancelled, tried twice, recorded
+    for r in table(out / "slow"):     # a case past its timeout: cancelled, tried twice, recorded
         assert r["verdict"] == "error" and r["attempts"] == "2" and "timeout" in r["error"]
     # resumable: a journal that lost its last three rows (a crash) runs only those again
-    journal = tmp_path / "out" / "0" / "journal.jsonl"
-    lines = journal.read_text().splitlines()
-    journal.write_text("\n".join(lines[:-3]) + "\n")
-    (tmp_path / "out" / "0" / "results.csv").unlink()
-    ray_run("local", tmp_path / "out", base)
-    assert len(journal.read_text().splitlines()) == len(lines)
-    for r, d in zip(table(tmp_path / "out" / "0"), direct):
+    before, after = res["journal_lines"]
+    assert before == after == 8
+    for r, d in zip(table(out / "resumed"), direct):
         same(r, d)
 
 
-def test_a_sweep_on_a_two_node_cluster_runs_on_both_and_equals_the_local_table(tmp_path):
-    base = spec_file(tmp_path, "base", cases_per_task=1)
-    res = ray_run("two_nodes", tmp_path / "out", base)
-    rows = table(tmp_path / "out")
-    assert len(res["nodes"]) == 2 and {r["node"] for r in rows} == set(res["nodes"])
-    for r, d in zip(rows, direct_rows(base)):
+def test_a_sweep_on_a_three_node_cluster_runs_on_several_and_equals_the_local_table(on_ray):
+    folder, res = on_ray
+    rows = table(folder / "out" / "multi")
+    assert len(res["nodes"]) == 3
+    assert {r["node"] for r in rows} <= set(res["nodes"]) and len({r["node"] for r in rows}) >= 2
+    for r, d in zip(rows, direct_rows(folder / "multi.yaml")):
         same(r, d)
 
 
-def test_a_node_killed_mid_sweep_costs_only_its_cases_which_run_elsewhere(tmp_path):
-    base = spec_file(tmp_path, "base", cases_per_task=1, samples=6,
-                     scenario={**BASE["scenario"], "duration": 3.0})
-    res = ray_run("kill", tmp_path / "out", base)
-    rows = table(tmp_path / "out")
+def test_a_node_killed_mid_sweep_costs_only_its_cases_which_run_elsewhere(on_ray):
+    folder, res = on_ray
+    rows = table(folder / "out" / "kill")
+    assert res["removed"] in res["nodes"]
     assert res["finished_before"] < 12, "the node was removed after the sweep ended"
     assert sorted(int(r["case"]) for r in rows) == list(range(12))
     assert {r["verdict"] for r in rows} <= {"pass", "fail"}, [r["error"] for r in rows if r["error"]]
-    assert len(read_journal(tmp_path / "out")) == 12
+    assert len(read_journal(folder / "out" / "kill")) == 12
 
 
 def test_the_readme_sweep_runs_reports_and_replays_its_worst_case(tmp_path):
@@ -249,24 +268,20 @@ def test_the_loopback_namespace_has_only_loopback():
     assert r.returncode == 0 and r.stdout.split()[0] == "True", (r.stdout, r.stderr)
 
 
-def test_a_gain_search_finds_gains_that_beat_the_recipes(tmp_path):
+def test_a_gain_search_finds_gains_that_beat_the_recipes(on_ray):
     """The recipe's PD gains do not settle a 0.1 kg payload in 5 s; ten seeded TPE trials on Ray find gains
     that settle both the bare arm and the payload (the search is deterministic: seeded sampler, in-process
     runs). The best is then checked alone, in this process, without Ray."""
     from flexarm_ros.sweep.search import PENALTY, score, with_values
 
-    path = spec_file(tmp_path, "search", axes={"payload_mass": {"grid": [0.0, 0.1]}}, seed=1, cases_per_task=1,
-                     scenario={**BASE["scenario"], "duration": 6.0},
-                     maxima={"settling_time": 5.0, "residual_tip_rms": 1e-3, "faults": 0},
-                     search={"parameters": {"kp[0]": [1.0, 50.0], "kp[1]": [0.1, 5.0], "kd[0]": [0.02, 2.0],
-                                            "kd[1]": [0.002, 0.2]}, "objective": "settling_time", "trials": 10})
-    res = ray_run("search", tmp_path / "out", path)
+    folder, res = on_ray
+    res = res["search"]
     assert res["baseline_score"] >= PENALTY and res["baseline_passed"] == 1
     assert res["best_score"] < PENALTY and res["best_passed"] == 2
-    spec = with_values(load_spec(path), res["best"])
+    spec = with_values(load_spec(str(folder / "search.yaml")), res["best"])
     rows = [run_case(spec, c) for c in spec.cases()]
     assert score(rows, "settling_time") == res["best_score"]
-    assert "beat the file's gains" in (tmp_path / "out" / "search.md").read_text()
+    assert "beat the file's gains" in (folder / "out" / "search" / "search.md").read_text()
 
 
 def test_a_search_block_is_checked_naming_the_key(tmp_path):
