@@ -183,6 +183,47 @@ def bound(steps: int) -> None:
         flops = step_flops(p.i, nd, per_it, model.gravity != 0.0)
         print(f"| {label} | {nd}, {int(p.i[kernel.I_LINKS])} | {us:.1f} | {per_it:.2f} | {flops:,.0f} | {rate / 1e9:.2f} GFLOP/s | "
               f"{flops / rate * 1e6:.1f} µs | {us / (flops / rate * 1e6):.2f} |")
+    tolerances(steps)
+
+
+def tolerances(steps: int) -> None:
+    """A looser Newton tolerance (the step stops at it): the Quanser closed loop's time and how far its
+    joint angles move from a 1e-12 run, at the shipped 1e-9 and looser."""
+    from flexarm_ros.control.protocol import gauge_per_moment
+    from flexarm_ros.control.registry import factory
+    from flexarm_ros.core.arm import build_arm, shipped_config
+    from flexarm_ros.core.integrators import GeneralizedAlpha
+    from flexarm_ros.runs.closed_loop import drive, measure
+
+    arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
+    runs = {}
+    for tol in (1e-12, 1e-9, 1e-8, 1e-7):
+        sim = arm.simulator(command_timeout=0.0, sensors={})
+        s = sim.settings
+        sim.stepper = GeneralizedAlpha(arm.model, s.dt, s.rho_inf, s.max_iterations, tol=tol,
+                                       divergence_limit=s.divergence_limit)
+        scale, best = gauge_per_moment(arm.model), np.inf
+        for _ in range(3):
+            sim.reset()
+            ctl, theta = factory("quanser_lqr")(), []
+            ctl.reset(measure(sim, [0.25, 0.1], scale))
+
+            def command(k):
+                theta.append(sim.state.Q[:2].copy())
+                return ctl(measure(sim, [0.25, 0.1], scale))
+
+            t0 = time.perf_counter()
+            assert not drive(sim, command, 2, steps)
+            best = min(best, time.perf_counter() - t0)
+        runs[tol] = (best, np.array(theta))
+    ref = runs[1e-12][1]
+    print(f"\nthe Newton tolerance (the step stops once its correction is below it), the same closed loop, {steps} "
+          "steps (best of 3, the controller's Python included)")
+    print("| tolerance | s | ratio to 1e-9 | max \\|θ − θ(1e-12)\\|, rad |")
+    print("|---|---|---|---|")
+    for tol, (sec, th) in runs.items():
+        print(f"| {tol:g}{' (shipped)' if tol == 1e-9 else ''} | {sec:.3f} | {sec / runs[1e-9][0]:.2f} | "
+              f"{np.abs(th - ref).max():.1e} |")
 
 
 def main() -> None:
