@@ -196,14 +196,15 @@ def tolerances(steps: int) -> None:
     from flexarm_ros.runs.closed_loop import drive, measure
 
     arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
-    runs = {}
+    scale, sims = gauge_per_moment(arm.model), {}
     for tol in (1e-12, 1e-9, 1e-8, 1e-7):
-        sim = arm.simulator(command_timeout=0.0, sensors={})
+        sim = sims[tol] = arm.simulator(command_timeout=0.0, sensors={})
         s = sim.settings
         sim.stepper = GeneralizedAlpha(arm.model, s.dt, s.rho_inf, s.max_iterations, tol=tol,
                                        divergence_limit=s.divergence_limit)
-        scale, best = gauge_per_moment(arm.model), np.inf
-        for _ in range(3):
+    runs = {tol: (np.inf, None) for tol in sims}
+    for _ in range(5):  # the tolerances in turn, five rounds: a shared machine's drift hits each alike
+        for tol, sim in sims.items():
             sim.reset()
             ctl, theta = factory("quanser_lqr")(), []
             ctl.reset(measure(sim, [0.25, 0.1], scale))
@@ -214,11 +215,10 @@ def tolerances(steps: int) -> None:
 
             t0 = time.perf_counter()
             assert not drive(sim, command, 2, steps)
-            best = min(best, time.perf_counter() - t0)
-        runs[tol] = (best, np.array(theta))
+            runs[tol] = (min(runs[tol][0], time.perf_counter() - t0), np.array(theta))
     ref = runs[1e-12][1]
     print(f"\nthe Newton tolerance (the step stops once its correction is below it), the same closed loop, {steps} "
-          "steps (best of 3, the controller's Python included)")
+          "steps (best of 5 interleaved rounds, the controller's Python included)")
     print("| tolerance | s | ratio to 1e-9 | max \\|θ − θ(1e-12)\\|, rad |")
     print("|---|---|---|---|")
     for tol, (sec, th) in runs.items():
