@@ -46,7 +46,16 @@ TESTS = {
     "actuators": ["test/test_actuators.py"],
     "linear": ["test/test_linear.py", "test/test_spectra.py"],
     "lqg": ["test/test_lqg.py"],
+    # whole packages (every module of flexarm_ros/<name>/; measured by seeded samples)
+    "calibration": ["test/test_calibration.py"],
+    "gym": ["test/test_gym.py"],
+    "sweep": ["test/test_sweep.py"],
 }
+PACKAGES = ("calibration", "gym", "sweep")
+#: more pytest arguments per module: the sweep's Ray, ROS and command-line tests start clusters and
+#: processes (minutes a mutant); its in-process tests run every case the Ray tests run
+EXTRA = {"sweep": ["-k", "not ray and not node and not readme and not ctrl_c and not loopback and not search "
+                         "and not lqg and not exits_2"]}
 #: the tests marked slow (over ~28 s each) are left out: hours per module otherwise; a mutant only they
 #: would kill counts as survived, so the score is a lower bound
 SELECT = ["-m", "not slow"]
@@ -56,36 +65,39 @@ KILLED, SURVIVED, TIMEOUT, NO_TESTS = {1, 3}, {0}, {36, 24, -24, 152}, {5, 33}
 
 def run_module(module: str, children: int, keep: bool, sample: int = 0, seed: int = 0) -> dict:
     work = Path(tempfile.mkdtemp(prefix=f"mutation_{module}_"))
-    for d in ("flexarm_ros", "test", "config"):
+    for d in ("flexarm_ros", "test", "config", "docs"):
         shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     tests = TESTS[module]
+    where = f"flexarm_ros/{module}/*" if module in PACKAGES else f"flexarm_ros/core/{module}.py"
     (work / "setup.cfg").write_text(
         "[mutmut]\nsource_paths=flexarm_ros/\n"
-        f"only_mutate=flexarm_ros/core/{module}.py\n"
-        "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests + SELECT)  # a line each
-        + "also_copy=config/\n")
+        f"only_mutate={where}\n"
+        "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests + SELECT + EXTRA.get(module, []))
+        + "also_copy=\n    config/\n    docs/\n")
     env = dict(os.environ)
     # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in env.get("PYTHONPATH", "").split(os.pathsep)
-                                        if p and Path(p).resolve() != ROOT)
+    # (and the mutated copy first, so that a process a test starts, `python -m flexarm_ros.…`, runs the mutant)
+    env["PYTHONPATH"] = os.pathsep.join([str(work / "mutants")] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep)
+                                                                    if p and Path(p).resolve() != ROOT])
     mutmut = shutil.which("mutmut") or str(Path(sys.executable).parent / "mutmut")
-    meta = work / "mutants" / "flexarm_ros" / "core" / f"{module}.py.meta"
+    metas = (lambda: sorted((work / "mutants" / "flexarm_ros" / module).glob("*.py.meta"))) if module in PACKAGES \
+        else (lambda: [m for m in [work / "mutants" / "flexarm_ros" / "core" / f"{module}.py.meta"] if m.is_file()])
     run = [mutmut, "run", "--max-children", str(children)]
     w0 = time.perf_counter()
     names: list[str] = []
     if sample:
         # a name that matches nothing: mutmut generates every mutant and maps the tests, then stops
-        subprocess.run(run + [f"flexarm_ros.core.{module}.no_such_mutant"], cwd=work, env=env,
-                       capture_output=True, text=True)
-        if not meta.is_file():
+        dotted = f"flexarm_ros.{module}" if module in PACKAGES else f"flexarm_ros.core.{module}"
+        subprocess.run(run + [f"{dotted}.no_such_mutant"], cwd=work, env=env, capture_output=True, text=True)
+        if not metas():
             raise RuntimeError(f"{module}: mutmut generated no mutants")
-        every = sorted(json.loads(meta.read_text())["exit_code_by_key"])
+        every = sorted(k for m in metas() for k in json.loads(m.read_text())["exit_code_by_key"])
         names = sorted(random.Random(seed).sample(every, min(sample, len(every))))
     r = subprocess.run(run + names, cwd=work, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - w0
-    if not meta.is_file():
+    if not metas():
         raise RuntimeError(f"{module}: mutmut wrote no results (exit {r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    codes = json.loads(meta.read_text())["exit_code_by_key"]
+    codes = {k: c for m in metas() for k, c in json.loads(m.read_text())["exit_code_by_key"].items()}
     total = len(codes)
     if names:
         codes = {k: codes[k] for k in names}

@@ -322,7 +322,7 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     import json
 
     from flexarm_ros.calibration import report
-    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.calibration.identify import Problem, Scan, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.core.arm import arm_values, get_value, set_values
@@ -356,8 +356,16 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     for p, true in (("link1.root_stiffness", 3.0), (name, 1.3)):
         se = res.stderr[p]
         assert abs(res.values[p] - true) <= 3 * se and se < 0.05 * true, (p, res.values[p], se)
-    report.write(res, tmp_path, [], {})
-    corr = json.loads((tmp_path / "result.json").read_text())["correlation"]
+    scan = Scan("link1.damping_ratio", [(0.01, 2.5), (0.02, 1.25)], 0.02, [(0.0, 6.0)])  # as apply_scans gives
+    report.write(res, tmp_path, [], {}, scans=[scan])
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["start"] == res.start and saved["values"] == res.values and saved["stderr"] == res.stderr
+    assert (saved["cost_start"], saved["cost"], saved["evaluations"]) == (res.cost_start, res.cost, res.evaluations)
+    assert saved["scans"] == [{"name": "link1.damping_ratio", "chosen": 0.02, "segments": [[0.0, 6.0]],
+                               "trials": [[0.01, 2.5], [0.02, 1.25]]}]
+    assert ("- `link1.damping_ratio` = **0.02**, chosen on 0–6 s (cost per value: 0.01: 2.5, 0.02: 1.25)"
+            in (tmp_path / "report.md").read_text())
+    corr = saved["correlation"]
     assert corr["names"] == ["link1.root_stiffness", name]
     r = corr["matrix"][0][1]
     assert corr["matrix"][0][0] == pytest.approx(1.0) and -1 < r < 1 and r == pytest.approx(corr["matrix"][1][0])
@@ -435,6 +443,35 @@ def test_a_scan_keeps_the_cheapest_value_judged_on_the_fitted_segments_only():
     for bad in ("link1.damping_ratio=0.01", "link1.damping_ratio", "link1.damping_ratio=a,b"):
         with pytest.raises(ConfigError, match=r"^--scan .*write NAME=V1,V2"):
             parse_scan(bad)
+
+
+def test_a_frequency_fit_finds_the_stiffness_that_scales_every_mode_as_its_square_root(tmp_path):
+    """identify --frequencies (fit_frequencies): the strip on a rigid clamp has K ∝ E and M free of E, so every
+    mode's frequency goes as √E. Asked for 1.1× its first clamped frequency with E free, the fit returns
+    1.21 E (to the solver's 1e-12), the second mode lands at 1.1× its own too, and the report and result.json
+    say so."""
+    import json
+
+    from flexarm_ros.calibration import report
+    from flexarm_ros.calibration.identify import fit_frequencies, flexible_frequencies, parse_free
+
+    base = _arm_mapping()
+    del base["link1"]["root_stiffness"]  # the rigid clamp: no stiffness but E's
+    f0 = flexible_frequencies(base, True, 2)
+    assert 0 < f0[0] < f0[1]
+    res = fit_frequencies(base, [parse_free("link1.youngs_modulus=5e10:4e11")], [1.1 * f0[0]], hold_joints=True)
+    assert res.targets == [1.1 * f0[0]] and res.hold_joints and res.start == {"link1.youngs_modulus": 200e9}
+    assert res.values["link1.youngs_modulus"] == pytest.approx(1.21 * 200e9, rel=1e-8)
+    assert res.before == pytest.approx(f0, rel=1e-12)
+    assert res.after == pytest.approx([1.1 * f for f in f0], rel=1e-8)
+    assert res.configuration()["link1.youngs_modulus"] == res.values["link1.youngs_modulus"]
+    summary = report.write_frequency_fit(res, tmp_path)
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["values"] == res.values and saved["start"] == res.start and saved["after_hz"] == res.after
+    assert saved["other_hz"] == flexible_frequencies(res.configuration(), False, 2) == summary["other_hz"]
+    assert f"Target {1.1 * f0[0]:g} Hz, joints held" in (tmp_path / "report.md").read_text()
+    with pytest.raises(ConfigError, match="^--frequencies: need positive"):
+        fit_frequencies(base, [parse_free("link1.youngs_modulus=5e10:4e11")], [0.0])
 
 
 def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_reports_it(tmp_path):
