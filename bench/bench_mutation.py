@@ -52,10 +52,10 @@ TESTS = {
     "sweep": ["test/test_sweep.py"],
 }
 PACKAGES = ("calibration", "gym", "sweep")
-#: more pytest arguments per module: the sweep's Ray, ROS and command-line tests start clusters and
-#: processes (minutes a mutant); its in-process tests run every case the Ray tests run
-EXTRA = {"sweep": ["-k", "not ray and not node and not readme and not ctrl_c and not loopback and not search "
-                         "and not lqg and not exits_2"]}
+#: more pytest arguments per module: the sweep's Ray tests (a cluster a mutant) and its command-line runs left
+#: out (mutmut cannot follow a mutant into another process); its in-process tests run what they drive
+EXTRA = {"sweep": ["-k", "not ray and not three_node and not killed and not gain_search and not readme "
+                         "and not ctrl_c and not loopback"]}
 #: the tests marked slow (over ~28 s each) are left out: hours per module otherwise; a mutant only they
 #: would kill counts as survived, so the score is a lower bound
 SELECT = ["-m", "not slow"]
@@ -65,7 +65,7 @@ KILLED, SURVIVED, TIMEOUT, NO_TESTS = {1, 3}, {0}, {36, 24, -24, 152}, {5, 33}
 
 def run_module(module: str, children: int, keep: bool, sample: int = 0, seed: int = 0) -> dict:
     work = Path(tempfile.mkdtemp(prefix=f"mutation_{module}_"))
-    for d in ("flexarm_ros", "test", "config", "docs"):
+    for d in ("flexarm_ros", "test", "config", "docs", "examples"):
         shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     tests = TESTS[module]
     where = f"flexarm_ros/{module}/*" if module in PACKAGES else f"flexarm_ros/core/{module}.py"
@@ -73,7 +73,7 @@ def run_module(module: str, children: int, keep: bool, sample: int = 0, seed: in
         "[mutmut]\nsource_paths=flexarm_ros/\n"
         f"only_mutate={where}\n"
         "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests + SELECT + EXTRA.get(module, []))
-        + "also_copy=\n    config/\n    docs/\n")
+        + "also_copy=\n    config/\n    docs/\n    examples/\n")
     env = dict(os.environ)
     # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)
     # (and the mutated copy first, so that a process a test starts, `python -m flexarm_ros.…`, runs the mutant)

@@ -436,6 +436,8 @@ def test_a_scan_keeps_the_cheapest_value_judged_on_the_fitted_segments_only():
 
     p, (sc,) = scanned(rec, [(0.0, 3.0)])
     assert sc.chosen == 0.02 and get_value(p.base, "link1.damping_ratio") == 0.02 and sc.segments == [(0.0, 3.0)]
+    pooled = Problem(_arm_mapping(), [], rec, [(0.0, 3.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    assert apply_scans(pooled, [spec], jobs=2)[1][0].trials == sc.trials  # two processes: the same costs
     _, (sc_w,) = scanned(wrecked, [(0.0, 3.0)])
     assert [c for _, c in sc_w.trials] == [c for _, c in sc.trials]
     _, (sc_all,) = scanned(wrecked, [(0.0, 6.0)])
@@ -469,9 +471,53 @@ def test_a_frequency_fit_finds_the_stiffness_that_scales_every_mode_as_its_squar
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["values"] == res.values and saved["start"] == res.start and saved["after_hz"] == res.after
     assert saved["other_hz"] == flexible_frequencies(res.configuration(), False, 2) == summary["other_hz"]
-    assert f"Target {1.1 * f0[0]:g} Hz, joints held" in (tmp_path / "report.md").read_text()
+    assert f"Target {1.1 * f0[0]:g} Hz, joints held" in (tmp_path / "report.md").read_text() == summary["text"]
     with pytest.raises(ConfigError, match="^--frequencies: need positive"):
         fit_frequencies(base, [parse_free("link1.youngs_modulus=5e10:4e11")], [0.0])
+
+
+def test_an_open_loop_replay_holds_each_recorded_torque_over_its_sample_as_the_simulator_does():
+    """replay.open_loop: the recorded torques (a 10 ms log) held over each sample at the replay's 2 ms step,
+    five steps a sample: the Simulator commanded the same torques and held as long gives the same angles,
+    rates and gauge bit for bit, and the run ends at the recording's last sample plus one."""
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.control.protocol import gauge_per_moment
+    from flexarm_ros.core.arm import build_arm
+
+    arm = build_arm(_arm_mapping())
+    t = 2.0 + np.arange(0, 1.0, 0.01)
+    torque = (0.02 * np.sin(2 * np.pi * 1.5 * (t - t[0])))[:, None]
+    rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002)
+    assert rep.fault == "" and rep.command.shape == (t.size, 1)
+    np.testing.assert_array_equal(rep.command, torque)
+    sim = arm.simulator(command_timeout=0.0, disturbance=(), sensors={}, dt=0.002)
+    sim.reset(np.array([0.1]))
+    sim.state.t = t[0]
+    theta, rate, gauge = [], [], []
+    for u in torque:
+        theta.append(sim.state.Q[0])
+        rate.append(sim.state.Qd[0])
+        gauge.append(sim.outputs.root_moment[0] * gauge_per_moment(arm.model)[0])
+        sim.command_torque(u)
+        assert sim.hold(5)
+    np.testing.assert_array_equal(rep.theta[:, 0], theta)
+    np.testing.assert_array_equal(rep.theta_dot[:, 0], rate)
+    np.testing.assert_array_equal(rep.gauge_angle[:, 0], gauge)
+    assert sim.t == pytest.approx(t[-1] + 0.01, abs=1e-9) and np.ptp(rep.theta) > 1e-3
+
+
+def test_identify_shows_its_progress_when_asked(capsys):
+    """progress=True (the command's default): a tqdm bar counting the replays on stderr; False: nothing."""
+    from flexarm_ros.calibration.identify import Problem, identify, parse_free
+    from flexarm_ros.control.pd import JointPD
+
+    rec = _own_recording({}, 0.02, seed=5)
+    prob = Problem(_arm_mapping(), [parse_free("link1.root_stiffness=0.3:30")], rec, [(0.0, 1.0)],
+                   controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
+    identify(prob, max_evaluations=3, progress=False)
+    assert capsys.readouterr().err == ""
+    identify(prob, max_evaluations=3, progress=True)
+    assert "identify" in capsys.readouterr().err
 
 
 def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_reports_it(tmp_path):
@@ -856,8 +902,11 @@ def test_the_ringing_estimator_recovers_a_damped_sinusoid_on_a_settling_signal()
     exact = damped_sinusoid(t, y)
     assert abs(exact.frequency - w_d / (2 * np.pi)) < 1e-6 and abs(exact.zeta - zeta) < 1e-6
     assert abs(exact.amplitude - 0.003) < 1e-7 and exact.residual < 1e-6 and exact.t0 == t[0]
-    noisy = damped_sinusoid(t, y + np.random.default_rng(5).normal(0, 0.02 * 0.003, t.size))
+    y_noisy = y + np.random.default_rng(5).normal(0, 0.02 * 0.003, t.size)
+    noisy = damped_sinusoid(t, y_noisy)
     assert abs(noisy.frequency / (w_d / (2 * np.pi)) - 1) < 0.01 and abs(noisy.zeta - zeta) < 0.003
+    # the residual is the fit's RMS error over the signal's RMS: here the noise's, 6e-5 over std(y)
+    assert noisy.residual == pytest.approx(0.02 * 0.003 / np.std(y_noisy), rel=0.1)
     with pytest.raises(ValueError, match="t, y: need two equal 1-D arrays"):
         damped_sinusoid(t[:10], y[:10])
 

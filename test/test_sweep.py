@@ -9,6 +9,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import yaml
@@ -124,6 +125,7 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
     ({"controller": {}}, "controller: give either"),
     ({"config": "no_such_arm.yaml"}, "config: no such file"),
     ({"sampling": "sobol"}, "sampling: must be one of"),
+    ({"timeout": 0}, "timeout: must be > 0 s and cases_per_task >= 1"),
 ])
 def test_a_bad_sweep_file_is_refused_naming_the_key(tmp_path, change, message):
     with pytest.raises(ConfigError) as exc:
@@ -180,10 +182,144 @@ def test_an_in_process_lqg_case_grades_as_the_lqr_controller_node_in_lockstep(tm
     a = run_case(inp, case)
     b = run_case(node, case, out_dir=str(tmp_path / "node"))
     assert a["error"] == "" and b["error"] == "", (a["error"], b["error"])
+    assert any((tmp_path / "node" / "cases" / "case_00000_try1").iterdir())  # the case's logs, where run_case says
     assert a["verdict"] == b["verdict"]
     for m in ("settling_time", "rise_time", "overshoot", "steady_state_error", "residual_tip_rms",
               "residual_tip_peak", "peak_root_moment", "peak_torque"):
         assert a[m] == pytest.approx(b[m], rel=1e-9, abs=1e-12), m
+
+
+# ---------------------------------------------------------------- the table, the report, the search's scores
+def _rows():
+    """Four cases of BASE's axes as run_case writes them (out of order): two pass, one fails, one raised."""
+    def row(case, payload, zeta, verdict, settling, **more):
+        return {"case": case, "payload_mass": payload, "link1.damping_ratio": zeta, "seed": case,
+                "settling_time": settling, "residual_tip_rms": 1e-6 * (case + 1), "peak_torque": 2.0 + case,
+                "faults": 0.0, "verdict": verdict, "failed": "", "error": "", "attempts": 1, **more}
+    return [row(2, 0.05, 0.004, "fail", 1.8, failed="settling_time 1.8 > 1.2"),
+            row(0, 0.0, 0.003, "pass", 0.6), row(3, 0.05, 0.018, "error", None, error="Traceback …\nValueError: boom"),
+            row(1, 0.0, 0.011, "pass", 0.9)]
+
+
+def test_the_table_is_sorted_by_case_and_typed_column_by_column(tmp_path):
+    """runner.write_table: results.csv in case order with "" for a missing value; results.parquet with each
+    column's type: integers int64, numbers float64 (a missing one NaN), text string (a missing one null)."""
+    import pyarrow.parquet as pq
+
+    from flexarm_ros.sweep.runner import write_table
+
+    rows = _rows()
+    rows[0]["note"] = "late"  # a column only one row has
+    csv_path, pq_path = write_table(tmp_path, rows)
+    got = table(tmp_path)
+    assert [r["case"] for r in got] == ["0", "1", "2", "3"] and got[3]["settling_time"] == ""
+    assert [r["note"] for r in got] == ["", "", "late", ""]
+    t = pq.read_table(pq_path)
+    types = {f.name: str(f.type) for f in t.schema}
+    assert types["case"] == "int64" and types["settling_time"] == "double" and types["verdict"] == "string"
+    assert math.isnan(t.column("settling_time").to_pylist()[3]) and t.column("note").to_pylist() == [None, None, "late", None]
+    assert t.column("payload_mass").to_pylist() == [0.0, 0.0, 0.05, 0.05]
+
+
+def test_a_case_s_score_is_its_worst_ratio_to_a_threshold():
+    """report.score: max over the maxima of value / limit and over the minima of limit / value; an error, a
+    non-finite value over a limit, or a missing minimum is inf."""
+    from flexarm_ros.sweep.report import score
+
+    spec = spec_from_mapping({**BASE, "maxima": {"settling_time": 1.2, "peak_torque": 4.0},
+                              "minima": {"residual_tip_rms": 1e-7}})
+    rows = {r["case"]: r for r in _rows()}
+    assert score(rows[0], spec) == pytest.approx(max(0.6 / 1.2, 2.0 / 4.0, 1e-7 / 1e-6))
+    assert score(rows[2], spec) == pytest.approx(max(1.8 / 1.2, 4.0 / 4.0))
+    assert score(rows[3], spec) == math.inf
+    assert score({**rows[0], "settling_time": math.inf}, spec) == math.inf
+    assert score({**rows[0], "residual_tip_rms": None}, spec) == math.inf
+    zero = spec_from_mapping({**BASE, "maxima": {"faults": 0}})
+    assert score(rows[0], zero) == 0.0 and score({**rows[0], "faults": 1.0}, zero) == math.inf
+
+
+def test_the_report_counts_verdicts_bins_each_axis_and_lists_the_worst_first(tmp_path):
+    from flexarm_ros.sweep.report import write_report
+
+    spec = load_spec(spec_file(tmp_path, "s"))
+    text = write_report(spec, _rows(), tmp_path)
+    assert text == (tmp_path / "report.md").read_text()
+    assert "4 cases: **2 pass (50.0 %)**, 1 fail, 1 error; thresholds: settling_time ≤ 1.2, faults ≤ 0" in text
+    assert "| 0 | 2 | 100.0 % |" in text and "| 0.05 | 2 | 0.0 % |" in text  # the grid axis, a row a value
+    section = text.split("## link1.damping_ratio (uniform)")[1].split("##")[0]
+    quartiles = [line for line in section.splitlines() if " – " in line]
+    assert len(quartiles) == 4 and quartiles[0].startswith("| 0.003 – ")  # the range axis: four quartile bins
+    worst = [line.split(" | ")[0] for line in text.split("## Worst cases")[1].splitlines() if line.startswith("| ")][1:]
+    assert worst == ["| 3", "| 2", "| 1", "| 0"]  # the error, then 1.8 / 1.2, then the passes by their ratio
+    assert "ValueError: boom" in text and f"--replay 3 --out {tmp_path / 'replay_00003'}" in text
+    assert (tmp_path / "robustness.png").stat().st_size > 10_000
+
+
+def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_controller():
+    from flexarm_ros.sweep.search import PENALTY, score, search_report, with_values
+
+    rows = _rows()
+    assert score([r for r in rows if r["verdict"] == "pass"], "settling_time") == 0.9
+    assert score(rows, "settling_time") == PENALTY + 2  # a case that fails or raises: the penalty and their count
+    assert score([{**rows[1], "settling_time": math.inf}], "settling_time") == PENALTY
+    spec = spec_from_mapping({**BASE, "controller": {"in_process": "pd", "kp": [5.0, 0.5], "kd": [0.2, 0.02]}})
+    tuned = with_values(spec, {"kp[1]": 0.7, "kd[0]": 0.3})
+    assert tuned.controller["kp"] == [5.0, 0.7] and tuned.controller["kd"] == [0.3, 0.02]
+    assert spec.controller["kp"] == [5.0, 0.5]  # a copy
+    r = {"cases": 4, "objective": "settling_time", "best": {"kp[1]": 0.7}, "baseline": {"kp[1]": 0.5},
+         "best_score": 0.9, "baseline_score": PENALTY + 1, "best_passed": 4, "baseline_passed": 3,
+         "trials": [{"trial": 0, "kp[1]": 0.7, "score": 0.9, "passed": 4},
+                    {"trial": 1, "kp[1]": 2.0, "score": PENALTY + 2, "passed": 2}]}
+    text = search_report(r)
+    assert "| gains | kp[1] | worst settling_time |" in text
+    assert "| the file's (baseline) | 0.5 | 3 of 4 pass |" in text and "| the best found | 0.7 | 0.9 (all 4 pass) |" in text
+    assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text
+
+
+def test_a_case_that_raises_is_a_row_with_its_error(tmp_path):
+    spec = load_spec(spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0, 1.0, 1.0],
+                                                               "kd": [0.2, 0.02]}))
+    row = run_case(spec, spec.cases()[0], attempt=2)
+    assert row["verdict"] == "error" and row["attempts"] == 2 and "controller.kp: need 2 gains" in row["error"]
+    assert math.isnan(row["settling_time"]) and row["wall_s"] >= 0
+
+
+def test_the_sweep_command_hands_its_options_to_the_sweep_and_exits_by_the_verdicts(tmp_path, monkeypatch, capsys):
+    """cli.main in process, the sweep itself stood in for (its Ray runs are tested above): --address, --num-cpus
+    and --quiet reach run_sweep and search; the report is written; exit 0 only when every case ran and passed.
+    --replay of a case the file has not: 2. --isolate on where no namespace can be made: 2, saying why."""
+    from flexarm_ros.harness import netns
+    from flexarm_ros.sweep import cli, runner, search
+
+    path = spec_file(tmp_path, "s")
+    n = len(load_spec(path).cases())
+    calls = []
+
+    def fake_sweep(spec, out, address=None, num_cpus=None, progress=True):
+        calls.append((address, num_cpus, progress))
+        Path(out).mkdir(parents=True, exist_ok=True)
+        return [{**r, "case": k} for k, r in enumerate([_rows()[1]] * n)]
+
+    monkeypatch.setattr(runner, "run_sweep", fake_sweep)
+    args = [path, "--out", str(tmp_path / "o"), "--isolate", "off", "--address", "auto", "--num-cpus", "3", "--quiet"]
+    assert cli.main(args) == 0 and calls == [("auto", 3, False)]
+    assert (tmp_path / "o" / "report.md").is_file() and f"{n} cases: **{n} pass" in capsys.readouterr().out
+    monkeypatch.setattr(runner, "run_sweep", lambda *a, **k: [{**_rows()[1], "case": 0}])
+    assert cli.main(args) == 1  # a case missing
+    found = []
+    monkeypatch.setattr(search, "search", lambda spec, out, address=None, num_cpus=None, progress=True: (
+        found.append((address, num_cpus, progress)), (tmp_path / "o" / "search.md").write_text("# s\n"),
+        {"best_score": 0.5})[-1])
+    with_search = spec_file(tmp_path, "t", search={"parameters": {"kp[0]": [1.0, 50.0]}})
+    assert cli.main([with_search, *args[1:], "--search"]) == 0 and found == [("auto", 3, False)]
+    assert cli.replay(load_spec(path), n, tmp_path / "r") == 2 and f"no case {n}" in capsys.readouterr().err
+    monkeypatch.setattr(netns, "loopback_command", lambda cmd: None)
+    monkeypatch.setattr(netns, "only_loopback", lambda: False)
+    assert cli._isolate("on", None, [path]) == 2 and "--isolate on: cannot make" in capsys.readouterr().err
+    assert cli._isolate("auto", None, [path]) is None
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    assert "an existing Ray cluster (auto, or HOST:PORT)" in capsys.readouterr().out
 
 
 # ---------------------------------------------------------------- on Ray
