@@ -52,10 +52,14 @@ TESTS = {
     "sweep": ["test/test_sweep.py"],
 }
 PACKAGES = ("calibration", "gym", "sweep")
-#: more pytest arguments per module: the sweep's Ray tests (a cluster a mutant) and its command-line runs left
-#: out (mutmut cannot follow a mutant into another process); its in-process tests run what they drive
+#: more mutmut settings per module: the gym's tests run numba's threaded loops, which hang in a child forked
+#: from a parent that has run them (mutmut's default isolation): each mutant in a fresh process instead
+MUTMUT = {"gym": "process_isolation=spawn\n"}
+#: more pytest arguments per module: the sweep's Ray tests (a cluster a mutant), its command-line runs (mutmut
+#: cannot follow a mutant into another process) and its across-process case (two mutants' ROS runs at once share
+#: the parent's ROS domain and answer each other's sims) left out; its in-process tests run what they drive
 EXTRA = {"sweep": ["-k", "not ray and not three_node and not killed and not gain_search and not readme "
-                         "and not ctrl_c and not loopback"]}
+                         "and not ctrl_c and not loopback and not lqg"]}
 #: the tests marked slow (over ~28 s each) are left out: hours per module otherwise; a mutant only they
 #: would kill counts as survived, so the score is a lower bound
 SELECT = ["-m", "not slow"]
@@ -73,7 +77,7 @@ def run_module(module: str, children: int, keep: bool, sample: int = 0, seed: in
         "[mutmut]\nsource_paths=flexarm_ros/\n"
         f"only_mutate={where}\n"
         "pytest_add_cli_args_test_selection=\n" + "".join(f"    {t}\n" for t in tests + SELECT + EXTRA.get(module, []))
-        + "also_copy=\n    config/\n    docs/\n    examples/\n")
+        + "also_copy=\n    config/\n    docs/\n    examples/\n" + MUTMUT.get(module, ""))
     env = dict(os.environ)
     # the scratch copy's package, not the checkout's (scripts/setup.sh puts the checkout on PYTHONPATH)
     # (and the mutated copy first, so that a process a test starts, `python -m flexarm_ros.…`, runs the mutant)

@@ -319,7 +319,8 @@ def test_the_sweep_command_hands_its_options_to_the_sweep_and_exits_by_the_verdi
     assert cli._isolate("auto", None, [path]) is None
     with pytest.raises(SystemExit):
         cli.main(["--help"])
-    assert "an existing Ray cluster (auto, or HOST:PORT)" in capsys.readouterr().out
+    assert ("--address ADDRESS an existing Ray cluster (auto, or HOST:PORT); default: a local one --num-cpus"
+            in " ".join(capsys.readouterr().out.split()))  # the help as written, whatever the terminal's width
 
 
 # ---------------------------------------------------------------- on Ray

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -179,10 +178,9 @@ def _fmt(fs) -> str:
 
 
 def _jsonable(x):
+    """json.dumps' default=, called only for what json cannot write: numpy's scalars as numbers, else text."""
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
     return str(x)
 
 
