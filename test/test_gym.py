@@ -255,6 +255,57 @@ def test_rgb_array_draws_the_bent_arm():
     env.close()
 
 
+def test_an_encoder_beside_another_sensor_model_takes_the_simulator_and_an_inactive_arm_stands_still():
+    """The compiled loop applies encoder counts only: joint_position's counts beside a joint_velocity noise
+    model send every arm through Simulator. There, an arm left out of act(active=...) is not stepped (the vector
+    env's autoreset of a finished arm), while the others are."""
+    from flexarm_ros.gym.arms import ReachArms
+    from flexarm_ros.gym.env import arm_config
+
+    counts = arm_config(None, None)
+    assert ReachArms(counts, ReachTask(), 1).sims is None  # the preset's encoders alone: compiled
+    noisy = arm_config(None, {"sensors.joint_velocity.type": "gaussian", "sensors.joint_velocity.stddev": 1e-3})
+    arms = ReachArms(noisy, ReachTask(), 2)
+    assert arms.sims is not None and arms.batch is None
+    for i in range(2):
+        arms.seed(i, i)
+        arms.reset(i)
+    still = arms.state(1)[0].copy()
+    arms.act(np.full((2, 2), 0.5), active=np.array([True, False]))
+    np.testing.assert_array_equal(arms.state(1)[0], still)
+    assert arms.sims[1].t == 0.0 and arms.sims[0].t > 0 and list(arms.steps) == [1, 0]
+
+
+def test_a_fault_in_one_vector_arm_is_named_in_the_info_for_that_arm_only():
+    import gymnasium as gym
+
+    env = gym.make_vec(IDS[0], num_envs=2, vectorization_mode="vector_entry_point",
+                       config=str(ROOT / "config" / "deluca_siciliano_two_link.yaml"))
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, r, term, trunc, info = env.step(np.array([[1.0, -1.0], [0.0, 0.0]], dtype=np.float32))
+        if term[0]:
+            break
+    assert term[0] and not term[1] and list(info["_fault"]) == [True, False]
+    assert info["fault"][0].startswith("divergence at t = ") and info["fault"][1] == ""
+    env.close()
+
+
+def test_a_task_is_a_variant_name_or_a_reach_task_with_its_fields_checked():
+    from flexarm_ros.gym.env import make_task
+
+    mine = ReachTask(reach_tolerance=0.02)
+    assert make_task(mine, {}) == mine and make_task(mine, {"episode_time": 3.0}).episode_time == 3.0
+    assert make_task("reference", {}).reward == "reference"
+    with pytest.raises(ValueError, match="^task: must be one of"):
+        make_task(3, {})
+    for name in ("control_period", "episode_time", "reach_tolerance"):
+        with pytest.raises(ValueError, match=f"^{name}: must be > 0, got -1.0$"):
+            ReachTask(**{name: -1.0})
+    with pytest.raises(ValueError, match="^episode_time: must be at least one control_period"):
+        ReachTask(control_period=0.1, episode_time=0.05)
+
+
 def test_a_drive_model_config_runs_through_the_simulator_with_volts():
     """A preset with DC motors (the Rotary Flexible Link): the action is volts (± voltage_limit), stepped through
     Simulator with its drives and encoder — the observation's angle is the encoder's whole counts."""

@@ -422,6 +422,8 @@ def test_a_gain_search_finds_gains_that_beat_the_recipes(on_ray):
 
 
 def test_a_search_block_is_checked_naming_the_key(tmp_path):
+    with pytest.raises(ConfigError, match=r"^timeout: must be > 0 s and cases_per_task >= 1$"):
+        spec_from_mapping({**BASE, "cases_per_task": 0})
     base = {**BASE, "search": {"parameters": {"kp[2]": [1.0, 2.0]}}}
     with pytest.raises(ConfigError, match=r"search.parameters.kp\[2\]: controller.kp has no element 2"):
         spec_from_mapping(base)
