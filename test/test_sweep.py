@@ -276,6 +276,32 @@ def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_cont
     assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text
 
 
+def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkeypatch, capsys):
+    """search() in process, its cases run here instead of as Ray tasks (run_cases: tested on Ray above): the
+    baseline first, then each seeded trial logged as it ends (trials.jsonl), the best the lowest score, the
+    report and search.json written, the progress shown when asked."""
+    import ray
+
+    from flexarm_ros.sweep import search as s
+
+    spec = load_spec(spec_file(tmp_path, "s", axes={"payload_mass": {"grid": [0.0]}}, samples=1,
+                               search={"parameters": {"kp[0]": [1.0, 50.0]}, "objective": "settling_time", "trials": 3}))
+    runs = []
+    monkeypatch.setattr(s, "run_cases", lambda sp: runs.append(sp.controller["kp"][0]) or
+                        [run_case(sp, c) for c in sp.cases()])
+    monkeypatch.setattr(ray, "is_initialized", lambda: True)  # Ray "running": search() starts none
+    res = s.search(spec, tmp_path / "out", progress=True)
+    assert runs[0] == 5.0 and len(runs) == 4 and "search" in capsys.readouterr().err
+    logged = [json.loads(line) for line in (tmp_path / "out" / "trials.jsonl").read_text().splitlines()]
+    assert logged == res["trials"] and [t["trial"] for t in logged] == [0, 1, 2]
+    assert [t["kp[0]"] for t in logged] == runs[1:] and all(1.0 <= k <= 50.0 for k in runs[1:])
+    best = min(logged, key=lambda t: t["score"])
+    assert res["best"] == {"kp[0]": best["kp[0]"]} and res["best_score"] == best["score"]
+    assert res["baseline"] == {"kp[0]": 5.0} and res["cases"] == 1
+    assert json.loads((tmp_path / "out" / "search.json").read_text())["best_score"] == res["best_score"]
+    assert (tmp_path / "out" / "search.md").read_text() == s.search_report(res)
+
+
 def test_a_case_that_raises_is_a_row_with_its_error(tmp_path):
     spec = load_spec(spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0, 1.0, 1.0],
                                                                "kd": [0.2, 0.02]}))
