@@ -353,6 +353,8 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     free = [parse_free("link1.root_stiffness=0.3:30"), parse_free(f"{name}=0.5:2")]
     prob = Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
     res = identify(prob, max_evaluations=60, progress=False)
+    np.testing.assert_array_equal(res.sim["gauge_angle"], prob.simulate(res.values)["gauge_angle"])  # the fit's run
+    np.testing.assert_array_equal(res.sim_start["gauge_angle"], prob.simulate(res.start)["gauge_angle"])
     for p, true in (("link1.root_stiffness", 3.0), (name, 1.3)):
         se = res.stderr[p]
         assert abs(res.values[p] - true) <= 3 * se and se < 0.05 * true, (p, res.values[p], se)
@@ -487,6 +489,8 @@ def test_an_open_loop_replay_holds_each_recorded_torque_over_its_sample_as_the_s
     arm = build_arm(_arm_mapping())
     t = 2.0 + np.arange(0, 1.0, 0.01)
     torque = (0.02 * np.sin(2 * np.pi * 1.5 * (t - t[0])))[:, None]
+    one = replay.open_loop(arm, t[:1], torque[:1], [0.1], dt=0.002)  # a single sample: held one step
+    assert one.fault == "" and one.theta.shape == (1, 1) and one.theta[0, 0] == 0.1
     rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002)
     assert rep.fault == "" and rep.command.shape == (t.size, 1)
     np.testing.assert_array_equal(rep.command, torque)
@@ -504,6 +508,37 @@ def test_an_open_loop_replay_holds_each_recorded_torque_over_its_sample_as_the_s
     np.testing.assert_array_equal(rep.theta_dot[:, 0], rate)
     np.testing.assert_array_equal(rep.gauge_angle[:, 0], gauge)
     assert sim.t == pytest.approx(t[-1] + 0.01, abs=1e-9) and np.ptp(rep.theta) > 1e-3
+
+
+def test_a_replay_that_starts_late_lines_its_residuals_and_scores_up_with_the_recording():
+    """Problem(start=1 s): the replay covers the recording's samples from 1 s (k0 > 0). On a recording that is
+    that replay itself every residual and RMS error is 0; with the gauge read b = 0.1 of its RMS too high,
+    each segment costs w·(b / RMS)² = 0.01 whatever its length (a segment's residuals are weighed by 1/K)."""
+    from flexarm_ros.calibration.identify import Problem, score
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.control.pd import JointPD
+
+    base = _own_recording({}, 0.0, seed=0)
+    segments = [(1.0, 3.0), (3.0, 5.5)]
+
+    def problem(rec):
+        return Problem(_arm_mapping(), [], rec, segments, controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002,
+                       start=1.0)
+
+    p0 = problem(base)
+    assert p0.k0 > 0
+    sim = p0.simulate()
+    own = {c: base.channels[c].copy() for c in ("theta", "gauge_angle")}
+    for c in own:
+        own[c][p0.k0:p0.k1] = sim[c]
+    rec = Recording(base.t, {**own, "setpoint": base.channels["setpoint"]}, "its own replay")
+    p = problem(rec)
+    assert np.all(p.residuals(p.simulate()) == 0.0)
+    assert all(row[4] == 0.0 for row in score(p, p.simulate()).rows)
+    b = 0.1 * p.scale["gauge_angle"][0]
+    biased = problem(Recording(base.t, {**own, "gauge_angle": own["gauge_angle"] + b,
+                                        "setpoint": base.channels["setpoint"]}, "biased"))
+    assert np.sum(biased.residuals(biased.simulate()) ** 2) == pytest.approx(len(segments) * 0.1 ** 2, rel=1e-9)
 
 
 def test_identify_shows_its_progress_when_asked(capsys):
@@ -565,7 +600,7 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
     res, _ = fit(prob)
     summary = report.write(res, tmp_path, [], UNITS, folds=folds)
     text = (tmp_path / "report.md").read_text()
-    assert "## Cross-validation" in text and text.count("**left out**") == 2
+    assert "## Cross-validation: each segment left out in turn\n\n" in text and text.count("**left out**") == 2
     assert "| fold 1 (without 0–3 s) | fold 2 (without 3–6 s) | all segments |" in text
     saved = json.loads((tmp_path / "result.json").read_text())["cross_validation"]
     assert [s["left_out"] for s in saved] == [list(h) for h in halves] and summary["values"] == res.values

@@ -252,6 +252,17 @@ def test_rgb_array_draws_the_bent_arm():
     moved = env.render()
     assert first.shape == (400, 400, 3) and first.dtype == np.uint8
     assert np.mean(first != moved) > 1e-3  # the arm moved on the picture
+    # the vector env draws its first arm as the single env draws the same arm (same seed, same actions)
+    vec = gymnasium.make_vec(IDS[0], num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array")
+    vec.reset(seed=3)
+    env.reset(seed=3)
+    a = np.array([0.3, -0.3], dtype=np.float32)
+    for _ in range(10):
+        assert not env.step(a)[2] and not vec.step(np.tile(a, (2, 1)))[2].any()
+    np.testing.assert_array_equal(vec.render(), env.render())
+    with pytest.raises(ValueError, match=r"^actions: need shape \(2, 2\), got \(2, 3\)$"):
+        vec.step(np.zeros((2, 3), dtype=np.float32))
+    vec.close()
     env.close()
 
 
@@ -304,6 +315,11 @@ def test_a_task_is_a_variant_name_or_a_reach_task_with_its_fields_checked():
             ReachTask(**{name: -1.0})
     with pytest.raises(ValueError, match="^episode_time: must be at least one control_period"):
         ReachTask(control_period=0.1, episode_time=0.05)
+    # the fault's worst cost rate: the shaped reward's terms at their largest; the reference task's distance alone
+    shaped = ReachTask()
+    assert ReachTask(reward="reference").worst_rate(0.6, 2, 0.1) == 1.2
+    assert shaped.worst_rate(0.6, 2, 0.1) == pytest.approx(shaped.w_distance * 1.2 + shaped.w_vibration * 2 * 2 * 0.01
+                                                            + shaped.w_effort)
 
 
 def test_a_drive_model_config_runs_through_the_simulator_with_volts():

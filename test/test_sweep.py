@@ -249,6 +249,7 @@ def test_the_report_counts_verdicts_bins_each_axis_and_lists_the_worst_first(tmp
     section = text.split("## link1.damping_ratio (uniform)")[1].split("##")[0]
     quartiles = [line for line in section.splitlines() if " – " in line]
     assert len(quartiles) == 4 and quartiles[0].startswith("| 0.003 – ")  # the range axis: four quartile bins
+    assert [line.split(" | ")[1] for line in quartiles] == ["1", "1", "1", "1"]  # each case in one bin
     worst = [line.split(" | ")[0] for line in text.split("## Worst cases")[1].splitlines() if line.startswith("| ")][1:]
     assert worst == ["| 3", "| 2", "| 1", "| 0"]  # the error, then 1.8 / 1.2, then the passes by their ratio
     assert "ValueError: boom" in text and f"--replay 3 --out {tmp_path / 'replay_00003'}" in text
@@ -274,6 +275,7 @@ def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_cont
     assert "| gains | kp[1] | worst settling_time |" in text
     assert "| the file's (baseline) | 0.5 | 3 of 4 pass |" in text and "| the best found | 0.7 | 0.9 (all 4 pass) |" in text
     assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text
+    assert "| trial | kp[1] | score | cases passed |\n|---|---|---|---|\n" in text
 
 
 def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkeypatch, capsys):
@@ -300,6 +302,7 @@ def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkey
     assert res["baseline"] == {"kp[0]": 5.0} and res["cases"] == 1
     assert json.loads((tmp_path / "out" / "search.json").read_text())["best_score"] == res["best_score"]
     assert (tmp_path / "out" / "search.md").read_text() == s.search_report(res)
+    assert s.search(spec, tmp_path / "out", progress=False)["trials"] == res["trials"]  # again, into the same folder
 
 
 def test_a_case_that_raises_is_a_row_with_its_error(tmp_path):
@@ -307,6 +310,7 @@ def test_a_case_that_raises_is_a_row_with_its_error(tmp_path):
                                                                "kd": [0.2, 0.02]}))
     row = run_case(spec, spec.cases()[0], attempt=2)
     assert row["verdict"] == "error" and row["attempts"] == 2 and "controller.kp: need 2 gains" in row["error"]
+    assert row["failed"] == "" and set(row) >= {"failed", "host", "wall_s"}
     assert math.isnan(row["settling_time"]) and row["wall_s"] >= 0
 
 
@@ -345,8 +349,10 @@ def test_the_sweep_command_hands_its_options_to_the_sweep_and_exits_by_the_verdi
     assert cli._isolate("auto", None, [path]) is None
     with pytest.raises(SystemExit):
         cli.main(["--help"])
+    help_text = capsys.readouterr().out
+    assert help_text.startswith("usage: sweep [-h]")
     assert ("--address ADDRESS an existing Ray cluster (auto, or HOST:PORT); default: a local one --num-cpus"
-            in " ".join(capsys.readouterr().out.split()))  # the help as written, whatever the terminal's width
+            in " ".join(help_text.split()))  # the help as written, whatever the terminal's width
 
 
 # ---------------------------------------------------------------- on Ray
@@ -453,6 +459,8 @@ def test_a_search_block_is_checked_naming_the_key(tmp_path):
     base = {**BASE, "search": {"parameters": {"kp[2]": [1.0, 2.0]}}}
     with pytest.raises(ConfigError, match=r"search.parameters.kp\[2\]: controller.kp has no element 2"):
         spec_from_mapping(base)
+    with pytest.raises(ConfigError, match="^search.parameters: name at least one controller value to search"):
+        spec_from_mapping({**BASE, "search": {"parameters": {}}})
     with pytest.raises(ConfigError, match="search.parameters.gain: not a key of the controller"):
         spec_from_mapping({**BASE, "search": {"parameters": {"gain": [1.0, 2.0]}}})
     with pytest.raises(ConfigError, match="search.objective: unknown metric"):
