@@ -58,8 +58,8 @@ MUTMUT = {"gym": "process_isolation=spawn\n"}
 #: more pytest arguments per module: the sweep's Ray tests (a cluster a mutant), its command-line runs (mutmut
 #: cannot follow a mutant into another process) and its across-process case (two mutants' ROS runs at once share
 #: the parent's ROS domain and answer each other's sims) left out; its in-process tests run what they drive
-EXTRA = {"sweep": ["-k", "not ray and not three_node and not killed and not gain_search and not readme "
-                         "and not ctrl_c and not loopback and not lqg"]}
+EXTRA = {"sweep": ["-k", "not on_ray and not three_node and not node_killed and not gain_search and not readme_sweep "
+                         "and not ctrl_c and not loopback_namespace and not in_process_lqg_case"]}
 #: the tests marked slow (over ~28 s each) are left out: hours per module otherwise; a mutant only they
 #: would kill counts as survived, so the score is a lower bound
 SELECT = ["-m", "not slow"]

@@ -110,6 +110,8 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
         strata = sorted(int((v - 0.002) / (0.018 / 4)) for v in x)
         assert strata == [0, 1, 2, 3]
     assert len({c["seed"] for c in cases}) == 8
+    logs = [c["payload_mass"] for c in load_spec(spec_file(tmp_path, "l", axes={"payload_mass": {"log_uniform": [0.01, 1.0]}})).cases()]
+    assert sorted(int((math.log10(v) + 2) / 0.5) for v in logs) == [0, 1, 2, 3]  # one draw in each quarter of the decades
     spec = load_spec(spec_file(tmp_path, "u", axes={"seed": {"values": [5, 6]}, "payload_mass": {"grid": [0.0, 0.1]}}))
     assert [(c["seed"], c["payload_mass"]) for c in spec.cases()] == [(5, 0.0), (5, 0.1), (6, 0.0), (6, 0.1)]
 
