@@ -1,9 +1,10 @@
-"""Mutation testing of the core: mutmut mutates one core module at a time and runs the tests that cover it;
-a mutant the tests do not notice (survived) is a claim no test backs. Slow: not in CI.
+"""Mutation testing: mutmut mutates one core module (or a whole package: calibration, gym, sweep) at a time and
+runs the tests that cover it; a mutant the tests do not notice (survived) is a claim no test backs. Slow: not in CI.
 
     pip install -r bench/requirements-bench.txt -c constraints.txt     # mutmut (bench only)
     python bench/bench_mutation.py [--modules goals trajectories ...] [--max-children 2] [--list-survivors]
     python bench/bench_mutation.py --modules integrators --sample 60 --seed 1   # an estimate, for big modules
+    python bench/bench_mutation.py --modules calibration gym sweep --sample 30 --seed 2   # the packages, sampled
 
 Each module is run in a scratch copy of the checkout (flexarm_ros/, test/, config/; mutmut's own
 mutants/ inside it), so the checkout is never touched; the tests marked slow are left out (SELECT).
