@@ -103,6 +103,7 @@ def main() -> None:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
@@ -115,6 +116,7 @@ def main() -> None:
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=1024, n_epochs=10, gamma=0.99, gae_lambda=0.95,
                 learning_rate=3e-4, seed=a.seed, verbose=0, device="cpu",
                 policy_kwargs={"log_std_init": -1.0})  # start with ±0.37 of full effort, not ±1 (faults)
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's default makes an empty /tmp/SB3-<time> folder
     model.learn(total_timesteps=a.timesteps, progress_bar=False)
     train_s = time.perf_counter() - t0
     model.save(out / "ppo_reach.zip")
