@@ -8,6 +8,7 @@ import re
 
 import numpy as np
 import pytest
+import yaml
 from scipy.optimize import brentq
 
 from flexarm_ros.core.chain import ChainModel
@@ -362,6 +363,9 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     report.write(res, tmp_path, [], {}, scans=[scan])
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["start"] == res.start and saved["values"] == res.values and saved["stderr"] == res.stderr
+    assert res.evaluations >= 10 and f"{res.evaluations} replays" in (tmp_path / "report.md").read_text()
+    overlay = yaml.safe_load((tmp_path / "overlay.yaml").read_text())["/**"]["ros__parameters"]
+    assert overlay["link1"]["root_stiffness"] == pytest.approx(res.values["link1.root_stiffness"], rel=1e-11)
     assert (saved["cost_start"], saved["cost"], saved["evaluations"]) == (res.cost_start, res.cost, res.evaluations)
     assert saved["scans"] == [{"name": "link1.damping_ratio", "chosen": 0.02, "segments": [[0.0, 6.0]],
                                "trials": [[0.01, 2.5], [0.02, 1.25]]}]
@@ -470,6 +474,8 @@ def test_a_frequency_fit_finds_the_stiffness_that_scales_every_mode_as_its_squar
     assert res.after == pytest.approx([1.1 * f for f in f0], rel=1e-8)
     assert res.configuration()["link1.youngs_modulus"] == res.values["link1.youngs_modulus"]
     summary = report.write_frequency_fit(res, tmp_path)
+    written = yaml.safe_load((tmp_path / "overlay.yaml").read_text())["/**"]["ros__parameters"]
+    assert written["link1"]["youngs_modulus"] == pytest.approx(res.values["link1.youngs_modulus"], rel=1e-11)
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["values"] == res.values and saved["start"] == res.start and saved["after_hz"] == res.after
     assert saved["other_hz"] == flexible_frequencies(res.configuration(), False, 2) == summary["other_hz"]

@@ -257,9 +257,12 @@ def test_rgb_array_draws_the_bent_arm():
     vec.reset(seed=3)
     env.reset(seed=3)
     a = np.array([0.3, -0.3], dtype=np.float32)
-    for _ in range(10):
-        assert not env.step(a)[2] and not vec.step(np.tile(a, (2, 1)))[2].any()
+    for _ in range(10):  # the second arm driven otherwise: the picture is the first arm's
+        assert not env.step(a)[2] and not vec.step(np.stack([a, -a]))[2].any()
     np.testing.assert_array_equal(vec.render(), env.render())
+    one = gymnasium.make_vec(IDS[0], num_envs=1, vectorization_mode="vector_entry_point")
+    assert one.reset(seed=0)[0].shape == (1, 10)
+    one.close()
     with pytest.raises(ValueError, match=r"^actions: need shape \(2, 2\), got \(2, 3\)$"):
         vec.step(np.zeros((2, 3), dtype=np.float32))
     vec.close()

@@ -307,6 +307,32 @@ def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkey
     assert s.search(spec, tmp_path / "out", progress=False)["trials"] == res["trials"]  # again, into the same folder
 
 
+def test_a_replay_runs_one_case_alone_and_writes_its_bag_plot_and_metrics(tmp_path, capsys):
+    """sweep --replay in process: the case's row again, its bag, plot and metrics.json; a case the file has
+    not is refused naming the range."""
+    from flexarm_ros.sweep import cli
+
+    spec = load_spec(spec_file(tmp_path, "s"))
+    rc = cli.replay(spec, 1, tmp_path / "r")
+    saved = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    row = run_case(spec, spec.cases()[1])
+    assert rc == (0 if row["verdict"] == "pass" else 1) and saved["case"] == spec.cases()[1]
+    assert saved["metrics"]["settling_time"] == row["settling_time"] or (row["settling_time"] == math.inf)
+    assert (tmp_path / "r" / "run.png").stat().st_size > 10_000 and any((tmp_path / "r" / "bag").iterdir())
+    out = capsys.readouterr().out
+    assert out.startswith("case 1: payload_mass = 0.0, link1.damping_ratio = ") and "case = " not in out
+    assert cli.replay(spec, 8, tmp_path / "x") == 2 and "no case 8 (0 … 7)" in capsys.readouterr().err
+
+
+def test_a_sweep_file_s_config_is_found_beside_it_and_its_source_kept(tmp_path):
+    import shutil
+
+    shutil.copy(ROOT / "config" / "thick_arm.yaml", tmp_path / "my_arm.yaml")
+    path = spec_file(tmp_path, "s", config="my_arm.yaml", cases_per_task=1)
+    spec = load_spec(path)
+    assert spec.source == path and spec.cases_per_task == 1 and spec.config == str(tmp_path / "my_arm.yaml")
+
+
 def test_a_case_that_raises_is_a_row_with_its_error(tmp_path):
     spec = load_spec(spec_file(tmp_path, "broken", controller={"in_process": "pd", "kp": [5.0, 1.0, 1.0],
                                                                "kd": [0.2, 0.02]}))
