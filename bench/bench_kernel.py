@@ -96,27 +96,41 @@ def step_flops(ic, nd: int, iterations: float, gravity: bool = False) -> float:
             + outputs)
 
 
+#: the rig's LQR's set-point step on the calibrated Quanser arm, rad (test_one_arm_paths')
+RIG_STEP = [0.25, 0.1]
+
+
+def _rig_lqr(sim, record):
+    """The rig's LQR (control.registry's quanser_lqr) reset at sim's state: (command(k) for
+    runs.closed_loop.drive, handing each answer u and the state it answers to record(sim, u); simulator steps
+    per answer)."""
+    from flexarm_ros.control.protocol import gauge_per_moment
+    from flexarm_ros.control.registry import factory
+    from flexarm_ros.runs.closed_loop import measure
+
+    ctl, scale = factory("quanser_lqr")(), gauge_per_moment(sim.model)
+    ctl.reset(measure(sim, RIG_STEP, scale))
+
+    def command(k):
+        u = ctl(measure(sim, RIG_STEP, scale))
+        record(sim, u)
+        return u
+
+    return command, round(ctl.period / sim.settings.dt)
+
+
 def _closed_loop_states(steps: int):
     """(label, model, its stepper, drive law, [(Q, Q̇, Q̈, a, τ)] at each command, steps per command): the calibrated
     Quanser preset under the rig's LQR (a 0.25 / 0.1 rad step, test_one_arm_paths'), and the thin arm of the
     table under τ = [20, 1] N m held, each as the replays and the node step it."""
-    from flexarm_ros.control.protocol import gauge_per_moment
-    from flexarm_ros.control.registry import factory
     from flexarm_ros.core.arm import build_arm, shipped_config
-    from flexarm_ros.runs.closed_loop import drive, measure
+    from flexarm_ros.runs.closed_loop import drive
 
     arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
     sim = arm.simulator(command_timeout=0.0, sensors={})
-    ctl, scale, states = factory("quanser_lqr")(), gauge_per_moment(arm.model), []
-
-    def command(k):
-        u = ctl(measure(sim, [0.25, 0.1], scale))
-        st = sim.state
-        states.append((st.Q.copy(), st.Qd.copy(), st.Qdd.copy(), st.a.copy(), u))
-        return u
-
-    ctl.reset(measure(sim, [0.25, 0.1], scale))
-    n = round(ctl.period / arm.settings.dt)
+    states = []
+    command, n = _rig_lqr(sim, lambda s, u: states.append((s.state.Q.copy(), s.state.Qd.copy(), s.state.Qdd.copy(),
+                                                            s.state.a.copy(), u)))
     fault = drive(sim, command, n, steps)
     assert not fault, fault
     yield ("calibrated Quanser 2-DOF, the rig's LQR", arm.model, sim.stepper, sim.stepper.drive_law(sim.actuators),
@@ -189,14 +203,12 @@ def bound(steps: int) -> None:
 def tolerances(steps: int) -> None:
     """A looser Newton tolerance (the step stops at it): the Quanser closed loop's time and how far its
     joint angles move from a 1e-12 run, at the shipped 1e-9 and looser."""
-    from flexarm_ros.control.protocol import gauge_per_moment
-    from flexarm_ros.control.registry import factory
     from flexarm_ros.core.arm import build_arm, shipped_config
     from flexarm_ros.core.integrators import GeneralizedAlpha
-    from flexarm_ros.runs.closed_loop import drive, measure
+    from flexarm_ros.runs.closed_loop import drive
 
     arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
-    scale, sims = gauge_per_moment(arm.model), {}
+    sims = {}
     for tol in (1e-12, 1e-9, 1e-8, 1e-7):
         sim = sims[tol] = arm.simulator(command_timeout=0.0, sensors={})
         s = sim.settings
@@ -206,15 +218,10 @@ def tolerances(steps: int) -> None:
     for _ in range(5):  # the tolerances in turn, five rounds: a shared machine's drift hits each alike
         for tol, sim in sims.items():
             sim.reset()
-            ctl, theta = factory("quanser_lqr")(), []
-            ctl.reset(measure(sim, [0.25, 0.1], scale))
-
-            def command(k):
-                theta.append(sim.state.Q[:2].copy())
-                return ctl(measure(sim, [0.25, 0.1], scale))
-
+            theta = []
+            command, n = _rig_lqr(sim, lambda s, u: theta.append(s.state.Q[:2].copy()))
             t0 = time.perf_counter()
-            assert not drive(sim, command, 2, steps)
+            assert not drive(sim, command, n, steps)
             runs[tol] = (min(runs[tol][0], time.perf_counter() - t0), np.array(theta))
     ref = runs[1e-12][1]
     print(f"\nthe Newton tolerance (the step stops once its correction is below it), the same closed loop, {steps} "
