@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -533,3 +534,235 @@ def test_ctrl_c_stops_a_sweep_cleanly_and_keeps_what_finished(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert r.returncode in (0, 1), r.stderr[-3000:]
     assert sorted(int(x["case"]) for x in table(out)) == list(range(20))
+
+
+# ---------------------------------------------------------------- the driver, without Ray
+class _Ref:
+    def __init__(self, batch, attempt, rows, lost, hung):
+        self.batch, self.attempt, self.rows, self.lost, self.hung = batch, attempt, rows, lost, hung
+
+
+class _FakeRay:
+    """The calls run_sweep makes of the ray module, in this process, on a clock of its own: a task runs when
+    it is submitted (its rows from `outcome(case, attempt)`); `lost` cases' first task dies as a lost worker,
+    `hung` cases' tasks never return (the driver must cancel them), `late` cases' first task returns but
+    only after the clock passed the task's deadline. Records what was launched, cancelled and at most in
+    flight."""
+
+    def __init__(self, clock, cpus=2, lost=(), hung=(), late=(), started=False):
+        self.clock, self.cpus, self.lost, self.hung, self.late = clock, cpus, set(lost), set(hung), set(late)
+        self.initialized, self.inits, self.shutdowns = started, 0, 0
+        self.launched, self.cancelled, self.most_in_flight, self.in_flight = [], [], 0, set()
+
+    # the module's functions
+    def is_initialized(self):
+        return self.initialized
+
+    def init(self, **kw):
+        self.initialized, self.inits, self.init_kw = True, self.inits + 1, kw
+
+    def shutdown(self):
+        self.initialized, self.shutdowns = False, self.shutdowns + 1
+
+    def cluster_resources(self):
+        return {"CPU": float(self.cpus)}
+
+    def get_runtime_context(self):
+        import types
+
+        return types.SimpleNamespace(get_node_id=lambda: "node-a")
+
+    def remote(self, **options):
+        self.options = options
+        fake = self
+
+        class _Task:
+            @staticmethod
+            def remote(spec, batch, out_dir, attempt):
+                cases = [c["case"] for c in batch]
+                fake.launched.append((cases, attempt))
+                first = attempt == 1
+                ref = _Ref(cases, attempt, None, first and bool(fake.lost & set(cases)),
+                           bool(fake.hung & set(cases)))
+                if not ref.lost and not ref.hung:
+                    ref.rows = fn(spec, batch, out_dir, attempt)
+                    if first and fake.late & set(cases):
+                        ref.late = True
+                fake.in_flight.add(ref)
+                fake.most_in_flight = max(fake.most_in_flight, len(fake.in_flight))
+                return ref
+
+        fn = None
+
+        def wrap(f):
+            nonlocal fn
+            fn = f
+            return _Task
+
+        return wrap
+
+    def wait(self, refs, num_returns=1, timeout=None):
+        ready = [r for r in refs if not r.hung][:num_returns]
+        if not ready:
+            self.clock.now += timeout + 1e-3  # nothing returns: the wait runs out (and time moves on)
+        for r in ready:
+            if getattr(r, "late", False):
+                self.clock.now += 1e6  # it returned, long after its deadline
+            self.in_flight.discard(r)
+        return ready, [r for r in refs if r not in ready]
+
+    def get(self, ref):
+        if ref.lost:
+            raise RuntimeError("The worker died unexpectedly while executing this task")
+        return ref.rows
+
+    def cancel(self, ref, force=False):
+        assert force
+        self.cancelled.append(ref.batch)
+        self.in_flight.discard(ref)
+
+
+def _fake_sweep(monkeypatch, tmp_path, n=7, per=3, timeout=5.0, outcome=None, **ray_kw):
+    """run_sweep on the fake Ray, with cases whose rows come from outcome(case, attempt) → verdict (default:
+    pass); (rows, fake ray, the spec, the batches run_batch was handed)."""
+    import types
+
+    from flexarm_ros.sweep import runner
+
+    clock = types.SimpleNamespace(now=0.0)
+    fake = _FakeRay(clock, **ray_kw)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    monkeypatch.setattr(runner, "time", types.SimpleNamespace(monotonic=lambda: clock.now))
+    handed = []
+
+    def run_batch(spec, cases, out_dir, attempt):
+        handed.append(([c["case"] for c in cases], attempt))
+        verdicts = [(outcome or (lambda c, a: "pass"))(c["case"], attempt) for c in cases]
+        return [{**c, "verdict": v, "attempts": attempt, "failed": "", "error": "boom" if v == "error" else ""}
+                for c, v in zip(cases, verdicts)]
+
+    monkeypatch.setattr(runner, "run_batch", run_batch)
+    spec = types.SimpleNamespace(cases=lambda: [{"case": k, "payload_mass": 0.01 * k} for k in range(n)],
+                                 in_process=True, cases_per_task=per, timeout=timeout, source="s.yaml")
+    rows = runner.run_sweep(spec, tmp_path / "out", progress=False)
+    return rows, fake, spec, handed
+
+
+def test_the_sweep_driver_batches_retries_each_failure_alone_once_and_journals_every_row(tmp_path, monkeypatch):
+    """Without Ray (a stand-in of its calls): cases in batches of cases_per_task, no more tasks in flight than
+    CPUs; an error row, a lost task and a task past its timeout each retried alone, once (attempt 2); a hung
+    task cancelled; every row journaled and in the table; Ray started and shut down here."""
+    outcome = lambda c, a: "error" if c == 1 or (c == 2 and a == 1) else "fail" if c == 6 else "pass"  # noqa: E731
+    rows, fake, spec, handed = _fake_sweep(monkeypatch, tmp_path, n=8, per=3, outcome=outcome,
+                                           lost={3}, hung={7}, late={4})
+    out = tmp_path / "out"
+    by = {r["case"]: r for r in rows}
+    assert [r["case"] for r in rows] == list(range(8))
+    assert fake.inits == 1 and fake.shutdowns == 1 and not fake.initialized
+    assert fake.init_kw["_node_ip_address"] == "127.0.0.1" and fake.init_kw["num_cpus"] is None
+    assert fake.options == {"num_cpus": 1, "max_retries": 1, "retry_exceptions": False}
+    assert fake.most_in_flight <= 2
+    assert fake.launched[:2] == [([0, 1, 2], 1), ([3, 4, 5], 1)] and ([6, 7], 1) in fake.launched
+    assert fake.launched.index(([1], 2)) < fake.launched.index(([6, 7], 1))  # retries first
+    # the retries: one case a task, attempt 2, each once
+    retried = sorted(c for cases, a in fake.launched if a == 2 for c in cases)
+    assert retried == [1, 2, 3, 4, 5, 6, 7] and all(len(cases) == 1 for cases, a in fake.launched if a == 2)
+    # (0: passed first time; 1: an error twice; 2: an error, then passed; 3, 5: their task lost, then passed;
+    # 4: past its timeout, then passed; 6: fail in a hung task's batch; 7: hung twice)
+    assert by[0]["verdict"] == "pass" and by[0]["attempts"] == 1
+    assert by[1]["verdict"] == "error" and by[1]["attempts"] == 2 and by[1]["error"] == "boom"
+    assert by[2]["verdict"] == "pass" and by[2]["attempts"] == 2
+    assert by[3]["verdict"] == by[5]["verdict"] == "pass" and by[3]["attempts"] == 2
+    assert by[4]["verdict"] == "pass" and by[4]["attempts"] == 2
+    assert by[6]["verdict"] == "fail" and by[6]["attempts"] == 2
+    assert by[7] == {"case": 7, "payload_mass": 0.07, "verdict": "error", "error": "timeout: over 5 s per case",
+                     "attempts": 2, "failed": ""}
+    assert sorted(map(sorted, fake.cancelled)) == [[6, 7], [7]]
+    assert all(r["node"] == "node-a" for r in rows if r["case"] != 7)
+    # the journal: every row as recorded, the last one per case wins; the table from it
+    lines = [json.loads(x) for x in (out / "journal.jsonl").read_text().splitlines()]
+    assert sorted(r["case"] for r in lines) == list(range(8)) and read_journal(out) == by
+    assert [int(r["case"]) for r in table(out)] == list(range(8))
+    assert json.loads((out / "sweep.json").read_text()) == {"source": "s.yaml", "cases": 8}
+
+
+def test_a_lost_retry_and_a_late_retry_are_recorded_as_errors_naming_why(tmp_path, monkeypatch):
+    rows, fake, _, _ = _fake_sweep(monkeypatch, tmp_path, n=2, per=1, timeout=2.0, cpus=1, lost={0}, late={1})
+    assert [r["verdict"] for r in rows] == ["pass", "pass"]  # a second attempt that returns in time: kept
+    from flexarm_ros.sweep import runner
+
+    fake2 = _FakeRay(fake.clock, cpus=1)
+    fake2.get = lambda ref: (_ for _ in ()).throw(RuntimeError("node died"))  # every task lost, retries too
+    monkeypatch.setitem(sys.modules, "ray", fake2)
+    spec = type("S", (), {"cases": lambda self: [{"case": 0}], "in_process": False, "cases_per_task": 9,
+                          "timeout": 2.0, "source": ""})()
+    rows = runner.run_sweep(spec, tmp_path / "lost", progress=False)
+    assert rows == [{"case": 0, "verdict": "error", "error": "task lost: RuntimeError: node died", "attempts": 2,
+                     "failed": ""}]
+    assert fake2.launched == [([0], 1), ([0], 2)] and fake2.most_in_flight == 1
+
+
+def test_a_rerun_skips_finished_cases_and_a_caller_s_ray_stays_up(tmp_path, monkeypatch):
+    """A case with a verdict (pass / fail) is not run again; an error row is. A caller's Ray (initialised
+    before) is neither started nor shut down."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "journal.jsonl").write_text("".join(json.dumps(r) + "\n" for r in (
+        {"case": 0, "verdict": "pass", "attempts": 1}, {"case": 1, "verdict": "fail", "attempts": 1},
+        {"case": 2, "verdict": "error", "attempts": 2})) + '{"case": 3, "verd')  # a line cut by a crash
+    rows, fake, _, handed = _fake_sweep(monkeypatch, tmp_path, n=4, per=8, started=True)
+    assert handed == [([2, 3], 1)]
+    assert [r["verdict"] for r in rows] == ["pass", "fail", "pass", "pass"] and rows[0] == {"case": 0, "verdict": "pass",
+                                                                                          "attempts": 1}
+    assert fake.inits == 0 and fake.shutdowns == 0 and fake.initialized
+
+
+def test_the_robustness_figure_draws_every_metric_against_every_axis_with_its_threshold(tmp_path, monkeypatch):
+    """report._figure: a panel per (drawn metric, axis) — the thresholded metrics (faults aside) and DRAWN —
+    each case a point coloured by its verdict at (its axis value, its metric), a case never settled (inf) a
+    triangle at the top, each threshold a dashed line, a metric over more than two decades on a log scale;
+    units on the left, axis names below, the file and case count in the title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flexarm_ros.sweep.report import _figure
+
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)
+    spec = load_spec(spec_file(tmp_path, "s", maxima={"settling_time": 1.2, "peak_torque": 4.0, "faults": 0}))
+    rows = _rows()
+    rows[1]["settling_time"] = math.inf  # case 0 passes ... but is drawn never settled, to see the triangle
+    _figure(spec, rows, tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+    (fig,) = figures
+    grid = np.array(fig.axes).reshape(3, 2)  # settling_time, peak_torque, residual_tip_rms × the two axes
+    assert [a.get_ylabel() for a in grid[:, 0]] == ["settling_time\n[s]", "peak_torque\n[N m]", "residual_tip_rms\n[m]"]
+    assert [a.get_xlabel() for a in grid[-1]] == ["payload_mass", "link1.damping_ratio"]
+    assert all(a.get_xlabel() == "" for a in grid[:-1].ravel()) and all(a.get_ylabel() == "" for a in grid[:, 1])
+    assert fig._suptitle.get_text() == "s.yaml: 4 cases, every metric against every swept parameter (dashed: its threshold)"
+    by_verdict = lambda ax: {ln.get_label(): ln for ln in ax.get_lines() if not ln.get_label().startswith("_")}  # noqa: E731
+    settle = by_verdict(grid[0, 1])
+    assert set(settle) == {"pass", "fail", "error", "pass: never (inf)"}
+    assert len(settle["error"].get_xdata()) == 0  # the error has no settling time: no point
+    assert settle["pass"].get_color() == "tab:green" and settle["fail"].get_color() == "tab:red"
+    assert list(settle["pass"].get_xdata()) == [0.011] and list(settle["pass"].get_ydata()) == [0.9]
+    assert list(settle["fail"].get_ydata()) == [1.8] and settle["pass"].get_marker() == "o"
+    never = settle["pass: never (inf)"]
+    assert never.get_marker() == "^" and list(never.get_xdata()) == [0.003]
+    assert list(never.get_ydata()) == [pytest.approx(1.8 * 1.3)]  # at the top: 1.3 × the largest value drawn
+    dashed = [ln for ln in grid[0, 0].get_lines() if ln.get_linestyle() == "--"]
+    assert len(dashed) == 1 and list(dashed[0].get_ydata()) == [1.2, 1.2]
+    torque = by_verdict(grid[1, 0])
+    assert set(torque) == {"pass", "fail", "error"} and torque["error"].get_color() == "black"
+    assert torque["error"].get_marker() == "x" and list(torque["error"].get_ydata()) == [5.0]
+    assert grid[1, 0].get_yscale() == "linear" and grid[2, 0].get_yscale() == "linear"  # 1e-6 … 4e-6: no decades
+    assert [t.get_text() for t in grid[0, 0].get_legend().get_texts()] == ["fail", "error", "pass", "pass: never (inf)"]
+    rows[0]["residual_tip_rms"] = 1.0  # now 1e-6 … 1 m: a log scale
+    figures.clear()
+    _figure(spec, rows, tmp_path / "g.png")
+    assert np.array(figures[0].axes).reshape(3, 2)[2, 0].get_yscale() == "log"
+    figures.clear()
+    _figure(spec, [], tmp_path / "none.png")  # no rows: no figure
+    assert not figures and not (tmp_path / "none.png").exists()
