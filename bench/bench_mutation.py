@@ -53,9 +53,10 @@ TESTS = {
     "sweep": ["test/test_sweep.py"],
 }
 PACKAGES = ("calibration", "gym", "sweep")
-#: more mutmut settings per module: the gym's tests run numba's threaded loops, which hang in a child forked
-#: from a parent that has run them (mutmut's default isolation): each mutant in a fresh process instead
-MUTMUT = {"gym": "process_isolation=spawn\n"}
+#: more mutmut settings per module: the gym's tests run numba's threaded loops, and the sweep's take
+#: multiprocessing locks (tqdm's among them); either hangs in a child forked from a parent that has run them
+#: (mutmut's default isolation): each mutant in a fresh process instead
+MUTMUT = {"gym": "process_isolation=spawn\n", "sweep": "process_isolation=spawn\n"}
 #: more pytest arguments per module: the sweep's Ray tests (a cluster a mutant), its command-line runs (mutmut
 #: cannot follow a mutant into another process) and its across-process case (two mutants' ROS runs at once share
 #: the parent's ROS domain and answer each other's sims) left out; its in-process tests run what they drive

@@ -279,6 +279,76 @@ def test_identify_recovers_known_parameters_within_its_standard_errors():
     assert np.sqrt(np.mean(z ** 2)) < 2.0 and np.abs(z).max() < 4.0, z
 
 
+class _Line:
+    """A stand-in Problem whose replay is the straight line a·t + b (a linear in its bounds, b logarithmic):
+    identify's fit and statistics against linear least squares' closed forms."""
+
+    def __init__(self, y, t):
+        from flexarm_ros.calibration.identify import FreeParameter
+
+        self.t, self.y = t, y
+        self.free = [FreeParameter("a", 0.0, 4.0), FreeParameter("b", 0.1, 10.0)]
+        self.start_values = {"a": 1.0, "b": 1.0}
+
+    def values(self, x):
+        return {p.name: p.from_x(float(v)) for p, v in zip(self.free, x)}
+
+    def simulate(self, values=None):
+        return dict(values or self.start_values)
+
+    def residuals(self, sim):
+        return self.y - (sim["a"] * self.t + sim["b"])
+
+
+def test_identify_s_fit_and_standard_errors_are_linear_least_squares_closed_forms():
+    """On a replay linear in its values (y = a·t + b + noise): the fitted values are the least-squares line
+    (normal equations), and the standard errors σ·√diag((AᵀA)⁻¹) with σ² = RSS / (m − n), the correlation
+    the normalised covariance — through the optimiser's unit coordinates (b logarithmic) and back. Bounds:
+    1e-6 on the values (the solver's tolerance on a well-posed problem); 1e-2 relative on the errors (its
+    Jacobian is a forward difference, step ~1e-3 of the bounds, on b's logarithmic coordinate)."""
+    from flexarm_ros.calibration.identify import identify
+
+    t = np.linspace(0.0, 2.0, 41)
+    y = 1.7 * t + 2.5 + np.random.default_rng(3).normal(0.0, 0.1, t.size)
+    res = identify(_Line(y, t), max_evaluations=200, progress=False, tolerance=1e-12)
+    A = np.column_stack([t, np.ones_like(t)])
+    (a, b), rss = np.linalg.lstsq(A, y, rcond=None)[:2]
+    assert res.values["a"] == pytest.approx(a, abs=1e-6) and res.values["b"] == pytest.approx(b, abs=1e-6)
+    cov = rss[0] / (t.size - 2) * np.linalg.inv(A.T @ A)
+    se = np.sqrt(np.diag(cov))
+    assert res.stderr["a"] == pytest.approx(se[0], rel=1e-2) and res.stderr["b"] == pytest.approx(se[1], rel=1e-2)
+    assert res.correlation[0, 1] == pytest.approx(cov[0, 1] / (se[0] * se[1]), rel=1e-2)
+    assert res.cost == pytest.approx(rss[0], rel=1e-9) and res.start == {"a": 1.0, "b": 1.0}
+    assert res.cost_start == pytest.approx(float(np.sum((y - t - 1.0) ** 2)))
+    assert res.sim == res.values and res.sim_start == res.start and res.evaluations > 3
+
+
+def test_identify_s_jacobian_is_a_forward_difference_stepping_inwards_at_a_bound_and_the_same_on_a_pool():
+    """_Evaluator.jac: column i is (f(x + h e_i) − f(x)) / h in the unit coordinates, h = 1e-3·max(|x_i|, 0.05)
+    (or the given step), taken inwards (h < 0) at the upper bound; the same matrix, bit for bit, when the
+    columns are replayed on a pool of forked processes; every replay counted, and x itself replayed once."""
+    from flexarm_ros.calibration.identify import _Evaluator
+
+    t = np.linspace(0.0, 2.0, 11)
+    prob = _Line(np.zeros_like(t), t)
+    x = np.array([1.0, 0.5])  # a at its upper bound: its step must go inwards
+    serial = _Evaluator(prob, 1, None)
+    J = serial.jac(x)
+    b = prob.free[1].from_x(0.5)
+    assert np.allclose(J[:, 0], -4.0 * t, rtol=0, atol=1e-9)  # a = 4x: exact (the residual is linear in it)
+    assert np.allclose(J[:, 1], -b * np.log(100.0), rtol=1.5e-3)  # b = 0.1·100^x, h = 5e-4: its curvature
+    assert J[0, 1] < -b * np.log(100.0)  # forward (h > 0): the secant of the convex b(x) is steeper than its tangent
+    assert serial.evaluations == 3 and serial(x) is serial(x) and serial.evaluations == 3
+    wide = _Evaluator(prob, 1, None, step=0.2).jac(np.array([0.5, 0.9]))
+    bb = [prob.free[1].from_x(v) for v in (0.9, 0.7)]  # 0.9 + 0.2 is past the bound: 0.9 − 0.2
+    assert np.allclose(wide[:, 1], -(bb[1] - bb[0]) / -0.2, rtol=1e-12)
+    pooled = _Evaluator(prob, 2, None)
+    try:
+        assert np.array_equal(pooled.jac(x), J) and pooled.evaluations == 3
+    finally:
+        pooled.close()
+
+
 def test_identify_weighs_a_parameter_in_large_units_like_the_others():
     """A Young's modulus in Pa (bounds within a decade, so fitted linearly) beside a damping ratio: the fit,
     started 20 % and 2× off, recovers both within 3 standard errors. The optimiser's coordinates are each

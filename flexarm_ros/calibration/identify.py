@@ -320,11 +320,8 @@ class _Evaluator:
         for i, p in enumerate(self.problem.free):
             # x: 0 … 1 over the bounds (FreeParameter.to_x)
             h = 1e-3 * max(abs(x[i]), 0.05) if self.step is None else self.step
-            lo, hi = 0.0, 1.0
-            if x[i] + h > hi:
+            if x[i] + h > 1.0:  # inwards at the upper bound (|h| <= 0.5 keeps x - |h| >= 0)
                 h = -h
-            if x[i] + h < lo:
-                h = (hi - x[i]) if hi - x[i] > x[i] - lo else (lo - x[i])
             steps.append(h)
         points = [x + np.eye(x.size)[i] * h for i, h in enumerate(steps)]
         if self.pool is not None:
