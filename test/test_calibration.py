@@ -999,6 +999,62 @@ def test_a_recording_reads_the_same_from_csv_mcap_and_sqlite3(tmp_path):
         run_data.write_bag(str(tmp_path / "x"), cols, data, storage="db3", **names)
 
 
+def _npz(tmp_path, **arrays):
+    path = tmp_path / "r.npz"
+    np.savez(path, **{"t": np.arange(5) * 0.1, **arrays})
+    return str(path)
+
+
+_X = np.arange(10.0).reshape(5, 2)
+
+
+@pytest.mark.parametrize("arrays, column_map, message", [
+    ({}, {"theta": "X[:,0]"}, "^theta: .*r.npz has no array 'X' \\(it has: t\\)$"),
+    ({"X": _X}, {"theta": "X[0]"}, "^theta: 'X\\[0\\]' is not KEY or KEY\\[:,j\\]$"),
+    ({"X": _X}, {"theta": "X[:,2]"}, "^theta: X has shape \\(5, 2\\), no column 2$"),
+    ({"X": _X}, {"theta": "X[:,-3]"}, "^theta: X has shape \\(5, 2\\), no column -3$"),
+    ({"X": _X}, {"theta": "X"}, "^theta: X has shape \\(5, 2\\); pick a column with X\\[:,j\\]$"),
+    ({"X": _X}, {"thetas": "X[:,0]"}, "^thetas: unknown channel \\(known: theta, theta_dot, gauge_angle, "),
+    ({"X": _X}, None, "^recording: .*r.npz is an .npz: give a column map \\(--map theta=KEY"),
+    ({"X": np.ones((4, 2))}, {"theta": "X[:,0]"},
+     "^recording: channel lengths \\{'theta': 4\\} differ from the time base \\(5\\)$"),
+    ({"X": _X, "t": np.array([0.0, 0.1, 0.1, 0.2, 0.3])}, {"theta": "X[:,0]"},
+     "^recording: .*r.npz: the time base is not increasing$"),
+])
+def test_a_recording_is_refused_naming_the_channel_and_what_is_wrong(tmp_path, arrays, column_map, message):
+    from flexarm_ros.calibration.recording import load
+
+    with pytest.raises(ConfigError, match=message):
+        load(_npz(tmp_path, **arrays), column_map)
+
+
+def test_a_recording_reads_npz_columns_and_refuses_a_missing_file_time_base_csv_column_and_channel(tmp_path):
+    """An .npz through a map: per joint KEY or KEY[:,j] (negative j from the end), "A,B[:,1]" split on the
+    commas between sources only; its torque held over the step after each sample. The refusals name the
+    path, the column or the channel."""
+    from flexarm_ros.calibration.recording import load, sources
+
+    assert sources("A, B[:,1],C[:, -1]") == ["A", "B[:,1]", "C[:, -1]"] and sources(["A", "B"]) == ["A", "B"]
+    rec = load(_npz(tmp_path, X=_X, Y=np.arange(5.0)), {"theta": "X[:,-1], Y", "setpoint": ["X[:,0]", "X[:,0]"]})
+    np.testing.assert_array_equal(rec.channels["theta"], np.column_stack([_X[:, 1], np.arange(5.0)]))
+    assert rec.n_joints == 2 and not rec.torque_ends_step and rec.source.endswith("r.npz")
+    with pytest.raises(ConfigError, match="^recording: no such file or directory '.*nothing.csv'$"):
+        load(str(tmp_path / "nothing.csv"))
+    with pytest.raises(ConfigError, match="^recording: .*r.npz has no time array 'time'$"):
+        load(_npz(tmp_path, X=_X), {"theta": "X[:,0]"}, time_key="time")
+    (tmp_path / "a.csv").write_text("t,theta1\n0,0\n0.1,0.5\n")
+    csv = load(str(tmp_path / "a.csv"))
+    assert set(csv.channels) == {"theta"} and csv.torque_ends_step
+    with pytest.raises(ConfigError, match="^theta_dot: .*a.csv has no column 'w1' \\(it has: t, theta1\\)$"):
+        load(str(tmp_path / "a.csv"), {"theta_dot": "w1"})
+    (tmp_path / "b.csv").write_text("time,theta1\n0,0\n")
+    with pytest.raises(ConfigError, match="^recording: .*b.csv has no column 't'$"):
+        load(str(tmp_path / "b.csv"))
+    with pytest.raises(ConfigError, match="^gauge_angle: the recording .*a.csv has no such channel \\(it has: "
+                                          "theta\\); map it with --map gauge_angle=...$"):
+        csv.need("gauge_angle")
+
+
 def test_the_ringing_estimator_recovers_a_damped_sinusoid_on_a_settling_signal():
     """A closed form: y = c + e·exp(−λt) + A·exp(−ζω_n t)·cos(ω_d t + φ), with white noise of 2 % of A;
     the fit returns f_d and ζ to 1 % and 0.003 (noise-free: 1e-6)."""
