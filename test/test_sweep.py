@@ -129,6 +129,14 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
     ({"config": "no_such_arm.yaml"}, "config: no such file"),
     ({"sampling": "sobol"}, "sampling: must be one of"),
     ({"timeout": 0}, "timeout: must be > 0 s and cases_per_task >= 1"),
+    ({"axes": {"payload_mass": {"uniform": [0.1, 0.1]}}},
+     "axes.payload_mass.uniform: need [low, high] with low < high, got [0.1, 0.1]"),
+    ({"axes": {"payload_mass": {"uniform": [0.1]}}}, "axes.payload_mass.uniform: need a list of 2 values, got [0.1]"),
+    ({"axes": {"payload_mass": {"grid": []}}}, "axes.payload_mass.grid: need a list values, got []"),
+    ({"search": {"parameters": {"kp[0]": [0.0, 2.0]}}},
+     "search.parameters.kp[0]: need [low, high] with 0 < low < high (log-uniform)"),
+    ({"search": {"parameters": {"kp[0]": [1.0, 2.0]}, "trials": 0}}, "search.trials: must be an integer >= 1, got 0"),
+    ({"search": {"parameters": {"kp[0]": [1.0, 2.0]}, "trials": 2.5}}, "search.trials: must be an integer >= 1, got 2.5"),
 ])
 def test_a_bad_sweep_file_is_refused_naming_the_key(tmp_path, change, message):
     with pytest.raises(ConfigError) as exc:
@@ -273,11 +281,13 @@ def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_cont
     r = {"cases": 4, "objective": "settling_time", "best": {"kp[1]": 0.7}, "baseline": {"kp[1]": 0.5},
          "best_score": 0.9, "baseline_score": PENALTY + 1, "best_passed": 4, "baseline_passed": 3,
          "trials": [{"trial": 0, "kp[1]": 0.7, "score": 0.9, "passed": 4},
-                    {"trial": 1, "kp[1]": 2.0, "score": PENALTY + 2, "passed": 2}]}
+                    {"trial": 1, "kp[1]": 2.0, "score": PENALTY + 2, "passed": 2},
+                    {"trial": 2, "kp[1]": 3.0, "score": PENALTY, "passed": 4}]}  # all pass, one never settles
     text = search_report(r)
     assert "| gains | kp[1] | worst settling_time |" in text
     assert "| the file's (baseline) | 0.5 | 3 of 4 pass |" in text and "| the best found | 0.7 | 0.9 (all 4 pass) |" in text
-    assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text
+    assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text and "| 2 | 3 | fails | 4 |" in text
+    assert "did not beat" in search_report({**r, "best_score": PENALTY + 1})
     assert "| trial | kp[1] | score | cases passed |\n|---|---|---|---|\n" in text
 
 
@@ -552,7 +562,7 @@ class _FakeRay:
     def __init__(self, clock, cpus=2, lost=(), hung=(), late=(), started=False):
         self.clock, self.cpus, self.lost, self.hung, self.late = clock, cpus, set(lost), set(hung), set(late)
         self.initialized, self.inits, self.shutdowns = started, 0, 0
-        self.launched, self.cancelled, self.most_in_flight, self.in_flight = [], [], 0, set()
+        self.launched, self.cancelled, self.most_in_flight, self.in_flight, self.waits = [], [], 0, set(), []
 
     # the module's functions
     def is_initialized(self):
@@ -602,6 +612,7 @@ class _FakeRay:
         return wrap
 
     def wait(self, refs, num_returns=1, timeout=None):
+        self.waits.append(timeout)
         ready = [r for r in refs if not r.hung][:num_returns]
         if not ready:
             self.clock.now += timeout + 1e-3  # nothing returns: the wait runs out (and time moves on)
@@ -612,6 +623,8 @@ class _FakeRay:
         return ready, [r for r in refs if r not in ready]
 
     def get(self, ref):
+        if isinstance(ref, list):
+            return [self.get(r) for r in ref]
         if ref.lost:
             raise RuntimeError("The worker died unexpectedly while executing this task")
         return ref.rows
@@ -678,6 +691,7 @@ def test_the_sweep_driver_batches_retries_each_failure_alone_once_and_journals_e
     assert by[7] == {"case": 7, "payload_mass": 0.07, "verdict": "error", "error": "timeout: over 5 s per case",
                      "attempts": 2, "failed": ""}
     assert sorted(map(sorted, fake.cancelled)) == [[6, 7], [7]]
+    assert min(fake.waits) < 1.0  # a wait ends at the nearest deadline (not a whole second later)
     assert all(r["node"] == "node-a" for r in rows if r["case"] != 7)
     # the journal: every row as recorded, the last one per case wins; the table from it
     lines = [json.loads(x) for x in (out / "journal.jsonl").read_text().splitlines()]
@@ -753,7 +767,7 @@ def test_the_robustness_figure_draws_every_metric_against_every_axis_with_its_th
     assert never.get_marker() == "^" and list(never.get_xdata()) == [0.003]
     assert list(never.get_ydata()) == [pytest.approx(1.8 * 1.3)]  # at the top: 1.3 × the largest value drawn
     dashed = [ln for ln in grid[0, 0].get_lines() if ln.get_linestyle() == "--"]
-    assert len(dashed) == 1 and list(dashed[0].get_ydata()) == [1.2, 1.2]
+    assert len(dashed) == 1 and list(dashed[0].get_ydata()) == [1.2, 1.2] and dashed[0].get_linewidth() == 0.8
     torque = by_verdict(grid[1, 0])
     assert set(torque) == {"pass", "fail", "error"} and torque["error"].get_color() == "black"
     assert torque["error"].get_marker() == "x" and list(torque["error"].get_ydata()) == [5.0]
@@ -766,3 +780,125 @@ def test_the_robustness_figure_draws_every_metric_against_every_axis_with_its_th
     figures.clear()
     _figure(spec, [], tmp_path / "none.png")  # no rows: no figure
     assert not figures and not (tmp_path / "none.png").exists()
+
+
+def test_a_case_that_misses_a_threshold_is_a_fail_row_naming_it(tmp_path):
+    spec = load_spec(spec_file(tmp_path, "strict", maxima={"settling_time": 0.01, "faults": 0},
+                               axes={"payload_mass": {"grid": [0.0]}}))
+    row = run_case(spec, spec.cases()[0])
+    assert row["verdict"] == "fail" and row["failed"].startswith("settling_time ") and row["error"] == ""
+    loose = load_spec(spec_file(tmp_path, "loose", maxima={"faults": 0}, axes={"payload_mass": {"grid": [0.0]}}))
+    row = run_case(loose, loose.cases()[0])
+    assert row["verdict"] == "pass" and row["failed"] == "" and row["faults"] == 0.0
+
+
+def test_a_command_case_is_evaluate_s_run_of_the_case_s_scenario_and_sim_parameters(tmp_path, monkeypatch):
+    """run_across_processes, `evaluate` stood in for (its lockstep runs are test_evaluate's): the scenario with
+    the case's disturbance scale, the sim parameters with the case's values over the scenario's own, the
+    file's command, config, thresholds and timeout; run_case makes its row from what evaluate returns, in
+    <out>/cases/case_NNNNN_tryA."""
+    import types
+
+    from flexarm_ros.ros import evaluation
+
+    seen = {}
+
+    def evaluate(sc, command, config, out, maxima, minima, start_timeout):
+        seen.update(sc=sc, command=command, config=config, out=out, maxima=maxima, minima=minima,
+                    start_timeout=start_timeout)
+        return types.SimpleNamespace(metrics={"settling_time": 0.7, "faults": 0}, failed=["overshoot 9 > 1"])
+
+    monkeypatch.setattr(evaluation, "evaluate", evaluate)
+    scenario = {**BASE["scenario"], "sim_params": {"dt": 0.0005, "payload_mass": 9.0},
+                "disturbances": [{"start": 0.5, "end": 0.6, "torque": [1.0, 2.0]}]}
+    spec = load_spec(spec_file(tmp_path, "cmd", controller={"command": "my_controller --fast"}, scenario=scenario,
+                               axes={"payload_mass": {"grid": [0.05]}, "disturbance_scale": {"grid": [3.0]}},
+                               minima={"rise_time": 0.01}, timeout=42))
+    row = run_case(spec, spec.cases()[0], str(tmp_path / "o"), attempt=2)
+    assert row["verdict"] == "fail" and row["failed"] == "overshoot 9 > 1" and row["settling_time"] == 0.7
+    assert seen["command"] == "my_controller --fast" and seen["config"] == spec.config
+    assert seen["out"] == tmp_path / "o" / "cases" / "case_00000_try2"
+    assert seen["maxima"] == spec.maxima and seen["minima"] == {"rise_time": 0.01} and seen["start_timeout"] == 42
+    assert seen["sc"].sim_params == {"dt": 0.0005, "payload_mass": 0.05, "seed": spec.cases()[0]["seed"]}
+    assert seen["sc"].disturbances[0]["torque"] == [3.0, 6.0]
+
+
+def test_an_in_process_lqg_is_designed_on_the_nominal_arm_and_a_pd_on_none(tmp_path, monkeypatch):
+    from flexarm_ros.control import registry
+    from flexarm_ros.sweep import cases
+
+    got = []
+    monkeypatch.setattr(registry, "factory", lambda spec, ctx: (got.append((spec, ctx)), lambda: "law")[-1])
+    for kind in ("pd", "lqg"):
+        spec = load_spec(spec_file(tmp_path, kind, controller={"in_process": kind, "kp": [5.0, 0.5], "kd": [0.2, 0.02]}
+                                   if kind == "pd" else {"in_process": "lqg"}))
+        assert cases.in_process_controller(spec, 0.002, [3.0, 1.0], spec.scenario) == "law"
+    (pd_spec, pd_ctx), (lqg_spec, lqg_ctx) = got
+    assert pd_ctx.arm is None and pd_spec["in_process"] == "pd" and pd_ctx.period == 0.002
+    assert lqg_ctx.arm is not None and lqg_ctx.arm.values["payload_mass"] == 0.0  # the file's, no case's
+    assert list(lqg_ctx.target) == [0.6, -0.8] and list(lqg_ctx.effort_limit) == [3.0, 1.0]
+
+
+def test_the_sweep_command_isolates_a_local_cluster_and_reports_what_it_needs(tmp_path, monkeypatch, capsys):
+    """cli._isolate: off, already on loopback, or joining a cluster (auto): as is; else the same command
+    again, `--isolate off`, inside the namespace, its exit code returned. cli.main: the extras it needs,
+    named; --replay hands the file's spec on; the table's paths printed; sys.argv by default."""
+    from flexarm_ros.harness import netns
+    from flexarm_ros.sweep import cli, runner
+
+    asked, ran = [], []
+    monkeypatch.setattr(netns, "loopback_command", lambda cmd: (asked.append(cmd), ["ns", *cmd])[-1])
+    monkeypatch.setattr(netns, "only_loopback", lambda: False)
+    import subprocess
+
+    monkeypatch.setattr(subprocess, "Popen", lambda cmd: (ran.append(cmd), type("P", (), {"wait": lambda self: 7})())[-1])
+    assert cli._isolate("off", None, ["f.yaml"]) is None and cli._isolate("auto", "auto", ["f.yaml"]) is None
+    assert not asked
+    assert cli._isolate("on", "auto", ["f.yaml", "--out", "o"]) == 7
+    assert asked == [[sys.executable, "-m", "flexarm_ros.sweep", "f.yaml", "--out", "o", "--isolate", "off"]]
+    assert ran == [["ns", *asked[0]]] and "sweep: running inside a loopback-only network namespace" in capsys.readouterr().err
+    assert cli._isolate("auto", None, ["f.yaml"]) == 7
+    monkeypatch.setattr(netns, "only_loopback", lambda: True)
+    assert cli._isolate("on", None, ["f.yaml"]) is None and len(ran) == 2
+    path = spec_file(tmp_path, "s")
+    replayed = []
+    monkeypatch.setattr(cli, "replay", lambda spec, case, out: (replayed.append((spec.source, case, out)), 5)[-1])
+    assert cli.main([path, "--replay", "1", "--out", str(tmp_path / "r")]) == 5
+    assert replayed == [(path, 1, tmp_path / "r")]
+    monkeypatch.setattr(runner, "run_sweep", lambda spec, out, **kw: (Path(out).mkdir(exist_ok=True),
+                                                                      [{**_rows()[1], "case": k} for k in range(8)])[-1])
+    monkeypatch.setattr(sys, "argv", ["sweep", path, "--out", str(tmp_path / "o"), "--isolate", "off"])
+    assert cli.main() == 0
+    assert capsys.readouterr().out.endswith(f"table: {tmp_path}/o/results.csv, {tmp_path}/o/results.parquet; "
+                                            f"figure: {tmp_path}/o/robustness.png\n")
+    assert cli.main([path, "--isolate", "on", "--out", str(tmp_path / "o")]) == 0  # "on" is a choice
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda m: None if m == "ray" else real(m))
+    assert cli.main([path]) == 2
+    assert capsys.readouterr().err == ("sweep: needs ray, of the extras: pip install -r requirements-extras.txt -c "
+                                       "constraints.txt (`. scripts/setup.sh` installs them; ./run_sim.sh installs "
+                                       "the runtime set only)\n")
+    assert cli.main([spec_file(tmp_path, "n"), "--search", "--isolate", "off"]) == 2  # no search: block
+
+
+def test_a_search_runs_each_trial_s_cases_as_ray_tasks_on_a_cluster_it_starts_and_stops(tmp_path, monkeypatch):
+    """search() on the stand-in Ray: a local cluster of --num-cpus started (loopback) and shut down; each
+    trial's cases in tasks of cases_per_task, their rows in case order."""
+    import types
+
+    from flexarm_ros.sweep import runner, search as s
+
+    fake = _FakeRay(types.SimpleNamespace(now=0.0))
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    monkeypatch.setattr(runner, "run_batch", lambda spec, cases, out, attempt: [
+        {**c, "verdict": "pass", "settling_time": 0.5 + 0.1 * c["case"]} for c in cases])
+    spec = load_spec(spec_file(tmp_path, "s", samples=2, cases_per_task=3,
+                               search={"parameters": {"kp[0]": [1.0, 50.0]}, "trials": 2}))
+    rows = s.run_cases(spec)
+    assert [r["case"] for r in rows] == list(range(4)) and [c for c, _ in fake.launched] == [[0, 1, 2], [3]]
+    fake.launched.clear()
+    res = s.search(spec, tmp_path / "out", num_cpus=3, progress=False)
+    assert fake.inits == 1 and fake.init_kw["num_cpus"] == 3 and fake.shutdowns == 1
+    assert len(fake.launched) == 3 * 2 and res["baseline_score"] == pytest.approx(0.8) and res["best_score"] == pytest.approx(0.8)
