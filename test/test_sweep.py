@@ -7,6 +7,7 @@ tests fail, never skip."""
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -133,6 +134,8 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
      "axes.payload_mass.uniform: need [low, high] with low < high, got [0.1, 0.1]"),
     ({"axes": {"payload_mass": {"uniform": [0.1]}}}, "axes.payload_mass.uniform: need a list of 2 values, got [0.1]"),
     ({"axes": {"payload_mass": {"grid": []}}}, "axes.payload_mass.grid: need a list values, got []"),
+    ({"axes": {"payload_mass": {"log_uniform": [0.0, 1.0]}}},
+     "axes.payload_mass.log_uniform: the range must be > 0, got [0.0, 1.0]"),
     ({"search": {"parameters": {"kp[0]": [0.0, 2.0]}}},
      "search.parameters.kp[0]: need [low, high] with 0 < low < high (log-uniform)"),
     ({"search": {"parameters": {"kp[0]": [1.0, 2.0]}, "trials": 0}}, "search.trials: must be an integer >= 1, got 0"),
@@ -278,6 +281,8 @@ def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_cont
     tuned = with_values(spec, {"kp[1]": 0.7, "kd[0]": 0.3})
     assert tuned.controller["kp"] == [5.0, 0.7] and tuned.controller["kd"] == [0.3, 0.02]
     assert spec.controller["kp"] == [5.0, 0.5]  # a copy
+    lqg = spec_from_mapping({**BASE, "controller": {"in_process": "lqg", "move_time": 2.0}})
+    assert with_values(lqg, {"move_time": 1.5}).controller == {"in_process": "lqg", "move_time": 1.5}
     r = {"cases": 4, "objective": "settling_time", "best": {"kp[1]": 0.7}, "baseline": {"kp[1]": 0.5},
          "best_score": 0.9, "baseline_score": PENALTY + 1, "best_passed": 4, "baseline_passed": 3,
          "trials": [{"trial": 0, "kp[1]": 0.7, "score": 0.9, "passed": 4},
@@ -306,7 +311,7 @@ def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkey
                         [run_case(sp, c) for c in sp.cases()])
     monkeypatch.setattr(ray, "is_initialized", lambda: True)  # Ray "running": search() starts none
     res = s.search(spec, tmp_path / "out", progress=True)
-    assert runs[0] == 5.0 and len(runs) == 4 and "search" in capsys.readouterr().err
+    assert runs[0] == 5.0 and len(runs) == 4 and re.search(r"(^|\r)search: ", capsys.readouterr().err)
     logged = [json.loads(line) for line in (tmp_path / "out" / "trials.jsonl").read_text().splitlines()]
     assert logged == res["trials"] and [t["trial"] for t in logged] == [0, 1, 2]
     assert [t["kp[0]"] for t in logged] == runs[1:] and all(1.0 <= k <= 50.0 for k in runs[1:])
@@ -332,6 +337,10 @@ def test_a_replay_runs_one_case_alone_and_writes_its_bag_plot_and_metrics(tmp_pa
     assert (tmp_path / "r" / "run.png").stat().st_size > 10_000 and any((tmp_path / "r" / "bag").iterdir())
     out = capsys.readouterr().out
     assert out.startswith("case 1: payload_mass = 0.0, link1.damping_ratio = ") and "case = " not in out
+    assert ("\nPASS\n" in out) == (rc == 0) and ("\nFAIL: " + row["failed"] + "\n" in out) == (rc == 1)
+    strict = load_spec(spec_file(tmp_path, "strict", maxima={"settling_time": 0.01}))
+    assert cli.replay(strict, 1, tmp_path / "f") == 1
+    assert "\nFAIL: settling_time " in capsys.readouterr().out
     assert cli.replay(spec, 8, tmp_path / "x") == 2 and "no case 8 (0 … 7)" in capsys.readouterr().err
 
 
@@ -392,6 +401,8 @@ def test_the_sweep_command_hands_its_options_to_the_sweep_and_exits_by_the_verdi
     assert help_text.startswith("usage: sweep [-h]")
     assert ("--address ADDRESS an existing Ray cluster (auto, or HOST:PORT); default: a local one --num-cpus"
             in " ".join(help_text.split()))  # the help as written, whatever the terminal's width
+    assert ("--isolate {auto,on,off} run inside a loopback-only network namespace (auto: for a local cluster, where "
+            "possible)" in " ".join(help_text.split()))
 
 
 # ---------------------------------------------------------------- on Ray
@@ -635,7 +646,7 @@ class _FakeRay:
         self.in_flight.discard(ref)
 
 
-def _fake_sweep(monkeypatch, tmp_path, n=7, per=3, timeout=5.0, outcome=None, **ray_kw):
+def _fake_sweep(monkeypatch, tmp_path, n=7, per=3, timeout=5.0, outcome=None, address=None, **ray_kw):
     """run_sweep on the fake Ray, with cases whose rows come from outcome(case, attempt) → verdict (default:
     pass); (rows, fake ray, the spec, the batches run_batch was handed)."""
     import types
@@ -657,7 +668,7 @@ def _fake_sweep(monkeypatch, tmp_path, n=7, per=3, timeout=5.0, outcome=None, **
     monkeypatch.setattr(runner, "run_batch", run_batch)
     spec = types.SimpleNamespace(cases=lambda: [{"case": k, "payload_mass": 0.01 * k} for k in range(n)],
                                  in_process=True, cases_per_task=per, timeout=timeout, source="s.yaml")
-    rows = runner.run_sweep(spec, tmp_path / "out", progress=False)
+    rows = runner.run_sweep(spec, tmp_path / "out", address=address, progress=False)
     return rows, fake, spec, handed
 
 
@@ -672,7 +683,8 @@ def test_the_sweep_driver_batches_retries_each_failure_alone_once_and_journals_e
     by = {r["case"]: r for r in rows}
     assert [r["case"] for r in rows] == list(range(8))
     assert fake.inits == 1 and fake.shutdowns == 1 and not fake.initialized
-    assert fake.init_kw["_node_ip_address"] == "127.0.0.1" and fake.init_kw["num_cpus"] is None
+    assert fake.init_kw == {"num_cpus": None, "_node_ip_address": "127.0.0.1", "include_dashboard": False,
+                            "log_to_driver": False, "ignore_reinit_error": True}
     assert fake.options == {"num_cpus": 1, "max_retries": 1, "retry_exceptions": False}
     assert fake.most_in_flight <= 2
     assert fake.launched[:2] == [([0, 1, 2], 1), ([3, 4, 5], 1)] and ([6, 7], 1) in fake.launched
@@ -893,12 +905,54 @@ def test_a_search_runs_each_trial_s_cases_as_ray_tasks_on_a_cluster_it_starts_an
     fake = _FakeRay(types.SimpleNamespace(now=0.0))
     monkeypatch.setitem(sys.modules, "ray", fake)
     monkeypatch.setattr(runner, "run_batch", lambda spec, cases, out, attempt: [
-        {**c, "verdict": "pass", "settling_time": 0.5 + 0.1 * c["case"]} for c in cases])
+        {**c, "verdict": "pass", "settling_time": 0.5 + 0.1 * c["case"], "attempts": attempt} for c in cases])
     spec = load_spec(spec_file(tmp_path, "s", samples=2, cases_per_task=3,
                                search={"parameters": {"kp[0]": [1.0, 50.0]}, "trials": 2}))
     rows = s.run_cases(spec)
-    assert [r["case"] for r in rows] == list(range(4)) and [c for c, _ in fake.launched] == [[0, 1, 2], [3]]
+    assert [r["case"] for r in rows] == list(range(4)) and fake.launched == [([0, 1, 2], 1), ([3], 1)]
+    assert {r["attempts"] for r in rows} == {1} and fake.options == {"num_cpus": 1, "max_retries": 1}
     fake.launched.clear()
     res = s.search(spec, tmp_path / "out", num_cpus=3, progress=False)
     assert fake.inits == 1 and fake.init_kw["num_cpus"] == 3 and fake.shutdowns == 1
     assert len(fake.launched) == 3 * 2 and res["baseline_score"] == pytest.approx(0.8) and res["best_score"] == pytest.approx(0.8)
+
+
+def test_a_cluster_s_address_is_joined_a_batch_s_attempt_handed_on_and_a_trajectory_refused_in_process(tmp_path,
+                                                                                                     monkeypatch):
+    from dataclasses import replace
+
+    from flexarm_ros.sweep import cases
+
+    _, fake, _, _ = _fake_sweep(monkeypatch, tmp_path, n=1, address="10.0.0.2:6379")
+    assert fake.init_kw == {"address": "10.0.0.2:6379", "include_dashboard": False, "log_to_driver": False,
+                            "ignore_reinit_error": True}
+    seen = []
+    monkeypatch.setattr(cases, "run_case", lambda spec, c, out, attempt: (seen.append((c["case"], out, attempt)), c)[-1])
+    assert cases.run_batch("spec", [{"case": 4}, {"case": 2}], "o", 2) == [{"case": 4}, {"case": 2}]
+    assert seen == [(4, "o", 2), (2, "o", 2)]
+    monkeypatch.undo()
+    spec = load_spec(spec_file(tmp_path, "s"))
+    spec = replace(spec, scenario=replace(spec.scenario, trajectory=[{"time_from_start": 1.0, "positions": [0.1, 0.2]}]))
+    with pytest.raises(ConfigError, match="^scenario.trajectory: in-process controllers take a target; use a command "
+                                          "for a trajectory scenario$"):
+        cases.run_in_process(spec, spec.cases()[0])
+
+
+def test_the_sweep_command_writes_to_sweep_out_by_default_and_returns_the_namespace_s_exit_code(tmp_path, monkeypatch):
+    from flexarm_ros.sweep import cli, report, runner
+
+    path = spec_file(tmp_path, "s")
+    monkeypatch.chdir(tmp_path)
+    outs = []
+    monkeypatch.setattr(runner, "run_sweep", lambda spec, out, **kw: (outs.append(out), [])[-1])
+    monkeypatch.setattr(report, "write_report", lambda spec, rows, out: "")
+    assert cli.main([path, "--isolate", "off"]) == 1 and outs == ["sweep_out"]  # no rows: not every case passed
+    monkeypatch.setattr(cli, "_isolate", lambda mode, address, argv: 9)
+    assert cli.main([path]) == 9 and outs == ["sweep_out"]  # the re-run inside the namespace did the sweep
+
+
+def test_an_axis_of_values_labels_each_value_as_written():
+    from flexarm_ros.sweep.report import _bins
+
+    labels = [label for label, _ in _bins(np.array([1234567, 0.25, 7], dtype=object), "values")]
+    assert labels == ["1234567", "0.25", "7"]
