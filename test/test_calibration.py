@@ -550,6 +550,7 @@ def test_a_frequency_fit_finds_the_stiffness_that_scales_every_mode_as_its_squar
     assert saved["values"] == res.values and saved["start"] == res.start and saved["after_hz"] == res.after
     assert saved["other_hz"] == flexible_frequencies(res.configuration(), False, 2) == summary["other_hz"]
     assert f"Target {1.1 * f0[0]:g} Hz, joints held" in (tmp_path / "report.md").read_text() == summary["text"]
+    assert summary["text"].startswith(f"# identify report: frequencies\n\nTarget {1.1 * f0[0]:g} Hz, joints held (")
     with pytest.raises(ConfigError, match="^--frequencies: need positive"):
         fit_frequencies(base, [parse_free("link1.youngs_modulus=5e10:4e11")], [0.0])
 
@@ -584,6 +585,86 @@ def test_an_open_loop_replay_holds_each_recorded_torque_over_its_sample_as_the_s
     np.testing.assert_array_equal(rep.theta_dot[:, 0], rate)
     np.testing.assert_array_equal(rep.gauge_angle[:, 0], gauge)
     assert sim.t == pytest.approx(t[-1] + 0.01, abs=1e-9) and np.ptp(rep.theta) > 1e-3
+
+
+def test_an_open_loop_problem_replays_its_recorded_torques_and_a_closed_loop_one_needs_a_controller():
+    """Problem(mode="open_loop"): simulate() is replay.open_loop of the recorded torques (this tool's own
+    recordings, torque_ends_step: the torque stamped t_k+1 acted over [t_k, t_k+1)), so a recording made by
+    that replay is fitted exactly (residuals 0); a closed-loop Problem without a controller is refused."""
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.core.arm import build_arm
+
+    arm = build_arm(_arm_mapping())
+    t = np.arange(0, 1.0, 0.01)
+    torque = (0.02 * np.sin(2 * np.pi * 1.5 * t))[:, None]
+    rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002)
+    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque}, "own")
+    prob = Problem(_arm_mapping(), [], rec, [(0.0, 1.0)], mode="open_loop", dt=0.002)
+    sim = prob.simulate()
+    np.testing.assert_array_equal(sim["theta"], rep.theta)
+    np.testing.assert_array_equal(sim["gauge_angle"], rep.gauge_angle)
+    assert not np.any(prob.residuals(sim)) and np.ptp(rep.theta) > 1e-3
+    ends = Recording(t, rec.channels, "own", torque_ends_step=True)
+    shifted = replay.open_loop(arm, t, np.vstack([torque[1:], torque[-1:]]), [0.1], dt=0.002)
+    np.testing.assert_array_equal(Problem(_arm_mapping(), [], ends, [(0.0, 1.0)], mode="open_loop",
+                                          dt=0.002).simulate()["theta"], shifted.theta)
+    with pytest.raises(ConfigError, match="^controller: a closed-loop replay needs an in-process controller$"):
+        Problem(_arm_mapping(), [], Recording(t, {**rec.channels, "setpoint": 0 * torque}), [(0.0, 1.0)])
+    with pytest.raises(ConfigError, match="^torque: the recording own has no such channel"):
+        Problem(_arm_mapping(), [], Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle}, "own"),
+                [(0.0, 1.0)], mode="open_loop")
+
+
+def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(tmp_path, monkeypatch):
+    """report._figure: per compared channel and joint, the signals (measured, before, after) over their
+    residuals, the fitted windows shaded; one column; the title says what it shows."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flexarm_ros.calibration import replay, report
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.core.arm import build_arm
+
+    t = np.arange(0, 0.5, 0.01)
+    torque = (0.02 * np.sin(2 * np.pi * 3 * t))[:, None]
+    rep = replay.open_loop(build_arm(_arm_mapping()), t, torque, [0.1], dt=0.002)
+    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque}, "own")
+    prob = Problem(_arm_mapping(), [], rec, [(0.1, 0.4)], mode="open_loop", dt=0.002)
+    sim = prob.simulate()
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)
+    report._figure(prob, sim, sim, tmp_path / "fit.png", {"theta": (180 / np.pi, "deg")}, checks=[(0.4, 0.5)])
+    (fig,) = figures
+    assert len(fig.axes) == 4 and all(ax.get_subplotspec().colspan.stop == 1 for ax in fig.axes)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["theta 1 (deg)", "residual (deg)", "gauge_angle 1 ()", "residual ()"]
+    assert fig.axes[0].get_title() == ("identify: the recording against the model before and after the fit "
+                                       "(residuals below each)")
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["measured", "before", "after", "fitted",
+                                                                           "checked"]
+    np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), rep.theta[:prob.k1, 0] * 180 / np.pi)  # to 0.4 s
+    assert fig.axes[-1].get_xlabel() == "t (s)" and (tmp_path / "fit.png").stat().st_size > 5_000
+
+
+def test_the_flexible_frequencies_skip_axial_modes_and_the_report_gives_joints_held_and_free():
+    """identify.flexible_frequencies: bending (and joint) modes only — the thick arm's second mode with its
+    joints free is axial (3715 Hz, linear.frequencies' kind) and is skipped; report._modes: held, then free."""
+    from flexarm_ros.calibration import report
+    from flexarm_ros.calibration.identify import flexible_frequencies
+    from flexarm_ros.core.arm import build_arm, shipped_config
+
+    data = build_arm(shipped_config("thick_arm.yaml")).values
+    sp = frequencies(build_arm(data).model, list(data["initial_positions"]), hold_joints=False)
+    assert sp.kind[:3] == ["bending", "axial", "bending"]
+    assert flexible_frequencies(data, False, 2) == [float(sp.frequencies_hz[0]), float(sp.frequencies_hz[2])]
+    held, free = report._modes(data)
+    assert held == flexible_frequencies(data, True, 3) and free == flexible_frequencies(data, False, 3)
+    assert held[0] < 0.2 * free[0]  # held joints: the clamped modes, far below the free ones
+    assert report._modes({"links": ["link1"], "link1": {"length": -1.0}})[1] == []  # refused: said, no modes
 
 
 def test_a_replay_that_starts_late_lines_its_residuals_and_scores_up_with_the_recording():
