@@ -130,6 +130,7 @@ def test_a_sweep_file_makes_its_cases_seeded_grid_crossed_latin_hypercube(tmp_pa
     ({"config": "no_such_arm.yaml"}, "config: no such file"),
     ({"sampling": "sobol"}, "sampling: must be one of"),
     ({"timeout": 0}, "timeout: must be > 0 s and cases_per_task >= 1"),
+    ({"search": [1]}, "search: a mapping of parameters, objective, trials"),
     ({"axes": {"payload_mass": {"uniform": [0.1, 0.1]}}},
      "axes.payload_mass.uniform: need [low, high] with low < high, got [0.1, 0.1]"),
     ({"axes": {"payload_mass": {"uniform": [0.1]}}}, "axes.payload_mass.uniform: need a list of 2 values, got [0.1]"),
@@ -259,7 +260,8 @@ def test_the_report_counts_verdicts_bins_each_axis_and_lists_the_worst_first(tmp
     text = write_report(spec, _rows(), tmp_path)
     assert text == (tmp_path / "report.md").read_text()
     assert "4 cases: **2 pass (50.0 %)**, 1 fail, 1 error; thresholds: settling_time ≤ 1.2, faults ≤ 0" in text
-    assert "| 0 | 2 | 100.0 % |" in text and "| 0.05 | 2 | 0.0 % |" in text  # the grid axis, a row a value
+    assert ("## payload_mass (grid)\n\n| value | cases | pass rate |\n|---|---|---|\n| 0.05 | 2 | 0.0 % |\n"
+            "| 0 | 2 | 100.0 % |\n\n## link1.damping_ratio (uniform)\n") in text  # the grid axis: a row a value, as met
     section = text.split("## link1.damping_ratio (uniform)")[1].split("##")[0]
     quartiles = [line for line in section.splitlines() if " – " in line]
     assert len(quartiles) == 4 and quartiles[0].startswith("| 0.003 – ")  # the range axis: four quartile bins
@@ -267,6 +269,7 @@ def test_the_report_counts_verdicts_bins_each_axis_and_lists_the_worst_first(tmp
     worst = [line.split(" | ")[0] for line in text.split("## Worst cases")[1].splitlines() if line.startswith("| ")][1:]
     assert worst == ["| 3", "| 2", "| 1", "| 0"]  # the error, then 1.8 / 1.2, then the passes by their ratio
     assert "ValueError: boom" in text and f"--replay 3 --out {tmp_path / 'replay_00003'}" in text
+    assert "\n| 2 | 0.05 | 0.004 | fail | settling_time 1.8 > 1.2 | `python -m flexarm_ros.sweep " in text
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
 
 
@@ -293,6 +296,8 @@ def test_the_search_scores_gains_by_the_worst_case_and_writes_them_into_the_cont
     assert "| the file's (baseline) | 0.5 | 3 of 4 pass |" in text and "| the best found | 0.7 | 0.9 (all 4 pass) |" in text
     assert "**beat the file's gains**" in text and "| 1 | 2 | fails | 2 |" in text and "| 2 | 3 | fails | 4 |" in text
     assert "did not beat" in search_report({**r, "best_score": PENALTY + 1})
+    assert "| the file's (baseline) | 0.5 | 4 of 4 pass |" in search_report({**r, "baseline_score": PENALTY,
+                                                                             "baseline_passed": 4})
     assert "| trial | kp[1] | score | cases passed |\n|---|---|---|---|\n" in text
 
 
@@ -323,7 +328,7 @@ def test_the_search_logs_every_trial_and_keeps_the_best_of_them(tmp_path, monkey
     assert s.search(spec, tmp_path / "out", progress=False)["trials"] == res["trials"]  # again, into the same folder
 
 
-def test_a_replay_runs_one_case_alone_and_writes_its_bag_plot_and_metrics(tmp_path, capsys):
+def test_a_replay_runs_one_case_alone_and_writes_its_bag_plot_and_metrics(tmp_path, capsys, monkeypatch):
     """sweep --replay in process: the case's row again, its bag, plot and metrics.json; a case the file has
     not is refused naming the range."""
     from flexarm_ros.sweep import cli
@@ -338,9 +343,15 @@ def test_a_replay_runs_one_case_alone_and_writes_its_bag_plot_and_metrics(tmp_pa
     out = capsys.readouterr().out
     assert out.startswith("case 1: payload_mass = 0.0, link1.damping_ratio = ") and "case = " not in out
     assert ("\nPASS\n" in out) == (rc == 0) and ("\nFAIL: " + row["failed"] + "\n" in out) == (rc == 1)
+    titles = []
+    from flexarm_ros.runs import plots
+
+    monkeypatch.setattr(plots, "plot_run", lambda cols, data, path, title, **kw: titles.append(title))
     strict = load_spec(spec_file(tmp_path, "strict", maxima={"settling_time": 0.01}))
     assert cli.replay(strict, 1, tmp_path / "f") == 1
     assert "\nFAIL: settling_time " in capsys.readouterr().out
+    zeta = strict.cases()[1]["link1.damping_ratio"]
+    assert titles == [f"sweep case 1: payload_mass = 0, link1.damping_ratio = {zeta:.4g}, seed = {strict.cases()[1]['seed']}"]
     assert cli.replay(spec, 8, tmp_path / "x") == 2 and "no case 8 (0 … 7)" in capsys.readouterr().err
 
 
@@ -401,6 +412,8 @@ def test_the_sweep_command_hands_its_options_to_the_sweep_and_exits_by_the_verdi
     assert help_text.startswith("usage: sweep [-h]")
     assert ("--address ADDRESS an existing Ray cluster (auto, or HOST:PORT); default: a local one --num-cpus"
             in " ".join(help_text.split()))  # the help as written, whatever the terminal's width
+    assert "file sweep YAML (see config/sweep_example.yaml)" in " ".join(help_text.split())
+    assert "--num-cpus NUM_CPUS CPUs of the local cluster (default: every core)" in " ".join(help_text.split())
     assert ("--isolate {auto,on,off} run inside a loopback-only network namespace (auto: for a local cluster, where "
             "possible)" in " ".join(help_text.split()))
 
@@ -660,6 +673,7 @@ def _fake_sweep(monkeypatch, tmp_path, n=7, per=3, timeout=5.0, outcome=None, ad
     handed = []
 
     def run_batch(spec, cases, out_dir, attempt):
+        assert Path(out_dir).parent == tmp_path  # each task writes its cases' logs under the sweep's folder
         handed.append(([c["case"] for c in cases], attempt))
         verdicts = [(outcome or (lambda c, a: "pass"))(c["case"], attempt) for c in cases]
         return [{**c, "verdict": v, "attempts": attempt, "failed": "", "error": "boom" if v == "error" else ""}
@@ -836,6 +850,8 @@ def test_a_command_case_is_evaluate_s_run_of_the_case_s_scenario_and_sim_paramet
 
 
 def test_an_in_process_lqg_is_designed_on_the_nominal_arm_and_a_pd_on_none(tmp_path, monkeypatch):
+    from dataclasses import replace
+
     from flexarm_ros.control import registry
     from flexarm_ros.sweep import cases
 
@@ -844,10 +860,11 @@ def test_an_in_process_lqg_is_designed_on_the_nominal_arm_and_a_pd_on_none(tmp_p
     for kind in ("pd", "lqg"):
         spec = load_spec(spec_file(tmp_path, kind, controller={"in_process": kind, "kp": [5.0, 0.5], "kd": [0.2, 0.02]}
                                    if kind == "pd" else {"in_process": "lqg"}))
-        assert cases.in_process_controller(spec, 0.002, [3.0, 1.0], spec.scenario) == "law"
+        scenario = replace(spec.scenario, sim_params={"payload_mass": 0.3})  # the case's scenario, not the file's
+        assert cases.in_process_controller(spec, 0.002, [3.0, 1.0], scenario) == "law"
     (pd_spec, pd_ctx), (lqg_spec, lqg_ctx) = got
     assert pd_ctx.arm is None and pd_spec["in_process"] == "pd" and pd_ctx.period == 0.002
-    assert lqg_ctx.arm is not None and lqg_ctx.arm.values["payload_mass"] == 0.0  # the file's, no case's
+    assert lqg_ctx.arm is not None and lqg_ctx.arm.values["payload_mass"] == 0.3  # the scenario's, no axis value
     assert list(lqg_ctx.target) == [0.6, -0.8] and list(lqg_ctx.effort_limit) == [3.0, 1.0]
 
 
@@ -892,7 +909,10 @@ def test_the_sweep_command_isolates_a_local_cluster_and_reports_what_it_needs(tm
     assert capsys.readouterr().err == ("sweep: needs ray, of the extras: pip install -r requirements-extras.txt -c "
                                        "constraints.txt (`. scripts/setup.sh` installs them; ./run_sim.sh installs "
                                        "the runtime set only)\n")
-    assert cli.main([spec_file(tmp_path, "n"), "--search", "--isolate", "off"]) == 2  # no search: block
+    monkeypatch.setattr(importlib.util, "find_spec", real)
+    no_block = spec_file(tmp_path, "n")
+    assert cli.main([no_block, "--search", "--isolate", "off"]) == 2
+    assert capsys.readouterr().err == f"sweep: {no_block}: --search: the file has no search: block\n"
 
 
 def test_a_search_runs_each_trial_s_cases_as_ray_tasks_on_a_cluster_it_starts_and_stops(tmp_path, monkeypatch):
