@@ -3,6 +3,7 @@ recovering known parameters from the simulator's own recording, and its refusals
 from __future__ import annotations
 
 import functools
+import json
 
 import re
 
@@ -638,7 +639,8 @@ def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(
     sim = prob.simulate()
     figures = []
     monkeypatch.setattr(plt, "close", figures.append)
-    report._figure(prob, sim, sim, tmp_path / "fit.png", {"theta": (180 / np.pi, "deg")}, checks=[(0.4, 0.5)])
+    report._figure(prob, sim, sim, tmp_path / "fit.png", {"theta": (180 / np.pi, "deg")},
+                   checks=[(0.4, 0.45), (0.45, 0.5)], fitted=[(0.1, 0.2), (0.2, 0.4)])  # one legend entry each
     (fig,) = figures
     assert len(fig.axes) == 4 and all(ax.get_subplotspec().colspan.stop == 1 for ax in fig.axes)
     assert [ax.get_ylabel() for ax in fig.axes] == ["theta 1 (deg)", "residual (deg)", "gauge_angle 1 ()", "residual ()"]
@@ -648,6 +650,82 @@ def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(
                                                                            "checked"]
     np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), rep.theta[:prob.k1, 0] * 180 / np.pi)  # to 0.4 s
     assert fig.axes[-1].get_xlabel() == "t (s)" and (tmp_path / "fit.png").stat().st_size > 5_000
+
+
+def _open_loop_problem(**kw):
+    """(Problem, replay) of the strip's own open-loop run (1 s of a 1.5 Hz torque, 10 ms samples), its root
+    moment beside the gauge (M(0) = α·3EI/L)."""
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.core.arm import build_arm
+
+    arm = build_arm(_arm_mapping())
+    t = np.arange(0, 1.0, 0.01)
+    torque = (0.02 * np.sin(2 * np.pi * 1.5 * t))[:, None]
+    rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002, gauge_start=kw.pop("gauge_start_rel", None))
+    lk = arm.model.links[0]
+    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque,
+                        "root_moment": rep.gauge_angle * 3 * lk.EI / lk.params.length}, "own")
+    base = _arm_mapping()
+    base["link1"].update(kw.pop("link1", {}))
+    return Problem(base, kw.pop("free", []), rec, kw.pop("segments", [(0.0, 1.0)]), mode="open_loop", dt=0.002,
+                   **kw), rep
+
+
+def test_identify_s_report_of_an_open_loop_fit_of_the_root_moment(tmp_path):
+    """An open-loop fit of the damping ratio from 2× off on the strip's own run, compared on θ and the root
+    moment (the gauge through 3EI/L): it returns to the run (cost ~0), and the report says so — the files,
+    result.json's keys, the identifiability line."""
+    from flexarm_ros.calibration import report
+    from flexarm_ros.calibration.identify import identify, parse_free
+
+    prob, rep = _open_loop_problem(link1={"damping_ratio": 0.04}, free=[parse_free("link1.damping_ratio=0.001:0.2")],
+                                   compare={"theta": 1.0, "root_moment": 1.0})
+    assert np.abs(prob.residuals(prob.simulate({"link1.damping_ratio": 0.02}))).max() < 1e-12  # the truth: exact
+    res = identify(prob, max_evaluations=40, progress=False, tolerance=1e-10)
+    assert res.values["link1.damping_ratio"] == pytest.approx(0.02, rel=1e-4) and res.cost < 1e-8 * res.cost_start
+    summary = report.write(res, tmp_path, [], {})
+    assert {p.name for p in tmp_path.iterdir()} == {"overlay.yaml", "report.md", "fit.png", "result.json"}
+    assert set(json.loads((tmp_path / "result.json").read_text())) == {
+        "values", "start", "stderr", "not_identifiable", "cost_start", "cost", "evaluations", "scores_before",
+        "scores_after", "modes_held_after", "modes_free_after", "ringing", "scans", "cross_validation", "correlation"}
+    assert ("Not identifiable from these data: none (every relative standard error < 1, every correlation ≤ 0.99). "
+            "Standard errors assume white residuals; a closed-loop replay's are correlated, so they are a lower "
+            "bound.") in summary["text"]
+    assert summary["scores_after"][1][:3] == ((0.0, 1.0), "root_moment", 0) and summary["scores_after"][1][3] > 99.99
+
+
+def test_a_late_start_s_gauge_times_count_on_the_recording_s_clock_and_nrmse_is_matlab_s_fit():
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.identify import nrmse_fit
+    from flexarm_ros.core.arm import build_arm
+
+    prob, _ = _open_loop_problem(start=0.2, gauge_start=(0.5,), segments=[(0.2, 1.0)])
+    rec, k0 = prob.recording, prob.k0
+    direct = replay.open_loop(build_arm(_arm_mapping()), rec.t[k0:] - rec.t[k0], rec.need("torque")[k0:],
+                              rec.need("theta")[k0], dt=0.002, gauge_start=[0.3])
+    got = prob.simulate()["gauge_angle"]
+    np.testing.assert_array_equal(got, direct.gauge_angle)
+    assert not np.any(got[:30]) and np.all(got[31:] != 0)  # zero until 0.5 s on the recording's clock
+    y = np.array([[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]])
+    np.testing.assert_array_equal(nrmse_fit(y, y)[:1], [100.0])
+    np.testing.assert_allclose(nrmse_fit(y, np.full_like(y, 2.0))[:1], [0.0], atol=1e-12)
+    np.testing.assert_allclose(nrmse_fit(y, y + [[1.0, 0.0]])[:1], [100 * (1 - np.sqrt(3 / 8))])
+    assert np.isnan(nrmse_fit(y, y)[1])  # a constant signal: no fit to give
+
+
+def test_a_scan_outside_its_parameter_s_free_bounds_is_refused_naming_them_and_an_empty_recording_says_so():
+    from flexarm_ros.calibration.identify import ScanSpec, apply_scans, parse_free
+    from flexarm_ros.calibration.recording import Recording
+
+    prob, _ = _open_loop_problem(link1={"damping_ratio": 0.005}, free=[parse_free("link1.root_stiffness=0.3:30"),
+                                       parse_free("link1.damping_ratio=0.001:0.01")])
+    with pytest.raises(ConfigError, match=r"^--scan link1.damping_ratio: the chosen 0.02 is outside its --free "
+                                          r"bounds \[0.001, 0.01\]$"):
+        apply_scans(prob, [ScanSpec("link1.damping_ratio", (0.02, 0.2))])
+    with pytest.raises(ConfigError, match=r"^theta: the recording empty has no such channel \(it has: none\)"):
+        Recording(np.arange(3.0), {}, "empty").need("theta")
 
 
 def test_the_flexible_frequencies_skip_axial_modes_and_the_report_gives_joints_held_and_free():
