@@ -386,3 +386,40 @@ def test_arms_split_over_threads_are_the_serial_arms_bit_for_bit():
     assert np.ptp(one.Q[:, 0]) > 1e-3  # the arms went their own ways
     if kernel.thread_count() > 1:
         assert two.threads == 2
+
+
+def test_a_simulator_arm_that_faults_stops_its_own_period_only_and_time_and_seeds_read_as_documented():
+    """On the Simulator path an arm whose step fails stops there, named, while the other arms go on and every
+    arm's period counts; the info's time is the periods done × the control period; a vector reset without a
+    seed draws fresh targets (arm i is not seeded); the picture spans 1.1 × the arm's reach each way."""
+    from flexarm_ros.gym.arms import ReachArms
+    from flexarm_ros.gym.env import arm_config
+
+    noisy = arm_config(None, {"sensors.joint_velocity.type": "gaussian", "sensors.joint_velocity.stddev": 1e-3})
+    arms = ReachArms(noisy, ReachTask(), 2)
+    for i in range(2):
+        arms.seed(i, i)
+        arms.reset(i)
+    calls = []
+    arms.sims[0].update = lambda: calls.append(0) or False  # arm 0's first step fails
+    arms.sims[0].status.fault = "divergence (stood in)"
+    arms.act(np.full((2, 2), 0.5))
+    assert calls == [0] and list(arms.faulted) == [True, False] and arms.fault_text[0] == "divergence (stood in)"
+    assert arms.sims[1].t == pytest.approx(arms.substeps * arms.dt) and list(arms.steps) == [1, 1]
+    env = gymnasium.make(IDS[0])
+    env.reset(seed=1)
+    for k in range(3):
+        info = env.step(np.zeros(2, dtype=np.float32))[4]
+    assert info["time"] == pytest.approx(3 * env.unwrapped.task.control_period)
+    model = env.unwrapped.arms.model
+    env.close()
+    from flexarm_ros.gym.render import ArmRenderer
+
+    reach = 1.1 * float(np.sum(model.link_lengths))
+    r = ArmRenderer(model)
+    assert r.ax.get_xlim() == pytest.approx((-reach, reach)) and r.ax.get_ylim() == pytest.approx((-reach, reach))
+    vec = gymnasium.make_vec(IDS[0], num_envs=2, vectorization_mode="vector_entry_point")
+    first = vec.reset(seed=None)[0]
+    again = vec.reset(seed=None)[0]
+    assert first.shape == again.shape == (2, 10) and not np.array_equal(first[:, -2:], again[:, -2:])
+    vec.close()
