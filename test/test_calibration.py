@@ -728,6 +728,45 @@ def test_a_scan_outside_its_parameter_s_free_bounds_is_refused_naming_them_and_a
         Recording(np.arange(3.0), {}, "empty").need("theta")
 
 
+def test_identify_s_report_reads_as_written_line_by_line(tmp_path):
+    """report.write's text for a fit stated by hand (values, errors, costs, 7 replays) on the strip's own
+    open-loop run: its heading, what was fitted and checked, the values table, the identifiability and
+    correlation lines, the per-channel table's heading and rows, the modes before → after; and
+    strong_correlations: the pairs above 0.8, strongest first."""
+    from flexarm_ros.calibration import report
+    from flexarm_ros.calibration.identify import Result, parse_free, replay_through
+
+    prob, _ = _open_loop_problem(free=[parse_free("link1.damping_ratio=0.001:0.2")], segments=[(0.0, 0.5)])
+    start, values = {"link1.damping_ratio": 0.04}, {"link1.damping_ratio": 0.02}
+    res = Result(prob, start, values, {"link1.damping_ratio": 0.001}, np.eye(1), 2.0, 0.001, 7, "xtol",
+                 prob.simulate(start), prob.simulate(values))
+    text = report.write(res, tmp_path, [(0.5, 1.0)], {"theta": (180 / np.pi, "deg")})["text"]
+    lines = text.splitlines()
+    assert lines[:7] == ["# identify report", "",
+                         "Recording `own`, open loop replay, dt 0.002 s; fitted on 0–0.5 s, checked on 0.5–1 s. "
+                         "7 replays; cost 2 → 0.001 (xtol).", "",
+                         "| parameter | start | fitted | standard error |", "|---|---|---|---|",
+                         "| `link1.damping_ratio` | 0.04 | 0.02 | 0.001 |"]
+    assert "Correlations of the estimates above 0.8 (result.json has them all): none." in lines
+    k = lines.index("## Fit per channel, before → after")
+    assert lines[k + 2:k + 4] == ["| window | channel | joint | NRMSE fit % | RMS error | RMS error / RMS signal |",
+                                  "|---|---|---|---|---|---|"]
+    windows = [(0.0, 0.5), (0.5, 1.0)]
+    before, after = (replay_through(prob, v, windows)[2].rows for v in (start, values))
+    b, a, deg = before[0], after[0], 180 / np.pi
+    assert lines[k + 4] == (f"| 0–0.5 s | theta | 1 | {b[3]:.1f} → {a[3]:.1f} | {b[4] * deg:.4g} → {a[4] * deg:.4g} deg "
+                            f"| {100 * b[5]:.1f} → {100 * a[5]:.1f} % |") and a[4] == 0 < b[4]
+    assert lines[k + 5].startswith("| 0–0.5 s | gauge_angle | 1 | ") and lines[k + 5].endswith(" % |")
+    assert lines[k + 6].startswith("| 0.5–1 s | theta | 1 | ")  # the checked window after the fitted one
+    held = report._modes(prob.configuration(values))[0]
+    assert f"- joints held: {report._fmt(report._modes(prob.configuration(start))[0])} → {report._fmt(held)}" in lines
+    assert report._fmt([1.23456, "(refused)"]) == "1.235, (refused)" and report._fmt([]) == "–"
+    res.values = {"a": 1.0, "b": 2.0, "c": 3.0}
+    res.correlation = np.array([[1.0, 0.85, -0.95], [0.85, 1.0, 0.5], [-0.95, 0.5, 1.0]])
+    assert report.strong_correlations(res) == [("a", "c", -0.95), ("a", "b", 0.85)]
+    assert report.strong_correlations(res, above=0.9) == [("a", "c", -0.95)]
+
+
 def test_the_flexible_frequencies_skip_axial_modes_and_the_report_gives_joints_held_and_free():
     """identify.flexible_frequencies: bending (and joint) modes only — the thick arm's second mode with its
     joints free is axial (3715 Hz, linear.frequencies' kind) and is skipped; report._modes: held, then free."""
