@@ -947,9 +947,10 @@ def test_a_cluster_s_address_is_joined_a_batch_s_attempt_handed_on_and_a_traject
     assert fake.init_kw == {"address": "10.0.0.2:6379", "include_dashboard": False, "log_to_driver": False,
                             "ignore_reinit_error": True}
     seen = []
-    monkeypatch.setattr(cases, "run_case", lambda spec, c, out, attempt: (seen.append((c["case"], out, attempt)), c)[-1])
+    monkeypatch.setattr(cases, "run_case", lambda spec, c, out, attempt: (seen.append((spec, c["case"], out, attempt)),
+                                                                          c)[-1])
     assert cases.run_batch("spec", [{"case": 4}, {"case": 2}], "o", 2) == [{"case": 4}, {"case": 2}]
-    assert seen == [(4, "o", 2), (2, "o", 2)]
+    assert seen == [("spec", 4, "o", 2), ("spec", 2, "o", 2)]
     monkeypatch.undo()
     spec = load_spec(spec_file(tmp_path, "s"))
     spec = replace(spec, scenario=replace(spec.scenario, trajectory=[{"time_from_start": 1.0, "positions": [0.1, 0.2]}]))
@@ -976,3 +977,41 @@ def test_an_axis_of_values_labels_each_value_as_written():
 
     labels = [label for label, _ in _bins(np.array([1234567, 0.25, 7], dtype=object), "values")]
     assert labels == ["1234567", "0.25", "7"]
+
+
+def test_an_in_process_case_is_graded_as_evaluate_grades_its_run_and_a_fault_fails_it(tmp_path, monkeypatch):
+    """run_in_process: the arm of the file (case_arm: the file's config, the scenario's parameters, the case's
+    values), the metrics of runs.metrics on its run with the scenario's target, initial positions and
+    tolerance; a run that faults fails on faults 1 > 0 whatever the file's thresholds."""
+    from flexarm_ros.core.arm import build_arm
+    from flexarm_ros.runs import closed_loop
+    from flexarm_ros.runs.metrics import run_metrics
+    from flexarm_ros.sweep.cases import run_in_process
+    from flexarm_ros.sweep.spec import case_arm
+
+    spec = load_spec(spec_file(tmp_path, "s", axes={}, maxima={"settling_time": 10.0}))
+    case = spec.cases()[0]
+    assert case_arm(spec, {}).values == build_arm(spec.config, spec.scenario.parameters()).values
+    assert case_arm(spec, {}).values["link1.length"] != build_arm(None).values["link1.length"]  # thick, not thin
+    metrics, failed, cols, data = run_in_process(spec, case)
+    sc = spec.scenario
+    assert metrics == {**run_metrics(cols, data, sc.target, sc.initial_positions, sc.tolerance), "faults": 0,
+                       "lockstep_timeouts": 0}
+    real = closed_loop.run
+    monkeypatch.setattr(closed_loop, "run", lambda *a, **k: (*real(*a, **k)[:2], "divergence at t = 1 s"))
+    metrics, failed, _, _ = run_in_process(spec, case)
+    assert metrics["faults"] == 1 and failed == ["faults = 1 > 0"]
+
+
+def test_the_report_keeps_its_table_when_a_reason_holds_a_bar_and_a_replay_makes_its_folders(tmp_path, capsys):
+    from flexarm_ros.sweep import cli
+    from flexarm_ros.sweep.report import write_report
+
+    spec = load_spec(spec_file(tmp_path, "s"))
+    rows = _rows()
+    rows[0]["failed"] = "a | b"
+    text = write_report(spec, rows, tmp_path)
+    assert "| fail | a / b | `python" in text
+    out = tmp_path / "deep" / "er"
+    cli.replay(spec, 0, out)
+    assert capsys.readouterr().out.endswith(f"bag: {out}/bag, plot: {out}/run.png, metrics: {out}/metrics.json\n")
