@@ -767,6 +767,52 @@ def test_identify_s_report_reads_as_written_line_by_line(tmp_path):
     assert report.strong_correlations(res, above=0.9) == [("a", "c", -0.95)]
 
 
+def test_a_problem_s_scales_are_its_segments_own_its_filters_are_the_logger_s_and_a_replay_keeps_the_signals():
+    """Problem.scale: each channel's RMS about its mean over the fitted segments' samples only; filters: the
+    logger's filter applied to the replayed channel (core.filters.filtered, NaN where the replay faulted);
+    replay.closed_loop: the controller's `signals` at every sample; a current law is refused."""
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.core.arm import build_arm
+
+    prob, rep = _open_loop_problem(segments=[(0.3, 0.6), (0.8, 1.0)])
+    rec = prob.recording
+    pick = np.r_[30:60, 80:100]
+    for c in prob.compare:
+        y = rec.need(c)[pick]
+        np.testing.assert_allclose(prob.scale[c], np.sqrt(np.mean((y - y.mean(axis=0)) ** 2, axis=0)), rtol=1e-12)
+    filt = Problem(prob.base, [], rec, [(0.0, 1.0)], mode="open_loop", dt=0.002, filters={"gauge_angle": (20.0, 0.7)})
+    got = filt.simulate()["gauge_angle"]
+    np.testing.assert_allclose(got, filtered(rep.gauge_angle, 20.0, 0.7, 0.01)[0], rtol=0, atol=1e-15)
+    assert np.abs(got - rep.gauge_angle).max() > 1e-3 * np.abs(rep.gauge_angle).max()  # it did filter
+
+    class Logged:
+        output, period = "torque", 0.01
+
+        def __init__(self):
+            self.signals = {}
+
+        def reset(self, m):
+            self.k = 0
+
+        def __call__(self, m):
+            self.k += 1
+            self.signals = {"count": np.array([float(self.k)]), "seen": m.theta.copy()}
+            return np.array([0.01])
+
+    t = np.arange(0, 0.2, 0.01)
+    arm = build_arm(_arm_mapping())
+    run = replay.closed_loop(arm, Logged(), t, np.zeros((t.size, 1)), [0.1], dt=0.002)
+    assert set(run.signals) == {"count", "seen"} and run.signals["count"][:, 0].tolist() == list(range(1, t.size + 1))
+    np.testing.assert_array_equal(run.signals["seen"], run.theta)
+    Logged.output = "current"
+    with pytest.raises(ValueError, match="^controller.output: 'current' needs the drive's torque per amp: return "
+                                         "torques$"):
+        replay.closed_loop(arm, Logged(), t, np.zeros((t.size, 1)), [0.1], dt=0.002)
+    del Recording
+
+
 def test_the_flexible_frequencies_skip_axial_modes_and_the_report_gives_joints_held_and_free():
     """identify.flexible_frequencies: bending (and joint) modes only — the thick arm's second mode with its
     joints free is axial (3715 Hz, linear.frequencies' kind) and is skipped; report._modes: held, then free."""
@@ -878,6 +924,8 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
     assert "| fold 1 (without 0–3 s) | fold 2 (without 3–6 s) | all segments |" in text
     saved = json.loads((tmp_path / "result.json").read_text())["cross_validation"]
     assert [s["left_out"] for s in saved] == [list(h) for h in halves] and summary["values"] == res.values
+    assert all(set(s) == {"left_out", "fitted_on", "values", "scans", "scores"} for s in saved)
+    assert [len(s["scores"]) for s in saved] == [len(f.scores.rows) for f in folds]
     with pytest.raises(ConfigError, match="^--cross-validate: needs two segments"):
         cross_validate(Problem(start, free, rec, [(0, 6.0)], controller=lambda: JointPD(2.0, 0.05, 0.002),
                                dt=0.002), fit)
