@@ -418,6 +418,12 @@ def test_a_simulator_arm_that_faults_stops_its_own_period_only_and_time_and_seed
     reach = 1.1 * float(np.sum(model.link_lengths))
     r = ArmRenderer(model)
     assert r.ax.get_xlim() == pytest.approx((-reach, reach)) and r.ax.get_ylim() == pytest.approx((-reach, reach))
+    picture = r.draw(np.zeros(model.n_dof), np.array([0.1, 0.2]), 1.234)
+    assert picture.shape == (400, 400, 3) and r.text.get_text() == "t = 1.23 s"
+    assert r.text.get_transform() is r.ax.transAxes and r.text.get_position() == (0.02, 0.95)  # top left, always
+    assert list(r.goal.get_xdata()) == [0.1] and list(r.goal.get_ydata()) == [0.2] and r.goal.get_markeredgewidth() == 2
+    assert len(r.joints.get_xdata()) == len(model.link_lengths) and r.joints.get_xdata()[0] == 0.0  # a dot a joint
+    r.close()
     vec = gymnasium.make_vec(IDS[0], num_envs=2, vectorization_mode="vector_entry_point")
     first = vec.reset(seed=None)[0]
     again = vec.reset(seed=None)[0]

@@ -33,7 +33,7 @@ class ArmRenderer:
         per = 11
         pts = self.model.centerline(Q, per)
         self.line.set_data(pts[:, 0], pts[:, 1])
-        roots = np.vstack([[0.0, 0.0], pts[per - 1:-1:per]])  # every joint: the base, then each link's tip
+        roots = np.vstack([[0.0, 0.0], pts[per - 1:-1:per]])  # the joints: the base, then every link's tip but the last
         self.joints.set_data(roots[:, 0], roots[:, 1])
         self.goal.set_data([goal[0]], [goal[1]])
         self.text.set_text(f"t = {t:.2f} s")
