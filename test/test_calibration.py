@@ -649,6 +649,11 @@ def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["measured", "before", "after", "fitted",
                                                                            "checked"]
     np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), rep.theta[:prob.k1, 0] * 180 / np.pi)  # to 0.4 s
+    np.testing.assert_allclose(fig.axes[0].get_lines()[1].get_ydata(), sim["theta"][:, 0] * 180 / np.pi)  # before
+    assert fig.axes[1].get_legend() is not None and fig.axes[2].get_legend() is None  # the residuals' legend: once
+    assert fig.axes[1].yaxis.label.get_fontsize() == 8 and fig.axes[0].yaxis.label.get_fontsize() == 8
+    spans = [p for p in fig.axes[0].patches]
+    assert [round(p.get_alpha(), 2) for p in spans] == [0.08, 0.08, 0.12, 0.12]  # fitted green, checked grey
     assert fig.axes[-1].get_xlabel() == "t (s)" and (tmp_path / "fit.png").stat().st_size > 5_000
 
 
@@ -685,8 +690,10 @@ def test_identify_s_report_of_an_open_loop_fit_of_the_root_moment(tmp_path):
     assert np.abs(prob.residuals(prob.simulate({"link1.damping_ratio": 0.02}))).max() < 1e-12  # the truth: exact
     res = identify(prob, max_evaluations=40, progress=False, tolerance=1e-10)
     assert res.values["link1.damping_ratio"] == pytest.approx(0.02, rel=1e-4) and res.cost < 1e-8 * res.cost_start
+    res.stderr = {k: np.float32(v) for k, v in res.stderr.items()}  # numpy scalars (no float subclass): numbers
     summary = report.write(res, tmp_path, [], {})
     assert {p.name for p in tmp_path.iterdir()} == {"overlay.yaml", "report.md", "fit.png", "result.json"}
+    assert json.loads((tmp_path / "result.json").read_text())["stderr"] == {k: float(v) for k, v in res.stderr.items()}
     assert set(json.loads((tmp_path / "result.json").read_text())) == {
         "values", "start", "stderr", "not_identifiable", "cost_start", "cost", "evaluations", "scores_before",
         "scores_after", "modes_held_after", "modes_free_after", "ringing", "scans", "cross_validation", "correlation"}
@@ -726,6 +733,8 @@ def test_a_scan_outside_its_parameter_s_free_bounds_is_refused_naming_them_and_a
         apply_scans(prob, [ScanSpec("link1.damping_ratio", (0.02, 0.2))])
     with pytest.raises(ConfigError, match=r"^theta: the recording empty has no such channel \(it has: none\)"):
         Recording(np.arange(3.0), {}, "empty").need("theta")
+    with pytest.raises(ConfigError, match=r"^segment 0.5:0.5: the start must be before the end$"):
+        prob.recording.segment(0.5, 0.5)
 
 
 def test_identify_s_report_reads_as_written_line_by_line(tmp_path):
