@@ -767,6 +767,7 @@ def test_identify_s_report_reads_as_written_line_by_line(tmp_path):
                             f"| {100 * b[5]:.1f} → {100 * a[5]:.1f} % |") and a[4] == 0 < b[4]
     assert lines[k + 5].startswith("| 0–0.5 s | gauge_angle | 1 | ") and lines[k + 5].endswith(" % |")
     assert lines[k + 6].startswith("| 0.5–1 s | theta | 1 | ")  # the checked window after the fitted one
+    assert lines[lines.index("## First flexible modes, Hz") - 1] == "" and "## First flexible modes, Hz" in lines
     held = report._modes(prob.configuration(values))[0]
     assert f"- joints held: {report._fmt(report._modes(prob.configuration(start))[0])} → {report._fmt(held)}" in lines
     assert report._fmt([1.23456, "(refused)"]) == "1.235, (refused)" and report._fmt([]) == "–"
@@ -931,6 +932,8 @@ def test_cross_validation_fits_each_fold_without_its_left_out_segment_and_report
     text = (tmp_path / "report.md").read_text()
     assert "## Cross-validation: each segment left out in turn\n\n" in text and text.count("**left out**") == 2
     assert "| fold 1 (without 0–3 s) | fold 2 (without 3–6 s) | all segments |" in text
+    assert "| fold | window | role | theta 1 | gauge_angle 1 |\n|---|---|---|---|---|\n| 1 | 3–6 s | fitted | " in text
+    assert re.search(r"\n\| 1 \| 0–3 s \| \*\*left out\*\* \| [0-9.]+ ° \([0-9.]+ %\) \| [0-9.]+ ° \([0-9.]+ %\) \|\n", text)
     saved = json.loads((tmp_path / "result.json").read_text())["cross_validation"]
     assert [s["left_out"] for s in saved] == [list(h) for h in halves] and summary["values"] == res.values
     assert all(set(s) == {"left_out", "fitted_on", "values", "scans", "scores"} for s in saved)
