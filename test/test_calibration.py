@@ -588,10 +588,9 @@ def test_an_open_loop_replay_holds_each_recorded_torque_over_its_sample_as_the_s
     assert sim.t == pytest.approx(t[-1] + 0.01, abs=1e-9) and np.ptp(rep.theta) > 1e-3
 
 
-def test_an_open_loop_problem_replays_its_recorded_torques_and_a_closed_loop_one_needs_a_controller():
-    """Problem(mode="open_loop"): simulate() is replay.open_loop of the recorded torques (this tool's own
-    recordings, torque_ends_step: the torque stamped t_k+1 acted over [t_k, t_k+1)), so a recording made by
-    that replay is fitted exactly (residuals 0); a closed-loop Problem without a controller is refused."""
+def _open_loop_problem(**kw):
+    """(Problem, replay) of the strip's own open-loop run (1 s of a 1.5 Hz torque, 10 ms samples), its root
+    moment beside the gauge (M(0) = α·3EI/L)."""
     from flexarm_ros.calibration import replay
     from flexarm_ros.calibration.identify import Problem
     from flexarm_ros.calibration.recording import Recording
@@ -601,8 +600,27 @@ def test_an_open_loop_problem_replays_its_recorded_torques_and_a_closed_loop_one
     t = np.arange(0, 1.0, 0.01)
     torque = (0.02 * np.sin(2 * np.pi * 1.5 * t))[:, None]
     rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002)
-    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque}, "own")
-    prob = Problem(_arm_mapping(), [], rec, [(0.0, 1.0)], mode="open_loop", dt=0.002)
+    lk = arm.model.links[0]
+    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque,
+                        "root_moment": rep.gauge_angle * 3 * lk.EI / lk.params.length}, "own")
+    base = _arm_mapping()
+    base["link1"].update(kw.pop("link1", {}))
+    return Problem(base, kw.pop("free", []), rec, kw.pop("segments", [(0.0, 1.0)]), mode="open_loop", dt=0.002,
+                   **kw), rep
+
+
+def test_an_open_loop_problem_replays_its_recorded_torques_and_a_closed_loop_one_needs_a_controller():
+    """Problem(mode="open_loop"): simulate() is replay.open_loop of the recorded torques (this tool's own
+    recordings, torque_ends_step: the torque stamped t_k+1 acted over [t_k, t_k+1)), so a recording made by
+    that replay is fitted exactly (residuals 0); a closed-loop Problem without a controller is refused."""
+    from flexarm_ros.calibration import replay
+    from flexarm_ros.calibration.identify import Problem
+    from flexarm_ros.calibration.recording import Recording
+    from flexarm_ros.core.arm import build_arm
+
+    prob, rep = _open_loop_problem()
+    rec = prob.recording
+    t, torque, arm = rec.t, rec.need("torque"), build_arm(_arm_mapping())
     sim = prob.simulate()
     np.testing.assert_array_equal(sim["theta"], rep.theta)
     np.testing.assert_array_equal(sim["gauge_angle"], rep.gauge_angle)
@@ -626,16 +644,9 @@ def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from flexarm_ros.calibration import replay, report
-    from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import Recording
-    from flexarm_ros.core.arm import build_arm
+    from flexarm_ros.calibration import report
 
-    t = np.arange(0, 0.5, 0.01)
-    torque = (0.02 * np.sin(2 * np.pi * 3 * t))[:, None]
-    rep = replay.open_loop(build_arm(_arm_mapping()), t, torque, [0.1], dt=0.002)
-    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque}, "own")
-    prob = Problem(_arm_mapping(), [], rec, [(0.1, 0.4)], mode="open_loop", dt=0.002)
+    prob, rep = _open_loop_problem(segments=[(0.1, 0.4)])
     sim = prob.simulate()
     figures = []
     monkeypatch.setattr(plt, "close", figures.append)
@@ -655,27 +666,6 @@ def test_the_fit_figure_has_a_signal_and_a_residual_panel_per_channel_and_joint(
     spans = [p for p in fig.axes[0].patches]
     assert [round(p.get_alpha(), 2) for p in spans] == [0.08, 0.08, 0.12, 0.12]  # fitted green, checked grey
     assert fig.axes[-1].get_xlabel() == "t (s)" and (tmp_path / "fit.png").stat().st_size > 5_000
-
-
-def _open_loop_problem(**kw):
-    """(Problem, replay) of the strip's own open-loop run (1 s of a 1.5 Hz torque, 10 ms samples), its root
-    moment beside the gauge (M(0) = α·3EI/L)."""
-    from flexarm_ros.calibration import replay
-    from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import Recording
-    from flexarm_ros.core.arm import build_arm
-
-    arm = build_arm(_arm_mapping())
-    t = np.arange(0, 1.0, 0.01)
-    torque = (0.02 * np.sin(2 * np.pi * 1.5 * t))[:, None]
-    rep = replay.open_loop(arm, t, torque, [0.1], dt=0.002, gauge_start=kw.pop("gauge_start_rel", None))
-    lk = arm.model.links[0]
-    rec = Recording(t, {"theta": rep.theta, "gauge_angle": rep.gauge_angle, "torque": torque,
-                        "root_moment": rep.gauge_angle * 3 * lk.EI / lk.params.length}, "own")
-    base = _arm_mapping()
-    base["link1"].update(kw.pop("link1", {}))
-    return Problem(base, kw.pop("free", []), rec, kw.pop("segments", [(0.0, 1.0)]), mode="open_loop", dt=0.002,
-                   **kw), rep
 
 
 def test_identify_s_report_of_an_open_loop_fit_of_the_root_moment(tmp_path):
@@ -783,7 +773,6 @@ def test_a_problem_s_scales_are_its_segments_own_its_filters_are_the_logger_s_an
     replay.closed_loop: the controller's `signals` at every sample; a current law is refused."""
     from flexarm_ros.calibration import replay
     from flexarm_ros.calibration.identify import Problem
-    from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.core.arm import build_arm
 
     prob, rep = _open_loop_problem(segments=[(0.3, 0.6), (0.8, 1.0)])
@@ -820,7 +809,6 @@ def test_a_problem_s_scales_are_its_segments_own_its_filters_are_the_logger_s_an
     with pytest.raises(ValueError, match="^controller.output: 'current' needs the drive's torque per amp: return "
                                          "torques$"):
         replay.closed_loop(arm, Logged(), t, np.zeros((t.size, 1)), [0.1], dt=0.002)
-    del Recording
 
 
 def test_the_flexible_frequencies_skip_axial_modes_and_the_report_gives_joints_held_and_free():
