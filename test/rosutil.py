@@ -61,9 +61,9 @@ class Probe(Node):
                 return
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
-    def drain(self, max_callbacks: int = 500) -> None:
-        """Wait up to 20 ms for work, then take every callback already queued (1 kHz topics pile up)."""
-        rclpy.spin_once(self, timeout_sec=0.02)
+    def drain(self, max_callbacks: int = 500, wait: float = 0.02) -> None:
+        """Wait up to `wait` s for work, then take every callback already queued (1 kHz topics pile up)."""
+        rclpy.spin_once(self, timeout_sec=wait)
         for _ in range(max_callbacks):
             rclpy.spin_once(self, timeout_sec=0.0)
 

@@ -141,7 +141,7 @@ def test_fuzz_the_command_topics_services_and_parameters():
                 pubs[topic].publish(msg)
                 bad_sent += bad
                 sent += 1
-                probe.drain(max_callbacks=20)
+                probe.drain(max_callbacks=20, wait=0.001)  # the queued states, not a pause: the batch check paces
             # let the node take the batch (depth-100 queues), then check it counted every malformed message
             probe.spin_until(lambda: int(probe.last_diag().get("rejected_commands", -1)) >= bad_sent, 30,
                              f"{bad_sent} rejections after {sent} messages (batch {batch})")
@@ -240,7 +240,7 @@ def test_fuzz_the_trajectory_action_and_the_simulation_interfaces():
             for _ in range(25):  # a storm: goals faster than any trajectory ends
                 g, bad = random_goal(rng)
                 futures.append((ac.send_goal_async(g), bad))
-                probe.drain(max_callbacks=20)
+                probe.drain(max_callbacks=20, wait=0.001)  # the queued states, not a pause: the batch check paces
             probe.spin_until(lambda: all(f.done() for f, _ in futures), 300, f"goal responses (batch {batch})")
             for f, bad in futures:
                 h = f.result()

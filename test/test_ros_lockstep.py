@@ -258,12 +258,13 @@ def test_a_client_that_publishes_only_changes_is_held_through_timeouts(ros_conte
     """Position set-points while they ramp (0.3 s), then silence: the sim holds the last set-point through
     lockstep timeouts and the arm settles there; two runs are identical."""
     # a 0.2 s wall deadline: far above any answer during the ramp on a loaded slow machine (lockstep round
-    # trips p99 1-7 ms), so the runs' timeouts fall only in the silence after it: the same on every machine
-    runs = [run_controller("changes", {"lockstep_timeout": 0.2, "trajectory_mode": "servo",
-                                              "diagnostics_rate": 10.0}, ["--ramp", "0.3"], 0.45)
+    # trips p99 1-7 ms), so the runs' timeouts fall only in the silence after it: the same on every machine.
+    # A state every 2 ms: 150 answers in the ramp, 75 timeouts (15 s of wall time) in the silence
+    runs = [run_controller("changes", {"lockstep_timeout": 0.2, "trajectory_mode": "servo", "publish_rate": 500.0,
+                                       "diagnostics_rate": 10.0}, ["--ramp", "0.3"], 0.45)
             for _ in range(2)]
     assert runs[0]["states"] == runs[1]["states"]
     d = runs[0]["diag"]
-    assert int(d["lockstep_answers"]) >= 250 and int(d["lockstep_timeouts"]) >= 100, d
+    assert int(d["lockstep_answers"]) >= 125 and int(d["lockstep_timeouts"]) >= 50, d
     final = runs[0]["states"][450_000_000][0]
     np.testing.assert_allclose(final, [1.2, -0.4], atol=0.05)
