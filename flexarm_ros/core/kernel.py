@@ -798,14 +798,19 @@ def run(f, ic, Q, Qd, Qdd, a, cmds, mode, every, keep_Q, keep_Qd, keep_out, out)
 
 
 # ---------------------------------------------------------------- the on-disk cache
-def cache_is_warm() -> bool:
-    """True when every kernel function has an entry in numba's on-disk cache (a start then takes ~1 s,
-    not the ~10–40 s of compiling). Reads numba's cache index files; False without numba."""
+#: what the sim node steps with (the model's dynamics, Simulator.update, hold, outputs): its first start compiles these
+SIM_FUNCTIONS = ("dynamics", "step", "advance", "outputs", "friction_levels")
+
+
+def cache_is_warm(names=None) -> bool:
+    """True when every kernel function (or those named) has an entry in numba's on-disk cache (a start then
+    takes ~1 s, not the ~10–60 s of compiling). Reads numba's cache index files; False without numba."""
     if not AVAILABLE:
         return False
     from pathlib import Path
 
-    dispatchers = [v for v in globals().values() if getattr(v, "_cache", None) is not None]
+    dispatchers = [v for k, v in globals().items() if getattr(v, "_cache", None) is not None
+                   and (names is None or k in names)]
     try:  # an index whose source stamp no longer matches kernel.py loads as empty: that is cold too
         return bool(dispatchers) and all(Path(d._cache._cache_file._index_path).is_file()
                                          and d._cache._cache_file._load_index() for d in dispatchers)

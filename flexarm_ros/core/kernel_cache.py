@@ -12,12 +12,14 @@ import numpy as np
 from . import kernel
 
 
-def warm_up() -> float:
+def warm_up(everything: bool = True) -> float:
     """Compile every kernel function into the cache — the step, the held loop and the breakaway level
     (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch,
     on this thread and over threads)
-    — on a small arm; wall s taken. The signatures do not depend on the arm (float64 arrays and ints), so
-    any configuration reuses them (kernel.cache_is_warm checks every one)."""
+    — on a small arm; wall s taken. everything=False: only the sim node's (kernel.SIM_FUNCTIONS, about half
+    the time: the threaded loop is the slowest to compile; the rest compile at their first call). The
+    signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them
+    (kernel.cache_is_warm checks them)."""
     from .arm import build_arm
     from .batch import ArmBatch
 
@@ -28,9 +30,11 @@ def warm_up() -> float:
     sim.command_torque(np.array([1.0, 0.1]))
     sim.update()
     sim.hold(2)
-    sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     sim.outputs  # noqa: B018 - assembling them compiles nothing more, but keeps the path whole
     arm.model.outputs(sim.t, sim.state.Q, sim.state.Qd, sim.state.Qdd)
+    if not everything:
+        return time.perf_counter() - t0
+    sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     batch = ArmBatch(arm, 2, threads=1)
     batch.reset(slice(None), [0.0, 0.0])
     batch.advance(np.zeros((2, 2)), 2)

@@ -98,13 +98,14 @@ class SimNode(Node):
         self.joint_names = cfg["joint_names"]
         self.link_names = list(values["links"])
         self.model = arm.model
-        if self.model.compiled and not kernel.cache_is_warm():
+        if self.model.compiled and not kernel.cache_is_warm(kernel.SIM_FUNCTIONS):
             # numba compiles on the first step otherwise: say so, or a first start looks hung
             self.get_logger().info("compiling the step kernel into numba's cache: first start after an install "
-                                   "or upgrade only, ~10-60 s (scripts/setup.sh does it at set-up time) ...")
+                                   "or upgrade only, ~10-40 s (scripts/setup.sh does it at set-up time) ...")
             from ...core.kernel_cache import warm_up
 
-            self.get_logger().info(f"step kernel compiled in {warm_up():.1f} s; later starts reuse it")
+            self.get_logger().info(f"step kernel compiled in {warm_up(everything=False):.1f} s; later starts "
+                                   "reuse it")
         self.sim = arm.simulator()  # the Arm's engine (its own copy of the settings: run-time sets change it)
         self.N = len(self.joint_names)
         self.lock = threading.Lock()
