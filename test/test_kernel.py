@@ -208,6 +208,41 @@ def test_the_compiled_run_loop_equals_step_by_step(every, monkeypatch):
         assert sb.t == sa.t
 
 
+def _mixed_chain():
+    """Two links of different shapes (eigen+static, 2 modes; eigen, 3 modes): the sweep's generic body."""
+    p = chain(2, "euler_bernoulli", True, "eigen+static", True)
+    return dataclasses.replace(p, links=(p.links[0], dataclasses.replace(p.links[1], basis="eigen", modes=3)))
+
+
+@pytest.mark.parametrize("params,shapes", [
+    (lambda: chain(2, "euler_bernoulli", True, "eigen+static", True), [(2, 4), (2, 4)]),  # kernel.SHAPES[0]
+    (lambda: chain(2, "timoshenko", True, "eigen", True), [(3, 3), (3, 3)]),               # generic
+    (_mixed_chain, [(2, 4), (3, 3)])])                                                     # generic: mixed
+def test_the_sweep_compiled_for_a_shape_is_the_generic_sweep_bit_for_bit(params, shapes):
+    """kernel._sweep takes a body compiled with the links' sizes known (kernel.SHAPES: its loops unrolled)
+    where every link has one of those shapes, the generic body otherwise: the same sums in the same order,
+    so M, h and the tips agree to the bit, assembled or tip-only, on random states."""
+    m = ChainModel(params())
+    ic = m.packed.i
+    assert [(int(ic[kernel.I_LINKS + kernel.LINK_INTS * i + 1]), int(ic[kernel.I_LINKS + kernel.LINK_INTS * i + 2]))
+            for i in range(2)] == shapes
+    rng = np.random.default_rng(3)
+    nd, N = m.n_dof, m.layout.n_joints
+    for _ in range(3):
+        Q, Qd = random_state(m, rng)
+        for assemble in (True, False):
+            got = [np.zeros((nd, nd)), np.zeros(nd), np.zeros((N, 6 + 2 * nd))]
+            generic = [np.zeros((nd, nd)), np.zeros(nd), np.zeros((N, 6 + 2 * nd))]
+            kernel._sweep(m.packed.f, ic, Q, Qd, assemble, *got)
+            kernel._sweep_links(m.packed.f, ic, Q, Qd, assemble, *generic, -1, -1)
+            for a, b in zip(got, generic):
+                np.testing.assert_array_equal(a, b, err_msg=f"{shapes} assemble={assemble}")
+        # and the M, h of the model's own (numpy) statement to 1e-12, as for every variant above
+        Mr, hr = ChainModel(params(), compiled=False).dynamics(Q, Qd)
+        Mc, hc = m.dynamics(Q, Qd)
+        assert rel(Mc, Mr) < 1e-12 and rel(hc, hr) < 1e-12
+
+
 def test_the_engine_s_run_without_the_kernel_is_the_numpy_step_and_the_compiled_run():
     """GeneralizedAlpha.run on an uncompiled model (offline's path without numba): step by step bit for bit,
     its output rows the model's outputs in the kernel's layout (ChainModel.output_row); against the compiled

@@ -16,7 +16,10 @@ three link-wide rows W = [JO_x; JO_y; a_i] plus a link-local part L_k (E puts
 it in the link's columns). So Σ m_k J_kᵀJ_k = Wᵀ A W + Wᵀ B Eᵀ + E Bᵀ W + E D Eᵀ
 with A (3×3), B (3×n_l), D (n_l×n_l) point sums; the nd×nd work is done once
 per link instead of once per point. The constant parts of D (Σ m φφᵀ) are
-precomputed.
+precomputed. The per-point loops run over n_s and n_v (2 and 4 for the
+shipped arms): the sweep is compiled once more for the shape in SHAPES with
+those bounds as constants, which LLVM unrolls (1.6× faster a step here, the
+same sums in the same order: bit for bit the generic body's, tested).
 
 Everything constant is packed once into one float array and one int array
 (:class:`PackedModel`), so a call crosses the Python/numba boundary with a
@@ -171,10 +174,32 @@ def _blk(f, ic, b):
     return f[ic[bs + b]:ic[bs + b + 1]]
 
 
+#: the links' shape (n_s, n_v) the sweep is compiled for with its loop bounds known (unrolled: 1.6× faster a
+#: step): every shipped arm's but the paper's basis, eigen+static with 2 modes (2, 4); others run the generic
+#: body. Each shape adds about half of the kernel's compile time (bench/results/startup.md), so one
+SHAPES = ((2, 4),)
+
+
 @njit(**_JIT)
 def _sweep(f, ic, Q, Qd, assemble, M, h, tip):
     """Assemble M (nd, nd) and h (nd,) (assemble) and fill tip (N, 6 + 2 nd + 2) per link:
-    [α, X(L), v(L), a_x(L), a_y(L), ω, J_x(L) (nd), J_y(L) (nd)] in the link's body frame."""
+    [α, X(L), v(L), a_x(L), a_y(L), ω, J_x(L) (nd), J_y(L) (nd)] in the link's body frame.
+    The same arithmetic in the same order whichever of :data:`SHAPES` it takes (or none): bit for bit."""
+    N = ic[I_N]
+    ns, nv = ic[I_LINKS + 1], ic[I_LINKS + 2]
+    for i in range(1, N):
+        if ic[I_LINKS + LINK_INTS * i + 1] != ns or ic[I_LINKS + LINK_INTS * i + 2] != nv:
+            ns = -1
+    if ns == SHAPES[0][0] and nv == SHAPES[0][1]:
+        _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, SHAPES[0][0], SHAPES[0][1])
+    else:
+        _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, -1, -1)
+
+
+@njit(inline="always", **{**_JIT, "cache": False})
+def _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, ns_c, nv_c):
+    """:func:`_sweep`'s body, inlined into it once per shape: every link's n_s = ns_c, n_v = nv_c (constants
+    there, so that the per-point loops have known bounds), or, where they are −1, each link's own."""
     N = ic[I_N]
     nd = ic[I_ND]
     Pmax, nsmax, nvmax = ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
@@ -216,7 +241,9 @@ def _sweep(f, ic, Q, Qd, assemble, M, h, tip):
     AW = np.empty((3, nd))
     for i in range(N):
         base = I_LINKS + LINK_INTS * i
-        P, ns, nv, ne, o = ic[base], ic[base + 1], ic[base + 2], ic[base + 3], ic[base + 4]
+        P, ne, o = ic[base], ic[base + 3], ic[base + 4]
+        ns = ns_c if ns_c >= 0 else ic[base + 1]
+        nv = nv_c if nv_c >= 0 else ic[base + 2]
         nl = ns + nv
         alpha = 0.0
         omega = 0.0
@@ -809,7 +836,7 @@ def cache_is_warm(names=None) -> bool:
         return False
     from pathlib import Path
 
-    dispatchers = [v for k, v in globals().items() if getattr(v, "_cache", None) is not None
+    dispatchers = [v for k, v in globals().items() if hasattr(getattr(v, "_cache", None), "_cache_file")
                    and (names is None or k in names)]
     try:  # an index whose source stamp no longer matches kernel.py loads as empty: that is cold too
         return bool(dispatchers) and all(Path(d._cache._cache_file._index_path).is_file()
