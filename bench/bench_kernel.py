@@ -16,6 +16,13 @@ kernel's loops (step_flops: an add or a multiply is one, sin/cos/sqrt/divide one
 this machine gives the kernel's dominant loop (the stiffening term's matrix-vector products, compiled with
 the kernel's options: no fast-math, so no reordering into vector lanes), and the ratio of the time taken
 to flops / rate.
+
+    python bench/bench_kernel.py --shapes [--steps 4000]
+
+Instead: what compiling the sweep for the links' shape buys (kernel.SHAPES, its per-point loops unrolled):
+kernel.advance on the calibrated Quanser preset's closed-loop states, against kernel.py compiled a second
+time in this process with no shape matching (its generic body), interleaved over 7 rounds (best of each);
+µs per step, the ratio, and whether the two end in the same state bit for bit.
 """
 from __future__ import annotations
 
@@ -200,6 +207,47 @@ def bound(steps: int) -> None:
     tolerances(steps)
 
 
+def shapes(steps: int) -> None:
+    """--shapes: the shape-compiled sweep against the generic one (see the module's docstring)."""
+    import importlib.util
+    import tempfile
+
+    from flexarm_ros.core import kernel
+
+    src = Path(kernel.__file__).read_text(encoding="utf-8")
+    shipped = f"SHAPES = {kernel.SHAPES!r}"
+    assert shipped in src, shipped
+    label, model, stepper, law, states, n = next(_closed_loop_states(steps))
+    p = stepper.packed
+    shape = (int(p.i[kernel.I_LINKS + 1]), int(p.i[kernel.I_LINKS + 2]))
+    assert shape in kernel.SHAPES, shape
+    with tempfile.TemporaryDirectory() as tmp:  # kernel.py again, no shape of its own: the generic body
+        path = Path(tmp) / "kernel_generic.py"
+        path.write_text(src.replace(shipped, "SHAPES = ((-1, -1),)"), encoding="utf-8")
+        spec = importlib.util.spec_from_file_location("kernel_generic", path)
+        generic = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(generic)
+        kernels = {"shape-compiled": kernel, "generic": generic}
+        best, ends = {k: np.inf for k in kernels}, {}
+        for _ in range(7):
+            for name, K in kernels.items():
+                out = np.empty(p.layout["size"])
+                t0 = time.perf_counter()
+                for Q, Qd, Qdd, a, u in states:
+                    Q = Q.copy()
+                    K.advance(p.f, p.i, Q, Qd.copy(), Qdd.copy(), a.copy(), u, n, out, *law)
+                best[name] = min(best[name], time.perf_counter() - t0)
+                ends[name] = (Q, out.copy())
+    us = {k: v / (len(states) * n) * 1e6 for k, v in best.items()}
+    same = all(np.array_equal(x, y) for x, y in zip(ends["shape-compiled"], ends["generic"]))
+    print(f"{label}: links of shape (n_s, n_v) = {shape}, kernel.advance over {len(states) * n} steps (best of 7 "
+          "interleaved rounds)")
+    print("| sweep | µs per step | ratio generic / shape-compiled | the same last state and outputs |")
+    print("|---|---|---|---|")
+    for name in kernels:
+        print(f"| {name} | {us[name]:.1f} | {us[name] / us['shape-compiled']:.2f} | {same} |")
+
+
 def tolerances(steps: int) -> None:
     """A looser Newton tolerance (the step stops at it): the Quanser closed loop's time and how far its
     joint angles move from a 1e-12 run, at the shipped 1e-9 and looser."""
@@ -237,6 +285,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--bound", action="store_true", help="instead: the step against what its arithmetic needs")
+    p.add_argument("--shapes", action="store_true", help="instead: the shape-compiled sweep against the generic one")
     a = p.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from machine import machine
@@ -244,6 +293,8 @@ def main() -> None:
     print(machine())
     if a.bound:
         return bound(a.steps)
+    if a.shapes:
+        return shapes(a.steps)
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")
     print("| theory | stiffening | basis, modes | dof | compiled µs/step | numpy µs/step | ratio "
           "| compiled µs/eval | numpy µs/eval |")
