@@ -831,7 +831,7 @@ SIM_FUNCTIONS = ("dynamics", "step", "advance", "outputs", "friction_levels")
 
 def cache_is_warm(names=None) -> bool:
     """True when every kernel function (or those named) has an entry in numba's on-disk cache (a start then
-    takes ~1 s, not the ~10–60 s of compiling). Reads numba's cache index files; False without numba."""
+    takes ~1 s, not the ~30–120 s of compiling). Reads numba's cache index files; False without numba."""
     if not AVAILABLE:
         return False
     from pathlib import Path

@@ -101,7 +101,7 @@ class SimNode(Node):
         if self.model.compiled and not kernel.cache_is_warm(kernel.SIM_FUNCTIONS):
             # numba compiles on the first step otherwise: say so, or a first start looks hung
             self.get_logger().info("compiling the step kernel into numba's cache: first start after an install "
-                                   "or upgrade only, ~10-40 s (scripts/setup.sh does it at set-up time) ...")
+                                   "or upgrade only, ~20-90 s (scripts/setup.sh does it at set-up time) ...")
             from ...core.kernel_cache import warm_up
 
             self.get_logger().info(f"step kernel compiled in {warm_up(everything=False):.1f} s; later starts "
