@@ -176,7 +176,7 @@ def _blk(f, ic, b):
 
 #: the links' shape (n_s, n_v) the sweep is compiled for with its loop bounds known (unrolled: 1.6× faster a
 #: step): every shipped arm's but the paper's basis, eigen+static with 2 modes (2, 4); others run the generic
-#: body. Each shape adds about half of the kernel's compile time (bench/results/startup.md), so one
+#: body. Each shape adds about half of the kernel's compile time (docs/benchmarks.md), hence one shape only
 SHAPES = ((2, 4),)
 
 
