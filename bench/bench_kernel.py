@@ -19,7 +19,7 @@ to flops / rate.
 
     python bench/bench_kernel.py --shapes [--steps 4000]
 
-Instead: what compiling the sweep for the links' shape buys (kernel.SHAPES, its per-point loops unrolled):
+Instead: what compiling the sweep for the links' shape buys (kernel.SHAPE, its per-point loops unrolled):
 kernel.advance on the calibrated Quanser preset's closed-loop states, against kernel.py compiled a second
 time in this process with no shape matching (its generic body), interleaved over 7 rounds (best of each);
 µs per step, the ratio, and whether the two end in the same state bit for bit.
@@ -215,15 +215,15 @@ def shapes(steps: int) -> None:
     from flexarm_ros.core import kernel
 
     src = Path(kernel.__file__).read_text(encoding="utf-8")
-    shipped = f"SHAPES = {kernel.SHAPES!r}"
+    shipped = f"SHAPE = {kernel.SHAPE!r}"
     assert shipped in src, shipped
     label, model, stepper, law, states, n = next(_closed_loop_states(steps))
     p = stepper.packed
     shape = (int(p.i[kernel.I_LINKS + 1]), int(p.i[kernel.I_LINKS + 2]))
-    assert shape in kernel.SHAPES, shape
+    assert shape == kernel.SHAPE, shape
     with tempfile.TemporaryDirectory() as tmp:  # kernel.py again, no shape of its own: the generic body
         path = Path(tmp) / "kernel_generic.py"
-        path.write_text(src.replace(shipped, "SHAPES = ((-1, -1),)"), encoding="utf-8")
+        path.write_text(src.replace(shipped, "SHAPE = (-1, -1)"), encoding="utf-8")
         spec = importlib.util.spec_from_file_location("kernel_generic", path)
         generic = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(generic)

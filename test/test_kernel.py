@@ -215,12 +215,12 @@ def _mixed_chain():
 
 
 @pytest.mark.parametrize("params,shapes", [
-    (lambda: chain(2, "euler_bernoulli", True, "eigen+static", True), [(2, 4), (2, 4)]),  # kernel.SHAPES[0]
+    (lambda: chain(2, "euler_bernoulli", True, "eigen+static", True), [(2, 4), (2, 4)]),  # kernel.SHAPE
     (lambda: chain(2, "timoshenko", True, "eigen", True), [(3, 3), (3, 3)]),               # generic
     (_mixed_chain, [(2, 4), (3, 3)])])                                                     # generic: mixed
 def test_the_sweep_compiled_for_a_shape_is_the_generic_sweep_bit_for_bit(params, shapes):
-    """kernel._sweep takes a body compiled with the links' sizes known (kernel.SHAPES: its loops unrolled)
-    where every link has one of those shapes, the generic body otherwise: the same sums in the same order,
+    """kernel._sweep takes a body compiled with the links' sizes known (kernel.SHAPE: its loops unrolled)
+    where every link has that shape, the generic body otherwise: the same sums in the same order,
     so M, h and the tips agree to the bit, assembled or tip-only, on random states."""
     m = ChainModel(params())
     ic = m.packed.i

@@ -17,7 +17,7 @@ it in the link's columns). So Σ m_k J_kᵀJ_k = Wᵀ A W + Wᵀ B Eᵀ + E Bᵀ
 with A (3×3), B (3×n_l), D (n_l×n_l) point sums; the nd×nd work is done once
 per link instead of once per point. The constant parts of D (Σ m φφᵀ) are
 precomputed. The per-point loops run over n_s and n_v (2 and 4 for the
-shipped arms): the sweep is compiled once more for the shape in SHAPES with
+shipped arms): the sweep is compiled once more for the shape SHAPE with
 those bounds as constants, which LLVM unrolls (1.6× faster a step here, the
 same sums in the same order: bit for bit the generic body's, tested).
 
@@ -177,21 +177,21 @@ def _blk(f, ic, b):
 #: the links' shape (n_s, n_v) the sweep is compiled for with its loop bounds known (unrolled: 1.6× faster a
 #: step): every shipped arm's but the paper's basis, eigen+static with 2 modes (2, 4); others run the generic
 #: body. Each shape adds about half of the kernel's compile time (docs/benchmarks.md), hence one shape only
-SHAPES = ((2, 4),)
+SHAPE = (2, 4)
 
 
 @njit(**_JIT)
 def _sweep(f, ic, Q, Qd, assemble, M, h, tip):
     """Assemble M (nd, nd) and h (nd,) (assemble) and fill tip (N, 6 + 2 nd + 2) per link:
     [α, X(L), v(L), a_x(L), a_y(L), ω, J_x(L) (nd), J_y(L) (nd)] in the link's body frame.
-    The same arithmetic in the same order whichever of :data:`SHAPES` it takes (or none): bit for bit."""
+    The same arithmetic in the same order whether it takes :data:`SHAPE`'s body or the generic one: bit for bit."""
     N = ic[I_N]
     ns, nv = ic[I_LINKS + 1], ic[I_LINKS + 2]
     for i in range(1, N):
         if ic[I_LINKS + LINK_INTS * i + 1] != ns or ic[I_LINKS + LINK_INTS * i + 2] != nv:
             ns = -1
-    if ns == SHAPES[0][0] and nv == SHAPES[0][1]:
-        _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, SHAPES[0][0], SHAPES[0][1])
+    if ns == SHAPE[0] and nv == SHAPE[1]:
+        _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, SHAPE[0], SHAPE[1])
     else:
         _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, -1, -1)
 
