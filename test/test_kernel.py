@@ -278,8 +278,9 @@ def test_the_engine_s_run_without_the_kernel_is_the_numpy_step_and_the_compiled_
 
 
 def test_the_compiled_run_loop_stops_at_a_fault_with_the_last_valid_state():
-    """A divergence mid-run: run returns the steps taken, the state of the last valid one and the fault
-    step() raises (same kind, same instant, same text)."""
+    """A divergence mid-run: run returns the steps taken, the state of the last valid one, its outputs (which
+    the loop's own step skipped: every=3 keeps every third) and the fault step() raises (same kind, same
+    instant, same text)."""
     m = ChainModel(chain(2, "euler_bernoulli", True, "eigen", False))
     tau = np.array([200.0, 20.0])
     a = GeneralizedAlpha(m, 1e-3, divergence_limit=0.01)
@@ -289,11 +290,13 @@ def test_the_compiled_run_loop_stops_at_a_fault_with_the_last_valid_state():
         for _ in range(5000):
             a.step(sa, tau=tau)
     b = GeneralizedAlpha(m, 1e-3, divergence_limit=0.01)
-    t, Q, Qd, out, fault = b.run(sb, 5000, tau=tau)
-    assert fault is not None and 0 < len(t) < 5000
+    t, Q, Qd, out, fault = b.run(sb, 5000, tau=tau, every=3)
+    assert fault is not None and 0 < len(t) < 5000 // 3
     assert (fault.kind, fault.t, str(fault)) == (exc.value.kind, exc.value.t, str(exc.value))
     np.testing.assert_array_equal(sb.Q, sa.Q)
-    assert sb.t == sa.t == t[-1]
+    assert round(sb.t / 1e-3) % 3 != 0 and sb.t == sa.t  # the last valid step is not one the loop kept
+    physical = kernel.output_layout(2)["fault_link"].start
+    np.testing.assert_array_equal(b.last_outputs[:physical], a.last_outputs[:physical])
 
 
 def test_compiled_false_is_the_numpy_path_and_compiled_outputs_carry_their_time():
@@ -341,6 +344,9 @@ def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compil
         for name in ("Q", "Qd", "Qdd", "a", "tau"):
             np.testing.assert_array_equal(getattr(sb, name), getattr(sa, name), err_msg=name)
         assert sb.t == sa.t and a.unconverged_steps == b.unconverged_steps
+        if compiled:  # the last valid step's outputs (advance skips every step's but the last's, and a fault's)
+            physical = kernel.output_layout(2)["fault_link"].start
+            np.testing.assert_array_equal(b.last_outputs[:physical], a.last_outputs[:physical])
         if limit < 0.5:  # the second drive diverges
             assert fault_a is not None and (fault_b.kind, fault_b.t, str(fault_b)) == (fault_a.kind, fault_a.t,
                                                                                       str(fault_a))

@@ -550,14 +550,15 @@ def _friction(cmd, j, thd):
 
 
 @njit(**_JIT)
-def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
+def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out, sensors=True):
     """One generalised-α step in place (see integrators.GeneralizedAlpha.step, the reference).
 
     cmd (CMD_ROWS, N): rows τ | θ, θ̇, θ̈ (prescribed) | θ_d, θ̇_d, τ_ff, k_p, k_d, |τ| limit (servo; 0: none)
     | the joints' friction level (N m; 0: none) and linear zone ω_s (rad/s), −level·sat(θ̇/ω_s) at the step's
     end, in the implicit solve (integrators.JointFriction; TORQUE and SERVO modes).
     mode: TORQUE, PRESCRIBED or SERVO. out: output_layout (τ of the step,
-    sensors, fault info, iterations). Returns OK, UNCONVERGED, NONFINITE or DIVERGED; on a fault
+    sensors, fault info, iterations); sensors False: out's sensor values are left as they were (a loop
+    that keeps only its last step's skips their sweep, ~15 % of a step). Returns OK, UNCONVERGED, NONFINITE or DIVERGED; on a fault
     Q, Q̇, Q̈, a are left unchanged.
     """
     N = ic[I_N]
@@ -708,8 +709,9 @@ def step(f, ic, Q, Qd, Qdd, a, cmd, mode, out):
         Qd[q] = Qdp[q]
         a[q] = base_a[q] + k1 * x[q]
         Qdd[q] = x[q]
-    _sweep(f, ic, Q, Qd, False, M, hv, tip)
-    _outputs(f, ic, Q, Qd, Qdd, True, out, tip)
+    if sensors:
+        _sweep(f, ic, Q, Qd, False, M, hv, tip)
+        _outputs(f, ic, Q, Qd, Qdd, True, out, tip)
     return OK if converged else UNCONVERGED
 
 
@@ -755,10 +757,12 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain,
                 v = tau[j] / gain[j] + emf[j] * Qd[j]
                 v = min(max(v, -v_limit[j]), v_limit[j])
                 cmd[C_TAU, j] = gain[j] * (v - emf[j] * Qd[j])
-        code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out)
+        code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out, k == n - 1)
         if code == UNCONVERGED:
             unconverged += 1
         elif code != OK:
+            if k > 0:  # the last completed step's sensor values, which its step skipped
+                outputs(f, ic, Q, Qd, Qdd, True, out)
             return code, k, unconverged
     return OK, n, unconverged
 
@@ -808,11 +812,14 @@ def run(f, ic, Q, Qd, Qdd, a, cmds, mode, every, keep_Q, keep_Qd, keep_out, out)
     the rows past the steps completed are left as they were.
     """
     unconverged = 0
-    for k in range(cmds.shape[0]):
-        code = step(f, ic, Q, Qd, Qdd, a, cmds[k], mode, out)
+    n = cmds.shape[0]
+    for k in range(n):
+        code = step(f, ic, Q, Qd, Qdd, a, cmds[k], mode, out, (k + 1) % every == 0 or k == n - 1)
         if code == UNCONVERGED:
             unconverged += 1
         elif code != OK:
+            if k > 0 and k % every != 0:  # the last completed step's sensor values, which its step skipped
+                outputs(f, ic, Q, Qd, Qdd, True, out)
             return code, k, unconverged
         if (k + 1) % every == 0:
             r = (k + 1) // every - 1
