@@ -20,9 +20,13 @@ to flops / rate.
     python bench/bench_kernel.py --shapes [--steps 4000]
 
 Instead: what compiling the sweep for the links' shape buys (kernel.SHAPE, its per-point loops unrolled):
-kernel.advance on the calibrated Quanser preset's closed-loop states, against kernel.py compiled a second
-time in this process with no shape matching (its generic body), interleaved over 7 rounds (best of each);
-µs per step, the ratio, and whether the two end in the same state bit for bit.
+kernel.advance on the --bound cases' states, against kernel.py compiled a second time in this process with
+no shape matching (its generic body), interleaved over 7 rounds (best of each); µs per step, the ratio,
+and whether the two end in the same state and outputs bit for bit.
+
+    python bench/bench_kernel.py --against REV [--steps 4000]
+
+The same, against kernel.py of the git revision REV (a change to the step, measured in one process).
 """
 from __future__ import annotations
 
@@ -90,8 +94,9 @@ def sweep_flops(ic, nd: int, assemble: bool, gravity: bool) -> int:
     return n
 
 
-def step_flops(ic, nd: int, iterations: float, gravity: bool = False) -> float:
-    """Flops of one torque-driven kernel.step with `iterations` Newton iterations (outputs included)."""
+def step_flops(ic, nd: int, iterations: float, gravity: bool = False, steps_per_call: int = 1) -> float:
+    """Flops of one torque-driven kernel.step with `iterations` Newton iterations, in a kernel.advance of
+    `steps_per_call` steps (whose last step alone computes the outputs)."""
     from flexarm_ros.core import kernel
 
     N = int(ic[kernel.I_N])
@@ -99,8 +104,8 @@ def step_flops(ic, nd: int, iterations: float, gravity: bool = False) -> float:
     newton = sweep_flops(ic, nd, True, gravity) + nd * nd + nd * (2 * nd + 1) + cholesky + 5 * nd + 2
     ne = sum(int(ic[kernel.I_LINKS + kernel.LINK_INTS * i + 3]) for i in range(N))
     outputs = 8 * ne + N * 10 + 2 * nd + 4 * nd + 8
-    return (19 * nd + iterations * newton + 2 * nd + 2 * N * nd + 2 * nd + sweep_flops(ic, nd, False, gravity)
-            + outputs)
+    return (19 * nd + iterations * newton + 2 * nd + 2 * N * nd + 2 * nd
+            + (sweep_flops(ic, nd, False, gravity) + outputs) / steps_per_call)
 
 
 #: the rig's LQR's set-point step on the calibrated Quanser arm, rad (test_one_arm_paths')
@@ -201,51 +206,57 @@ def bound(steps: int) -> None:
         t0 = time.perf_counter()
         matvecs(H, q, 20000)
         rate = 20000 * 26 * nv * (4 * nv + 3) / (time.perf_counter() - t0)
-        flops = step_flops(p.i, nd, per_it, model.gravity != 0.0)
+        flops = step_flops(p.i, nd, per_it, model.gravity != 0.0, n)
         print(f"| {label} | {nd}, {int(p.i[kernel.I_LINKS])} | {us:.1f} | {per_it:.2f} | {flops:,.0f} | {rate / 1e9:.2f} GFLOP/s | "
               f"{flops / rate * 1e6:.1f} µs | {us / (flops / rate * 1e6):.2f} |")
     tolerances(steps)
 
 
-def shapes(steps: int) -> None:
-    """--shapes: the shape-compiled sweep against the generic one (see the module's docstring)."""
+def against(steps: int, rev: str | None = None) -> None:
+    """--shapes / --against REV: this kernel against another source of kernel.py (see the module's docstring)."""
     import importlib.util
+    import subprocess
     import tempfile
 
     from flexarm_ros.core import kernel
 
     src = Path(kernel.__file__).read_text(encoding="utf-8")
-    shipped = f"SHAPE = {kernel.SHAPE!r}"
-    assert shipped in src, shipped
-    label, model, stepper, law, states, n = next(_closed_loop_states(steps))
-    p = stepper.packed
-    shape = (int(p.i[kernel.I_LINKS + 1]), int(p.i[kernel.I_LINKS + 2]))
-    assert shape == kernel.SHAPE, shape
-    with tempfile.TemporaryDirectory() as tmp:  # kernel.py again, no shape of its own: the generic body
-        path = Path(tmp) / "kernel_generic.py"
-        path.write_text(src.replace(shipped, "SHAPE = (-1, -1)"), encoding="utf-8")
-        spec = importlib.util.spec_from_file_location("kernel_generic", path)
-        generic = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(generic)
-        kernels = {"shape-compiled": kernel, "generic": generic}
-        best, ends = {k: np.inf for k in kernels}, {}
-        for _ in range(7):
-            for name, K in kernels.items():
-                out = np.empty(p.layout["size"])
-                t0 = time.perf_counter()
-                for Q, Qd, Qdd, a, u in states:
-                    Q = Q.copy()
-                    K.advance(p.f, p.i, Q, Qd.copy(), Qdd.copy(), a.copy(), u, n, out, *law)
-                best[name] = min(best[name], time.perf_counter() - t0)
-                ends[name] = (Q, out.copy())
-    us = {k: v / (len(states) * n) * 1e6 for k, v in best.items()}
-    same = all(np.array_equal(x, y) for x, y in zip(ends["shape-compiled"], ends["generic"]))
-    print(f"{label}: links of shape (n_s, n_v) = {shape}, kernel.advance over {len(states) * n} steps (best of 7 "
-          "interleaved rounds)")
-    print("| sweep | µs per step | ratio generic / shape-compiled | the same last state and outputs |")
-    print("|---|---|---|---|")
-    for name in kernels:
-        print(f"| {name} | {us[name]:.1f} | {us[name] / us['shape-compiled']:.2f} | {same} |")
+    if rev is None:  # kernel.py again, no shape of its own: the generic body
+        shipped = f"SHAPE = {kernel.SHAPE!r}"
+        assert shipped in src, shipped
+        names, other = ("shape-compiled", "generic"), src.replace(shipped, "SHAPE = (-1, -1)")
+    else:
+        names = ("this checkout", rev)
+        other = subprocess.run(["git", "show", f"{rev}:flexarm_ros/core/kernel.py"], cwd=Path(kernel.__file__).parents[2],
+                               check=True, capture_output=True, text=True).stdout
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "kernel_other.py"
+        path.write_text(other, encoding="utf-8")
+        spec = importlib.util.spec_from_file_location("kernel_other", path)
+        second = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(second)
+        kernels = dict(zip(names, (kernel, second)))
+        print(f"kernel.advance, best of 7 interleaved rounds; ratio: {names[1]} / {names[0]}")
+        print(f"| case | links' (n_s, n_v) | steps a call | {names[0]} µs per step | {names[1]} µs per step | ratio | "
+              "the same last state and outputs |")
+        print("|---|---|---|---|---|---|---|")
+        for label, model, stepper, law, states, n in _closed_loop_states(steps):
+            p = stepper.packed
+            shape = (int(p.i[kernel.I_LINKS + 1]), int(p.i[kernel.I_LINKS + 2]))
+            best, ends = {k: np.inf for k in kernels}, {}
+            physical = kernel.output_layout(model.layout.n_joints)["fault_link"].start
+            for _ in range(7):
+                for name, K in kernels.items():
+                    out = np.empty(p.layout["size"])
+                    t0 = time.perf_counter()
+                    for Q, Qd, Qdd, a, u in states:
+                        Q = Q.copy()
+                        K.advance(p.f, p.i, Q, Qd.copy(), Qdd.copy(), a.copy(), u, n, out, *law)
+                    best[name] = min(best[name], time.perf_counter() - t0)
+                    ends[name] = (Q, out[:physical].copy())
+            us = [best[k] / (len(states) * n) * 1e6 for k in names]
+            same = all(np.array_equal(x, y) for x, y in zip(*ends.values()))
+            print(f"| {label} | {shape} | {n} | {us[0]:.1f} | {us[1]:.1f} | {us[1] / us[0]:.2f} | {same} |", flush=True)
 
 
 def tolerances(steps: int) -> None:
@@ -286,6 +297,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--bound", action="store_true", help="instead: the step against what its arithmetic needs")
     p.add_argument("--shapes", action="store_true", help="instead: the shape-compiled sweep against the generic one")
+    p.add_argument("--against", metavar="REV", help="instead: this kernel against kernel.py of a git revision")
     a = p.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from machine import machine
@@ -293,8 +305,8 @@ def main() -> None:
     print(machine())
     if a.bound:
         return bound(a.steps)
-    if a.shapes:
-        return shapes(a.steps)
+    if a.shapes or a.against:
+        return against(a.steps, a.against)
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")
     print("| theory | stiffening | basis, modes | dof | compiled µs/step | numpy µs/step | ratio "
           "| compiled µs/eval | numpy µs/eval |")
