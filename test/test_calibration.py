@@ -181,6 +181,27 @@ def test_filter_rejects_a_bad_corner_an_unknown_method_and_an_unstable_euler_ste
     SecondOrderFilter(200.0, 0.9, 0.002, 1, "zoh")  # the exact discretisation is stable at any dt
 
 
+@pytest.mark.parametrize("method", ["zoh", "euler"])
+def test_filter_update_and_filtered_are_the_matrix_recursion_to_the_bit(method):
+    """update() and filtered() step x_{k+1} = A x_k + B u_k in Python floats (a replay's per-sample path):
+    the same bits as the numpy expression A[0,0] x0 + A[0,1] x1 + B[0] u (and its second row), per channel;
+    a u of the wrong length is refused, naming it."""
+    rng = np.random.default_rng(4)
+    u = rng.normal(size=(300, 2)).cumsum(axis=0)
+    f = SecondOrderFilter([2.0, 40.0], [0.9, 0.7], 0.002, 2, method)
+    A, B = f.A, f.B
+    x = np.array([u[0], np.zeros(2)]).T.copy()
+    f.reset(u[0])
+    y, yd = filtered(u[:, 1], 40.0, 0.7, 0.002, method)
+    for k in range(u.shape[0]):
+        assert np.array_equal(f.x, x) and (y[k], yd[k]) == tuple(x[1])
+        f.update(u[k])
+        x = np.stack([A[:, 0, 0] * x[:, 0] + A[:, 0, 1] * x[:, 1] + B[:, 0] * u[k],
+                      A[:, 1, 0] * x[:, 0] + A[:, 1, 1] * x[:, 1] + B[:, 1] * u[k]], axis=1)
+    with pytest.raises(ValueError, match=r"u: need 2 values \(one per channel\), got shape \(3,\)"):
+        f.update(np.zeros(3))
+
+
 def test_euler_filter_is_the_forward_euler_recursion_of_the_continuous_filter():
     """method euler: x_{k+1} = x_k + dt·(A_c x_k + B_c u_k) with A_c = [[0, 1], [−ω², −2ζω]], B_c = [0, ω²],
     stepped here by hand on a random input; and it approaches the exact (zoh) filter as dt → 0 (first order:

@@ -62,7 +62,8 @@ class QuanserLQR:
         self.signals = {}
 
     def __call__(self, m: Measurement) -> np.ndarray:
-        y = np.column_stack([m.theta, self.gauge.value, self.hub.rate, self.gauge.rate])
+        y = np.empty((self.n_joints, 4))  # (a column_stack, a third of this call's time)
+        y[:, 0], y[:, 1], y[:, 2], y[:, 3] = m.theta, self.gauge.value, self.hub.rate, self.gauge.rate
         current = self.K[:, 0] * m.setpoint - np.einsum("ij,ij->i", self.K, y)
         current = np.clip(current, -self.limit, self.limit)
         self.signals = {"y": y, "current": current}

@@ -64,6 +64,10 @@ class SecondOrderFilter:
         mats = [second_order_matrices(f, z, dt, method) for f, z in zip(f_c, zeta)]
         self.A = np.array([m[0] for m in mats])   # (n, 2, 2)
         self.B = np.array([m[1] for m in mats])   # (n, 2)
+        # the entries as Python floats: update() is on a replay's per-sample path, where numpy's calls on
+        # (2,) arrays cost more than the arithmetic (the same IEEE operations in the same order: the same bits)
+        self._rows = [tuple(float(v) for v in (a[0, 0], a[0, 1], b[0], a[1, 0], a[1, 1], b[1]))
+                      for a, b in zip(self.A, self.B)]
         self.x = np.zeros((n, 2))
         self.n = n
 
@@ -81,21 +85,32 @@ class SecondOrderFilter:
 
     def update(self, u) -> None:
         """Advance one sample with the input u (n,) held over it."""
-        x = self.x
-        y0 = self.A[:, 0, 0] * x[:, 0] + self.A[:, 0, 1] * x[:, 1] + self.B[:, 0] * u
-        y1 = self.A[:, 1, 0] * x[:, 0] + self.A[:, 1, 1] * x[:, 1] + self.B[:, 1] * u
-        x[:, 0], x[:, 1] = y0, y1
+        x = self.x.tolist()
+        u = np.asarray(u, dtype=float)
+        if u.ndim and u.shape != (self.n,):
+            raise ValueError(f"u: need {self.n} values (one per channel), got shape {u.shape}")
+        for i, ui in enumerate(u.tolist() if u.ndim else [float(u)] * self.n):
+            a00, a01, b0, a10, a11, b1 = self._rows[i]
+            y0, y1 = x[i]
+            x[i] = (a00 * y0 + a01 * y1 + b0 * ui, a10 * y0 + a11 * y1 + b1 * ui)
+        self.x[:] = x
 
 
 def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
-    """(y, ẏ) of a whole sampled signal u (K,) or (K, n), filter at rest at u[0]; y[k] is before u[k] acts."""
+    """(y, ẏ) of a whole sampled signal u (K,) or (K, n), filter at rest at u[0]; y[k] is before u[k] acts.
+    SecondOrderFilter's recursion, a channel at a time in Python floats (the same bits as its update)."""
     u = np.asarray(u, dtype=float)
     flat = u.reshape(u.shape[0], -1)
     f = SecondOrderFilter(f_c, zeta, dt, flat.shape[1], method)
-    f.reset(flat[0])
     y = np.empty_like(flat)
     yd = np.empty_like(flat)
-    for k in range(flat.shape[0]):
-        y[k], yd[k] = f.value, f.rate
-        f.update(flat[k])
+    for i, (a00, a01, b0, a10, a11, b1) in enumerate(f._rows):
+        col = flat[:, i].tolist()
+        x0, x1 = (col[0] if col else 0.0), 0.0
+        ys, yds = [], []
+        for v in col:
+            ys.append(x0)
+            yds.append(x1)
+            x0, x1 = a00 * x0 + a01 * x1 + b0 * v, a10 * x0 + a11 * x1 + b1 * v
+        y[:, i], yd[:, i] = ys, yds
     return y.reshape(u.shape), yd.reshape(u.shape)
