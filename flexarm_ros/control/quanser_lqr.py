@@ -52,6 +52,7 @@ class QuanserLQR:
         self.k_tau = np.broadcast_to(np.asarray(torque_per_amp, dtype=float), (self.n_joints,)).copy()
         self.offset = np.broadcast_to(np.asarray(current_offset, dtype=float), (self.n_joints,)).copy()
         self.period = float(period)
+        self._k_r, self._low = self.K[:, 0].copy(), -self.limit  # (per call: a replay makes 500 a second)
         self.gauge = SecondOrderFilter(gauge_hz, zeta, self.period, self.n_joints, filter_method)
         self.hub = SecondOrderFilter(rate_hz, zeta, self.period, self.n_joints, filter_method)
         self.signals: dict[str, np.ndarray] = {}
@@ -64,8 +65,8 @@ class QuanserLQR:
     def __call__(self, m: Measurement) -> np.ndarray:
         y = np.empty((self.n_joints, 4))  # (a column_stack, a third of this call's time)
         y[:, 0], y[:, 1], y[:, 2], y[:, 3] = m.theta, self.gauge.value, self.hub.rate, self.gauge.rate
-        current = self.K[:, 0] * m.setpoint - np.einsum("ij,ij->i", self.K, y)
-        current = np.clip(current, -self.limit, self.limit)
+        current = self._k_r * m.setpoint - np.einsum("ij,ij->i", self.K, y)
+        current = np.minimum(np.maximum(current, self._low), self.limit)  # np.clip's values, without its wrappers
         self.signals = {"y": y, "current": current}
         self.gauge.update(m.gauge_angle)
         self.hub.update(m.theta)
