@@ -27,6 +27,12 @@ and whether the two end in the same state and outputs bit for bit.
     python bench/bench_kernel.py --against REV [--steps 4000]
 
 The same, against kernel.py of the git revision REV (a change to the step, measured in one process).
+
+    python bench/bench_kernel.py --arms [--steps 4000]
+
+Instead: B arms of the calibrated Quanser preset in one call, in lanes (kernel._advance_arms: a structure of
+arrays, the loops over the arms innermost) against kernel.advance arm by arm, B = 1 … 256, under random
+torques held 10 steps a call (no arm faults): µs per arm-step, the ratio and whether they end alike bit for bit.
 """
 from __future__ import annotations
 
@@ -259,6 +265,45 @@ def against(steps: int, rev: str | None = None) -> None:
             print(f"| {label} | {shape} | {n} | {us[0]:.1f} | {us[1]:.1f} | {us[1] / us[0]:.2f} | {same} |", flush=True)
 
 
+def arms(steps: int) -> None:
+    """--arms: the arms in lanes against one by one (see the module's docstring)."""
+    from flexarm_ros.core import kernel
+    from flexarm_ros.core.arm import build_arm, shipped_config
+
+    arm = build_arm(shipped_config("quanser_2dof_serial_flexible_link.yaml"))
+    sim = arm.simulator()
+    g, st = sim.stepper, sim.state
+    p, law, n = g.packed, g.drive_law(sim.actuators), 10
+    print(f"the calibrated Quanser 2-DOF arm, its drives, uniform random torques (±1, ±0.1 N m) held {n} steps a call "
+          f"(the gym env's period), {steps} steps an arm, best of 5 interleaved rounds; one thread")
+    print("| arms | one by one (kernel.advance), µs per arm-step | in lanes (kernel._advance_arms), µs per arm-step "
+          "| ratio | the same states and outputs |")
+    print("|---|---|---|---|---|")
+    for B in (1, 4, 16, 64, 256):
+        rng = np.random.default_rng(B)
+        taus = [rng.uniform(-1, 1, size=(B, 2)) * [1.0, 0.1] for _ in range(max(1, steps // n))]
+        best, ends = {}, {}
+        for _ in range(5):
+            for name in ("one by one", "lanes"):
+                Q, Qd, Qdd, a = (np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a))
+                out = np.zeros((B, p.layout["size"]))
+                status, done, unc = (np.zeros(B, dtype=np.int64) for _ in range(3))
+                t0 = time.perf_counter()
+                for tau in taus:
+                    if name == "lanes":
+                        kernel._advance_arms(p.f, p.i, Q, Qd, Qdd, a, tau, n, out, *law, status, done, unc, 0, B)
+                    else:
+                        for b in range(B):
+                            kernel.advance(p.f, p.i, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], *law)
+                best[name] = min(best.get(name, np.inf), time.perf_counter() - t0)
+                ends[name] = (Q, Qd, out[:, :p.layout["fault_link"].start])
+                assert name == "one by one" or not status.any(), "a fault: the torques are too large for the arm"
+        us = {k: v / (len(taus) * n * B) * 1e6 for k, v in best.items()}
+        same = all(np.array_equal(x, y) for x, y in zip(ends["one by one"], ends["lanes"]))
+        print(f"| {B} | {us['one by one']:.2f} | {us['lanes']:.2f} | {us['one by one'] / us['lanes']:.2f} | {same} |",
+              flush=True)
+
+
 def tolerances(steps: int) -> None:
     """A looser Newton tolerance (the step stops at it): the Quanser closed loop's time and how far its
     joint angles move from a 1e-12 run, at the shipped 1e-9 and looser."""
@@ -298,6 +343,7 @@ def main() -> None:
     p.add_argument("--bound", action="store_true", help="instead: the step against what its arithmetic needs")
     p.add_argument("--shapes", action="store_true", help="instead: the shape-compiled sweep against the generic one")
     p.add_argument("--against", metavar="REV", help="instead: this kernel against kernel.py of a git revision")
+    p.add_argument("--arms", action="store_true", help="instead: many arms in lanes against one by one")
     a = p.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from machine import machine
@@ -305,6 +351,8 @@ def main() -> None:
     print(machine())
     if a.bound:
         return bound(a.steps)
+    if a.arms:
+        return arms(a.steps)
     if a.shapes or a.against:
         return against(a.steps, a.against)
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")

@@ -21,6 +21,8 @@ CASES = {
     "bench_kernel_bound": (["bench/bench_kernel.py", "--bound", "--steps", "40"],
                            rf"\| calibrated Quanser 2-DOF, the rig's LQR \| 14, 26 \| {NUM} \| {NUM} \| [0-9,]+ \| {NUM} "
                            rf"GFLOP/s \| {NUM} µs \| {NUM} \|"),
+    "bench_kernel_arms": (["bench/bench_kernel.py", "--arms", "--steps", "20"],
+                          rf"\| 16 \| {NUM} \| {NUM} \| {NUM} \| True \|"),
     "bench_models": (["bench/bench_models.py", "--steps", "50", "--repeat", "1"], r"\| models \| µs per step \|"),
     "bench_core": (["bench/bench_core.py", "--t-end", "0.2", "--cases", "thin", "--no-reference"],
                    rf"\| thin \| euler_bernoulli \| on \| 14 \| {NUM} \| {NUM} \| {NUM} \|"),

@@ -354,3 +354,58 @@ def test_hold_is_n_steps_with_the_friction_and_stops_at_a_fault_like_them(compil
         else:
             assert fault_a is None and fault_b is None
             assert np.all(sa.tau != tau)  # the friction acted on both joints (st.tau includes it)
+
+
+def test_arms_in_lanes_are_advance_arm_by_arm_bit_for_bit():
+    """kernel.advance_many from LANES_FROM arms on steps them in lanes (a structure of arrays): each arm's state,
+    outputs, iterations, status, steps done and unconverged count equal kernel.advance run on it alone, bit for
+    bit — through a current-mode drive at its supply's ceiling, Coulomb and breakaway friction, under gravity,
+    with two arms diverging mid-call while the others go on — and so do the threaded calls, whatever the
+    number of blocks."""
+    from flexarm_ros.core.actuators import ActuatorParams, Actuators
+
+    m = ChainModel(chain(2, "euler_bernoulli", True, "eigen+static", True))
+    drives = Actuators(ActuatorParams.make(2, coulomb_friction=(0.3, 0.2), static_friction=(0.0, 0.5),
+                                           stribeck_velocity=(0.1, 0.05), coulomb_velocity=(1e-3, 1e-5),
+                                           torque_constant=(0.1, 0.0), back_emf_constant=(0.1, 0.0),
+                                           gear_ratio=(20.0, 1.0), resistance=(1.0, 1.0), voltage_limit=(2.0, 0.0)),
+                       1e-3)
+    g = GeneralizedAlpha(m, 1e-3, divergence_limit=0.05)
+    law, p = g.drive_law(drives), g.packed
+    B = kernel.LANES_FROM + 3
+    st = g.initial_state(np.zeros(m.n_dof))
+    rng = np.random.default_rng(5)
+    taus = [rng.uniform(-3.0, 3.0, size=(B, 2)) * [1.0, 0.2] for _ in range(12)]
+    for tau in taus:
+        tau[4], tau[9] = [400.0, 40.0], [-300.0, 30.0]  # these two diverge
+    kept = np.r_[np.arange(p.layout["fault_link"].start), p.layout["size"] - 1]
+
+    def run(call):
+        arrays = [np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a)]
+        out = np.zeros((B, p.layout["size"]))
+        counts = [np.zeros(B, dtype=np.int64) for _ in range(3)]
+        history = []
+        for tau in taus:
+            call(*arrays, tau, out, *counts)
+            history.append([c.copy() for c in counts] + [out[:, kept].copy()])
+        return arrays, history
+
+    def alone(Q, Qd, Qdd, a, tau, out, status, done, unc):
+        for b in range(B):
+            status[b], done[b], unc[b] = kernel.advance(p.f, p.i, Q[b], Qd[b], Qdd[b], a[b], tau[b], 7, out[b], *law)
+
+    reference = run(alone)
+    final = reference[1][-1][0]
+    assert set(np.flatnonzero(final != kernel.OK)) == {4, 9} and np.all(final[[4, 9]] == kernel.DIVERGED)
+    assert any(0 < h[1][4] < 7 for h in reference[1])  # a call that stopped one arm mid-way
+    calls = {"lanes": lambda *x: kernel.advance_many(p.f, p.i, *x[:4], x[4], 7, x[5], *law, *x[6:])}
+    calls.update({f"{k} blocks": (lambda k: lambda *x: kernel.advance_many_threads(p.f, p.i, *x[:4], x[4], 7, x[5],
+                                                                                   *law, *x[6:], k))(k)
+                  for k in (2, 3)})
+    for name, call in calls.items():
+        arrays, history = run(call)
+        for x, y in zip(arrays, reference[0]):
+            np.testing.assert_array_equal(x, y, err_msg=name)
+        for h, r in zip(history, reference[1]):
+            for x, y in zip(h, r):
+                np.testing.assert_array_equal(x, y, err_msg=name)

@@ -360,17 +360,18 @@ class GeneralizedAlpha:
         under tau (B, N) N m, each for n steps or up to its first fault. Per arm: status (B,) kernel.OK /
         NONFINITE / DIVERGED, done (B,) steps completed, unconverged (B,), out (B, kernel.output_layout size)
         the outputs of its last completed step. Compiled: one call for all — over `threads` threads
-        (kernel.advance_many_threads; the same result bit for bit, tested) or on this one
-        (kernel.advance_many) —, else hold() arm by arm."""
+        (kernel.advance_many_threads, one block of arms a thread) or on this one (kernel.advance_many), each
+        block of kernel.LANES_FROM arms or more in lanes (a structure of arrays), the same result bit for bit
+        (tested) —, else hold() arm by arm."""
         if self.packed is not None:
             threads = min(int(threads), kernel.thread_count(), Q.shape[0])
+            args = (self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.drive_law(drives), status,
+                    done, unconverged)
             if threads > 1:
                 kernel.numba.set_num_threads(threads)
-                call = kernel.advance_many_threads
+                kernel.advance_many_threads(*args, threads)
             else:
-                call = kernel.advance_many
-            call(self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.drive_law(drives),
-                 status, done, unconverged)
+                kernel.advance_many(*args)
             return
         for b in range(Q.shape[0]):
             st = StepState(0.0, Q[b].copy(), Qd[b].copy(), Qdd[b].copy(), a[b].copy(), np.zeros(tau.shape[1]))

@@ -768,12 +768,552 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain,
 
 
 @njit(**_JIT)
+def _arms_scratch(ic, B):
+    """Floats of :func:`_sweep_arms`' scratch for B arms."""
+    nd, nvmax = ic[I_ND], ic[I_NVMAX]
+    nl = ic[I_NSMAX] + nvmax
+    return B * (8 * nd + 34 + 2 * nvmax + 6 * nl + nl * nl)
+
+
+@njit(**_JIT)
+def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
+    """:func:`_sweep_links` for B arms of one model at once, a structure of arrays: Q, Qd (nd, B); M (nd, nd, B);
+    h (nd, B); tip (N, 6 + 2 nd, B); ws: :func:`_arms_scratch` floats. Every per-arm value is a row over the
+    arms, and every loop over them is innermost (they vectorise, with no reordering of an arm's sums: each
+    arm's arithmetic is :func:`_sweep_links`' in its order, bit for bit, tested)."""
+    B = Q.shape[1]
+    N = ic[I_N]
+    nd = ic[I_ND]
+    Pmax, nsmax, nvmax = ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
+    stiff = ic[I_STIFF] != 0
+    scal = _blk(f, ic, F_SCAL)
+    g = scal[S_G]
+    X_ = _blk(f, ic, F_X).reshape((N, Pmax))
+    M_ = _blk(f, ic, F_M).reshape((N, Pmax))
+    PHS = _blk(f, ic, F_PHS).reshape((N, Pmax, nsmax))
+    PHV = _blk(f, ic, F_PHV).reshape((N, Pmax, nvmax))
+    HH = _blk(f, ic, F_H).reshape((N, Pmax, nvmax, nvmax))
+    DSS = _blk(f, ic, F_DSS).reshape((N, nsmax, nsmax))
+    DVV = _blk(f, ic, F_DVV).reshape((N, nvmax, nvmax))
+    SLOPE = _blk(f, ic, F_SLOPE).reshape((N, ic[I_NEMAX]))
+    AR = _blk(f, ic, F_ALPHA).reshape((N, nd))
+    if assemble:
+        MR = _blk(f, ic, F_MROT).reshape((nd, nd))
+        Kk = _blk(f, ic, F_K).reshape((nd, nd))
+        C = _blk(f, ic, F_C).reshape((nd, nd))
+        for p in range(nd):
+            for q in range(nd):
+                v = MR[p, q]
+                for b in range(B):
+                    M[p, q, b] = v
+        for p in range(nd):
+            for b in range(B):
+                h[p, b] = 0.0
+            for q in range(nd):
+                kq = Kk[p, q]
+                cq = C[p, q]
+                for b in range(B):
+                    h[p, b] += kq * Q[q, b] + cq * Qd[q, b]
+    nlmax = nsmax + nvmax
+    o_ = 0
+    JOx, o_ = ws[o_:o_ + nd * B].reshape((nd, B)), o_ + nd * B
+    JOy, o_ = ws[o_:o_ + nd * B].reshape((nd, B)), o_ + nd * B
+    W, o_ = ws[o_:o_ + 3 * nd * B].reshape((3, nd, B)), o_ + 3 * nd * B
+    AW, o_ = ws[o_:o_ + 3 * nd * B].reshape((3, nd, B)), o_ + 3 * nd * B
+    Hq, o_ = ws[o_:o_ + nvmax * B].reshape((nvmax, B)), o_ + nvmax * B
+    Hqd, o_ = ws[o_:o_ + nvmax * B].reshape((nvmax, B)), o_ + nvmax * B
+    Bm, o_ = ws[o_:o_ + 3 * nlmax * B].reshape((3, nlmax, B)), o_ + 3 * nlmax * B
+    D, o_ = ws[o_:o_ + nlmax * nlmax * B].reshape((nlmax, nlmax, B)), o_ + nlmax * nlmax * B
+    d, o_ = ws[o_:o_ + nlmax * B].reshape((nlmax, B)), o_ + nlmax * B
+    Lx, o_ = ws[o_:o_ + nlmax * B].reshape((nlmax, B)), o_ + nlmax * B
+    Ly, o_ = ws[o_:o_ + nlmax * B].reshape((nlmax, B)), o_ + nlmax * B
+    T = ws[o_:o_ + 34 * B].reshape((34, B))
+    (alpha, omega, w2, sa, ca, mt, smv, smX, sm2, b0, b1, b2, Xt, vt, axt, ayt, us, usd, v, vd, X, Xd, qdHqd,
+     qHq, qHqd, ax, ay, gx, gy, lam_, c_, s_, aOx, aOy) = (T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7], T[8],
+        T[9], T[10], T[11], T[12], T[13], T[14], T[15], T[16], T[17], T[18], T[19], T[20], T[21], T[22], T[23],
+        T[24], T[25], T[26], T[27], T[28], T[29], T[30], T[31], T[32], T[33])
+    JOx[:, :] = 0.0
+    JOy[:, :] = 0.0
+    aOx[:] = 0.0
+    aOy[:] = 0.0
+    for i in range(N):
+        base = I_LINKS + LINK_INTS * i
+        P, ns, nv, ne, o = ic[base], ic[base + 1], ic[base + 2], ic[base + 3], ic[base + 4]
+        nl = ns + nv
+        for b in range(B):
+            alpha[b] = 0.0
+            omega[b] = 0.0
+        for q in range(nd):
+            ar = AR[i, q]
+            for b in range(B):
+                alpha[b] += ar * Q[q, b]
+                omega[b] += ar * Qd[q, b]
+        for b in range(B):
+            w2[b] = omega[b] * omega[b]
+            sa[b] = np.sin(alpha[b])
+            ca[b] = np.cos(alpha[b])
+            mt[b] = smv[b] = smX[b] = sm2[b] = 0.0
+            b0[b] = b1[b] = b2[b] = 0.0
+            Xt[b] = vt[b] = axt[b] = ayt[b] = 0.0
+        Bm[:, :nl, :] = 0.0
+        d[:nl, :] = 0.0
+        D[:nl, :nl, :] = 0.0
+        k0 = 0 if assemble else P - 1
+        for k in range(k0, P):
+            m = M_[i, k]
+            for b in range(B):
+                us[b] = usd[b] = v[b] = vd[b] = 0.0
+            for j in range(ns):
+                ph = PHS[i, k, j]
+                for b in range(B):
+                    us[b] += ph * Q[o + j, b]
+                    usd[b] += ph * Qd[o + j, b]
+            for j in range(nv):
+                ph = PHV[i, k, j]
+                for b in range(B):
+                    v[b] += ph * Q[o + ns + j, b]
+                    vd[b] += ph * Qd[o + ns + j, b]
+            xk = X_[i, k]
+            for b in range(B):
+                X[b] = xk + us[b]
+                Xd[b] = usd[b]
+                qdHqd[b] = 0.0
+            if stiff:
+                for b in range(B):
+                    qHq[b] = 0.0
+                    qHqd[b] = 0.0
+                for j in range(nv):
+                    for b in range(B):
+                        Hq[j, b] = 0.0
+                        Hqd[j, b] = 0.0
+                    for l in range(nv):
+                        hjl = HH[i, k, j, l]
+                        for b in range(B):
+                            Hq[j, b] += hjl * Q[o + ns + l, b]
+                            Hqd[j, b] += hjl * Qd[o + ns + l, b]
+                    for b in range(B):
+                        qv = Q[o + ns + j, b]
+                        qHq[b] += qv * Hq[j, b]
+                        qHqd[b] += qv * Hqd[j, b]
+                        qdHqd[b] += Qd[o + ns + j, b] * Hqd[j, b]
+                for b in range(B):
+                    X[b] -= 0.5 * qHq[b]
+                    Xd[b] -= qHqd[b]
+            for b in range(B):
+                ax[b] = aOx[b] - w2[b] * X[b] - 2.0 * omega[b] * vd[b] - qdHqd[b]
+                ay[b] = aOy[b] - w2[b] * v[b] + 2.0 * omega[b] * Xd[b]
+            if k == P - 1:
+                for b in range(B):
+                    Xt[b], vt[b], axt[b], ayt[b] = X[b], v[b], ax[b], ay[b]
+                for j in range(ns):
+                    for b in range(B):
+                        Lx[j, b] = PHS[i, k, j]
+                        Ly[j, b] = 0.0
+                for j in range(nv):
+                    for b in range(B):
+                        Lx[ns + j, b] = -Hq[j, b] if stiff else 0.0
+                        Ly[ns + j, b] = PHV[i, k, j]
+            if assemble:
+                for b in range(B):
+                    gx[b] = ax[b]
+                    gy[b] = ay[b]
+                    if g != 0.0:
+                        gx[b] += g * sa[b]
+                        gy[b] += g * ca[b]
+                    mt[b] += m
+                    smv[b] += m * v[b]
+                    smX[b] += m * X[b]
+                    sm2[b] += m * (v[b] * v[b] + X[b] * X[b])
+                    b0[b] += m * gx[b]
+                    b1[b] += m * gy[b]
+                    b2[b] += m * (X[b] * gy[b] - v[b] * gx[b])
+                for j in range(ns):
+                    ph = m * PHS[i, k, j]
+                    for b in range(B):
+                        Bm[0, j, b] += ph
+                        Bm[2, j, b] -= v[b] * ph
+                        d[j, b] += ph * gx[b]
+                for j in range(nv):
+                    pv = m * PHV[i, k, j]
+                    for b in range(B):
+                        Bm[1, ns + j, b] += pv
+                        Bm[2, ns + j, b] += X[b] * pv
+                        d[ns + j, b] += pv * gy[b]
+                if stiff:
+                    for j in range(nv):
+                        for b in range(B):
+                            mh = m * Hq[j, b]
+                            Bm[0, ns + j, b] -= mh
+                            Bm[2, ns + j, b] += v[b] * mh
+                            d[ns + j, b] -= mh * gx[b]
+                        for l in range(ns):
+                            pl = PHS[i, k, l]
+                            for b in range(B):
+                                D[l, ns + j, b] -= pl * (m * Hq[j, b])
+                        for l in range(j, nv):
+                            for b in range(B):
+                                D[ns + j, ns + l, b] += (m * Hq[j, b]) * Hq[l, b]
+        if assemble:
+            for q in range(o):
+                ar = AR[i, q]
+                for b in range(B):
+                    W[0, q, b] = JOx[q, b]
+                    W[1, q, b] = JOy[q, b]
+                    W[2, q, b] = ar
+        for q in range(nd):
+            ar = AR[i, q]
+            for b in range(B):
+                JOx[q, b] -= vt[b] * ar
+                JOy[q, b] += Xt[b] * ar
+        for j in range(nl):
+            for b in range(B):
+                JOx[o + j, b] += Lx[j, b]
+                JOy[o + j, b] += Ly[j, b]
+        if assemble:
+            for q in range(o):
+                for b in range(B):
+                    AW[0, q, b] = mt[b] * W[0, q, b] + (-smv[b]) * W[2, q, b]
+                    AW[1, q, b] = mt[b] * W[1, q, b] + smX[b] * W[2, q, b]
+                    AW[2, q, b] = (-smv[b]) * W[0, q, b] + smX[b] * W[1, q, b] + sm2[b] * W[2, q, b]
+            for p in range(o):
+                for q in range(p, o):
+                    for b in range(B):
+                        val = W[0, p, b] * AW[0, q, b] + W[1, p, b] * AW[1, q, b] + W[2, p, b] * AW[2, q, b]
+                        M[p, q, b] += val
+                        if q != p:
+                            M[q, p, b] += val
+                for j in range(nl):
+                    for b in range(B):
+                        val = W[0, p, b] * Bm[0, j, b] + W[1, p, b] * Bm[1, j, b] + W[2, p, b] * Bm[2, j, b]
+                        M[p, o + j, b] += val
+                        M[o + j, p, b] += val
+                for b in range(B):
+                    h[p, b] += W[0, p, b] * b0[b] + W[1, p, b] * b1[b] + W[2, p, b] * b2[b]
+            for j in range(ns):
+                for l in range(ns):
+                    dv = DSS[i, j, l]
+                    for b in range(B):
+                        M[o + j, o + l, b] += dv
+            for j in range(nv):
+                for l in range(nv):
+                    dv = DVV[i, j, l]
+                    for b in range(B):
+                        M[o + ns + j, o + ns + l, b] += dv
+            for j in range(nl):
+                for l in range(j, nl):
+                    for b in range(B):
+                        if D[j, l, b] != 0.0:
+                            M[o + j, o + l, b] += D[j, l, b]
+                            if l != j:
+                                M[o + l, o + j, b] += D[j, l, b]
+                for b in range(B):
+                    h[o + j, b] += d[j, b]
+        for b in range(B):
+            tip[i, 0, b], tip[i, 1, b], tip[i, 2, b] = alpha[b], Xt[b], vt[b]
+            tip[i, 3, b], tip[i, 4, b], tip[i, 5, b] = axt[b], ayt[b], omega[b]
+        for q in range(nd):
+            for b in range(B):
+                tip[i, 6 + q, b] = JOx[q, b]
+                tip[i, 6 + nd + q, b] = JOy[q, b]
+        if i + 1 < N:
+            for b in range(B):
+                lam_[b] = Q[i + 1, b]
+            for j in range(ne):
+                sl = SLOPE[i, j]
+                for b in range(B):
+                    lam_[b] += sl * Q[o + j, b]
+            for b in range(B):
+                c_[b] = np.cos(lam_[b])
+                s_[b] = np.sin(lam_[b])
+            for q in range(nd):
+                for b in range(B):
+                    jx = JOx[q, b]
+                    jy = JOy[q, b]
+                    JOx[q, b] = c_[b] * jx + s_[b] * jy
+                    JOy[q, b] = c_[b] * jy - s_[b] * jx
+            for b in range(B):
+                ax0 = c_[b] * axt[b] + s_[b] * ayt[b]
+                aOy[b] = c_[b] * ayt[b] - s_[b] * axt[b]
+                aOx[b] = ax0
+
+
+@njit(**_JIT)
+def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
+                  unconverged, lo, hi):
+    """:func:`advance_many` for B arms in lanes (a structure of arrays, the loops over the arms innermost):
+    each arm's steps are :func:`advance`'s, arithmetic and order, so its state, outputs, status, steps done and
+    unconverged count are the serial ones bit for bit (tested, faults and friction included). An arm that
+    faults stops there; the others go on. Its Newton iterations run while any arm's do (a converged arm's
+    lane computes and is not used)."""
+    B = hi - lo
+    N = ic[I_N]
+    nd = ic[I_ND]
+    scal = _blk(f, ic, F_SCAL)
+    h_ = scal[S_H]
+    am, af, beta, gamma = scal[S_AM], scal[S_AF], scal[S_BETA], scal[S_GAMMA]
+    cq, cv, tol = scal[S_CQ], scal[S_CV], scal[S_TOL]
+    SC = _blk(f, ic, F_SCONST).reshape((nd, nd))
+    TD = _blk(f, ic, F_TIPDEF).reshape((N, nd))
+    LEN = _blk(f, ic, F_LEN)
+    max_it = ic[I_MAXIT]
+    k1 = (1.0 - af) / (1.0 - am)
+    size = out.shape[1]
+    # structure of arrays: coordinate-major, the arms innermost (the loops over them vectorise)
+    Qt, Qdt, Qddt, at = np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B))
+    for b in range(B):
+        for q in range(nd):
+            Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b] = Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q]
+    x, base_a, Qp, Qdp = np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B))
+    M, hv, tip = np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((N, 6 + 2 * nd, B))
+    S, L, r, dx = np.empty((nd, nd, B)), np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((nd, B))
+    tcmd, level, Bt = np.empty((N, B)), np.empty((N, B)), np.zeros((nd, B))
+    fric = np.empty(B, dtype=np.bool_)
+    active = np.ones(B, dtype=np.bool_)     # not faulted
+    going = np.empty(B, dtype=np.bool_)     # still iterating this step
+    conv = np.empty(B, dtype=np.bool_)
+    its = np.zeros(B, dtype=np.int64)
+    acc = np.empty(B)
+    ws = np.empty(_arms_scratch(ic, B))
+    for b in range(B):
+        status[lo + b] = OK
+        done[lo + b] = n
+        unconverged[lo + b] = 0
+    n_active = B
+    for k in range(n):
+        if n_active == 0:
+            break
+        # the drive's torque and the friction level at the step's start rate (advance's order)
+        for j in range(N):
+            for b in range(B):
+                w = Qdt[j, b]
+                lv = tau_c[j]
+                if tau_s[j] != tau_c[j]:
+                    rr = w / v_s[j]
+                    lv += (tau_s[j] - tau_c[j]) * np.exp(-rr * rr)
+                level[j, b] = lv
+                t = tau[lo + b, j]
+                if gain[j] > 0.0:
+                    vv = t / gain[j] + emf[j] * w
+                    vv = min(max(vv, -v_limit[j]), v_limit[j])
+                    t = gain[j] * (vv - emf[j] * w)
+                tcmd[j, b] = t
+        for b in range(B):
+            fric[b] = False
+            for j in range(N):
+                if level[j, b] > 0.0:
+                    fric[b] = True
+        for q in range(nd):
+            for b in range(B):
+                base_a[q, b] = (af * Qddt[q, b] - am * at[q, b]) / (1.0 - am)
+                x[q, b] = Qddt[q, b]
+        for q in range(nd):
+            for b in range(B):
+                a1 = base_a[q, b] + k1 * x[q, b]
+                Qp[q, b] = Qt[q, b] + h_ * Qdt[q, b] + h_ * h_ * (0.5 - beta) * at[q, b] + h_ * h_ * beta * a1
+                Qdp[q, b] = Qdt[q, b] + h_ * (1.0 - gamma) * at[q, b] + h_ * gamma * a1
+        for b in range(B):
+            going[b] = active[b]
+            conv[b] = False
+            its[b] = 0
+        n_going = n_active
+        it = 0
+        while it < max_it and n_going > 0:
+            it += 1
+            for b in range(B):
+                if going[b]:
+                    its[b] = it  # the serial step counts the iteration it stops at (a failed Cholesky's too)
+            _sweep_arms(f, ic, Qp, Qdp, True, M, hv, tip, ws)
+            for p in range(nd):
+                for q in range(nd):
+                    sc = SC[p, q]
+                    for b in range(B):
+                        S[p, q, b] = M[p, q, b] + sc
+            for j in range(N):
+                for b in range(B):
+                    Bt[j, b] = tcmd[j, b]
+                    lv = level[j, b]
+                    if fric[b] and lv > 0.0:
+                        om = omega_s[j]
+                        s_ = Qdp[j, b] / om
+                        if s_ >= 1.0:
+                            tf, sl = -lv, 0.0
+                        elif s_ <= -1.0:
+                            tf, sl = lv, 0.0
+                        else:
+                            tf, sl = -lv * s_, lv / om
+                        Bt[j, b] = tcmd[j, b] + tf
+                        S[j, j, b] += cv * sl
+            for p in range(nd):
+                for b in range(B):
+                    r[p, b] = hv[p, b] - Bt[p, b]
+                for q in range(nd):
+                    for b in range(B):
+                        r[p, b] += M[p, q, b] * x[q, b]
+            # Cholesky, the arms in lanes (each arm's sums in the serial order); an arm whose S is not positive
+            # definite stops (unconverged), as the serial step's break
+            for jj in range(nd):
+                for b in range(B):
+                    acc[b] = S[jj, jj, b]
+                for kk in range(jj):
+                    for b in range(B):
+                        acc[b] -= L[jj, kk, b] * L[jj, kk, b]
+                for b in range(B):
+                    s_ = acc[b]
+                    if not s_ > 0.0:
+                        going[b] = False
+                        s_ = 1.0
+                    L[jj, jj, b] = np.sqrt(s_)
+                for i2 in range(jj + 1, nd):
+                    for b in range(B):
+                        acc[b] = S[i2, jj, b]
+                    for kk in range(jj):
+                        for b in range(B):
+                            acc[b] -= L[i2, kk, b] * L[jj, kk, b]
+                    for b in range(B):
+                        L[i2, jj, b] = acc[b] / L[jj, jj, b]
+            for i2 in range(nd):
+                for b in range(B):
+                    acc[b] = -r[i2, b]
+                for kk in range(i2):
+                    for b in range(B):
+                        acc[b] -= L[i2, kk, b] * dx[kk, b]
+                for b in range(B):
+                    dx[i2, b] = acc[b] / L[i2, i2, b]
+            for i2 in range(nd - 1, -1, -1):
+                for b in range(B):
+                    acc[b] = dx[i2, b]
+                for kk in range(i2 + 1, nd):
+                    for b in range(B):
+                        acc[b] -= L[kk, i2, b] * dx[kk, b]
+                for b in range(B):
+                    dx[i2, b] = acc[b] / L[i2, i2, b]
+            for b in range(B):
+                if not going[b]:
+                    continue
+                if fric[b]:
+                    sc_ = 1.0
+                    for j in range(N):
+                        v0 = Qdp[j, b]
+                        v1 = v0 + cv * dx[j, b]
+                        if level[j, b] > 0.0 and abs(v0) >= omega_s[j] and v0 * v1 < 0.0:
+                            sj = v0 / (v0 - v1)
+                            if sj < sc_:
+                                sc_ = sj
+                    if sc_ < 1.0:
+                        for p in range(nd):
+                            dx[p, b] *= sc_
+                bg = 0.0
+                qm = 0.0
+                for p in range(nd):
+                    x[p, b] += dx[p, b]
+                    Qp[p, b] += cq * dx[p, b]
+                    Qdp[p, b] += cv * dx[p, b]
+                    ad = abs(dx[p, b])
+                    if not ad <= bg:
+                        bg = ad
+                    aq = abs(Qp[p, b])
+                    if aq > qm:
+                        qm = aq
+                step_norm = cq * bg
+                if not np.isfinite(step_norm):
+                    going[b] = False
+                elif step_norm <= tol * (1.0 + qm):
+                    conv[b] = True
+                    going[b] = False
+            n_going = 0
+            for b in range(B):
+                if going[b]:
+                    n_going += 1
+        for b in range(B):
+            if not active[b]:
+                continue
+            out[lo + b, size - 1] = its[b]
+            s1 = 0.0
+            s2 = 0.0
+            for q in range(nd):
+                s1 += Qp[q, b]
+                s2 += Qdp[q, b]
+            code = OK
+            if not (np.isfinite(s1) and np.isfinite(s2)):
+                code = NONFINITE
+            else:
+                worst = -1.0
+                wi = 0
+                for i in range(N):
+                    s_ = 0.0
+                    for q in range(nd):
+                        s_ += TD[i, q] * Qp[q, b]
+                    ratio = abs(s_) / LEN[i]
+                    if ratio > worst:
+                        worst = ratio
+                        wi = i
+                if worst > scal[S_DIVLIM]:
+                    out[lo + b, size - 3] = wi
+                    out[lo + b, size - 2] = worst
+                    code = DIVERGED
+            if code != OK:
+                status[lo + b] = code
+                done[lo + b] = k
+                active[b] = False
+                n_active -= 1
+                continue
+            for j in range(N):
+                t = tcmd[j, b]
+                lv = level[j, b]
+                if fric[b] and lv > 0.0:
+                    s_ = Qdp[j, b] / omega_s[j]
+                    t += -lv if s_ >= 1.0 else (lv if s_ <= -1.0 else -lv * s_)
+                out[lo + b, j] = t
+            for q in range(nd):
+                Qt[q, b] = Qp[q, b]
+                Qdt[q, b] = Qdp[q, b]
+                at[q, b] = base_a[q, b] + k1 * x[q, b]
+                Qddt[q, b] = x[q, b]
+            if not conv[b]:
+                unconverged[lo + b] += 1
+    # outputs of each arm's last valid state (a tip-only sweep of all, kept where a step was completed)
+    _sweep_arms(f, ic, Qt, Qdt, False, M, hv, tip, ws)
+    tb = np.empty((N, 6 + 2 * nd))
+    qb, qdb, qddb, ob = np.empty(nd), np.empty(nd), np.empty(nd), np.empty(size)
+    for b in range(B):
+        for q in range(nd):
+            Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q] = Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b]
+        if done[lo + b] > 0:
+            for i in range(N):
+                for c in range(6 + 2 * nd):
+                    tb[i, c] = tip[i, c, b]
+            for c in range(size):
+                ob[c] = out[lo + b, c]
+            _outputs(f, ic, Q[lo + b], Qd[lo + b], Qdd[lo + b], True, ob, tb)
+            for c in range(N, size - 3):
+                out[lo + b, c] = ob[c]
+
+
+#: arms a batched call takes in lanes (_advance_arms) from this many on; fewer go one by one (advance): the lanes'
+#: fixed cost per step is that of ~10 arms (bench/bench_kernel.py --arms)
+LANES_FROM = 16
+
+
+@njit(**_JIT)
 def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
                  unconverged):
     """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
     out (B, output size), tau_c, omega_s, tau_s, v_s, gain, emf, v_limit (N,); per arm status, done (steps
-    completed), unconverged (B,)."""
-    for b in range(Q.shape[0]):
+    completed), unconverged (B,). From LANES_FROM arms on, all in lanes (:func:`_advance_arms`); the same
+    result bit for bit either way."""
+    _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
+                   unconverged, 0, Q.shape[0])
+
+
+@njit(**_JIT)
+def _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
+                   unconverged, lo, hi):
+    """Arms lo … hi − 1 of :func:`advance_many`'s arrays: in lanes from LANES_FROM arms on, else one by one."""
+    if hi - lo >= LANES_FROM:
+        _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
+                      done, unconverged, lo, hi)
+        return
+    for b in range(lo, hi):
         c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s, gain,
                           emf, v_limit)
         status[b] = c
@@ -783,16 +1323,15 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, 
 
 @njit(parallel=True, **_JIT)
 def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
-                         done, unconverged):
-    """:func:`advance_many` with the arms split over numba's threads (``prange``, the GIL released): each arm's
-    steps are :func:`advance`'s, in the same order, so the result is the serial one bit for bit whatever the
-    number of threads (numba.set_num_threads)."""
-    for b in prange(Q.shape[0]):
-        c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s, gain,
-                          emf, v_limit)
-        status[b] = c
-        done[b] = k
-        unconverged[b] = u
+                         done, unconverged, blocks):
+    """:func:`advance_many` with the arms split into `blocks` blocks over numba's threads (``prange``, the GIL
+    released; one block a thread), each block an advance_many of its own: each arm's steps are :func:`advance`'s,
+    so the result is the serial one bit for bit whatever the number of threads or blocks."""
+    B = Q.shape[0]
+    T = max(1, min(blocks, B))
+    for c in prange(T):
+        _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
+                       done, unconverged, c * B // T, (c + 1) * B // T)
 
 
 def thread_count() -> int:

@@ -40,7 +40,7 @@ def warm_up(everything: bool = True) -> float:
     batch.advance(np.zeros((2, 2)), 2)
     st = batch.stepper  # and the threaded call, which ArmBatch takes only where there is more than one core
     kernel.advance_many_threads(st.packed.f, st.packed.i, batch.Q, batch.Qd, batch.Qdd, batch.a, np.zeros((2, 2)), 1,
-                                batch.out, *st.drive_law(batch.drives), batch.status, batch.done, batch.unconverged)
+                                batch.out, *st.drive_law(batch.drives), batch.status, batch.done, batch.unconverged, 2)
     return time.perf_counter() - t0
 
 
