@@ -50,5 +50,5 @@ if __name__ == "__main__":
     elif kernel.cache_is_warm():
         print("flexarm_ros: step kernel already compiled (numba cache warm)")
     else:
-        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~30-120 s) ...", flush=True)
+        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~1-4 min by the machine) ...", flush=True)
         print(f"flexarm_ros: compiled in {warm_up():.1f} s")
