@@ -29,7 +29,9 @@ if [ "$_flexarm_setup_ok" = 1 ] && ! _installed; then
   else
     _want > "$_stamp"
     # compile the step kernel into numba's cache now, so that the first start of the sim takes seconds
-    PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel_cache || true
+    # (the runtime set: the sim node's functions only; the gym's batched ones compile at the full set-up)
+    PYTHONPATH="$_root" "$_root/.venv/bin/python" -m flexarm_ros.core.kernel_cache \
+      $([ "${FLEXARM_SETUP:-}" = runtime ] && echo --sim) || true
   fi
 fi
 # control_msgs and simulation_interfaces are not wheels: built once from interfaces/ into a cache shared by

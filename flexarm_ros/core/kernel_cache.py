@@ -1,7 +1,8 @@
 """Compile the step kernel into numba's cache ahead of the first start (set-up time, or the sim's first
 start after an install). Above the simulator: it builds one small arm and steps it.
 
-    python -m flexarm_ros.core.kernel_cache      # what scripts/setup.sh runs
+    python -m flexarm_ros.core.kernel_cache          # what scripts/setup.sh runs: every function
+    python -m flexarm_ros.core.kernel_cache --sim    # the sim node's only (./run_sim.sh's runtime set-up)
 """
 from __future__ import annotations
 
@@ -45,10 +46,14 @@ def warm_up(everything: bool = True) -> float:
 
 
 if __name__ == "__main__":
+    import sys
+
+    sim_only = "--sim" in sys.argv[1:]
     if not kernel.AVAILABLE:
         print("flexarm_ros: numba not available; the numpy step runs (no kernel to compile)")
-    elif kernel.cache_is_warm():
+    elif kernel.cache_is_warm(kernel.SIM_FUNCTIONS if sim_only else None):
         print("flexarm_ros: step kernel already compiled (numba cache warm)")
     else:
-        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~1-4 min by the machine) ...", flush=True)
-        print(f"flexarm_ros: compiled in {warm_up():.1f} s")
+        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~1-4 min by the machine"
+              f"{'; the sim node' + chr(39) + 's functions only' if sim_only else ''}) ...", flush=True)
+        print(f"flexarm_ros: compiled in {warm_up(everything=not sim_only):.1f} s")
