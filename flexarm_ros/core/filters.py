@@ -90,10 +90,15 @@ class SecondOrderFilter:
         if u.ndim and u.shape != (self.n,):
             raise ValueError(f"u: need {self.n} values (one per channel), got shape {u.shape}")
         for i, ui in enumerate(u.tolist() if u.ndim else [float(u)] * self.n):
-            a00, a01, b0, a10, a11, b1 = self._rows[i]
-            y0, y1 = x[i]
-            x[i] = (a00 * y0 + a01 * y1 + b0 * ui, a10 * y0 + a11 * y1 + b1 * ui)
+            x[i] = _next(self._rows[i], *x[i], ui)
         self.x[:] = x
+
+
+def _next(row, y0: float, y1: float, u: float) -> tuple[float, float]:
+    """One sample of the recursion x_{k+1} = A x_k + B u_k for one channel, row = (A00, A01, B0, A10, A11, B1)
+    (SecondOrderFilter._rows), in Python floats: the same IEEE operations in the same order as numpy's."""
+    a00, a01, b0, a10, a11, b1 = row
+    return a00 * y0 + a01 * y1 + b0 * u, a10 * y0 + a11 * y1 + b1 * u
 
 
 def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
@@ -104,13 +109,13 @@ def filtered(u: np.ndarray, f_c: float, zeta: float, dt: float, method: str = "z
     f = SecondOrderFilter(f_c, zeta, dt, flat.shape[1], method)
     y = np.empty_like(flat)
     yd = np.empty_like(flat)
-    for i, (a00, a01, b0, a10, a11, b1) in enumerate(f._rows):
+    for i, row in enumerate(f._rows):
         col = flat[:, i].tolist()
-        x0, x1 = (col[0] if col else 0.0), 0.0
+        x = ((col[0] if col else 0.0), 0.0)
         ys, yds = [], []
         for v in col:
-            ys.append(x0)
-            yds.append(x1)
-            x0, x1 = a00 * x0 + a01 * x1 + b0 * v, a10 * x0 + a11 * x1 + b1 * v
+            ys.append(x[0])
+            yds.append(x[1])
+            x = _next(row, *x, v)
         y[:, i], yd[:, i] = ys, yds
     return y.reshape(u.shape), yd.reshape(u.shape)

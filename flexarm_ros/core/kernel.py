@@ -180,6 +180,18 @@ def _blk(f, ic, b):
 SHAPE = (2, 4)
 
 
+@njit(inline="always", **{**_JIT, "cache": False})
+def _link_blocks(f, ic):
+    """The sweeps' model data as views of the packed blocks: (g, X (N, Pmax), m (N, Pmax), φ_s (N, Pmax, nsmax),
+    φ_v (N, Pmax, nvmax), H (N, Pmax, nvmax, nvmax), D_ss, D_vv, slope (N, nemax), α rows (N, nd))."""
+    N, nd, Pmax, nsmax, nvmax = ic[I_N], ic[I_ND], ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
+    return (_blk(f, ic, F_SCAL)[S_G], _blk(f, ic, F_X).reshape((N, Pmax)), _blk(f, ic, F_M).reshape((N, Pmax)),
+            _blk(f, ic, F_PHS).reshape((N, Pmax, nsmax)), _blk(f, ic, F_PHV).reshape((N, Pmax, nvmax)),
+            _blk(f, ic, F_H).reshape((N, Pmax, nvmax, nvmax)), _blk(f, ic, F_DSS).reshape((N, nsmax, nsmax)),
+            _blk(f, ic, F_DVV).reshape((N, nvmax, nvmax)), _blk(f, ic, F_SLOPE).reshape((N, ic[I_NEMAX])),
+            _blk(f, ic, F_ALPHA).reshape((N, nd)))
+
+
 @njit(**_JIT)
 def _sweep(f, ic, Q, Qd, assemble, M, h, tip):
     """Assemble M (nd, nd) and h (nd,) (assemble) and fill tip (N, 6 + 2 nd + 2) per link:
@@ -202,19 +214,9 @@ def _sweep_links(f, ic, Q, Qd, assemble, M, h, tip, ns_c, nv_c):
     there, so that the per-point loops have known bounds), or, where they are −1, each link's own."""
     N = ic[I_N]
     nd = ic[I_ND]
-    Pmax, nsmax, nvmax = ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
+    nsmax, nvmax = ic[I_NSMAX], ic[I_NVMAX]
     stiff = ic[I_STIFF] != 0
-    scal = _blk(f, ic, F_SCAL)
-    g = scal[S_G]
-    X_ = _blk(f, ic, F_X).reshape((N, Pmax))
-    M_ = _blk(f, ic, F_M).reshape((N, Pmax))
-    PHS = _blk(f, ic, F_PHS).reshape((N, Pmax, nsmax))
-    PHV = _blk(f, ic, F_PHV).reshape((N, Pmax, nvmax))
-    HH = _blk(f, ic, F_H).reshape((N, Pmax, nvmax, nvmax))
-    DSS = _blk(f, ic, F_DSS).reshape((N, nsmax, nsmax))
-    DVV = _blk(f, ic, F_DVV).reshape((N, nvmax, nvmax))
-    SLOPE = _blk(f, ic, F_SLOPE).reshape((N, ic[I_NEMAX]))
-    AR = _blk(f, ic, F_ALPHA).reshape((N, nd))
+    g, X_, M_, PHS, PHV, HH, DSS, DVV, SLOPE, AR = _link_blocks(f, ic)
     if assemble:
         MR = _blk(f, ic, F_MROT).reshape((nd, nd))
         K = _blk(f, ic, F_K).reshape((nd, nd))
@@ -537,16 +539,21 @@ def _servo_torque(cmd, j, th, thd):
     return tau, False
 
 
-@njit(**_JIT)
-def _friction(cmd, j, thd):
-    """Joint j's friction τ_f = −level·sat(θ̇/ω_s) and its slope −∂τ_f/∂θ̇ (integrators.JointFriction)."""
-    level = cmd[C_FRICTION, j]
-    s = thd / cmd[C_OMEGA_S, j]
+@njit(inline="always", **{**_JIT, "cache": False})
+def _sat_friction(level, omega_s, thd):
+    """τ_f = −level·sat(θ̇/ω_s) N m and its slope −∂τ_f/∂θ̇ at the joint rate thd rad/s (integrators.JointFriction)."""
+    s = thd / omega_s
     if s >= 1.0:
         return -level, 0.0
     if s <= -1.0:
         return level, 0.0
-    return -level * s, level / cmd[C_OMEGA_S, j]
+    return -level * s, level / omega_s
+
+
+@njit(**_JIT)
+def _friction(cmd, j, thd):
+    """Joint j's friction τ_f and its slope from the command's rows (:func:`_sat_friction`)."""
+    return _sat_friction(cmd[C_FRICTION, j], cmd[C_OMEGA_S, j], thd)
 
 
 @njit(**_JIT)
@@ -721,11 +728,28 @@ def friction_levels(theta_dot, tau_c, tau_s, v_s, level):
     law's level at the joint rates theta_dot rad/s (integrators.friction_level calls this too, so that the
     per-step path and :func:`advance` compute it to the same bit)."""
     for j in range(theta_dot.shape[0]):
-        x = tau_c[j]
-        if tau_s[j] != tau_c[j]:
-            r = theta_dot[j] / v_s[j]
-            x += (tau_s[j] - tau_c[j]) * np.exp(-r * r)
-        level[j] = x
+        level[j] = _breakaway_level(theta_dot[j], tau_c[j], tau_s[j], v_s[j])
+
+
+@njit(inline="always", **{**_JIT, "cache": False})
+def _breakaway_level(theta_dot, tau_c, tau_s, v_s):
+    """One joint's friction level τ_c + (τ_s − τ_c) exp(−(θ̇/v_s)²), N m (exactly τ_c where τ_s = τ_c)."""
+    x = tau_c
+    if tau_s != tau_c:
+        r = theta_dot / v_s
+        x += (tau_s - tau_c) * np.exp(-r * r)
+    return x
+
+
+@njit(inline="always", **{**_JIT, "cache": False})
+def _drive_torque(tau, theta_dot, gain, emf, v_limit):
+    """What one joint's drive delivers for the command tau N m at the rate theta_dot rad/s (:func:`advance`'s law:
+    a current-mode motor capped by its supply where gain > 0, else tau itself)."""
+    if gain > 0.0:  # in the order of drive_torque's numpy, so that the two agree bit for bit
+        v = tau / gain + emf * theta_dot
+        v = min(max(v, -v_limit), v_limit)
+        return gain * (v - emf * theta_dot)
+    return tau
 
 
 @njit(**_JIT)
@@ -753,10 +777,7 @@ def advance(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain,
         friction_levels(Qd[:N], tau_c, tau_s, v_s, level)
         for j in range(N):
             cmd[C_FRICTION, j] = level[j]
-            if gain[j] > 0.0:  # in the order of drive_torque's numpy, so that the two agree bit for bit
-                v = tau[j] / gain[j] + emf[j] * Qd[j]
-                v = min(max(v, -v_limit[j]), v_limit[j])
-                cmd[C_TAU, j] = gain[j] * (v - emf[j] * Qd[j])
+            cmd[C_TAU, j] = _drive_torque(tau[j], Qd[j], gain[j], emf[j], v_limit[j])
         code = step(f, ic, Q, Qd, Qdd, a, cmd, TORQUE, out, k == n - 1)
         if code == UNCONVERGED:
             unconverged += 1
@@ -784,19 +805,9 @@ def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
     B = Q.shape[1]
     N = ic[I_N]
     nd = ic[I_ND]
-    Pmax, nsmax, nvmax = ic[I_PMAX], ic[I_NSMAX], ic[I_NVMAX]
+    nsmax, nvmax = ic[I_NSMAX], ic[I_NVMAX]
     stiff = ic[I_STIFF] != 0
-    scal = _blk(f, ic, F_SCAL)
-    g = scal[S_G]
-    X_ = _blk(f, ic, F_X).reshape((N, Pmax))
-    M_ = _blk(f, ic, F_M).reshape((N, Pmax))
-    PHS = _blk(f, ic, F_PHS).reshape((N, Pmax, nsmax))
-    PHV = _blk(f, ic, F_PHV).reshape((N, Pmax, nvmax))
-    HH = _blk(f, ic, F_H).reshape((N, Pmax, nvmax, nvmax))
-    DSS = _blk(f, ic, F_DSS).reshape((N, nsmax, nsmax))
-    DVV = _blk(f, ic, F_DVV).reshape((N, nvmax, nvmax))
-    SLOPE = _blk(f, ic, F_SLOPE).reshape((N, ic[I_NEMAX]))
-    AR = _blk(f, ic, F_ALPHA).reshape((N, nd))
+    g, X_, M_, PHS, PHV, HH, DSS, DVV, SLOPE, AR = _link_blocks(f, ic)
     if assemble:
         MR = _blk(f, ic, F_MROT).reshape((nd, nd))
         Kk = _blk(f, ic, F_K).reshape((nd, nd))
@@ -1085,18 +1096,8 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
         # the drive's torque and the friction level at the step's start rate (advance's order)
         for j in range(N):
             for b in range(B):
-                w = Qdt[j, b]
-                lv = tau_c[j]
-                if tau_s[j] != tau_c[j]:
-                    rr = w / v_s[j]
-                    lv += (tau_s[j] - tau_c[j]) * np.exp(-rr * rr)
-                level[j, b] = lv
-                t = tau[lo + b, j]
-                if gain[j] > 0.0:
-                    vv = t / gain[j] + emf[j] * w
-                    vv = min(max(vv, -v_limit[j]), v_limit[j])
-                    t = gain[j] * (vv - emf[j] * w)
-                tcmd[j, b] = t
+                level[j, b] = _breakaway_level(Qdt[j, b], tau_c[j], tau_s[j], v_s[j])
+                tcmd[j, b] = _drive_torque(tau[lo + b, j], Qdt[j, b], gain[j], emf[j], v_limit[j])
         for b in range(B):
             fric[b] = False
             for j in range(N):
@@ -1133,14 +1134,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
                     Bt[j, b] = tcmd[j, b]
                     lv = level[j, b]
                     if fric[b] and lv > 0.0:
-                        om = omega_s[j]
-                        s_ = Qdp[j, b] / om
-                        if s_ >= 1.0:
-                            tf, sl = -lv, 0.0
-                        elif s_ <= -1.0:
-                            tf, sl = lv, 0.0
-                        else:
-                            tf, sl = -lv * s_, lv / om
+                        tf, sl = _sat_friction(lv, omega_s[j], Qdp[j, b])
                         Bt[j, b] = tcmd[j, b] + tf
                         S[j, j, b] += cv * sl
             for p in range(nd):
@@ -1261,8 +1255,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
                 t = tcmd[j, b]
                 lv = level[j, b]
                 if fric[b] and lv > 0.0:
-                    s_ = Qdp[j, b] / omega_s[j]
-                    t += -lv if s_ >= 1.0 else (lv if s_ <= -1.0 else -lv * s_)
+                    t += _sat_friction(lv, omega_s[j], Qdp[j, b])[0]
                 out[lo + b, j] = t
             for q in range(nd):
                 Qt[q, b] = Qp[q, b]
@@ -1274,7 +1267,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     # outputs of each arm's last valid state (a tip-only sweep of all, kept where a step was completed)
     _sweep_arms(f, ic, Qt, Qdt, False, M, hv, tip, ws)
     tb = np.empty((N, 6 + 2 * nd))
-    qb, qdb, qddb, ob = np.empty(nd), np.empty(nd), np.empty(nd), np.empty(size)
+    ob = np.empty(size)
     for b in range(B):
         for q in range(nd):
             Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q] = Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b]

@@ -54,6 +54,7 @@ if __name__ == "__main__":
     elif kernel.cache_is_warm(kernel.SIM_FUNCTIONS if sim_only else None):
         print("flexarm_ros: step kernel already compiled (numba cache warm)")
     else:
-        print("flexarm_ros: compiling the step kernel into numba's cache (once per install, ~1-4 min by the machine"
-              f"{'; the sim node' + chr(39) + 's functions only' if sim_only else ''}) ...", flush=True)
+        which = "; the sim node's functions only" if sim_only else ""
+        print(f"flexarm_ros: compiling the step kernel into numba's cache (once per install, ~1-4 min by the "
+              f"machine{which}) ...", flush=True)
         print(f"flexarm_ros: compiled in {warm_up(everything=not sim_only):.1f} s")
