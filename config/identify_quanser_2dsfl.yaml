@@ -19,7 +19,10 @@ gauge_start: [1.0, 0.2]       # s: the rig switches its gauges in late (their bi
                               # angles are exactly 0 until 1.004 s (stage 1) and 0.204 s (stage 2), two samples
                               # of the logger's filter after 1.0 and 0.2 s, then rise from 0; the LQR saw the same
                               # 0 (replayed without it, the first 3 s score 0.89° / 0.79° on the hubs, 0.20° with)
-compare: theta,gauge_angle    # the channels fitted (their rates follow from them)
+compare:                      # the channels fitted (their rates follow from them), each error weighed against its
+  theta: [568.0, 93.0]        # goal: a hub at 0.25° RMS costs what a deflection at 25 % of its signal does, so
+  gauge_angle: 1.0            # w = (0.25 · spread / 0.25°)², the hubs' spreads (RMS about the mean) 23.8° / 9.65°
+                              # (weighed alike, the hubs' 0.27° were 1/40–1/270 of the cost: the fit ignored them)
 dt: 0.0005                    # s, the replay's step, four per controller period: at 2 ms and at 1 ms the replay of
                               # this loop (its 40 Hz rate filter) leaves the stage-1 hub in a 31–38 Hz limit cycle
                               # of 0.10–0.15° RMS that the rig does not have; gone at 0.5 ms (and at 0.25 ms)

@@ -81,7 +81,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="append", default=[], metavar="T0:T1", help="a window only scored, s")
     p.add_argument("--filter", action="append", default=[], metavar="CHANNEL=F_C:ZETA[:METHOD]",
                    help="logger filter (METHOD zoh, the default, or euler: core.filters)")
-    p.add_argument("--compare", help="channels compared, comma separated (default theta,gauge_angle)")
+    p.add_argument("--compare", help="channels compared, comma separated, each with an optional weight of its "
+                   "squared error, one or one per joint: NAME=W or NAME=W1:W2 (default theta,gauge_angle)")
     p.add_argument("--frequencies", help="fit the linear model's first frequencies to these, Hz (comma separated)")
     p.add_argument("--hold-joints", action="store_true", help="with --frequencies: joints held")
     p.add_argument("--decay", action="append", default=[], metavar="T0:T1",
@@ -221,7 +222,9 @@ def problem_of(o: dict, base: dict, free=(), segments=None, rec=None):
         rec = load(o["recording"], _mapping_of(o["map"]) or None)
     mode = "open_loop" if o["open_loop"] else "closed_loop"
     compare = o.get("compare") or "theta,gauge_angle"
-    compare = {c.strip(): 1.0 for c in compare.split(",")} if isinstance(compare, str) else dict(compare)
+    if isinstance(compare, str):  # NAME or NAME=W or NAME=W1:W2 (one weight per joint), comma separated
+        compare = {c.partition("=")[0].strip(): _weights_of(c) for c in compare.split(",")}
+    compare = dict(compare)
     if segments is None:
         segments = [_range(s, "--segment") for s in o["segment"]] or [(float(rec.t[0]), float(rec.t[-1]))]
     dt = float(o["dt"]) if o.get("dt") else None  # the replay's own step (None: the arm's dt)
@@ -229,6 +232,15 @@ def problem_of(o: dict, base: dict, free=(), segments=None, rec=None):
                        controller=controller_factory(o.get("controller")), compare=compare,
                        filters=_filters_of(o["filter"]), dt=dt, start=o.get("start"),
                        gauge_start=_times_of(o.get("gauge_start"), "--gauge-start"))
+
+
+def _weights_of(item: str):
+    """'NAME' → 1.0; 'NAME=W' → W; 'NAME=W1:W2' → [W1, W2] (--compare's weights); ConfigError naming it."""
+    name, _, w = item.partition("=")
+    try:
+        return [float(v) for v in w.split(":")] if w else 1.0
+    except ValueError:
+        raise ConfigError(f"--compare: {name.strip()}'s weight must be W or W1:W2…, got {w!r}") from None
 
 
 def _times_of(given, option: str):

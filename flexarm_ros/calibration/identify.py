@@ -129,7 +129,9 @@ class Problem:
     segments: list[tuple[float, float]]
     mode: str = "closed_loop"
     controller: Callable[[], Any] | None = None    #: a factory of a fresh in-process controller
-    compare: dict = field(default_factory=lambda: {"theta": 1.0, "gauge_angle": 1.0})  #: channel → weight
+    #: channel → weight of its squared error (in units of the channel's spread over the segments): one, or one
+    #: per joint; the residuals are √(w/K)·error/spread
+    compare: dict = field(default_factory=lambda: {"theta": 1.0, "gauge_angle": 1.0})
     filters: dict = field(default_factory=dict)    #: channel → (f_c Hz, ζ[, method]): the rig's logger filters
     dt: float | None = None
     start: float | None = None
@@ -149,10 +151,16 @@ class Problem:
             raise ConfigError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.mode == "closed_loop" and self.controller is None:
             raise ConfigError("controller: a closed-loop replay needs an in-process controller")
-        for c in self.compare:
+        n = self.recording.n_joints
+        for c, w in list(self.compare.items()):
             if c not in _SOURCE:
                 raise ConfigError(f"compare: {c!r} is not a channel a replay gives (one of {', '.join(_SOURCE)})")
             self.recording.need(c)
+            w = np.broadcast_to(np.asarray(w, dtype=float), (n,)) if np.size(w) in (1, n) else None
+            if w is None or not np.all(np.isfinite(w) & (w >= 0)):
+                raise ConfigError(f"compare.{c}: need a weight >= 0, or one per joint ({n}), got "
+                                  f"{self.compare[c]!r}")
+            self.compare[c] = w.copy()
         for c, (f_c, z, *method) in self.filters.items():
             if c not in _SOURCE or not (f_c > 0 and z > 0) or len(method) > 1 or not set(method) <= set(FILTER_METHODS):
                 raise ConfigError(f"filters.{c}: need a channel of {', '.join(_SOURCE)}, f_c > 0 Hz, ζ > 0 "
