@@ -1429,3 +1429,25 @@ def test_the_rig_s_logged_currents_are_its_lqr_s_commands_and_its_amplifiers_fol
         assert abs(np.mean(measured - commanded) - RIG_CURRENT_OFFSET[i]) < 2e-4, i
         residual = measured[1:] - (commanded[:-1] + RIG_CURRENT_OFFSET[i])
         assert np.sqrt(np.mean(residual ** 2)) < 0.08 * np.std(measured), i
+
+
+def test_compare_weights_scale_each_channel_s_residuals_per_joint_and_bad_ones_are_named():
+    """compare {channel: w}: a channel's residuals are √w times its unweighted ones (a weight per joint, or one for
+    all); a weight that is negative, not finite or not one per joint is refused as compare.<channel>; the CLI's
+    NAME=W / NAME=W1:W2 grammar gives the same mapping, and a weight that is not a number names --compare."""
+    from dataclasses import replace
+
+    from flexarm_ros.identify import _weights_of
+
+    prob, _ = _open_loop_problem(link1={"damping_ratio": 0.03}, compare={"theta": 1.0, "gauge_angle": 1.0})
+    sim = prob.simulate()
+    r1 = prob.residuals(sim).reshape(2, -1)  # one segment: theta's rows, then the gauge's
+    for w in (4.0, [4.0]):
+        r4 = replace(prob, compare={"theta": w, "gauge_angle": 1.0}).residuals(sim).reshape(2, -1)
+        assert np.abs(r1[0]).max() > 0 and np.array_equal(r4[0], 2.0 * r1[0]) and np.array_equal(r4[1], r1[1])
+    for bad in (-1.0, float("nan"), [1.0, 2.0]):
+        with pytest.raises(ConfigError, match=r"^compare\.theta: need a weight >= 0, or one per joint \(1\)"):
+            replace(prob, compare={"theta": bad, "gauge_angle": 1.0})
+    assert [_weights_of(s) for s in ("theta", "theta=568", "theta=568:93")] == [1.0, [568.0], [568.0, 93.0]]
+    with pytest.raises(ConfigError, match=r"^--compare: theta's weight must be W or W1:W2"):
+        _weights_of("theta=heavy")
