@@ -415,7 +415,7 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     import json
 
     from flexarm_ros.calibration import report
-    from flexarm_ros.calibration.identify import Problem, Scan, identify, parse_free
+    from flexarm_ros.calibration.identify import Problem, Scan, get_value, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.core.arm import arm_values, get_value, set_values
@@ -458,6 +458,9 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     assert res.evaluations >= 10 and f"{res.evaluations} replays" in (tmp_path / "report.md").read_text()
     overlay = yaml.safe_load((tmp_path / "overlay.yaml").read_text())["/**"]["ros__parameters"]
     assert overlay["link1"]["root_stiffness"] == pytest.approx(res.values["link1.root_stiffness"], rel=1e-11)
+    # a scanned parameter that is held is in the overlay at the value the fit held it at (the last round's base)
+    assert overlay["link1"]["damping_ratio"] == get_value(res.problem.base, "link1.damping_ratio")
+    assert "damping_ratio" not in res.overlay()["/**"]["ros__parameters"]["link1"]
     assert (saved["cost_start"], saved["cost"], saved["evaluations"]) == (res.cost_start, res.cost, res.evaluations)
     assert saved["scans"] == [{"name": "link1.damping_ratio", "chosen": 0.02, "segments": [[0.0, 6.0]],
                                "trials": [[0.01, 2.5], [0.02, 1.25]]}]

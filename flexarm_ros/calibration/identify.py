@@ -295,9 +295,11 @@ class Result:
                 out.append(f"{n}: correlated > 0.99 with {', '.join(corr)}")
         return out
 
-    def overlay(self) -> dict:
-        """The fitted values as a parameter file's mapping (``/**: ros__parameters:``)."""
-        return overlay_of(self.problem.base, self.values)
+    def overlay(self, held=()) -> dict:
+        """The fitted values, and the values of the held parameters named in `held` (what the scans chose: the
+        last round's base holds them), as a parameter file's mapping (``/**: ros__parameters:``)."""
+        kept = {n: get_value(self.problem.base, n) for n in held if n not in self.values}
+        return overlay_of(self.problem.base, {**kept, **self.values})
 
 
 class _Evaluator:

@@ -32,8 +32,8 @@ def write(res: Result, out_dir: Path, checks, units, scans=(), folds=()) -> dict
     prob = res.problem
     out_dir = Path(out_dir)
     with open(out_dir / "overlay.yaml", "w", encoding="utf-8") as fh:
-        fh.write("# identify's fitted values: use after the starting configuration\n")
-        yaml.safe_dump(res.overlay(), fh, sort_keys=False)
+        fh.write("# identify's fitted values and what its scans chose: use after the starting configuration\n")
+        yaml.safe_dump(res.overlay([s.name for s in scans]), fh, sort_keys=False)
     windows = list(prob.segments) + [tuple(c) for c in checks]
     if checks:  # score the check windows on replays that run through them
         p0, sim0, before = replay_through(prob, res.start, windows)
