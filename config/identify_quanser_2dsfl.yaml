@@ -34,7 +34,6 @@ set:                          # starting values the data sheet does not give (ev
   actuator.static_friction[0]: 0.6     # N m, the breakaway's lower bound
 scan:                         # before each fit, each value replayed and the cheapest kept (on that fit's segments)
   link2.joint_friction: [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.5, 1.0, 1.5]  # N m s/rad, held: the fit cannot see it
-  actuator.resistance[0]: [11.0, 14.0, 17.0, 20.0, 23.0, 26.0]   # Ω: below the ceiling the cost is flat in R
 free:
   link1.tip_inertia: "0.02:0.2"
   link1.hub_inertia: "0.03:0.2"
@@ -49,7 +48,10 @@ free:
   actuator.stribeck_velocity[0]: "0.02:0.5"
   sensors.root_wrench.scale_factor[0]: "0.7:2.5"
   sensors.root_wrench.scale_factor[1]: "0.7:2.5"
-  actuator.resistance[0]: "5:40"
+# held, not fitted: stage 1's amplifier resistance, the data sheet preset's 11 Ω. The run never reaches the
+# speed ceiling it sets (R·i + Km·Kg·θ̇ = 28 V): scanned over 11 … 26 Ω its cost is the same to 4 digits below
+# 17 Ω, and a fit left it anywhere there (its error infinite). The rig's own currents agree: at its top rate
+# (1.45 rad/s) it delivers the commanded 0.76 A, which any R ≤ 14 Ω allows (docs/lab_arms.md)
 segment: ["0:51", "51:102.17"]   # the two halves: cross-validated (each fitted on the other), then fitted together
 cross_validate: true
 passes: 2                     # two rounds of scans and fit, the second from the first's values (from the data sheet

@@ -407,6 +407,24 @@ def test_identify_says_when_a_parameter_is_not_identifiable():
     assert any(s.startswith("link1.hub_inertia") for s in res.not_identifiable())
 
 
+def test_the_standard_errors_call_a_parameter_seen_only_in_the_last_bits_undetermined():
+    """covariance: on a full-rank Jacobian σ²(JᵀJ)⁻¹ with σ² = Σr²/(m − n); a column the replay sees only in its
+    last bits (1e-14 of the others: a resistance below its speed ceiling) or not at all gets an infinite error,
+    and the others keep theirs (a pseudo-inverse of JᵀJ called it exact: an error of ~1e-12)."""
+    from flexarm_ros.calibration.identify import covariance
+
+    rng = np.random.default_rng(2)
+    J, r = rng.normal(size=(200, 2)), rng.normal(size=200)
+    cov, se = covariance(J, r)
+    np.testing.assert_allclose(cov, np.sum(r ** 2) / 198 * np.linalg.inv(J.T @ J), rtol=1e-10)
+    np.testing.assert_allclose(se, np.sqrt(np.diag(cov)), rtol=0)
+    for scale in (1e-14, 0.0):
+        J3 = np.column_stack([J, scale * rng.normal(size=200)])
+        _, se3 = covariance(J3, r)
+        assert se3[2] == np.inf and np.all(np.isfinite(se3[:2])), (scale, se3)
+        np.testing.assert_allclose(se3[:2], se * np.sqrt(198 / 197), rtol=1e-6)
+
+
 def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it_beside_the_clamp(tmp_path):
     """sensors.root_wrench.scale_factor (a named parameter like any other) is the gauge's sensitivity: with a
     hub-only PD the arm moves the same and the replayed gauge reads 1.3× (to rounding); from the simulator's own

@@ -374,6 +374,21 @@ def _residual_at(problem: Problem, x) -> np.ndarray:
     return problem.residuals(sim)
 
 
+def covariance(J: np.ndarray, residuals: np.ndarray, rcond: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    """The estimates' covariance σ²(JᵀJ)⁻¹ (σ² = Σr²/(m − n)) and standard errors from the Jacobian J (m, n) by
+    its singular values: a direction whose singular value is below rcond·s_max — a parameter the replay does
+    not see, or sees only in its last bits — is not determined, so every parameter in it gets an infinite
+    error (a pseudo-inverse would drop that direction and call such a parameter exact)."""
+    m, n = J.shape
+    sigma2 = float(np.sum(residuals ** 2)) / max(m - n, 1)
+    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = sv > rcond * (sv[0] if sv.size and sv[0] > 0 else np.inf)
+    cov = sigma2 * (Vt[keep].T / sv[keep] ** 2) @ Vt[keep]
+    se_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    se_x[np.any(np.abs(Vt[~keep]) > 1e-6, axis=0)] = np.inf
+    return cov, se_x
+
+
 def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, progress: bool = True,
              tolerance: float = 1e-4, jacobian_step: float | None = None) -> Result:
     """Fit problem.free; see the module docstring. jobs > 1 evaluates the Jacobian's columns in parallel.
@@ -405,13 +420,7 @@ def identify(problem: Problem, *, max_evaluations: int = 200, jobs: int = 1, pro
         ev.close()
         if bar is not None:
             bar.close()
-    m, n = J.shape
-    dof = max(m - n, 1)
-    sigma2 = float(np.sum(sol.fun ** 2)) / dof
-    cov = sigma2 * np.linalg.pinv(J.T @ J)
-    se_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    # a parameter the replay does not see at all has a zero column, which pinv would give a zero error
-    se_x[~np.any(J != 0, axis=0)] = np.inf
+    cov, se_x = covariance(J, sol.fun)
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se_x, se_x)
     values = problem.values(sol.x)
