@@ -1452,6 +1452,30 @@ def test_the_rig_s_logged_currents_are_its_lqr_s_commands_and_its_amplifiers_fol
         assert np.sqrt(np.mean(residual ** 2)) < 0.08 * np.std(measured), i
 
 
+def test_the_rig_s_currents_at_its_top_rate_bound_its_amplifier_s_resistance_and_the_preset_holds_one_inside():
+    """The amplifier's ceiling against the rig's own currents (t = 82–102 s, never fitted): at stage 1's top rates
+    (|θ̇| ≥ 1.3 rad/s, 1.48 at most) the measured current still follows the command (mean shortfall under 0.01 A:
+    no ceiling reached). A current-mode drive delivers i at θ̇ only while R·i + Km·Kg·θ̇ ≤ V_MAX, so every fast
+    sample bounds R ≤ (V_MAX − Km·Kg·|θ̇|)/|i|: 16.4 Ω (0.69 A at 1.41 rad/s). The preset's stage-1 resistance
+    (held by the job, which cannot see it) sits under that bound; the previous fit's 20.6 Ω did not."""
+    from conftest import ROOT
+    from flexarm_ros.control.quanser_lqr import RIG_CURRENT_OFFSET
+    from flexarm_ros.core.arm import build_arm
+
+    d = np.load(ROOT / "test" / "data" / "quanser_2dsfl" / "lqr_full_f32.npz")
+    cur = d["I1"].astype(float)
+    rate = np.interp(cur[:, 0], d["t"].astype(float), d["X1"][:, 2].astype(float))
+    commanded, measured = cur[:-1, 1], cur[1:, 2]  # one sample late
+    fast = np.abs(rate[1:]) >= 1.3
+    assert fast.sum() > 300 and np.abs(rate).max() < 1.5
+    shortfall = (np.abs(commanded + RIG_CURRENT_OFFSET[0]) - np.abs(measured))[fast]
+    assert abs(shortfall.mean()) < 0.01, shortfall.mean()
+    act = build_arm(str(ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml")).settings.actuators
+    emf = act.back_emf_constant[0] * act.gear_ratio[0]
+    bound = np.min((act.voltage_limit[0] - emf * np.abs(rate[1:][fast])) / np.abs(measured[fast]))
+    assert 16.0 < bound < 16.7 and act.resistance[0] <= bound < 20.6, (bound, act.resistance)
+
+
 def test_compare_weights_scale_each_channel_s_residuals_per_joint_and_bad_ones_are_named():
     """compare {channel: w}: a channel's residuals are √w times its unweighted ones (a weight per joint, or one for
     all); a weight that is negative, not finite or not one per joint is refused as compare.<channel>; the CLI's
