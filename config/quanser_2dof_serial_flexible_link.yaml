@@ -34,7 +34,7 @@
     # --- the arm (read-only while the node runs) ---
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
-    payload_mass: 0.23555        # kg, the end-effector (fitted; quoted 0.157)
+    payload_mass: 0.2578         # kg, the end-effector (fitted; quoted 0.157)
     payload_inertia: 0.00004        # kg m², about its centre: J22 0.00644 − 0.157 × 0.20185²
     links: [link1, link2]        # stage 1, stage 2
     link1:
@@ -49,11 +49,11 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.011778      # modal damping ratio (fitted)
+      damping_ratio: 0.00098401      # modal damping ratio (fitted)
       hub_mass: 0.0                 # kg, on the base: no effect
-      hub_inertia: 0.15121         # kg m², hub: Kg²·Jm + fixture (fitted; quoted 0.0635)
-      tip_inertia: 0.051223        # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
-      joint_friction: 3.9695       # N m s/rad, hub viscous damping (fitted; quoted 4.0)
+      hub_inertia: 0.18628         # kg m², hub: Kg²·Jm + fixture (fitted; quoted 0.0635)
+      tip_inertia: 0.047211        # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
+      joint_friction: 3.6152       # N m s/rad, hub viscous damping (fitted; quoted 4.0)
     link2:
       length: 0.20185               # m, stage 2's beam
       density: 7850.0              # kg/m³, steel (assumed)
@@ -66,9 +66,9 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.0033784      # modal damping ratio (fitted)
+      damping_ratio: 0.011648       # modal damping ratio (fitted)
       hub_mass: 1.578               # kg, stage 2's body at stage 1's tip (motor, harmonic drive, fixture)
-      hub_inertia: 0.0025585       # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
+      hub_inertia: 0.0014144       # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
       joint_friction: 0.2          # N m s/rad, held (quoted 1.5): the job's scan of 0 … 1.5 chose 0.2 (docs/lab_arms.md)
     # --- actuator: the current-mode amplifiers (the data sheet's constants, V_MAX 28 V; the resistance fitted)
@@ -79,19 +79,19 @@
       gear_ratio: [100.0, 50.0]            # harmonic drives (data sheet)
       motor_efficiency: [0.75, 0.75]       # the data sheet's torque per amp 0.75·Kt·Kg: 8.925, 0.87 N m/A
       voltage_limit: [28.0, 28.0]          # V, the amplifiers' output V_MAX: the drive's speed ceiling
-      resistance: [6.1576, 11.0]            # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
+      resistance: [11.0, 11.0]            # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
                                            # data-sheet preset's (not reached below 22 Ω in the rig's runs)
-      coulomb_friction: [0.57314, 0.058954]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
+      coulomb_friction: [0.93946, 0.062863]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
       coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)
-      static_friction: [0.84634, 0.0]      # N m, stage 1's breakaway at rest (fitted; stage 2: none)
-      stribeck_velocity: [0.35376, 0.1]    # rad/s, where a breakaway falls to the Coulomb level
+      static_friction: [0.98223, 0.0]      # N m, stage 1's breakaway at rest (fitted; stage 2: none)
+      stribeck_velocity: [0.49999, 0.1]    # rad/s, where a breakaway falls to the Coulomb level
     # --- sensors: the motors' encoders through the gears, the gauges' sensitivity (docs/lab_arms.md) ---
     sensors:
       joint_position:
         type: none                 # none | gaussian | gaussian_quantized (SDF <noise>)
         counts_per_revolution: [409600.0, 204800.0]  # 4096 × 100, 4096 × 50: 1.534e-5, 3.07e-5 rad per count
       root_wrench:                 # the root strain gauges: they read 1.3158 / 1.3936 × the nominal beam's
-        scale_factor: [1.3032, 1.4611]   # moment (fitted: their sensitivity, docs/lab_arms.md)
+        scale_factor: [1.3098, 1.3414]   # moment (fitted: their sensitivity, docs/lab_arms.md)
         # To read what the rig's logger stores (the gauge angle α = M(0)·L/(3EI) through a 2 Hz, ζ 0.9
         # filter; Quanser's controller filters its own inputs, so leave these off for a controller under test):
         # lowpass_hz: [2.0, 2.0]

@@ -99,7 +99,8 @@ def _parser() -> argparse.ArgumentParser:
                    "and the logger (a rig that switches its gauges in after removing their bias)")
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
-    p.add_argument("--max-evaluations", type=int, default=300, help="replays at most (default 300)")
+    p.add_argument("--max-evaluations", type=int, help="replays at most, per round (default 300; a job's "
+                   "max_evaluations, which this overrides)")
     p.add_argument("--jacobian-step", type=float, help="finite-difference step per parameter, as a fraction of its "
                    "bounds (default: 1e-3 of its value there; 0.02 where the replay jumps, as a sticking hub's does)")
     p.add_argument("--out-dir", default="identify_out", help="where the report goes (default identify_out/)")
@@ -144,7 +145,7 @@ def _options(argv) -> dict:
     o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
     o["cross_validate"] = bool(job.get("cross_validate")) or a.cross_validate
     o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
-    o["max_evaluations"] = int(job.get("max_evaluations", a.max_evaluations))
+    o["max_evaluations"] = int(a.max_evaluations if a.max_evaluations is not None else job.get("max_evaluations", 300))
     o.setdefault("passes", 1)
     return o
 

@@ -506,6 +506,9 @@ def test_identify_s_jacobian_step_is_an_option_of_the_command_and_the_job_and_is
     assert cli._options(["--job", str(job)])["jacobian_step"] == 0.05
     assert cli._options(["--job", str(job), "--jacobian-step", "0.02"])["jacobian_step"] == 0.02
     assert cli._options([]).get("jacobian_step") is None
+    job.write_text("max_evaluations: 150\n")  # the command line overrides a job's key, this one too
+    assert [cli._options(a)["max_evaluations"] for a in (["--job", str(job)], ["--job", str(job), "--max-evaluations",
+                                                                                   "250"], [])] == [150, 250, 300]
     prob = Problem(_arm_mapping(), [parse_free("link1.root_stiffness=0.3:30")], _still_recording(), [(0, 1.0)],
                    controller=lambda: JointPD(2.0, 0.05, 0.002), dt=0.002)
     for bad in (0.0, 0.7):
