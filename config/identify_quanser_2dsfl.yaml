@@ -56,4 +56,4 @@ segment: ["0:51", "51:102.17"]   # the two halves: cross-validated (each fitted 
 cross_validate: true
 passes: 2                     # two rounds of scans and fit, the second from the first's values (from the data sheet
                               # one round of 150 replays ends short of the minimum, and its scans judge a poor model)
-max_evaluations: 150          # replays per round
+max_evaluations: 250          # replays per round: the fit meets its tolerance (ftol) in the second one

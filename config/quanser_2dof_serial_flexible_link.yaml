@@ -1,31 +1,36 @@
 # Quanser 2-DOF Serial Flexible Link, CALIBRATED on a real rig's closed-loop run (Quanser's LQR, 102 s at
 # 500 Hz, test/data/quanser_2dsfl/, MIT): the data-sheet preset (quanser_2dof_serial_flexible_link_datasheet.yaml,
 # its sources there) with the values `identify` fitted on the whole run, from the data sheet's values, in two
-# rounds of scans and fit (config/identify_quanser_2dsfl.yaml; ~35 min on a 2-core VM):
+# rounds of scans and fit (config/identify_quanser_2dsfl.yaml; ~25 min on a 2-core VM):
 #   python -m flexarm_ros.identify --job config/identify_quanser_2dsfl.yaml --out-dir calib
 # Replayed whole in closed loop through the rig's LQR, its amplifiers' current offsets, its gauges' late start
 # and its forward-Euler filters at a 0.5 ms step, RMS error per half, data sheet → this file (test_calibration.py
 # checks these):
-#   0–51 s:      stage 1 hub 0.312° → 0.278°, deflection 32.5 % → 18.6 %; stage 2 hub 1.438° → 0.279°, deflection 59.5 % → 18.8 %
-#   51–102.17 s: stage 1 hub 0.293° → 0.261°, deflection 26.6 % → 17.6 %; stage 2 hub 1.480° → 0.275°, deflection 59.1 % → 18.2 %
+#   0–51 s:      stage 1 hub 0.312° → 0.197°, deflection 32.5 % → 19.1 %; stage 2 hub 1.438° → 0.236°, deflection 59.5 % → 18.6 %
+#   51–102.17 s: stage 1 hub 0.293° → 0.191°, deflection 26.6 % → 18.5 %; stage 2 hub 1.480° → 0.235°, deflection 59.1 % → 18.3 %
 # Cross-checked (the job's two folds: each half fitted on the other alone, scans included), on the half left out:
-#   0–51 s (fitted on 51–102 s): hubs 0.294° / 0.276°, deflections 18.9 % / 19.8 %
-#   51–102 s (fitted on 0–51 s): hubs 0.279° / 0.256°, deflections 17.4 % / 17.8 %
-# The calibration issue's goals: deflections ≤ 25 % met both ways; hubs ≤ 0.25° missed by 0.01–0.04° (docs/lab_arms.md
-# says where: the stage-1 hub's ±0.3° offsets where it sticks between moves).
+#   0–51 s (fitted on 51–102 s): hubs 0.197° / 0.237°, deflections 19.1 % / 18.8 %
+#   51–102 s (fitted on 0–51 s): hubs 0.192° / 0.235°, deflections 18.7 % / 18.3 %
+# The calibration issue's goals, each half fitted on the other: hubs ≤ 0.25° and deflections ≤ 25 %, met both ways.
+# The job weighs each channel's error against its goal (a hub at 0.25° like a deflection at 25 %); weighed alike,
+# the hubs were 1/40–1/270 of the cost, and the previous preset missed them by 0.01–0.04° (docs/lab_arms.md).
 # What the fit says (the values below are effective ones: they make this rig's run, not a CAD model):
-#   - the amplifiers run out of voltage: a current command is delivered until R·i + Km·Kg·θ̇ reaches the 28 V
-#     supply, and stage 1's resistance comes out 20.6 Ω (not on the data sheet), which caps its hub near
-#     1.5 rad/s in a ±30° swing as the rig's levels off at 1.44–1.48 rad/s (bench_identify.py --swing);
-#   - stage 1's hub sticks between moves, as the rig's does: a breakaway of 0.947 N m above a Coulomb level of
-#     0.909 N m, both above the LQR's holding torque while the links ring;
-#   - the root strain gauges read 1.316 / 1.394 × the nominal beam's root moment (their sensitivity,
+#   - stage 1's hub is damped by 3.6 N m s/rad of viscous friction (the data sheet's B11 is 4.0) on top of a
+#     Coulomb level of 0.92 N m with a breakaway of 0.97 N m: it sticks between moves, as the rig's does;
+#   - the amplifiers (the data sheet's constants, V_MAX 28 V) never reach their speed ceiling in this run, so
+#     the fit cannot see their resistance: stage 1's is held at the data-sheet preset's 11 Ω. The rig's own
+#     currents agree: at its top rates it still delivers its commands (0.69 A at 1.41 rad/s), which needs
+#     R ≤ 16.4 Ω (the previous fit's 20.6 Ω, which traded viscous friction for a ceiling, did not);
+#   - the root strain gauges read 1.302 / 1.249 × the nominal beam's root moment (their sensitivity,
 #     sensors.root_wrench.scale_factor; stage 2's correlates with the end-effector's mass at −0.99);
 #   - the clamps are rigid (an earlier fit ran root_stiffness to its upper bounds: not identifiable);
-#   - stage 2 moves with no viscous friction of its own (the quoted B21 = 1.5 N m s/rad would take more than
-#     the amplifier's 1.04 N m at the rig's rates): the job's scan of 0 … 1.5 keeps 0 on every fold, with a
-#     Coulomb friction of 0.090 N m;
-#   - the end-effector 0.244 kg (quoted 0.157), stage 1 carries stage 2's body with 0.0475 kg m² about its centre.
+#   - stage 2 moves with 0.2 N m s/rad of viscous friction (the quoted B21 = 1.5 would take more than the
+#     amplifier's 1.04 N m at the rig's rates: the job's scan of 0 … 1.5 keeps 0.2 on every fold) and a Coulomb
+#     level of 0.063 N m;
+#   - the end-effector 0.277 kg (quoted 0.157), stage 1 carries stage 2's body with 0.0454 kg m² about its centre;
+#   - some values sit at their bounds and are effective only: stage 1's hub inertia at 0.2 kg m² (quoted 0.0635),
+#     stage 2's at 0.0003, stage 1's Stribeck velocity at 0.5 rad/s; the links' structural damping is not pinned
+#     by this run (stage 1's ratio 3.6e-10 ± 0.006, written 0).
 # Start it with
 #   ros2 run flexarm_ros sim --ros-args --params-file config/quanser_2dof_serial_flexible_link.yaml
 # Works as `--params-file` for `sim` and as `--config` for `offline`, `linearize`, `frequencies`. SI units.
@@ -34,7 +39,7 @@
     # --- the arm (read-only while the node runs) ---
     stiffening: true             # stretch/foreshortening model (u = s − h); false = conventional u = s
     gravity: 0.0                 # m/s² along −Y of the world frame; 0 = horizontal plane (as the lab arm)
-    payload_mass: 0.2578         # kg, the end-effector (fitted; quoted 0.157)
+    payload_mass: 0.27704        # kg, the end-effector (fitted; quoted 0.157)
     payload_inertia: 0.00004        # kg m², about its centre: J22 0.00644 − 0.157 × 0.20185²
     links: [link1, link2]        # stage 1, stage 2
     link1:
@@ -49,11 +54,11 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.00098401      # modal damping ratio (fitted)
+      damping_ratio: 0.0           # modal damping ratio (fitted: 3.6e-10 ± 0.006, none)
       hub_mass: 0.0                 # kg, on the base: no effect
-      hub_inertia: 0.18628         # kg m², hub: Kg²·Jm + fixture (fitted; quoted 0.0635)
-      tip_inertia: 0.047211        # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
-      joint_friction: 3.6152       # N m s/rad, hub viscous damping (fitted; quoted 4.0)
+      hub_inertia: 0.19956         # kg m², hub: Kg²·Jm + fixture (fitted, at its bound; quoted 0.0635)
+      tip_inertia: 0.045445        # kg m², stage 2's body about its centre (fitted; J12 − m L²: 0.106)
+      joint_friction: 3.6284       # N m s/rad, hub viscous damping (fitted; quoted 4.0)
     link2:
       length: 0.20185               # m, stage 2's beam
       density: 7850.0              # kg/m³, steel (assumed)
@@ -66,12 +71,12 @@
       modes: 2                     # n, Galerkin shapes per field, 1..12: 2 + the 2 static shapes is converged
       basis: eigen+static          # eigenfunctions + tip-force/moment static shapes | eigen (the paper's)
       rotary_inertia: complete     # Timoshenko: complete ρI(ω+ψ̇)² | paper (ρIψ̇² as printed)
-      damping_ratio: 0.011648       # modal damping ratio (fitted)
+      damping_ratio: 0.011788       # modal damping ratio (fitted)
       hub_mass: 1.578               # kg, stage 2's body at stage 1's tip (motor, harmonic drive, fixture)
-      hub_inertia: 0.0014144       # kg m², hub (fitted; quoted Kg²·Jm + fixture 0.00302)
+      hub_inertia: 0.0003          # kg m², hub (fitted, at its bound; quoted Kg²·Jm + fixture 0.00302)
       tip_inertia: 0.0              # kg m², the end-effector: payload_inertia
       joint_friction: 0.2          # N m s/rad, held (quoted 1.5): the job's scan of 0 … 1.5 chose 0.2 (docs/lab_arms.md)
-    # --- actuator: the current-mode amplifiers (the data sheet's constants, V_MAX 28 V; the resistance fitted)
+    # --- actuator: the current-mode amplifiers (the data sheet's constants, V_MAX 28 V; the resistance held)
     #     and the harmonic drives' friction (fitted) ---
     actuator:
       torque_constant: [0.119, 0.0232]     # N m/A, Kt of the motors (data sheet)
@@ -79,19 +84,19 @@
       gear_ratio: [100.0, 50.0]            # harmonic drives (data sheet)
       motor_efficiency: [0.75, 0.75]       # the data sheet's torque per amp 0.75·Kt·Kg: 8.925, 0.87 N m/A
       voltage_limit: [28.0, 28.0]          # V, the amplifiers' output V_MAX: the drive's speed ceiling
-      resistance: [11.0, 11.0]            # Ω, stage 1 fitted (the ceiling R·i + Km·Kg·θ̇ = V_MAX); stage 2 the
-                                           # data-sheet preset's (not reached below 22 Ω in the rig's runs)
-      coulomb_friction: [0.93946, 0.062863]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
+      resistance: [11.0, 11.0]             # Ω, the data-sheet preset's, held: the run never reaches the ceiling
+                                           # R·i + Km·Kg·θ̇ = V_MAX that they set (the rig's currents: R ≤ 16.4 Ω)
+      coulomb_friction: [0.92348, 0.063044]   # N m at the joint, stage 1 and 2 (fitted): stage 1's holds its hub
       coulomb_velocity: [0.01, 0.01]       # rad/s, the Coulomb law's linear zone (solved in the implicit step)
-      static_friction: [0.98223, 0.0]      # N m, stage 1's breakaway at rest (fitted; stage 2: none)
-      stribeck_velocity: [0.49999, 0.1]    # rad/s, where a breakaway falls to the Coulomb level
+      static_friction: [0.9711, 0.0]       # N m, stage 1's breakaway at rest (fitted; stage 2: none)
+      stribeck_velocity: [0.5, 0.1]        # rad/s, where a breakaway falls to the Coulomb level
     # --- sensors: the motors' encoders through the gears, the gauges' sensitivity (docs/lab_arms.md) ---
     sensors:
       joint_position:
         type: none                 # none | gaussian | gaussian_quantized (SDF <noise>)
         counts_per_revolution: [409600.0, 204800.0]  # 4096 × 100, 4096 × 50: 1.534e-5, 3.07e-5 rad per count
-      root_wrench:                 # the root strain gauges: they read 1.3158 / 1.3936 × the nominal beam's
-        scale_factor: [1.3098, 1.3414]   # moment (fitted: their sensitivity, docs/lab_arms.md)
+      root_wrench:                 # the root strain gauges: they read 1.3024 / 1.2487 × the nominal beam's
+        scale_factor: [1.3024, 1.2487]   # moment (fitted: their sensitivity, docs/lab_arms.md)
         # To read what the rig's logger stores (the gauge angle α = M(0)·L/(3EI) through a 2 Hz, ζ 0.9
         # filter; Quanser's controller filters its own inputs, so leave these off for a controller under test):
         # lowpass_hz: [2.0, 2.0]

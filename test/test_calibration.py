@@ -1201,11 +1201,10 @@ def rig_check(preset: str) -> dict:
 
 def test_the_calibrated_2dof_preset_meets_the_goals_on_both_halves_of_the_real_rig_s_run():
     """A real Quanser 2-DOF Serial Flexible Link (test/data/quanser_2dsfl, MIT), replayed whole: on each half
-    the calibrated preset (the job's fit on both) beats the data-sheet preset on every channel, meets the
-    calibration issue's deflection goal (within 25 % RMS of the signal) and comes within 0.05° of its hub
-    goal (0.25° RMS: missed, docs/lab_arms.md says where); on the second half it beats Quanser's own lumped
-    stage-1 model (0.42° / 44 %) and a lumped model calibrated on the first half (0.26° / 31 %) on the
-    deflection, within 0.01° of the latter's hub. Its numbers are the ones its comment states, to their printed
+    the calibrated preset (the job's fit on both) beats the data-sheet preset on every channel and meets the
+    calibration issue's goals (hubs within 0.25° RMS, deflections within 25 % RMS of the signal); on the second
+    half it beats Quanser's own lumped stage-1 model (0.42° / 44 %) and a lumped model calibrated on the first
+    half (0.26° / 31 %) on both. Its numbers are the ones its comment states, to their printed
     digits' half and a BLAS's last bits (a value at a rounding boundary passes on every machine)."""
     from math import degrees
 
@@ -1217,9 +1216,9 @@ def test_the_calibrated_2dof_preset_meets_the_goals_on_both_halves_of_the_real_r
         assert cal[key][0] < sheet[key][0], key
     for half in (0, 1):
         for stage in (1, 2):
-            assert degrees(cal[("theta", stage, half)][0]) <= 0.30, (stage, half)
+            assert degrees(cal[("theta", stage, half)][0]) <= 0.25, (stage, half)
             assert cal[("gauge_angle", stage, half)][1] <= 0.25, (stage, half)
-    assert degrees(cal[("theta", 1, 1)][0]) < 0.27 and cal[("gauge_angle", 1, 1)][1] < 0.31  # the lumped models'
+    assert degrees(cal[("theta", 1, 1)][0]) < 0.26 and cal[("gauge_angle", 1, 1)][1] < 0.31  # the lumped models'
     text = (ROOT / "config" / "quanser_2dof_serial_flexible_link.yaml").read_text()
     for half, (t0, t1) in enumerate(HALVES):
         line = re.search(rf"{t0:g}–{t1:g} s: +" + "; ".join(
