@@ -11,7 +11,7 @@ runs.closed_loop on the Arm's Simulator (the reference; the node in lockstep is 
       (calibration.replay)       the preset models (a replay compares with the rig's own readings), bounded
 
 The bounds are an order above what each difference gave when written (stated beside them), far below
-the rig's own scatter (docs/lab_arms.md: 0.23° hub RMS).
+the rig's own scatter (docs/lab_arms.md: 0.19–0.24° hub RMS).
 """
 import numpy as np
 import pytest
