@@ -239,9 +239,10 @@ def _weights_of(item: str):
     """'NAME' → 1.0; 'NAME=W' → W; 'NAME=W1:W2' → [W1, W2] (--compare's weights); ConfigError naming it."""
     name, _, w = item.partition("=")
     try:
-        return [float(v) for v in w.split(":")] if w else 1.0
+        v = [float(x) for x in w.split(":")] if w else [1.0]
     except ValueError:
         raise ConfigError(f"--compare: {name.strip()}'s weight must be W or W1:W2…, got {w!r}") from None
+    return v[0] if len(v) == 1 else v
 
 
 def _times_of(given, option: str):

@@ -1495,6 +1495,6 @@ def test_compare_weights_scale_each_channel_s_residuals_per_joint_and_bad_ones_a
     for bad in (-1.0, float("nan"), [1.0, 2.0]):
         with pytest.raises(ConfigError, match=r"^compare\.theta: need a weight >= 0, or one per joint \(1\)"):
             replace(prob, compare={"theta": bad, "gauge_angle": 1.0})
-    assert [_weights_of(s) for s in ("theta", "theta=568", "theta=568:93")] == [1.0, [568.0], [568.0, 93.0]]
+    assert [_weights_of(s) for s in ("theta", "theta=568", "theta=568:93")] == [1.0, 568.0, [568.0, 93.0]]
     with pytest.raises(ConfigError, match=r"^--compare: theta's weight must be W or W1:W2"):
         _weights_of("theta=heavy")

@@ -151,16 +151,16 @@ class Problem:
             raise ConfigError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.mode == "closed_loop" and self.controller is None:
             raise ConfigError("controller: a closed-loop replay needs an in-process controller")
-        n = self.recording.n_joints
-        for c, w in list(self.compare.items()):
+        n, weights = self.recording.n_joints, {}
+        for c, given in self.compare.items():
             if c not in _SOURCE:
                 raise ConfigError(f"compare: {c!r} is not a channel a replay gives (one of {', '.join(_SOURCE)})")
             self.recording.need(c)
-            w = np.broadcast_to(np.asarray(w, dtype=float), (n,)) if np.size(w) in (1, n) else None
+            w = np.broadcast_to(np.asarray(given, dtype=float), (n,)) if np.size(given) in (1, n) else None
             if w is None or not np.all(np.isfinite(w) & (w >= 0)):
-                raise ConfigError(f"compare.{c}: need a weight >= 0, or one per joint ({n}), got "
-                                  f"{self.compare[c]!r}")
-            self.compare[c] = w.copy()
+                raise ConfigError(f"compare.{c}: need a weight >= 0, or one per joint ({n}), got {given!r}")
+            weights[c] = w.copy()
+        self.compare = weights
         for c, (f_c, z, *method) in self.filters.items():
             if c not in _SOURCE or not (f_c > 0 and z > 0) or len(method) > 1 or not set(method) <= set(FILTER_METHODS):
                 raise ConfigError(f"filters.{c}: need a channel of {', '.join(_SOURCE)}, f_c > 0 Hz, ζ > 0 "
