@@ -49,9 +49,9 @@ free:
   sensors.root_wrench.scale_factor[0]: "0.7:2.5"
   sensors.root_wrench.scale_factor[1]: "0.7:2.5"
 # held, not fitted: stage 1's amplifier resistance, the data sheet preset's 11 Ω. The run never reaches the
-# speed ceiling it sets (R·i + Km·Kg·θ̇ = 28 V): scanned over 11 … 26 Ω its cost is the same to 4 digits below
-# 17 Ω, and a fit left it anywhere there. The rig's own currents agree: at its top rates it still delivers
-# its commands (0.69 A at 1.41 rad/s), which needs R ≤ 16.4 Ω (docs/lab_arms.md)
+# speed ceiling it sets (R·i + Km·Kg·θ̇ = 28 V): scanned over 11 … 26 Ω its cost is the same to 4 digits at 11
+# and 14 Ω and rises from 17 Ω, and a fit left it at 6.2 Ω, undetermined. The rig's own currents agree: at its
+# top rates it still delivers its commands (0.69 A at 1.41 rad/s), which needs R ≤ 16.4 Ω (docs/lab_arms.md)
 segment: ["0:51", "51:102.17"]   # the two halves: cross-validated (each fitted on the other), then fitted together
 cross_validate: true
 passes: 2                     # two rounds of scans and fit, the second from the first's values (from the data sheet

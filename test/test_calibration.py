@@ -433,7 +433,7 @@ def test_a_gauge_s_scale_factor_scales_its_replayed_reading_and_identify_fits_it
     import json
 
     from flexarm_ros.calibration import report
-    from flexarm_ros.calibration.identify import Problem, Scan, get_value, identify, parse_free
+    from flexarm_ros.calibration.identify import Problem, Scan, identify, parse_free
     from flexarm_ros.calibration.recording import Recording
     from flexarm_ros.control.pd import JointPD
     from flexarm_ros.core.arm import arm_values, get_value, set_values
