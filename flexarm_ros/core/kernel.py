@@ -797,9 +797,10 @@ def _arms_scratch(ic, B):
 
 
 @njit(**_JIT)
-def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
+def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws, nb):
     """:func:`_sweep_links` for B arms of one model at once, a structure of arrays: Q, Qd (nd, B); M (nd, nd, B);
-    h (nd, B); tip (N, 6 + 2 nd, B); ws: :func:`_arms_scratch` floats. Every per-arm value is a row over the
+    h (nd, B); tip (N, 6 + 2 nd, B); ws: :func:`_arms_scratch` floats; the first nb lanes only (the others are
+    left as they were). Every per-arm value is a row over the
     arms, and every loop over them is innermost (they vectorise, with no reordering of an arm's sums: each
     arm's arithmetic is :func:`_sweep_links`' in its order, bit for bit, tested)."""
     B = Q.shape[1]
@@ -815,15 +816,15 @@ def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
         for p in range(nd):
             for q in range(nd):
                 v = MR[p, q]
-                for b in range(B):
+                for b in range(nb):
                     M[p, q, b] = v
         for p in range(nd):
-            for b in range(B):
+            for b in range(nb):
                 h[p, b] = 0.0
             for q in range(nd):
                 kq = Kk[p, q]
                 cq = C[p, q]
-                for b in range(B):
+                for b in range(nb):
                     h[p, b] += kq * Q[q, b] + cq * Qd[q, b]
     nlmax = nsmax + nvmax
     o_ = 0
@@ -843,89 +844,89 @@ def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
      qHq, qHqd, ax, ay, gx, gy, lam_, c_, s_, aOx, aOy) = (T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7], T[8],
         T[9], T[10], T[11], T[12], T[13], T[14], T[15], T[16], T[17], T[18], T[19], T[20], T[21], T[22], T[23],
         T[24], T[25], T[26], T[27], T[28], T[29], T[30], T[31], T[32], T[33])
-    JOx[:, :] = 0.0
-    JOy[:, :] = 0.0
-    aOx[:] = 0.0
-    aOy[:] = 0.0
+    JOx[:, :nb] = 0.0
+    JOy[:, :nb] = 0.0
+    aOx[:nb] = 0.0
+    aOy[:nb] = 0.0
     for i in range(N):
         base = I_LINKS + LINK_INTS * i
         P, ns, nv, ne, o = ic[base], ic[base + 1], ic[base + 2], ic[base + 3], ic[base + 4]
         nl = ns + nv
-        for b in range(B):
+        for b in range(nb):
             alpha[b] = 0.0
             omega[b] = 0.0
         for q in range(nd):
             ar = AR[i, q]
-            for b in range(B):
+            for b in range(nb):
                 alpha[b] += ar * Q[q, b]
                 omega[b] += ar * Qd[q, b]
-        for b in range(B):
+        for b in range(nb):
             w2[b] = omega[b] * omega[b]
             sa[b] = np.sin(alpha[b])
             ca[b] = np.cos(alpha[b])
             mt[b] = smv[b] = smX[b] = sm2[b] = 0.0
             b0[b] = b1[b] = b2[b] = 0.0
             Xt[b] = vt[b] = axt[b] = ayt[b] = 0.0
-        Bm[:, :nl, :] = 0.0
-        d[:nl, :] = 0.0
-        D[:nl, :nl, :] = 0.0
+        Bm[:, :nl, :nb] = 0.0
+        d[:nl, :nb] = 0.0
+        D[:nl, :nl, :nb] = 0.0
         k0 = 0 if assemble else P - 1
         for k in range(k0, P):
             m = M_[i, k]
-            for b in range(B):
+            for b in range(nb):
                 us[b] = usd[b] = v[b] = vd[b] = 0.0
             for j in range(ns):
                 ph = PHS[i, k, j]
-                for b in range(B):
+                for b in range(nb):
                     us[b] += ph * Q[o + j, b]
                     usd[b] += ph * Qd[o + j, b]
             for j in range(nv):
                 ph = PHV[i, k, j]
-                for b in range(B):
+                for b in range(nb):
                     v[b] += ph * Q[o + ns + j, b]
                     vd[b] += ph * Qd[o + ns + j, b]
             xk = X_[i, k]
-            for b in range(B):
+            for b in range(nb):
                 X[b] = xk + us[b]
                 Xd[b] = usd[b]
                 qdHqd[b] = 0.0
             if stiff:
-                for b in range(B):
+                for b in range(nb):
                     qHq[b] = 0.0
                     qHqd[b] = 0.0
                 for j in range(nv):
-                    for b in range(B):
+                    for b in range(nb):
                         Hq[j, b] = 0.0
                         Hqd[j, b] = 0.0
                     for l in range(nv):
                         hjl = HH[i, k, j, l]
-                        for b in range(B):
+                        for b in range(nb):
                             Hq[j, b] += hjl * Q[o + ns + l, b]
                             Hqd[j, b] += hjl * Qd[o + ns + l, b]
-                    for b in range(B):
+                    for b in range(nb):
                         qv = Q[o + ns + j, b]
                         qHq[b] += qv * Hq[j, b]
                         qHqd[b] += qv * Hqd[j, b]
                         qdHqd[b] += Qd[o + ns + j, b] * Hqd[j, b]
-                for b in range(B):
+                for b in range(nb):
                     X[b] -= 0.5 * qHq[b]
                     Xd[b] -= qHqd[b]
-            for b in range(B):
+            for b in range(nb):
                 ax[b] = aOx[b] - w2[b] * X[b] - 2.0 * omega[b] * vd[b] - qdHqd[b]
                 ay[b] = aOy[b] - w2[b] * v[b] + 2.0 * omega[b] * Xd[b]
             if k == P - 1:
-                for b in range(B):
+                for b in range(nb):
                     Xt[b], vt[b], axt[b], ayt[b] = X[b], v[b], ax[b], ay[b]
                 for j in range(ns):
-                    for b in range(B):
+                    for b in range(nb):
                         Lx[j, b] = PHS[i, k, j]
                         Ly[j, b] = 0.0
                 for j in range(nv):
-                    for b in range(B):
+                    for b in range(nb):
                         Lx[ns + j, b] = -Hq[j, b] if stiff else 0.0
                         Ly[ns + j, b] = PHV[i, k, j]
             if assemble:
-                for b in range(B):
+                for b in range(nb):
                     gx[b] = ax[b]
                     gy[b] = ay[b]
                     if g != 0.0:
@@ -940,112 +941,143 @@ def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws):
                     b2[b] += m * (X[b] * gy[b] - v[b] * gx[b])
                 for j in range(ns):
                     ph = m * PHS[i, k, j]
-                    for b in range(B):
+                    for b in range(nb):
                         Bm[0, j, b] += ph
                         Bm[2, j, b] -= v[b] * ph
                         d[j, b] += ph * gx[b]
                 for j in range(nv):
                     pv = m * PHV[i, k, j]
-                    for b in range(B):
+                    for b in range(nb):
                         Bm[1, ns + j, b] += pv
                         Bm[2, ns + j, b] += X[b] * pv
                         d[ns + j, b] += pv * gy[b]
                 if stiff:
                     for j in range(nv):
-                        for b in range(B):
+                        for b in range(nb):
                             mh = m * Hq[j, b]
                             Bm[0, ns + j, b] -= mh
                             Bm[2, ns + j, b] += v[b] * mh
                             d[ns + j, b] -= mh * gx[b]
                         for l in range(ns):
                             pl = PHS[i, k, l]
-                            for b in range(B):
+                            for b in range(nb):
                                 D[l, ns + j, b] -= pl * (m * Hq[j, b])
                         for l in range(j, nv):
-                            for b in range(B):
+                            for b in range(nb):
                                 D[ns + j, ns + l, b] += (m * Hq[j, b]) * Hq[l, b]
         if assemble:
             for q in range(o):
                 ar = AR[i, q]
-                for b in range(B):
+                for b in range(nb):
                     W[0, q, b] = JOx[q, b]
                     W[1, q, b] = JOy[q, b]
                     W[2, q, b] = ar
         for q in range(nd):
             ar = AR[i, q]
-            for b in range(B):
+            for b in range(nb):
                 JOx[q, b] -= vt[b] * ar
                 JOy[q, b] += Xt[b] * ar
         for j in range(nl):
-            for b in range(B):
+            for b in range(nb):
                 JOx[o + j, b] += Lx[j, b]
                 JOy[o + j, b] += Ly[j, b]
         if assemble:
             for q in range(o):
-                for b in range(B):
+                for b in range(nb):
                     AW[0, q, b] = mt[b] * W[0, q, b] + (-smv[b]) * W[2, q, b]
                     AW[1, q, b] = mt[b] * W[1, q, b] + smX[b] * W[2, q, b]
                     AW[2, q, b] = (-smv[b]) * W[0, q, b] + smX[b] * W[1, q, b] + sm2[b] * W[2, q, b]
             for p in range(o):
                 for q in range(p, o):
-                    for b in range(B):
+                    for b in range(nb):
                         val = W[0, p, b] * AW[0, q, b] + W[1, p, b] * AW[1, q, b] + W[2, p, b] * AW[2, q, b]
                         M[p, q, b] += val
                         if q != p:
                             M[q, p, b] += val
                 for j in range(nl):
-                    for b in range(B):
+                    for b in range(nb):
                         val = W[0, p, b] * Bm[0, j, b] + W[1, p, b] * Bm[1, j, b] + W[2, p, b] * Bm[2, j, b]
                         M[p, o + j, b] += val
                         M[o + j, p, b] += val
-                for b in range(B):
+                for b in range(nb):
                     h[p, b] += W[0, p, b] * b0[b] + W[1, p, b] * b1[b] + W[2, p, b] * b2[b]
             for j in range(ns):
                 for l in range(ns):
                     dv = DSS[i, j, l]
-                    for b in range(B):
+                    for b in range(nb):
                         M[o + j, o + l, b] += dv
             for j in range(nv):
                 for l in range(nv):
                     dv = DVV[i, j, l]
-                    for b in range(B):
+                    for b in range(nb):
                         M[o + ns + j, o + ns + l, b] += dv
             for j in range(nl):
                 for l in range(j, nl):
-                    for b in range(B):
+                    for b in range(nb):
                         if D[j, l, b] != 0.0:
                             M[o + j, o + l, b] += D[j, l, b]
                             if l != j:
                                 M[o + l, o + j, b] += D[j, l, b]
-                for b in range(B):
+                for b in range(nb):
                     h[o + j, b] += d[j, b]
-        for b in range(B):
+        for b in range(nb):
             tip[i, 0, b], tip[i, 1, b], tip[i, 2, b] = alpha[b], Xt[b], vt[b]
             tip[i, 3, b], tip[i, 4, b], tip[i, 5, b] = axt[b], ayt[b], omega[b]
         for q in range(nd):
-            for b in range(B):
+            for b in range(nb):
                 tip[i, 6 + q, b] = JOx[q, b]
                 tip[i, 6 + nd + q, b] = JOy[q, b]
         if i + 1 < N:
-            for b in range(B):
+            for b in range(nb):
                 lam_[b] = Q[i + 1, b]
             for j in range(ne):
                 sl = SLOPE[i, j]
-                for b in range(B):
+                for b in range(nb):
                     lam_[b] += sl * Q[o + j, b]
-            for b in range(B):
+            for b in range(nb):
                 c_[b] = np.cos(lam_[b])
                 s_[b] = np.sin(lam_[b])
             for q in range(nd):
-                for b in range(B):
+                for b in range(nb):
                     jx = JOx[q, b]
                     jy = JOy[q, b]
                     JOx[q, b] = c_[b] * jx + s_[b] * jy
                     JOy[q, b] = c_[b] * jy - s_[b] * jx
-            for b in range(B):
+            for b in range(nb):
                 ax0 = c_[b] * axt[b] + s_[b] * ayt[b]
                 aOy[b] = c_[b] * ayt[b] - s_[b] * axt[b]
                 aOx[b] = ax0
+
+
+@njit(**_JIT)
+def _swap_lanes(s, t, planes, flags, lane):
+    """Exchange lanes s and t of every per-arm array: the rows of planes (k, rows, B) and flags (k, B), lane (B,)."""
+    for c in range(planes.shape[0]):
+        for r in range(planes.shape[1]):
+            planes[c, r, s], planes[c, r, t] = planes[c, r, t], planes[c, r, s]
+    for c in range(flags.shape[0]):
+        flags[c, s], flags[c, t] = flags[c, t], flags[c, s]
+    lane[s], lane[t] = lane[t], lane[s]
+
+
+@njit(**_JIT)
+def _front(keep, n, planes, flags, lane):
+    """Move the lanes i < n where keep[i] (flags' row `keep`) ahead of the others; returns how many they are."""
+    i, j = 0, n - 1
+    while True:
+        while i <= j and flags[keep, i] != 0:
+            i += 1
+        while j > i and flags[keep, j] == 0:
+            j -= 1
+        if i >= j:
+            return i
+        _swap_lanes(i, j, planes, flags, lane)
+
+
+# the rows of _advance_arms' per-arm arrays: planes (state and iterate, (nd, B) each; the drive's torque and the
+# friction level, N rows of nd) and flags (B,)
+P_Q, P_QD, P_QDD, P_A, P_X, P_BASE, P_QP, P_QDP, P_TAU, P_LEVEL = range(10)
+G_ACTIVE, G_GOING, G_CONV, G_FRIC, G_ITS = range(5)
 
 
 @njit(**_JIT)
@@ -1054,8 +1086,9 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     """:func:`advance_many` for B arms in lanes (a structure of arrays, the loops over the arms innermost):
     each arm's steps are :func:`advance`'s, arithmetic and order, so its state, outputs, status, steps done and
     unconverged count are the serial ones bit for bit (tested, faults and friction included). An arm that
-    faults stops there; the others go on. Its Newton iterations run while any arm's do (a converged arm's
-    lane computes and is not used)."""
+    faults stops there; the others go on. The loops run over lanes 0 … ng − 1: once half of them or more have
+    stopped iterating, the arms still iterating are brought ahead (their lanes exchanged; `lane` says whose is
+    where), so that the few arms that need more Newton iterations than the others do not cost every lane's."""
     B = hi - lo
     N = ic[I_N]
     nd = ic[I_ND]
@@ -1070,121 +1103,124 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     k1 = (1.0 - af) / (1.0 - am)
     size = out.shape[1]
     # structure of arrays: coordinate-major, the arms innermost (the loops over them vectorise)
-    Qt, Qdt, Qddt, at = np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B))
+    planes = np.empty((10, nd, B))
+    Qt, Qdt, Qddt, at = planes[P_Q], planes[P_QD], planes[P_QDD], planes[P_A]
+    x, base_a, Qp, Qdp = planes[P_X], planes[P_BASE], planes[P_QP], planes[P_QDP]
+    tcmd, level = planes[P_TAU], planes[P_LEVEL]  # rows 0 … N − 1 used
+    flags = np.zeros((5, B), dtype=np.int64)
+    active, going, conv, fric, its = flags[G_ACTIVE], flags[G_GOING], flags[G_CONV], flags[G_FRIC], flags[G_ITS]
+    lane = np.arange(B)  # the arm (lo + lane[b]) in lane b
     for b in range(B):
         for q in range(nd):
             Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b] = Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q]
-    x, base_a, Qp, Qdp = np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B)), np.empty((nd, B))
+        active[b] = 1
     M, hv, tip = np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((N, 6 + 2 * nd, B))
     S, L, r, dx = np.empty((nd, nd, B)), np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((nd, B))
-    tcmd, level, Bt = np.empty((N, B)), np.empty((N, B)), np.zeros((nd, B))
-    fric = np.empty(B, dtype=np.bool_)
-    active = np.ones(B, dtype=np.bool_)     # not faulted
-    going = np.empty(B, dtype=np.bool_)     # still iterating this step
-    conv = np.empty(B, dtype=np.bool_)
-    its = np.zeros(B, dtype=np.int64)
+    Bt = np.zeros((nd, B))
     acc = np.empty(B)
     ws = np.empty(_arms_scratch(ic, B))
     for b in range(B):
         status[lo + b] = OK
         done[lo + b] = n
         unconverged[lo + b] = 0
-    n_active = B
+    n_active = B  # lanes 0 … n_active − 1 hold the arms that have not faulted
     for k in range(n):
         if n_active == 0:
             break
+        na = n_active
         # the drive's torque and the friction level at the step's start rate (advance's order)
         for j in range(N):
-            for b in range(B):
+            for b in range(na):
                 level[j, b] = _breakaway_level(Qdt[j, b], tau_c[j], tau_s[j], v_s[j])
-                tcmd[j, b] = _drive_torque(tau[lo + b, j], Qdt[j, b], gain[j], emf[j], v_limit[j])
-        for b in range(B):
-            fric[b] = False
+                tcmd[j, b] = _drive_torque(tau[lo + lane[b], j], Qdt[j, b], gain[j], emf[j], v_limit[j])
+        for b in range(na):
+            fric[b] = 0
             for j in range(N):
                 if level[j, b] > 0.0:
-                    fric[b] = True
+                    fric[b] = 1
         for q in range(nd):
-            for b in range(B):
+            for b in range(na):
                 base_a[q, b] = (af * Qddt[q, b] - am * at[q, b]) / (1.0 - am)
                 x[q, b] = Qddt[q, b]
         for q in range(nd):
-            for b in range(B):
+            for b in range(na):
                 a1 = base_a[q, b] + k1 * x[q, b]
                 Qp[q, b] = Qt[q, b] + h_ * Qdt[q, b] + h_ * h_ * (0.5 - beta) * at[q, b] + h_ * h_ * beta * a1
                 Qdp[q, b] = Qdt[q, b] + h_ * (1.0 - gamma) * at[q, b] + h_ * gamma * a1
-        for b in range(B):
-            going[b] = active[b]
-            conv[b] = False
+        for b in range(na):
+            going[b] = 1
+            conv[b] = 0
             its[b] = 0
-        n_going = n_active
+        ng = na  # lanes 0 … ng − 1 are still iterating
         it = 0
-        while it < max_it and n_going > 0:
+        while it < max_it and ng > 0:
             it += 1
-            for b in range(B):
-                if going[b]:
+            for b in range(ng):
+                if going[b] != 0:
                     its[b] = it  # the serial step counts the iteration it stops at (a failed Cholesky's too)
-            _sweep_arms(f, ic, Qp, Qdp, True, M, hv, tip, ws)
+            _sweep_arms(f, ic, Qp, Qdp, True, M, hv, tip, ws, ng)
             for p in range(nd):
                 for q in range(nd):
                     sc = SC[p, q]
-                    for b in range(B):
+                    for b in range(ng):
                         S[p, q, b] = M[p, q, b] + sc
             for j in range(N):
-                for b in range(B):
+                for b in range(ng):
                     Bt[j, b] = tcmd[j, b]
                     lv = level[j, b]
-                    if fric[b] and lv > 0.0:
+                    if fric[b] != 0 and lv > 0.0:
                         tf, sl = _sat_friction(lv, omega_s[j], Qdp[j, b])
                         Bt[j, b] = tcmd[j, b] + tf
                         S[j, j, b] += cv * sl
             for p in range(nd):
-                for b in range(B):
+                for b in range(ng):
                     r[p, b] = hv[p, b] - Bt[p, b]
                 for q in range(nd):
-                    for b in range(B):
+                    for b in range(ng):
                         r[p, b] += M[p, q, b] * x[q, b]
             # Cholesky, the arms in lanes (each arm's sums in the serial order); an arm whose S is not positive
             # definite stops (unconverged), as the serial step's break
             for jj in range(nd):
-                for b in range(B):
+                for b in range(ng):
                     acc[b] = S[jj, jj, b]
                 for kk in range(jj):
-                    for b in range(B):
+                    for b in range(ng):
                         acc[b] -= L[jj, kk, b] * L[jj, kk, b]
-                for b in range(B):
+                for b in range(ng):
                     s_ = acc[b]
                     if not s_ > 0.0:
-                        going[b] = False
+                        going[b] = 0
                         s_ = 1.0
                     L[jj, jj, b] = np.sqrt(s_)
                 for i2 in range(jj + 1, nd):
-                    for b in range(B):
+                    for b in range(ng):
                         acc[b] = S[i2, jj, b]
                     for kk in range(jj):
-                        for b in range(B):
+                        for b in range(ng):
                             acc[b] -= L[i2, kk, b] * L[jj, kk, b]
-                    for b in range(B):
+                    for b in range(ng):
                         L[i2, jj, b] = acc[b] / L[jj, jj, b]
             for i2 in range(nd):
-                for b in range(B):
+                for b in range(ng):
                     acc[b] = -r[i2, b]
                 for kk in range(i2):
-                    for b in range(B):
+                    for b in range(ng):
                         acc[b] -= L[i2, kk, b] * dx[kk, b]
-                for b in range(B):
+                for b in range(ng):
                     dx[i2, b] = acc[b] / L[i2, i2, b]
             for i2 in range(nd - 1, -1, -1):
-                for b in range(B):
+                for b in range(ng):
                     acc[b] = dx[i2, b]
                 for kk in range(i2 + 1, nd):
-                    for b in range(B):
+                    for b in range(ng):
                         acc[b] -= L[kk, i2, b] * dx[kk, b]
-                for b in range(B):
+                for b in range(ng):
                     dx[i2, b] = acc[b] / L[i2, i2, b]
-            for b in range(B):
-                if not going[b]:
+            n_go = 0
+            for b in range(ng):
+                if going[b] == 0:
                     continue
-                if fric[b]:
+                if fric[b] != 0:
                     sc_ = 1.0
                     for j in range(N):
                         v0 = Qdp[j, b]
@@ -1210,18 +1246,17 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
                         qm = aq
                 step_norm = cq * bg
                 if not np.isfinite(step_norm):
-                    going[b] = False
+                    going[b] = 0
                 elif step_norm <= tol * (1.0 + qm):
-                    conv[b] = True
-                    going[b] = False
-            n_going = 0
-            for b in range(B):
-                if going[b]:
-                    n_going += 1
-        for b in range(B):
-            if not active[b]:
-                continue
-            out[lo + b, size - 1] = its[b]
+                    conv[b] = 1
+                    going[b] = 0
+                else:
+                    n_go += 1
+            if 2 * n_go <= ng:  # half the lanes or fewer still iterate: bring those ahead (a few exchanges)
+                ng = _front(G_GOING, ng, planes, flags, lane)
+        for b in range(na):
+            arm = lo + lane[b]
+            out[arm, size - 1] = its[b]
             s1 = 0.0
             s2 = 0.0
             for q in range(nd):
@@ -1242,44 +1277,47 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
                         worst = ratio
                         wi = i
                 if worst > scal[S_DIVLIM]:
-                    out[lo + b, size - 3] = wi
-                    out[lo + b, size - 2] = worst
+                    out[arm, size - 3] = wi
+                    out[arm, size - 2] = worst
                     code = DIVERGED
             if code != OK:
-                status[lo + b] = code
-                done[lo + b] = k
-                active[b] = False
+                status[arm] = code
+                done[arm] = k
+                active[b] = 0
                 n_active -= 1
                 continue
             for j in range(N):
                 t = tcmd[j, b]
                 lv = level[j, b]
-                if fric[b] and lv > 0.0:
+                if fric[b] != 0 and lv > 0.0:
                     t += _sat_friction(lv, omega_s[j], Qdp[j, b])[0]
-                out[lo + b, j] = t
+                out[arm, j] = t
             for q in range(nd):
                 Qt[q, b] = Qp[q, b]
                 Qdt[q, b] = Qdp[q, b]
                 at[q, b] = base_a[q, b] + k1 * x[q, b]
                 Qddt[q, b] = x[q, b]
-            if not conv[b]:
-                unconverged[lo + b] += 1
+            if conv[b] == 0:
+                unconverged[arm] += 1
+        if n_active < na:
+            _front(G_ACTIVE, na, planes, flags, lane)
     # outputs of each arm's last valid state (a tip-only sweep of all, kept where a step was completed)
-    _sweep_arms(f, ic, Qt, Qdt, False, M, hv, tip, ws)
+    _sweep_arms(f, ic, Qt, Qdt, False, M, hv, tip, ws, B)
     tb = np.empty((N, 6 + 2 * nd))
     ob = np.empty(size)
     for b in range(B):
+        arm = lo + lane[b]
         for q in range(nd):
-            Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q] = Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b]
-        if done[lo + b] > 0:
+            Q[arm, q], Qd[arm, q], Qdd[arm, q], a[arm, q] = Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b]
+        if done[arm] > 0:
             for i in range(N):
                 for c in range(6 + 2 * nd):
                     tb[i, c] = tip[i, c, b]
             for c in range(size):
-                ob[c] = out[lo + b, c]
-            _outputs(f, ic, Q[lo + b], Qd[lo + b], Qdd[lo + b], True, ob, tb)
+                ob[c] = out[arm, c]
+            _outputs(f, ic, Q[arm], Qd[arm], Qdd[arm], True, ob, tb)
             for c in range(N, size - 3):
-                out[lo + b, c] = ob[c]
+                out[arm, c] = ob[c]
 
 
 #: arms a batched call takes in lanes (_advance_arms) from this many on; fewer go one by one (advance): the lanes'
