@@ -33,10 +33,16 @@ The same, against kernel.py of the git revision REV (a change to the step, measu
 Instead: B arms of the calibrated Quanser preset in one call, in lanes (kernel._advance_arms: a structure of
 arrays, the loops over the arms innermost) against kernel.advance arm by arm, B = 1 … 256, under random
 torques held 10 steps a call (no arm faults): µs per arm-step, the ratio and whether they end alike bit for bit.
+
+    python bench/bench_kernel.py --arms --against REV [--steps 4000]
+
+The same arms in lanes, against the lanes of kernel.py of the git revision REV (a change to the batched step,
+in one process): the median ratio of 7 interleaved rounds, its range, and that both end alike bit for bit.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import sys
 import time
@@ -218,8 +224,10 @@ def bound(steps: int) -> None:
     tolerances(steps)
 
 
-def against(steps: int, rev: str | None = None) -> None:
-    """--shapes / --against REV: this kernel against another source of kernel.py (see the module's docstring)."""
+@contextlib.contextmanager
+def _other_kernel(rev: str | None):
+    """(names, {name: kernel module}): this kernel and a second one compiled in this process from kernel.py of
+    the git revision rev, or (rev None) from this kernel.py with no shape of its own (the generic body)."""
     import importlib.util
     import subprocess
     import tempfile
@@ -227,7 +235,7 @@ def against(steps: int, rev: str | None = None) -> None:
     from flexarm_ros.core import kernel
 
     src = Path(kernel.__file__).read_text(encoding="utf-8")
-    if rev is None:  # kernel.py again, no shape of its own: the generic body
+    if rev is None:
         shipped = f"SHAPE = {kernel.SHAPE!r}"
         assert shipped in src, shipped
         names, other = ("shape-compiled", "generic"), src.replace(shipped, "SHAPE = (-1, -1)")
@@ -241,7 +249,14 @@ def against(steps: int, rev: str | None = None) -> None:
         spec = importlib.util.spec_from_file_location("kernel_other", path)
         second = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(second)
-        kernels = dict(zip(names, (kernel, second)))
+        yield names, dict(zip(names, (kernel, second)))
+
+
+def against(steps: int, rev: str | None = None) -> None:
+    """--shapes / --against REV: this kernel against another source of kernel.py (see the module's docstring)."""
+    from flexarm_ros.core import kernel
+
+    with _other_kernel(rev) as (names, kernels):
         print(f"kernel.advance, best of 7 interleaved rounds; ratio: {names[1]} / {names[0]}")
         print(f"| case | links' (n_s, n_v) | steps a call | {names[0]} µs per step | {names[1]} µs per step | ratio | "
               "the same last state and outputs |")
@@ -265,8 +280,26 @@ def against(steps: int, rev: str | None = None) -> None:
             print(f"| {label} | {shape} | {n} | {us[0]:.1f} | {us[1]:.1f} | {us[1] / us[0]:.2f} | {same} |", flush=True)
 
 
-def arms(steps: int) -> None:
-    """--arms: the arms in lanes against one by one (see the module's docstring)."""
+def _held_arms(K, p, law, st, taus, n, lanes=True):
+    """Seconds to hold each of taus (B, N) for n steps on B arms from st, in K's lanes or one by one, and the
+    end (Q, Q̇, the physical outputs, the statuses)."""
+    B = taus[0].shape[0]
+    Q, Qd, Qdd, a = (np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a))
+    out = np.zeros((B, p.layout["size"]))
+    status, done, unc = (np.zeros(B, dtype=np.int64) for _ in range(3))
+    t0 = time.perf_counter()
+    for tau in taus:
+        if lanes:
+            K._advance_arms(p.f, p.i, Q, Qd, Qdd, a, tau, n, out, *law, status, done, unc, 0, B)
+        else:
+            for b in range(B):
+                status[b] = K.advance(p.f, p.i, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], *law)[0]
+    return time.perf_counter() - t0, (Q, Qd, out[:, :p.layout["fault_link"].start], status)
+
+
+def arms(steps: int, rev: str | None = None) -> None:
+    """--arms [--against REV]: the arms in lanes against one by one, or against REV's lanes (see the module's
+    docstring)."""
     from flexarm_ros.core import kernel
     from flexarm_ros.core.arm import build_arm, shipped_config
 
@@ -274,6 +307,30 @@ def arms(steps: int) -> None:
     sim = arm.simulator()
     g, st = sim.stepper, sim.state
     p, law, n = g.packed, g.drive_law(sim.actuators), 10
+    if rev is not None:
+        with _other_kernel(rev) as (names, kernels):
+            print(f"the calibrated Quanser 2-DOF arm, its drives, uniform random torques (±1, ±0.1 N m) held {n} steps "
+                  f"a call, {steps} steps an arm, in lanes (_advance_arms), 7 interleaved rounds; one thread; ratio: "
+                  f"{names[1]} / {names[0]}, the median of the rounds' (their range)")
+            print(f"| arms | {names[0]} µs per arm-step | {names[1]} µs per arm-step | ratio | the same states and "
+                  "outputs |")
+            print("|---|---|---|---|---|")
+            for B in (16, 64, 256):
+                rng = np.random.default_rng(B)
+                taus = [rng.uniform(-1, 1, size=(B, 2)) * [1.0, 0.1] for _ in range(max(1, steps // n))]
+                for K in kernels.values():  # compiles the second kernel's lanes before the clock
+                    _held_arms(K, p, law, st, taus[:1], n)
+                rounds = []
+                for _ in range(7):
+                    (t0, e0), (t1, e1) = (_held_arms(kernels[k], p, law, st, taus, n) for k in names)
+                    assert all(np.array_equal(x, y) for x, y in zip(e0, e1)), "the two kernels' lanes differ"
+                    rounds.append((t1 / t0, t0, t1))
+                rounds.sort()
+                r, t0, t1 = rounds[3]
+                us = 1e6 / (len(taus) * n * B)
+                print(f"| {B} | {t0 * us:.2f} | {t1 * us:.2f} | {r:.2f} ({rounds[0][0]:.2f}–{rounds[-1][0]:.2f}) | True |",
+                      flush=True)
+        return
     print(f"the calibrated Quanser 2-DOF arm, its drives, uniform random torques (±1, ±0.1 N m) held {n} steps a call "
           f"(the gym env's period), {steps} steps an arm, best of 5 interleaved rounds; one thread")
     print("| arms | one by one (kernel.advance), µs per arm-step | in lanes (kernel._advance_arms), µs per arm-step "
@@ -285,19 +342,9 @@ def arms(steps: int) -> None:
         best, ends = {}, {}
         for _ in range(5):
             for name in ("one by one", "lanes"):
-                Q, Qd, Qdd, a = (np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a))
-                out = np.zeros((B, p.layout["size"]))
-                status, done, unc = (np.zeros(B, dtype=np.int64) for _ in range(3))
-                t0 = time.perf_counter()
-                for tau in taus:
-                    if name == "lanes":
-                        kernel._advance_arms(p.f, p.i, Q, Qd, Qdd, a, tau, n, out, *law, status, done, unc, 0, B)
-                    else:
-                        for b in range(B):
-                            kernel.advance(p.f, p.i, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], *law)
-                best[name] = min(best.get(name, np.inf), time.perf_counter() - t0)
-                ends[name] = (Q, Qd, out[:, :p.layout["fault_link"].start])
-                assert name == "one by one" or not status.any(), "a fault: the torques are too large for the arm"
+                sec, ends[name] = _held_arms(kernel, p, law, st, taus, n, name == "lanes")
+                best[name] = min(best.get(name, np.inf), sec)
+                assert not ends[name][3].any(), "a fault: the torques are too large for the arm"
         us = {k: v / (len(taus) * n * B) * 1e6 for k, v in best.items()}
         same = all(np.array_equal(x, y) for x, y in zip(ends["one by one"], ends["lanes"]))
         print(f"| {B} | {us['one by one']:.2f} | {us['lanes']:.2f} | {us['one by one'] / us['lanes']:.2f} | {same} |",
@@ -352,7 +399,7 @@ def main() -> None:
     if a.bound:
         return bound(a.steps)
     if a.arms:
-        return arms(a.steps)
+        return arms(a.steps, a.against)
     if a.shapes or a.against:
         return against(a.steps, a.against)
     print("thin two-link arm, dt = 1 ms, torque-driven, Simulator.update (step + outputs)")
