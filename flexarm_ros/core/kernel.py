@@ -799,10 +799,10 @@ def _arms_scratch(ic, B):
 @njit(**_JIT)
 def _sweep_arms(f, ic, Q, Qd, assemble, M, h, tip, ws, nb):
     """:func:`_sweep_links` for B arms of one model at once, a structure of arrays: Q, Qd (nd, B); M (nd, nd, B);
-    h (nd, B); tip (N, 6 + 2 nd, B); ws: :func:`_arms_scratch` floats; the first nb lanes only (the others are
-    left as they were). Every per-arm value is a row over the
-    arms, and every loop over them is innermost (they vectorise, with no reordering of an arm's sums: each
-    arm's arithmetic is :func:`_sweep_links`' in its order, bit for bit, tested)."""
+    h (nd, B); tip (N, 6 + 2 nd, B); ws: :func:`_arms_scratch` floats. Lanes 0 … nb − 1 only (the others are
+    left as they were). Every per-arm value is a row over the arms, and every loop over them is innermost
+    (they vectorise, with no reordering of an arm's sums: each arm's arithmetic is :func:`_sweep_links`' in
+    its order, bit for bit, tested)."""
     B = Q.shape[1]
     N = ic[I_N]
     nd = ic[I_ND]
