@@ -62,6 +62,8 @@ def test_features_states_stepping_and_reset(probe):
         probe.spin_until(res.done, WAIT, "the result")
         assert res.result().status == GoalStatus.STATUS_SUCCEEDED
         assert res.result().result.result.result == Result.RESULT_OK
+        # the last feedback can still be queued behind the result (the two travel apart): wait for it, an event
+        probe.spin_until(lambda: feedback and feedback[-1].feedback.completed_steps == 250, WAIT, "the last feedback")
         done = [f.feedback.completed_steps for f in feedback]
         assert done == sorted(done) and done[-1] == 250 and feedback[-1].feedback.remaining_steps == 0
         assert latest_t(probe) == pytest.approx(t0 + 0.257, abs=1e-9)

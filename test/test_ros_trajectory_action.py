@@ -50,14 +50,18 @@ def test_a_moveit_like_goal_without_tolerances_succeeds_in_exact_and_servo_mode(
         status, code, text = client.result(h)
         assert (status, code, text) == (GoalStatus.STATUS_SUCCEEDED, 0, "Goal successfully reached!"), mode
         assert feedback, "no feedback"
-        fb = feedback[-1].feedback
-        np.testing.assert_allclose(np.subtract(fb.desired.positions, fb.actual.positions), fb.error.positions,
-                                   atol=1e-12)
-        assert fb.joint_names == J
         # desired: on the straight line to the target (positions only: linear, JTC's rule), advancing along
         # it — checked independently of the server's own error arithmetic, at every feedback
         d0 = np.asarray(feedback[0].feedback.desired.positions)
         line = np.asarray(target) - d0
+        # feedback published before the goal ended can still be queued behind its result (a busy probe takes
+        # the 1 kHz joint_states too, and the two travel apart): wait for it, an event, not for a time
+        probe.spin_until(lambda: (np.asarray(feedback[-1].feedback.desired.positions) - d0) @ line > 0.5 * (line @ line),
+                         EVENT_CAP, "feedback from the second half of the move")
+        fb = feedback[-1].feedback
+        np.testing.assert_allclose(np.subtract(fb.desired.positions, fb.actual.positions), fb.error.positions,
+                                   atol=1e-12)
+        assert fb.joint_names == J
         fracs = []
         for f in feedback:
             d = np.asarray(f.feedback.desired.positions) - d0
