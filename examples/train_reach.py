@@ -15,7 +15,8 @@ normaliser <out>/vecnormalize.pkl.
 The PD is the in-process joint PD (flexarm_ros.control.pd.JointPD) at the env's 10 ms period, its torque
 turned into the env's action (÷ the effort limit), with the best gains of a grid (kp 5–20 / 0.5–2 N m/rad,
 kd 0.5–2 / 0.02–0.1 N m s/rad) on four episodes by return: kp 10, 0.5; kd 0.5, 0.05 — the baseline a
-policy has to beat. (Stage 2's Coulomb friction, 0.157 N m, leaves a P law a dead band of τ_c/k_p.)
+policy has to beat. (The joints' Coulomb friction, 0.92 and 0.063 N m on the shipped calibration, leaves a P law
+a dead band of τ_c/k_p: 0.09 and 0.13 rad at these gains.)
 """
 from __future__ import annotations
 
