@@ -40,6 +40,8 @@ from pathlib import Path
 
 from .core.config import ConfigError, assignments
 
+#: replays per fit round when neither the command line nor the job says
+MAX_EVALUATIONS = 300
 UNITS = {"theta": (180 / math.pi, "°"), "gauge_angle": (180 / math.pi, "°"), "theta_dot": (180 / math.pi, "°/s"),
          "gauge_rate": (180 / math.pi, "°/s"), "tip_v": (1e3, "mm"), "root_moment": (1.0, "N m")}
 
@@ -99,8 +101,8 @@ def _parser() -> argparse.ArgumentParser:
                    "and the logger (a rig that switches its gauges in after removing their bias)")
     p.add_argument("--dt", type=float, help="replay step, s (default: the configuration's dt)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian (default 2)")
-    p.add_argument("--max-evaluations", type=int, help="replays at most, per round (default 300; a job's "
-                   "max_evaluations, which this overrides)")
+    p.add_argument("--max-evaluations", type=int, help=f"replays at most, per round (default {MAX_EVALUATIONS}; "
+                   "a job's max_evaluations, which this overrides)")
     p.add_argument("--jacobian-step", type=float, help="finite-difference step per parameter, as a fraction of its "
                    "bounds (default: 1e-3 of its value there; 0.02 where the replay jumps, as a sticking hub's does)")
     p.add_argument("--out-dir", default="identify_out", help="where the report goes (default identify_out/)")
@@ -145,7 +147,7 @@ def _options(argv) -> dict:
     o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
     o["cross_validate"] = bool(job.get("cross_validate")) or a.cross_validate
     o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
-    o["max_evaluations"] = int(a.max_evaluations if a.max_evaluations is not None else job.get("max_evaluations", 300))
+    o["max_evaluations"] = int(a.max_evaluations if a.max_evaluations is not None else job.get("max_evaluations", MAX_EVALUATIONS))
     o.setdefault("passes", 1)
     return o
 

@@ -56,8 +56,9 @@ def test_a_moveit_like_goal_without_tolerances_succeeds_in_exact_and_servo_mode(
         line = np.asarray(target) - d0
         # feedback published before the goal ended can still be queued behind its result (a busy probe takes
         # the 1 kHz joint_states too, and the two travel apart): wait for it, an event, not for a time
-        probe.spin_until(lambda: (np.asarray(feedback[-1].feedback.desired.positions) - d0) @ line > 0.5 * (line @ line),
-                         EVENT_CAP, "feedback from the second half of the move")
+        def frac(f) -> float:  # how far along the line a feedback's desired position is
+            return float((np.asarray(f.feedback.desired.positions) - d0) @ line / (line @ line))
+        probe.spin_until(lambda: frac(feedback[-1]) > 0.5, EVENT_CAP, "feedback from the second half of the move")
         fb = feedback[-1].feedback
         np.testing.assert_allclose(np.subtract(fb.desired.positions, fb.actual.positions), fb.error.positions,
                                    atol=1e-12)
@@ -65,7 +66,7 @@ def test_a_moveit_like_goal_without_tolerances_succeeds_in_exact_and_servo_mode(
         fracs = []
         for f in feedback:
             d = np.asarray(f.feedback.desired.positions) - d0
-            fracs.append(float(d @ line / (line @ line)))
+            fracs.append(frac(f))
             assert -1e-9 <= fracs[-1] <= 1 + 1e-9 and np.abs(d - fracs[-1] * line).max() < 1e-9, (mode, d, line)
             if mode == "exact":  # the motion is imposed: actual = desired
                 np.testing.assert_allclose(f.feedback.error.positions, 0.0, atol=1e-9)

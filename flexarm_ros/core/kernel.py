@@ -1062,7 +1062,8 @@ def _swap_lanes(s, t, planes, flags, lane):
 
 @njit(**_JIT)
 def _front(keep, n, planes, flags, lane):
-    """Move the lanes i < n where keep[i] (flags' row `keep`) ahead of the others; returns how many they are."""
+    """Bring the lanes i < n whose flags[keep, i] is set ahead of the others (:func:`_swap_lanes`); returns how many
+    they are."""
     i, j = 0, n - 1
     while True:
         while i <= j and flags[keep, i] != 0:
