@@ -18,11 +18,12 @@ the prescribed angle (to ~1e-7, the beam's share of the hub inertia), at one mj_
 
 flexarm_ros runs the manoeuvre through GeneralizedAlpha.run (the loop over steps in the compiled
 kernel, the manoeuvre tabulated first), MuJoCo one mj_step per step from a table of hub angles made
-before its clock starts; each configuration is timed REPEATS times, the fastest kept.
+before its clock starts; each configuration is timed REPEATS times or more (0.5 s of runs at least), the fastest kept.
 
 Printed: every configuration with its error and real-time factor (simulated s per wall s, stepping
-loop only, one core), flexarm_ros's compiled loop against a Python call per step, then the ratio of flexarm_ros's best real-time factor to MuJoCo's best at
-equal or lower error.
+loop only, one core), flexarm_ros's compiled loop against a Python call per step, then the ratio of flexarm_ros's
+best real-time factor to MuJoCo's at equal or lower error, paired: each MuJoCo configuration and flexarm_ros's
+likeliest best at its error timed again in turn (ROUNDS), since the machine's speed drifts within minutes.
 """
 from __future__ import annotations
 
@@ -57,8 +58,22 @@ def reference(modes: int) -> np.ndarray:
     return Q @ m.tip_deflection_rows[0]
 
 
-#: each configuration is timed this many times, the fastest kept (the machines are shared and noisy)
-REPEATS = 3
+#: each configuration is timed at least REPEATS times and on until MIN_SECONDS have passed (at most MAX_REPEATS
+#: times), the fastest kept: the machines are shared and noisy, and a run of a few ms fits inside one burst of a
+#: neighbour's load, so a fixed few repeats can all land in one (runs before the budget: ratios 2.5–3.1 a day)
+REPEATS, MIN_SECONDS, MAX_REPEATS = 3, 0.5, 200
+#: the paired ratios: rounds of timing in turn, and which of flexarm_ros's configurations take part (those within
+#: this factor of the best real-time factor at the error, so that the first pass's noise cannot pick the wrong one)
+ROUNDS, CANDIDATES = 3, 1.5
+
+
+def repeats():
+    """The repetitions of one configuration's timed run (see REPEATS)."""
+    t0 = time.perf_counter()
+    for k in range(MAX_REPEATS):
+        if k >= REPEATS and time.perf_counter() - t0 >= MIN_SECONDS:
+            return
+        yield k
 
 
 def flexarm(dt: float, modes: int, loop: str = "compiled"):
@@ -69,7 +84,7 @@ def flexarm(dt: float, modes: int, loop: str = "compiled"):
     n = int(round(T_END / dt))
     row = m.tip_deflection_rows[0]
     best = float("inf")
-    for _ in range(REPEATS):
+    for _ in repeats():
         ga = GeneralizedAlpha(m, dt)
         st = ga.initial_state(np.zeros(m.n_dof), motion=motion)
         v = np.empty(n + 1)
@@ -113,7 +128,7 @@ def mujoco_run(N: int, dt: float, integrator: str):
     # the hub angle at every step's end, tabulated before the clock starts, as flexarm_ros's run does
     th_next = spin_up((np.arange(n) + 1) * dt, TS, OMEGA)[0].tolist()
     best = float("inf")
-    for _ in range(REPEATS):
+    for _ in repeats():
         data = mujoco.MjData(model)
         v = np.empty(n + 1)
         w0 = time.perf_counter()
@@ -162,8 +177,9 @@ def main() -> None:
     print("|---|---|---|---|---|")
     rows = []
     dts = (0.005, 0.01, 0.02, 0.05, 0.1) if not a.quick else (0.01, 0.05)
-    python_loop = []
+    python_loop, modes_of, segments = [], {}, {}
     for modes in (1, 2, 3):
+        modes_of[f"eigen+static, {modes} modes"] = modes
         for dt in dts:
             v, rtf = flexarm(dt, modes)
             rows.append(("flexarm_ros", f"eigen+static, {modes} modes", dt, error(v, dt, ref), rtf))
@@ -179,6 +195,7 @@ def main() -> None:
                     continue
                 err = error(v, dt, ref) if np.all(np.isfinite(v)) else float("inf")
                 rows.append(("MuJoCo " + __import__("mujoco").__version__, f"{integ}, N = {N}", dt, err, rtf))
+                segments[f"{integ}, N = {N}"] = N
     for eng, model, dt, err, rtf in rows:
         print(f"| {eng} | {model} | {1000 * dt:g} | {err:.3f} | {rtf:.0f} |", flush=True)
     print("\n| flexarm_ros model | dt [ms] | RTF, compiled loop | RTF, a Python call per step | ratio |")
@@ -187,27 +204,36 @@ def main() -> None:
         print(f"| eigen+static, {modes} modes | {1000 * dt:g} | {rtf_c:.0f} | {rtf_p:.0f} | {rtf_c / rtf_p:.1f} |")
     ours = [r for r in rows if r[0] == "flexarm_ros"]
     theirs = [r for r in rows if r[0] != "flexarm_ros"]
-    print()
+    print(f"\nthe ratios, paired: each MuJoCo configuration against flexarm_ros's configurations at equal or lower "
+          f"error whose RTF above is within {CANDIDATES:g}x of the best of them, timed again in turn, {ROUNDS} rounds, "
+          f"the best of each kept (a machine's speed drifts by more than these ratios within minutes: figures "
+          f"from different minutes do not compare)")
     print("| MuJoCo configuration | its error [%] | its RTF | best flexarm_ros at ≤ that error | its error [%] "
           "| its RTF | ratio |")
     print("|---|---|---|---|---|---|---|")
-    for eng, model, dt, err, rtf in sorted(theirs, key=lambda r: -r[4]):
+    ratios = []
+    for eng, model, dt, err, _ in sorted(theirs, key=lambda r: -r[4]):
         ok = [r for r in ours if r[3] <= err]
         if not ok:
-            print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | {rtf:.0f} | none | – | – | – |")
+            print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | – | none | – | – | – |")
             continue
-        best = max(ok, key=lambda r: r[4])
-        print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | {rtf:.0f} | {best[1]}, dt {1000 * best[2]:g} ms "
-              f"| {best[3]:.3f} | {best[4]:.0f} | {best[4] / rtf:.1f} |")
-    ratios = []
-    for eng, model, dt, err, rtf in theirs:
-        ok = [r for r in ours if r[3] <= err]
-        if ok:
-            ratios.append((max(r[4] for r in ok) / rtf, model, dt, err))
+        top = max(r[4] for r in ok)
+        cands = [r for r in ok if r[4] * CANDIDATES >= top]
+        N = segments[model]
+        mj, fx = 0.0, [0.0] * len(cands)
+        for _ in range(ROUNDS):
+            mj = max(mj, mujoco_run(N, dt, "discrete")[1])
+            for i, c in enumerate(cands):
+                fx[i] = max(fx[i], flexarm(c[2], modes_of[c[1]])[1])
+        i = int(np.argmax(fx))
+        best = cands[i]
+        ratios.append((fx[i] / mj, model, dt, err))
+        print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | {mj:.0f} | {best[1]}, dt {1000 * best[2]:g} ms "
+              f"| {best[3]:.3f} | {fx[i]:.0f} | {fx[i] / mj:.1f} |", flush=True)
     if ratios:
         worst = min(ratios)
         within = [r for r in ratios if r[3] <= 1.0]
-        print(f"\nratio of flexarm_ros's best real-time factor to MuJoCo's at equal or lower error: at least "
+        print(f"\nratio of flexarm_ros's best real-time factor to MuJoCo's at equal or lower error, paired: at least "
               f"{worst[0]:.1f} over every MuJoCo configuration (the worst: {worst[1]}, dt {1000 * worst[2]:g} ms, "
               f"{worst[3]:.3f} %)" + (f"; at least {min(within)[0]:.1f} over those within 1 % of peak, median "
                                       f"{np.median([r[0] for r in within]):.1f}" if within else ""))
