@@ -484,7 +484,9 @@ class GeneralizedAlpha:
         out = np.empty(self.packed.layout["size"])
         # in place: the stepper owns the state arrays (initial_state copies), and the kernel leaves them
         # unchanged on a fault
-        code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, out)
+        # sensors passed, not left to its default: kernel.run passes a bool too, so one compiled step serves both
+        # (an omitted argument is another signature: the whole step compiled once more)
+        code = kernel.step(self.packed.f, self.packed.i, st.Q, st.Qd, st.Qdd, st.a, cmd, mode, out, True)
         self.last_iterations = int(out[-1])
         fault = self._kernel_fault(code, t1, out, st.Qd[:N])
         if fault is not None:
