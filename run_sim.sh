@@ -7,8 +7,13 @@ cd "$(dirname "$0")"
 FLEXARM_SETUP=runtime . scripts/setup.sh
 if [ $# -eq 0 ]; then
   set -- --ros-args --params-file config/thin_arm.yaml
-  echo "run_sim.sh: the paper's thin arm in real time (Ctrl-C stops). Next, in another terminal:" \
-       ". scripts/setup.sh && python -m flexarm_ros.pd_controller --ros-args -p target:=\"[0.5, 0.5]\"" \
-       "(its default gains are this arm's); the README's workflow tests a controller in lockstep" >&2
+  # the hint is the README's lockstep recipe: a PD in real time on this arm depends on the machine (its stiff
+  # default gains, a step to the target, faulted within 4 s on a slow hour; in lockstep it held but had not settled after 30 s)
+  echo "run_sim.sh: the paper's thin arm in real time (Ctrl-C stops). A first controller, the same on every machine" \
+       "(lockstep, the README's workflow): ./run_sim.sh --ros-args --params-file config/thick_arm.yaml" \
+       "-p lockstep:=true -p link1.damping_ratio:=0.01 -p link2.damping_ratio:=0.01, then in another terminal:" \
+       ". scripts/setup.sh && python -m flexarm_ros.pd_controller --ros-args -p target:=\"[0.6, -0.8]\"" \
+       "-p kp:=\"[5.0, 0.5]\" -p kd:=\"[0.2, 0.02]\" (at the target at t = 1.177 s); real time: the README's" \
+       "real-time recipe" >&2
 fi
 exec python -m flexarm_ros.sim "$@"
