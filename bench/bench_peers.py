@@ -177,12 +177,13 @@ def main() -> None:
     print("|---|---|---|---|---|")
     rows = []
     dts = (0.005, 0.01, 0.02, 0.05, 0.1) if not a.quick else (0.01, 0.05)
-    python_loop, modes_of, segments = [], {}, {}
+    # each row: (engine, model, dt, error, real-time factor, a call that times it again, for the paired ratios)
+    python_loop = []
     for modes in (1, 2, 3):
-        modes_of[f"eigen+static, {modes} modes"] = modes
         for dt in dts:
             v, rtf = flexarm(dt, modes)
-            rows.append(("flexarm_ros", f"eigen+static, {modes} modes", dt, error(v, dt, ref), rtf))
+            rows.append(("flexarm_ros", f"eigen+static, {modes} modes", dt, error(v, dt, ref), rtf,
+                         lambda dt=dt, modes=modes: flexarm(dt, modes)[1]))
             python_loop.append((modes, dt, rtf, flexarm(dt, modes, loop="python")[1]))
     Ns = (10, 20, 40) if not a.quick else (20,)
     for integ in ("discrete",):
@@ -194,9 +195,9 @@ def main() -> None:
                     print(f"| MuJoCo | {integ}, N = {N} | {1000 * dt:g} | failed: {exc} | – |")
                     continue
                 err = error(v, dt, ref) if np.all(np.isfinite(v)) else float("inf")
-                rows.append(("MuJoCo " + __import__("mujoco").__version__, f"{integ}, N = {N}", dt, err, rtf))
-                segments[f"{integ}, N = {N}"] = N
-    for eng, model, dt, err, rtf in rows:
+                rows.append(("MuJoCo " + __import__("mujoco").__version__, f"{integ}, N = {N}", dt, err, rtf,
+                             lambda N=N, dt=dt, integ=integ: mujoco_run(N, dt, integ)[1]))
+    for eng, model, dt, err, rtf, _ in rows:
         print(f"| {eng} | {model} | {1000 * dt:g} | {err:.3f} | {rtf:.0f} |", flush=True)
     print("\n| flexarm_ros model | dt [ms] | RTF, compiled loop | RTF, a Python call per step | ratio |")
     print("|---|---|---|---|---|")
@@ -212,19 +213,18 @@ def main() -> None:
           "| its RTF | ratio |")
     print("|---|---|---|---|---|---|---|")
     ratios = []
-    for eng, model, dt, err, _ in sorted(theirs, key=lambda r: -r[4]):
+    for eng, model, dt, err, _, again in sorted(theirs, key=lambda r: -r[4]):
         ok = [r for r in ours if r[3] <= err]
         if not ok:
             print(f"| {model}, dt {1000 * dt:g} ms | {err:.3f} | – | none | – | – | – |")
             continue
         top = max(r[4] for r in ok)
         cands = [r for r in ok if r[4] * CANDIDATES >= top]
-        N = segments[model]
         mj, fx = 0.0, [0.0] * len(cands)
         for _ in range(ROUNDS):
-            mj = max(mj, mujoco_run(N, dt, "discrete")[1])
+            mj = max(mj, again())
             for i, c in enumerate(cands):
-                fx[i] = max(fx[i], flexarm(c[2], modes_of[c[1]])[1])
+                fx[i] = max(fx[i], c[5]())
         i = int(np.argmax(fx))
         best = cands[i]
         ratios.append((fx[i] / mj, model, dt, err))

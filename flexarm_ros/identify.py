@@ -147,7 +147,8 @@ def _options(argv) -> dict:
     o["hold_joints"] = bool(job.get("hold_joints")) or a.hold_joints
     o["cross_validate"] = bool(job.get("cross_validate")) or a.cross_validate
     o["jobs"], o["out_dir"], o["progress"] = a.jobs, a.out_dir, not a.no_progress
-    o["max_evaluations"] = int(a.max_evaluations if a.max_evaluations is not None else job.get("max_evaluations", MAX_EVALUATIONS))
+    o["max_evaluations"] = int(a.max_evaluations if a.max_evaluations is not None
+                               else job.get("max_evaluations", MAX_EVALUATIONS))
     o.setdefault("passes", 1)
     return o
 
