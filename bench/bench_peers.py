@@ -44,6 +44,11 @@ from flexarm_ros.core.trajectories import spin_up, spinup_maneuver  # noqa: E402
 L, EI, RHOA = 10.0, 14000.0, 1.2
 TS, OMEGA, T_END = 15.0, 6.0, 15.0
 GRID = 0.001  # s: every step size below is a multiple of it, so each run is compared at its own steps
+#: s: the steps both engines are run at, the same for each. The largest, 0.1 s, is 16 steps a period of the beam's
+#: first bending mode (0.60 Hz with the hub held); past it neither engine resolves the beam's motion, and the
+#: error, sampled at the steps only, stops saying how well it is followed. (MuJoCo once ran to 20 ms only, while
+#: flexarm_ros ran to 100 ms: MuJoCo is stable at 50 and 100 ms too, and is fast there at errors above 1.5 %.)
+DTS, DTS_QUICK = (0.001, 0.005, 0.01, 0.02, 0.05, 0.1), (0.01, 0.05)
 
 
 def beam(modes: int, basis: str = "eigen+static") -> ChainParams:
@@ -176,7 +181,7 @@ def main() -> None:
     print("| engine | model | dt [ms] | time-series error [% of peak] | real-time factor |")
     print("|---|---|---|---|---|")
     rows = []
-    dts = (0.005, 0.01, 0.02, 0.05, 0.1) if not a.quick else (0.01, 0.05)
+    dts = DTS if not a.quick else DTS_QUICK
     # each row: (engine, model, dt, error, real-time factor, a call that times it again, for the paired ratios)
     python_loop = []
     for modes in (1, 2, 3):
@@ -188,7 +193,7 @@ def main() -> None:
     Ns = (10, 20, 40) if not a.quick else (20,)
     for integ in ("discrete",):
         for N in Ns:
-            for dt in (0.001, 0.005, 0.01, 0.02):
+            for dt in dts:
                 try:
                     v, rtf = mujoco_run(N, dt, integ)
                 except Exception as exc:  # noqa: BLE001 - a configuration MuJoCo refuses
