@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import inspect
 import statistics
 import sys
 import time
@@ -287,10 +288,12 @@ def _held_arms(K, p, law, st, taus, n, lanes=True):
     Q, Qd, Qdd, a = (np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a))
     out = np.zeros((B, p.layout["size"]))
     status, done, unc = (np.zeros(B, dtype=np.int64) for _ in range(3))
+    fn = K._advance_arms
+    rows = (0, B) if "lo" in inspect.signature(getattr(fn, "py_func", fn)).parameters else ()  # older kernels took a row range
     t0 = time.perf_counter()
     for tau in taus:
         if lanes:
-            K._advance_arms(p.f, p.i, Q, Qd, Qdd, a, tau, n, out, *law, status, done, unc, 0, B)
+            fn(p.f, p.i, Q, Qd, Qdd, a, tau, n, out, *law, status, done, unc, *rows)
         else:
             for b in range(B):
                 status[b] = K.advance(p.f, p.i, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], *law)[0]

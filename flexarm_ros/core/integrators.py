@@ -368,7 +368,6 @@ class GeneralizedAlpha:
             args = (self.packed.f, self.packed.i, Q, Qd, Qdd, a, tau, int(n), out, *self.drive_law(drives), status,
                     done, unconverged)
             if threads > 1:
-                kernel.numba.set_num_threads(threads)
                 kernel.advance_many_threads(*args, threads)
             else:
                 kernel.advance_many(*args)

@@ -31,6 +31,8 @@ read-only; NUMBA_CACHE_DIR overrides).
 from __future__ import annotations
 
 import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -38,12 +40,11 @@ try:  # the kernel is optional: without numba, chain.py's numpy path runs
     if os.environ.get("FLEXARM_KERNEL", "1") == "0":
         raise ImportError("disabled by FLEXARM_KERNEL=0")
     import numba
-    from numba import njit, prange
+    from numba import njit
     AVAILABLE = True
 except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
     AVAILABLE = False
-    prange = range
 
     def njit(*a, **k):
         return (lambda f: f) if not (a and callable(a[0])) else a[0]
@@ -1083,14 +1084,14 @@ G_ACTIVE, G_GOING, G_CONV, G_FRIC, G_ITS = range(5)
 
 @njit(**_JIT)
 def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
-                  unconverged, lo, hi):
+                  unconverged):
     """:func:`advance_many` for B arms in lanes (a structure of arrays, the loops over the arms innermost):
     each arm's steps are :func:`advance`'s, arithmetic and order, so its state, outputs, status, steps done and
     unconverged count are the serial ones bit for bit (tested, faults and friction included). An arm that
     faults stops there; the others go on. The loops run over lanes 0 … ng − 1: once half of them or more have
     stopped iterating, the arms still iterating are brought ahead (their lanes exchanged; `lane` says whose is
     where), so that the few arms that need more Newton iterations than the others do not cost every lane's."""
-    B = hi - lo
+    B = Q.shape[0]
     N = ic[I_N]
     nd = ic[I_ND]
     scal = _blk(f, ic, F_SCAL)
@@ -1110,10 +1111,10 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     tcmd, level = planes[P_TAU], planes[P_LEVEL]  # rows 0 … N − 1 used
     flags = np.zeros((5, B), dtype=np.int64)
     active, going, conv, fric, its = flags[G_ACTIVE], flags[G_GOING], flags[G_CONV], flags[G_FRIC], flags[G_ITS]
-    lane = np.arange(B)  # the arm (lo + lane[b]) in lane b
+    lane = np.arange(B)  # the arm lane[b] in lane b
     for b in range(B):
         for q in range(nd):
-            Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b] = Q[lo + b, q], Qd[lo + b, q], Qdd[lo + b, q], a[lo + b, q]
+            Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b] = Q[b, q], Qd[b, q], Qdd[b, q], a[b, q]
         active[b] = 1
     M, hv, tip = np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((N, 6 + 2 * nd, B))
     S, L, r, dx = np.empty((nd, nd, B)), np.empty((nd, nd, B)), np.empty((nd, B)), np.empty((nd, B))
@@ -1121,9 +1122,9 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     acc = np.empty(B)
     ws = np.empty(_arms_scratch(ic, B))
     for b in range(B):
-        status[lo + b] = OK
-        done[lo + b] = n
-        unconverged[lo + b] = 0
+        status[b] = OK
+        done[b] = n
+        unconverged[b] = 0
     n_active = B  # lanes 0 … n_active − 1 hold the arms that have not faulted
     for k in range(n):
         if n_active == 0:
@@ -1133,7 +1134,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
         for j in range(N):
             for b in range(na):
                 level[j, b] = _breakaway_level(Qdt[j, b], tau_c[j], tau_s[j], v_s[j])
-                tcmd[j, b] = _drive_torque(tau[lo + lane[b], j], Qdt[j, b], gain[j], emf[j], v_limit[j])
+                tcmd[j, b] = _drive_torque(tau[lane[b], j], Qdt[j, b], gain[j], emf[j], v_limit[j])
         for b in range(na):
             fric[b] = 0
             for j in range(N):
@@ -1256,7 +1257,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
             if 2 * n_go <= ng:  # half the lanes or fewer still iterate: bring those ahead (a few exchanges)
                 ng = _front(G_GOING, ng, planes, flags, lane)
         for b in range(na):
-            arm = lo + lane[b]
+            arm = lane[b]
             out[arm, size - 1] = its[b]
             s1 = 0.0
             s2 = 0.0
@@ -1307,7 +1308,7 @@ def _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s,
     tb = np.empty((N, 6 + 2 * nd))
     ob = np.empty(size)
     for b in range(B):
-        arm = lo + lane[b]
+        arm = lane[b]
         for q in range(nd):
             Q[arm, q], Qd[arm, q], Qdd[arm, q], a[arm, q] = Qt[q, b], Qdt[q, b], Qddt[q, b], at[q, b]
         if done[arm] > 0:
@@ -1331,21 +1332,13 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, 
                  unconverged):
     """:func:`advance` for B arms of one model in one call: Q, Qd, Qdd, a (B, n_dof), tau (B, N),
     out (B, output size), tau_c, omega_s, tau_s, v_s, gain, emf, v_limit (N,); per arm status, done (steps
-    completed), unconverged (B,). From LANES_FROM arms on, all in lanes (:func:`_advance_arms`); the same
-    result bit for bit either way."""
-    _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
-                   unconverged, 0, Q.shape[0])
-
-
-@njit(**_JIT)
-def _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status, done,
-                   unconverged, lo, hi):
-    """Arms lo … hi − 1 of :func:`advance_many`'s arrays: in lanes from LANES_FROM arms on, else one by one."""
-    if hi - lo >= LANES_FROM:
+    completed), unconverged (B,). From LANES_FROM arms on, all in lanes (:func:`_advance_arms`), else one by
+    one; the same result bit for bit either way."""
+    if Q.shape[0] >= LANES_FROM:
         _advance_arms(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
-                      done, unconverged, lo, hi)
+                      done, unconverged)
         return
-    for b in range(lo, hi):
+    for b in range(Q.shape[0]):
         c, k, u = advance(f, ic, Q[b], Qd[b], Qdd[b], a[b], tau[b], n, out[b], tau_c, omega_s, tau_s, v_s, gain,
                           emf, v_limit)
         status[b] = c
@@ -1353,21 +1346,45 @@ def _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s
         unconverged[b] = u
 
 
-@njit(parallel=True, **_JIT)
+#: the worker threads of advance_many_threads, made at its first call that needs them (and the lock that makes it)
+_POOL: list = [None]
+_POOL_LOCK = threading.Lock()
+
+
 def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
                          done, unconverged, blocks):
-    """:func:`advance_many` with the arms split into `blocks` blocks over numba's threads (``prange``, the GIL
-    released; one block a thread), each block an advance_many of its own: each arm's steps are :func:`advance`'s,
-    so the result is the serial one bit for bit whatever the number of threads or blocks."""
+    """:func:`advance_many` with the arms split into `blocks` blocks run at once, one block a thread: this
+    thread takes the first, a pool of Python threads the rest, each block one compiled call that releases the
+    GIL (nogil), as EnvPool's thread pool does. Each arm's steps are :func:`advance`'s, so the result is the
+    serial one bit for bit whatever the number of threads or blocks.
+
+    A pool rather than numba's parallel loop (``prange``): compiling that loop took ~100 s of a fresh install's
+    ~240 s, for no gain on the blocks' own arithmetic, and numba's default threading layer (workqueue) aborts
+    the process when two threads enter a parallel loop at once."""
     B = Q.shape[0]
-    T = max(1, min(blocks, B))
-    for c in prange(T):
-        _advance_block(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
-                       done, unconverged, c * B // T, (c + 1) * B // T)
+    T = max(1, min(int(blocks), B))
+
+    def block(c):  # rows of a C array: C arrays again, so advance_many's one compiled signature serves every block
+        r = slice(c * B // T, (c + 1) * B // T)
+        advance_many(f, ic, Q[r], Qd[r], Qdd[r], a[r], tau[r], n, out[r], tau_c, omega_s, tau_s, v_s, gain, emf,
+                     v_limit, status[r], done[r], unconverged[r])
+
+    if T == 1:
+        block(0)
+        return
+    with _POOL_LOCK:
+        if _POOL[0] is None or _POOL[0]._max_workers < T - 1:
+            _POOL[0] = ThreadPoolExecutor(max_workers=max(T, thread_count()) - 1, thread_name_prefix="flexarm_arms")
+        pool = _POOL[0]
+    rest = [pool.submit(block, c) for c in range(1, T)]
+    block(0)
+    for r in rest:
+        r.result()
 
 
 def thread_count() -> int:
-    """The threads the batched calls may use: numba's (NUMBA_NUM_THREADS, every core by default); 1 without it."""
+    """The threads the batched calls may use: numba's count (NUMBA_NUM_THREADS, every core by default); 1 without
+    numba (the blocks would hold the GIL)."""
     return int(numba.config.NUMBA_NUM_THREADS) if AVAILABLE else 1
 
 

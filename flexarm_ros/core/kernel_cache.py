@@ -16,9 +16,8 @@ from . import kernel
 def warm_up(everything: bool = True) -> float:
     """Compile every kernel function into the cache — the step, the held loop and the breakaway level
     (Simulator.update / hold with friction), the run loop (GeneralizedAlpha.run), B arms at once (ArmBatch,
-    on this thread and over threads)
-    — on a small arm; wall s taken. everything=False: only the sim node's (kernel.SIM_FUNCTIONS, about half
-    the time: the threaded loop is the slowest to compile; the rest compile at their first call). The
+    one by one and in lanes) — on a small arm; wall s taken. everything=False: only the sim node's
+    (kernel.SIM_FUNCTIONS, about half the time; the rest compile at their first call). The
     signatures do not depend on the arm (float64 arrays and ints), so any configuration reuses them
     (kernel.cache_is_warm checks them)."""
     from .arm import build_arm
@@ -38,10 +37,7 @@ def warm_up(everything: bool = True) -> float:
     sim.stepper.run(sim.state, 2, tau=np.zeros(2))
     batch = ArmBatch(arm, 2, threads=1)
     batch.reset(slice(None), [0.0, 0.0])
-    batch.advance(np.zeros((2, 2)), 2)
-    st = batch.stepper  # and the threaded call, which ArmBatch takes only where there is more than one core
-    kernel.advance_many_threads(st.packed.f, st.packed.i, batch.Q, batch.Qd, batch.Qdd, batch.a, np.zeros((2, 2)), 1,
-                                batch.out, *st.drive_law(batch.drives), batch.status, batch.done, batch.unconverged, 2)
+    batch.advance(np.zeros((2, 2)), 2)  # the threaded call compiles nothing more: its blocks are advance_many's
     return time.perf_counter() - t0
 
 
