@@ -409,3 +409,39 @@ def test_arms_in_lanes_are_advance_arm_by_arm_bit_for_bit():
         for h, r in zip(history, reference[1]):
             for x, y in zip(h, r):
                 np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+def test_threaded_arms_run_in_a_forked_child_too():
+    """kernel.advance_many_threads' pool of threads is made at its first call; a process forked after it (a
+    multiprocessing or AsyncVectorEnv worker on Linux) has none of those threads, and a call there must make
+    its own pool rather than queue its blocks for threads that do not exist: the child's arms equal the
+    parent's, bit for bit, within a minute (a hang fails the test, it does not stall the suite)."""
+    import multiprocessing
+
+    m = ChainModel(chain(2, "euler_bernoulli", True, "eigen+static", False))
+    g = GeneralizedAlpha(m, 1e-3)
+    p, law = g.packed, g.drive_law(None)
+    st = g.initial_state(np.zeros(m.n_dof))
+    B = 6
+    tau = np.random.default_rng(2).uniform(-1.0, 1.0, size=(B, 2))
+
+    def stepped():
+        arrays = [np.tile(x, (B, 1)) for x in (st.Q, st.Qd, st.Qdd, st.a)]
+        out = np.zeros((B, p.layout["size"]))
+        counts = [np.zeros(B, dtype=np.int64) for _ in range(3)]
+        kernel.advance_many_threads(p.f, p.i, *arrays, tau, 20, out, *law, *counts, 2)
+        return np.concatenate([arrays[0], out], axis=1)
+
+    parent = stepped()  # the pool exists from here on
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    child = ctx.Process(target=lambda: queue.put(stepped()))
+    child.start()
+    try:
+        got = queue.get(timeout=60)
+    finally:
+        child.join(timeout=10)
+        if child.is_alive():
+            child.kill()
+    assert child.exitcode == 0
+    np.testing.assert_array_equal(got, parent)

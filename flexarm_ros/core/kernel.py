@@ -1346,8 +1346,9 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, 
         unconverged[b] = u
 
 
-#: the worker threads of advance_many_threads, made at its first call that needs them (and the lock that makes it)
-_POOL: list = [None]
+#: the worker threads of advance_many_threads, made at its first call that needs them (and the lock that makes it);
+#: a forked child has none of its parent's threads, so it makes its own (a parent's pool would never run its work)
+_POOL: list = [None, None]  # the pool, the pid that made it
 _POOL_LOCK = threading.Lock()
 
 
@@ -1373,8 +1374,9 @@ def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_
         block(0)
         return
     with _POOL_LOCK:
-        if _POOL[0] is None or _POOL[0]._max_workers < T - 1:
-            _POOL[0] = ThreadPoolExecutor(max_workers=max(T, thread_count()) - 1, thread_name_prefix="flexarm_arms")
+        if _POOL[0] is None or _POOL[1] != os.getpid() or _POOL[0]._max_workers < T - 1:
+            _POOL[:] = ThreadPoolExecutor(max_workers=max(T, thread_count()) - 1,
+                                          thread_name_prefix="flexarm_arms"), os.getpid()
         pool = _POOL[0]
     rest = [pool.submit(block, c) for c in range(1, T)]
     block(0)
