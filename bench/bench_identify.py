@@ -3,6 +3,7 @@
     python bench/bench_identify.py [--seconds 10] [--repeat 3]
     python bench/bench_identify.py --score      # the presets' RMS errors on each half of the rig's run
     python bench/bench_identify.py --swing      # the held-back run's staircase: the amplifier's speed ceiling
+    python bench/bench_identify.py --job-against REV [--runs 1]   # a whole identify job, this tree against REV
 
 The Quanser 2-DOF Serial Flexible Link's recorded run (test/data/quanser_2dsfl) replayed through the
 calibrated preset, the rig's LQR, its amplifier offsets and its forward-Euler logger filters at the
@@ -11,11 +12,21 @@ time per replayed second, best of --repeat, (a) as identify runs it — each 2 m
 one compiled call (Simulator.hold) — and (b) step by step from Python (Simulator.update), with their ratio. The two
 give the same channels bit for bit (checked here). A fit costs (free parameters + 1) replays per
 iteration; single core, a shared machine: quote the ratio with the machine line.
+
+--job-against REV: REV's identify job (its config/identify_quanser_2dsfl.yaml, the same file in both trees)
+run whole, as a user runs it (`python -m flexarm_ros.identify --job …`, two processes for the Jacobian), by
+this tree and by a git worktree of REV, in turn A B A B: each run's wall time, the ratio pair by pair, and
+each tree's replays, cost and fitted values (equal fitted values: the same fit, only faster).
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -104,6 +115,66 @@ def swing(preset: str = "quanser_2dof_serial_flexible_link.yaml") -> int:
     return 0
 
 
+def job_against(rev: str, runs: int) -> int:
+    """--job-against REV (see the module's docstring)."""
+    tmp = Path(tempfile.mkdtemp(prefix="bench_identify_"))
+    other = tmp / "tree"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(other), rev], check=True)
+    name = "_bench_identify_job.yaml"  # in each tree's config/: the job's paths are relative to its file
+    job = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:config/identify_quanser_2dsfl.yaml"],
+                         check=True, capture_output=True, text=True).stdout
+    trees = {"this tree": ROOT, rev: other}
+    try:
+        for tree in trees.values():
+            (tree / "config" / name).write_text(job)
+        path = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and Path(p) != ROOT]
+
+        def env(tree):
+            return {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), *path])}
+
+        def out_dir(k, tree):
+            return tmp / f"out_{k}_{'this' if tree == ROOT else 'rev'}"
+
+        # REV's kernel into its own numba cache first (its __pycache__), so that no run times a compile
+        subprocess.run([sys.executable, "-m", "flexarm_ros.core.kernel_cache"], cwd=other, env=env(other),
+                       check=True, capture_output=True)
+        walls: dict[str, list[float]] = {k: [] for k in trees}
+        for k in range(runs):
+            for label, tree in trees.items():
+                out = out_dir(k, tree)
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "flexarm_ros.identify", "--job", str(tree / "config" / name),
+                                "--out-dir", str(out), "--no-progress"], cwd=tree, env=env(tree), check=True,
+                               capture_output=True)
+                walls[label].append(time.perf_counter() - t0)
+        print(machine())
+        print(f"the identify job of {rev} (config/identify_quanser_2dsfl.yaml there), whole, {runs} run(s) each, "
+              f"in turn; this tree against {rev}")
+        print("| tree | wall s per run | replays | cost start → fitted |")
+        print("|---|---|---|---|")
+        results = {}
+        for label, tree in trees.items():
+            results[label] = json.loads((out_dir(0, tree) / "result.json").read_text())
+            r = results[label]
+            print(f"| {label} | {', '.join(f'{w:.1f}' for w in walls[label])} | {r['evaluations']} | "
+                  f"{r['cost_start']:.4g} → {r['cost']:.4g} |")
+        ratios = [a / b for a, b in zip(*walls.values())]
+        print(f"wall time ratio, this tree / {rev}, pair by pair: " + ", ".join(f"{q:.2f}" for q in ratios))
+        print(f"| parameter | this tree | {rev} | difference / this tree's standard error |")
+        print("|---|---|---|---|")
+        mine, theirs = results["this tree"], results[rev]
+        for key, v in mine["values"].items():
+            w = theirs["values"].get(key)
+            se = mine["stderr"].get(key)
+            d = "" if w is None or not se else f"{(v - w) / se:+.2f}"
+            print(f"| `{key}` | {v:.5g} | {'' if w is None else f'{w:.5g}'} | {d} |")
+        return 0
+    finally:
+        (ROOT / "config" / name).unlink(missing_ok=True)
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(other)], capture_output=True)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="recording seconds replayed")
@@ -111,7 +182,12 @@ def main(argv=None) -> int:
     ap.add_argument("--score", action="store_true", help="instead: each preset's RMS errors on each half of the run")
     ap.add_argument("--swing", action="store_true", help="instead: the held-back run's staircase, the stage-1 hub's "
                     "peak rate with and without the amplifiers' ceiling")
+    ap.add_argument("--job-against", metavar="REV", help="instead: REV's identify job run whole by this tree and "
+                    "by REV, in turn")
+    ap.add_argument("--runs", type=int, default=1, help="with --job-against: runs of each tree")
     args = ap.parse_args(argv)
+    if args.job_against:
+        return job_against(args.job_against, args.runs)
     if args.score:
         return scores()
     if args.swing:
