@@ -101,11 +101,14 @@ def swing(preset: str = "quanser_2dof_serial_flexible_link.yaml") -> int:
         sp[k0:, 0] = b
         sp[k0:k0 + shape.size, 0] = a + (b - a) * shape
     print(machine())
-    print(f"the held-back run's staircase (stage 1 {', '.join(f'{v:+d}°' for v in levels)}, {hold_s:g} s each, stage 2 "
-          f"at 0) through {preset} and the rig's LQR at 0.5 ms; the stage-1 hub's rate")
+    steps = ", ".join(f"{v:+d}°" for v in levels)
+    print(f"the held-back run's staircase (stage 1 {steps}, {hold_s:g} s each, stage 2 at 0) through {preset} and "
+          f"the rig's LQR at 0.5 ms; the stage-1 hub's rate")
     print("| drive | peak rate, rad/s | within 3 % of it for, s | peak rate in the +30° → −30° swing |")
     print("|---|---|---|---|")
-    for label, changes in (("the preset's (its 28 V ceiling)", {}), ("an ideal current source", {"actuator.voltage_limit": [0.0, 0.0]})):
+    drives = (("the preset's (its 28 V ceiling)", {}),
+              ("an ideal current source", {"actuator.voltage_limit": [0.0, 0.0]}))
+    for label, changes in drives:
         arm = build_arm(str(ROOT / "config" / preset), changes)
         rep = replay.closed_loop(arm, identify.controller_factory(job["controller"])(), t, sp, [0.0, 0.0],
                                  dt=float(job["dt"]), gauge_start=job.get("gauge_start"))
