@@ -120,12 +120,12 @@ def swing(preset: str = "quanser_2dof_serial_flexible_link.yaml") -> int:
 
 def job_against(rev: str, runs: int) -> int:
     """--job-against REV (see the module's docstring)."""
+    job = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:config/identify_quanser_2dsfl.yaml"],
+                         check=True, capture_output=True, text=True).stdout
+    name = "_bench_identify_job.yaml"  # in each tree's config/: the job's paths are relative to its file
     tmp = Path(tempfile.mkdtemp(prefix="bench_identify_"))
     other = tmp / "tree"
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(other), rev], check=True)
-    name = "_bench_identify_job.yaml"  # in each tree's config/: the job's paths are relative to its file
-    job = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:config/identify_quanser_2dsfl.yaml"],
-                         check=True, capture_output=True, text=True).stdout
     trees = {"this tree": ROOT, rev: other}
     try:
         for tree in trees.values():

@@ -1346,10 +1346,22 @@ def advance_many(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, 
         unconverged[b] = u
 
 
-#: the worker threads of advance_many_threads, made at its first call that needs them (and the lock that makes it);
-#: a forked child has none of its parent's threads, so it makes its own (a parent's pool would never run its work)
-_POOL: list = [None, None]  # the pool, the pid that made it
+#: the worker threads of advance_many_threads per process id: (pool, its workers), made at the first call that
+#: needs them. A forked child has none of its parent's threads (the parent's pool would never run its work), so
+#: it finds no pool under its own id and makes one.
+_POOLS: dict[int, tuple[ThreadPoolExecutor, int]] = {}
 _POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """This process's pool of at least `workers` threads (a larger one replaces a smaller)."""
+    with _POOL_LOCK:
+        pool, have = _POOLS.get(os.getpid(), (None, 0))
+        if have < workers:
+            have = max(workers, thread_count() - 1)
+            pool = ThreadPoolExecutor(max_workers=have, thread_name_prefix="flexarm_arms")
+            _POOLS[os.getpid()] = pool, have
+        return pool
 
 
 def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_s, v_s, gain, emf, v_limit, status,
@@ -1373,11 +1385,7 @@ def advance_many_threads(f, ic, Q, Qd, Qdd, a, tau, n, out, tau_c, omega_s, tau_
     if T == 1:
         block(0)
         return
-    with _POOL_LOCK:
-        if _POOL[0] is None or _POOL[1] != os.getpid() or _POOL[0]._max_workers < T - 1:
-            _POOL[:] = ThreadPoolExecutor(max_workers=max(T, thread_count()) - 1,
-                                          thread_name_prefix="flexarm_arms"), os.getpid()
-        pool = _POOL[0]
+    pool = _pool(T - 1)
     rest = [pool.submit(block, c) for c in range(1, T)]
     block(0)
     for r in rest:
